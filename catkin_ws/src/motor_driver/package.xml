@@ -1,0 +1,20 @@
+<?xml version="1.0"?>
+<package format="3">
+  <name>motor_driver</name>
+  <version>0.1.0</version>
+  <description>LTC1661 dual DAC on SPI and the motor drivers' direction/stop GPIO lines of the robot, driven from steering_topic, failing safe.</description>
+  <maintainer email="p2p-nav@example.org">p2p_nav developers</maintainer>
+  <license>MIT</license>
+  <url type="repository">https://github.com/axelwillekens/Point-to-Point-Navigation</url>
+  <author>Axel Willekens (original design)</author>
+
+  <buildtool_depend>catkin</buildtool_depend>
+  <buildtool_depend condition="$ROS_PYTHON_VERSION == 3">python3-setuptools</buildtool_depend>
+  <exec_depend>rospy</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
+  <exec_depend>p2p_nav_core</exec_depend>
+  <exec_depend>python3-spidev</exec_depend>
+  <exec_depend>python3-gpiozero</exec_depend>
+  <test_depend>rostest</test_depend>
+  <test_depend>python3-pytest</test_depend>
+</package>

@@ -1,0 +1,16 @@
+cmake_minimum_required(VERSION 3.0.2)
+project(p2p_nav_core)
+
+find_package(catkin REQUIRED)
+catkin_python_setup()
+
+catkin_package()
+
+if(CATKIN_ENABLE_TESTING)
+  find_package(rostest REQUIRED)
+  # Every test/*.test is a rostest (unit tests are pytest: see ./scripts/test.sh).
+  file(GLOB _rostests RELATIVE ${PROJECT_SOURCE_DIR} test/*.test)
+  foreach(_t ${_rostests})
+    add_rostest(${_t})
+  endforeach()
+endif()

@@ -1,0 +1,19 @@
+<?xml version="1.0"?>
+<package format="3">
+  <name>p2p_nav_core</name>
+  <version>0.1.0</version>
+  <description>ROS-free core library of p2p_nav: geodesy, waypoints, polylines, Kalman filter, controllers, kinematics, DAC, NMEA parsing and run evaluation. Pure functions and small classes, unit-tested with pytest.</description>
+  <maintainer email="p2p-nav@example.org">p2p_nav developers</maintainer>
+  <license>MIT</license>
+  <url type="repository">https://github.com/axelwillekens/Point-to-Point-Navigation</url>
+  <author>Axel Willekens (original design)</author>
+
+  <buildtool_depend>catkin</buildtool_depend>
+  <buildtool_depend condition="$ROS_PYTHON_VERSION == 3">python3-setuptools</buildtool_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-pyproj</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+  <test_depend>rostest</test_depend>
+  <test_depend>python3-pytest</test_depend>
+</package>

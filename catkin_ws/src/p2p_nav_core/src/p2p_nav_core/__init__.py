@@ -1,0 +1,1 @@
+"""ROS-free core library of p2p_nav: geodesy, waypoints, polylines, Kalman filter, controllers, kinematics, DAC, NMEA parsing and run evaluation. Pure functions and small classes, unit-tested with pytest."""

@@ -1,0 +1,173 @@
+"""WGS84 <-> UTM and the local metric map frame.
+
+* The UTM zone is computed from the coordinates (with the Norway and Svalbard exceptions),
+  never hard-coded; a zone may be forced, e.g. to keep a field that straddles a zone
+  boundary in one grid.
+* :class:`LocalFrame` is the ``map`` frame of REP 105: x east, y north, metres from a datum
+  (by default the first waypoint), so positions on a field are small numbers. It is a
+  transverse Mercator projection centred on the datum with scale 1, so its axes point
+  true east / true north at the datum (no UTM grid convergence) and its scale error is
+  below 1e-8 within a kilometre.
+"""
+from dataclasses import dataclass
+import math
+
+import numpy as np
+from pyproj import CRS, Transformer
+
+WGS84 = CRS.from_epsg(4326)
+
+
+class GeodesyError(ValueError):
+    """A coordinate that cannot be projected (out of range, not finite, polar)."""
+
+
+def check_latlon(lat, lon, what='position'):
+    """Raise :class:`GeodesyError` unless lat/lon are finite and in range."""
+    lat_a = np.asarray(lat, dtype=float)
+    lon_a = np.asarray(lon, dtype=float)
+    if not (np.all(np.isfinite(lat_a)) and np.all(np.isfinite(lon_a))):
+        raise GeodesyError(f'{what}: latitude/longitude must be finite numbers')
+    if np.any(np.abs(lat_a) > 90.0):
+        raise GeodesyError(f'{what}: latitude must be within [-90, 90] degrees')
+    if np.any(np.abs(lon_a) > 180.0):
+        raise GeodesyError(f'{what}: longitude must be within [-180, 180] degrees')
+
+
+@dataclass(frozen=True)
+class UtmZone:
+    """A UTM zone: number 1..60 and hemisphere."""
+
+    number: int
+    south: bool = False
+
+    def __post_init__(self):
+        if not 1 <= int(self.number) <= 60:
+            raise GeodesyError(f'UTM zone number must be 1..60, got {self.number}')
+
+    @property
+    def epsg(self):
+        return (32700 if self.south else 32600) + int(self.number)
+
+    def __str__(self):
+        return f'{self.number}{"S" if self.south else "N"}'
+
+
+def utm_zone(lat, lon):
+    """The UTM zone of a WGS84 position, with the Norway (32V) and Svalbard (X) exceptions."""
+    check_latlon(lat, lon)
+    if not -80.0 <= lat <= 84.0:
+        raise GeodesyError(f'latitude {lat} is outside UTM coverage (-80..84 degrees); use UPS')
+    lon = ((lon + 180.0) % 360.0) - 180.0
+    number = int((lon + 180.0) // 6.0) + 1
+    number = min(number, 60)
+    if 56.0 <= lat < 64.0 and 3.0 <= lon < 12.0:
+        number = 32
+    if lat >= 72.0:
+        if 0.0 <= lon < 9.0:
+            number = 31
+        elif 9.0 <= lon < 21.0:
+            number = 33
+        elif 21.0 <= lon < 33.0:
+            number = 35
+        elif 33.0 <= lon < 42.0:
+            number = 37
+    return UtmZone(number, lat < 0.0)
+
+
+class UtmProjection:
+    """WGS84 <-> UTM in one fixed zone (vectorised over numpy arrays)."""
+
+    def __init__(self, zone):
+        self.zone = zone
+        crs = CRS.from_epsg(zone.epsg)
+        self._fwd = Transformer.from_crs(WGS84, crs, always_xy=True)
+        self._inv = Transformer.from_crs(crs, WGS84, always_xy=True)
+
+    def forward(self, lat, lon):
+        """(lat, lon) degrees -> (easting, northing) metres."""
+        check_latlon(lat, lon)
+        e, n = self._fwd.transform(lon, lat)
+        return e, n
+
+    def inverse(self, easting, northing):
+        """(easting, northing) metres -> (lat, lon) degrees."""
+        lon, lat = self._inv.transform(easting, northing)
+        return lat, lon
+
+
+def to_utm(lat, lon, zone=None):
+    """Project one WGS84 position to UTM.
+
+    Returns (easting_m, northing_m, zone). The zone is computed from the position unless
+    given (an int for the northern hemisphere, or a :class:`UtmZone`).
+    """
+    if zone is None:
+        zone = utm_zone(lat, lon)
+    elif not isinstance(zone, UtmZone):
+        zone = UtmZone(int(zone), lat < 0.0)
+    e, n = UtmProjection(zone).forward(lat, lon)
+    return float(e), float(n), zone
+
+
+def from_utm(easting, northing, zone):
+    """Inverse of :func:`to_utm`: returns (lat, lon) degrees."""
+    if not isinstance(zone, UtmZone):
+        zone = UtmZone(int(zone))
+    lat, lon = UtmProjection(zone).inverse(easting, northing)
+    return float(lat), float(lon)
+
+
+class LocalFrame:
+    """The local ENU ``map`` frame: metres east/north of a datum."""
+
+    def __init__(self, datum_lat, datum_lon):
+        check_latlon(datum_lat, datum_lon, 'datum')
+        if abs(datum_lat) > 89.0:
+            raise GeodesyError('datum too close to a pole for a local east/north frame')
+        self.datum_lat = float(datum_lat)
+        self.datum_lon = float(datum_lon)
+        crs = CRS.from_proj4(
+            f'+proj=tmerc +lat_0={self.datum_lat!r} +lon_0={self.datum_lon!r} '
+            '+k=1 +x_0=0 +y_0=0 +ellps=WGS84 +units=m +no_defs')
+        self._fwd = Transformer.from_crs(WGS84, crs, always_xy=True)
+        self._inv = Transformer.from_crs(crs, WGS84, always_xy=True)
+
+    @classmethod
+    def from_points(cls, latlon):
+        """A frame whose datum is the first of an (N, 2) array of lat/lon points."""
+        latlon = np.asarray(latlon, dtype=float)
+        return cls(latlon[0, 0], latlon[0, 1])
+
+    def to_local(self, lat, lon):
+        """(lat, lon) degrees -> (x east, y north) metres; scalars or arrays."""
+        check_latlon(lat, lon)
+        x, y = self._fwd.transform(lon, lat)
+        if np.ndim(x) == 0:
+            return float(x), float(y)
+        return np.asarray(x), np.asarray(y)
+
+    def to_geodetic(self, x, y):
+        """(x east, y north) metres -> (lat, lon) degrees; scalars or arrays."""
+        lon, lat = self._inv.transform(x, y)
+        if np.ndim(lat) == 0:
+            return float(lat), float(lon)
+        return np.asarray(lat), np.asarray(lon)
+
+    def points_to_local(self, latlon):
+        """(N, 2) lat/lon array -> (N, 2) array of x, y metres."""
+        latlon = np.asarray(latlon, dtype=float)
+        x, y = self.to_local(latlon[:, 0], latlon[:, 1])
+        return np.column_stack([x, y])
+
+    def __repr__(self):
+        return f'LocalFrame(datum_lat={self.datum_lat!r}, datum_lon={self.datum_lon!r})'
+
+
+def haversine_m(lat1, lon1, lat2, lon2, radius_m=6371008.8):
+    """Great-circle distance in metres (mean Earth radius); fine for gap checks."""
+    p1, p2 = math.radians(lat1), math.radians(lat2)
+    dp = p2 - p1
+    dl = math.radians(lon2 - lon1)
+    a = math.sin(dp / 2) ** 2 + math.cos(p1) * math.cos(p2) * math.sin(dl / 2) ** 2
+    return 2.0 * radius_m * math.asin(min(1.0, math.sqrt(a)))

@@ -1,0 +1,21 @@
+<?xml version="1.0"?>
+<package format="3">
+  <name>reach_rs_driver</name>
+  <version>0.1.0</version>
+  <description>Emlid Reach RTK-GPS driver: NMEA over TCP or serial to sensor_msgs/NavSatFix (fix), geometry_msgs/TwistStamped (vel) and sensor_msgs/TimeReference (time_reference).</description>
+  <maintainer email="p2p-nav@example.org">p2p_nav developers</maintainer>
+  <license>MIT</license>
+  <url type="repository">https://github.com/axelwillekens/Point-to-Point-Navigation</url>
+  <author>Axel Willekens (original design)</author>
+
+  <buildtool_depend>catkin</buildtool_depend>
+  <buildtool_depend condition="$ROS_PYTHON_VERSION == 3">python3-setuptools</buildtool_depend>
+  <exec_depend>rospy</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>p2p_nav_core</exec_depend>
+  <exec_depend>python3-nmea2</exec_depend>
+  <exec_depend>python3-serial</exec_depend>
+  <test_depend>rostest</test_depend>
+  <test_depend>python3-pytest</test_depend>
+</package>

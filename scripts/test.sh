@@ -1,0 +1,72 @@
+#!/usr/bin/env bash
+# Run every test tier of the p2p_nav workspace:
+#   1. unit   ROS-free pytest suites (catkin_ws/src/*/test/test_*.py), no master needed
+#   2. ros    every rostest (catkin_ws/src/*/test/*.test), each with its own master
+# Usage: ./scripts/test.sh [unit|ros|all] [PATTERN]
+#   PATTERN selects rostest files whose path contains it (and is passed to pytest -k).
+# Exits non-zero on any failure, and when a tier finds no test at all.
+set -euo pipefail
+REPO="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+WS="$REPO/catkin_ws"
+export PATH="/usr/bin:/bin:/usr/sbin:/sbin:$PATH"
+TIER="${1:-all}"
+PATTERN="${2:-}"
+case "$TIER" in unit|ros|all) ;; *) echo "usage: $0 [unit|ros|all] [PATTERN]" >&2; exit 2;; esac
+
+# Set up (install + build) when the workspace is not built or its build inputs changed.
+stamp="$WS/devel/setup.bash"
+if [ ! -f "$stamp" ] || [ -n "$(find "$WS/src" \( -name CMakeLists.txt -o -name package.xml \
+      -o -name setup.py -o -name '*.srv' -o -name '*.msg' \) -newer "$stamp" -print -quit)" ]; then
+  "$REPO/scripts/setup.sh"
+fi
+set +u
+# shellcheck disable=SC1091
+. "$stamp"
+set -u
+export PYTHONDONTWRITEBYTECODE=1
+LOGDIR="$WS/build/test_logs"
+mkdir -p "$LOGDIR"
+fail=0
+passed_total=0
+failed_total=0
+
+if [ "$TIER" != ros ]; then
+  echo "=== unit tests (pytest)"
+  args=(-q -p no:cacheprovider)
+  [ -n "$PATTERN" ] && args+=(-k "$PATTERN")
+  set +e
+  (cd "$REPO" && /usr/bin/python3 -m pytest "${args[@]}")
+  rc=$?
+  set -e
+  case $rc in
+    0) passed_total=$((passed_total + 1)) ;;
+    5) echo "ERROR: pytest found no unit tests"; failed_total=$((failed_total + 1)); fail=1 ;;
+    *) failed_total=$((failed_total + 1)); fail=1 ;;
+  esac
+fi
+
+if [ "$TIER" != unit ]; then
+  echo "=== graph tests (rostest)"
+  mapfile -t TESTS < <(cd "$WS/src" && find -L . -path '*/test/*.test' -not -path './*/build/*' | sort | grep -F -- "$PATTERN")
+  if [ "${#TESTS[@]}" -eq 0 ]; then
+    echo "ERROR: no rostest files found${PATTERN:+ matching '$PATTERN'}"
+    failed_total=$((failed_total + 1)); fail=1
+  fi
+  for t in "${TESTS[@]}"; do
+    pkg="${t#./}"; pkg="${pkg%%/*}"
+    file="$(basename "$t")"
+    log="$LOGDIR/${pkg}__${file%.test}.log"
+    start=$(date +%s)
+    if rostest "$pkg" "$file" > "$log" 2>&1; then
+      printf '  PASS %-45s %4ss\n' "$pkg/$file" "$(( $(date +%s) - start ))"
+      passed_total=$((passed_total + 1))
+    else
+      printf '  FAIL %-45s %4ss  (log: %s)\n' "$pkg/$file" "$(( $(date +%s) - start ))" "$log"
+      sed -n '/SUMMARY/,$p' "$log" | head -40
+      grep -E 'FAIL|ERROR|Error|Traceback|assert' "$log" | head -30 || true
+      failed_total=$((failed_total + 1)); fail=1
+    fi
+  done
+fi
+echo "suites: $passed_total passed, $failed_total failed"
+exit $fail
