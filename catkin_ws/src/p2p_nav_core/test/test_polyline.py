@@ -1,0 +1,90 @@
+"""Resampling and signed cross-track distance (left of travel positive)."""
+import math
+
+import numpy as np
+import pytest
+
+from p2p_nav_core.polyline import Polyline, drop_repeats, resample
+
+
+def test_resample_straight_line_spacing_and_ends():
+    pts = resample([[0, 0], [1, 0]], 0.3)
+    # Stations 0, 0.3, 0.6, 0.9 and the end 1.0 (a shorter last interval).
+    assert np.allclose(pts[:, 0], [0, 0.3, 0.6, 0.9, 1.0]) and np.allclose(pts[:, 1], 0)
+
+
+def test_resample_exact_multiple_has_no_duplicate_end():
+    pts = resample([[0, 0], [0, 2]], 0.5)
+    assert len(pts) == 5 and np.allclose(pts[-1], [0, 2])
+
+
+def test_resample_follows_corners():
+    # L-shape 1 m east then 1 m north, spacing 0.5: the point at s=1.5 is (1, 0.5).
+    pts = resample([[0, 0], [1, 0], [1, 1]], 0.5)
+    assert np.allclose(pts, [[0, 0], [0.5, 0], [1, 0], [1, 0.5], [1, 1]])
+    seg = np.hypot(*np.diff(pts, axis=0).T)
+    assert np.allclose(seg, 0.5)
+
+
+def test_resample_rejects_bad_input():
+    with pytest.raises(ValueError):
+        resample([[0, 0], [1, 0]], 0.0)
+    with pytest.raises(ValueError):
+        resample([[0, 0], [0, 0]], 0.1)
+
+
+def test_drop_repeats():
+    assert len(drop_repeats([[0, 0], [0, 0], [1, 0], [1, 0]])) == 2
+
+
+def test_sign_left_positive_and_along_track():
+    line = Polyline([[0, 0], [10, 0]])          # travelling east
+    p = line.project(3.0, 0.5)                   # north of an eastward line = left
+    assert p.cross_track_m == pytest.approx(0.5)
+    assert p.along_track_m == pytest.approx(3.0)
+    assert line.cross_track(3.0, -0.25) == pytest.approx(-0.25)
+    # The same points against the reversed line swap sides.
+    back = Polyline([[10, 0], [0, 0]])
+    assert back.cross_track(3.0, 0.5) == pytest.approx(-0.5)
+    assert back.project(3.0, 0.5).along_track_m == pytest.approx(7.0)
+
+
+def test_diagonal_hand_worked():
+    # Line from (0,0) towards (1,1); point (1,0): distance 1/sqrt(2), right of travel.
+    line = Polyline([[0, 0], [2, 2]])
+    p = line.project(1.0, 0.0)
+    assert p.cross_track_m == pytest.approx(-1 / math.sqrt(2))
+    assert p.along_track_m == pytest.approx(1 / math.sqrt(2))
+    assert p.closest == pytest.approx((0.5, 0.5))
+
+
+def test_before_start_and_after_end():
+    line = Polyline([[0, 0], [1, 0], [2, 0]])
+    assert line.project(-0.5, 0.1).before_start
+    assert line.project(2.5, 0.1).after_end
+    mid = line.project(1.5, 0.1)
+    assert not mid.before_start and not mid.after_end and mid.segment == 1
+    assert line.length_m == pytest.approx(2.0)
+
+
+def test_inside_corner_takes_the_nearer_segment():
+    line = Polyline([[0, 0], [4, 0], [4, 4]])   # east, then north (a left turn)
+    p = line.project(3.5, 1.0)                   # 1.0 from seg 0, 0.5 from seg 1
+    assert p.segment == 1
+    assert p.cross_track_m == pytest.approx(0.5)  # west of a northward line = left
+
+
+def test_project_many_matches_project():
+    rng = np.random.default_rng(1)
+    line = Polyline(np.cumsum(rng.normal(size=(20, 2)), axis=0))
+    q = rng.normal(scale=3, size=(50, 2))
+    r = line.project_many(q)
+    for i, (x, y) in enumerate(q):
+        p = line.project(x, y)
+        assert r['cross_track_m'][i] == pytest.approx(p.cross_track_m)
+        assert r['along_track_m'][i] == pytest.approx(p.along_track_m)
+    # |cross-track| is the distance to the nearest point of the polyline.
+    dense = resample(line.points, 0.001)
+    for i in range(0, 50, 7):
+        dmin = np.min(np.hypot(*(dense - q[i]).T))
+        assert abs(r['cross_track_m'][i]) == pytest.approx(dmin, abs=1e-3)
