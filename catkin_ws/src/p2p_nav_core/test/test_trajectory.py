@@ -1,0 +1,187 @@
+"""The authors' point_creator algorithm (p2p_nav_core.trajectory), hand-worked values."""
+import math
+
+import numpy as np
+import pytest
+
+from p2p_nav_core.trajectory import PointTracker, TrackComplete, tracking_errors
+
+LINE = [(float(i), 0.0) for i in range(5)]        # (0,0), (1,0), ..., (4,0)
+
+
+def test_eq1_robot_facing_north():
+    # robot (0, 0), theta = pi/2, target (1, 2): dX = 1, dY = 2
+    # x_e =  cos(pi/2)*1 + sin(pi/2)*2 = 0 + 2 = 2     (2 m ahead)
+    # y_e = -sin(pi/2)*1 + cos(pi/2)*2 = -1 + 0 = -1   (1 m to the right)
+    # theta_e: bearing to (1, 2) = atan2(2, 1) = 1.10715; minus pi/2 = -0.46365
+    e = tracking_errors(0.0, 0.0, math.pi / 2, (1.0, 2.0), (1.0, 2.0))
+    assert e.x_e == pytest.approx(2.0, abs=1e-12)
+    assert e.y_e == pytest.approx(-1.0, abs=1e-12)
+    assert e.theta_e == pytest.approx(math.atan2(2, 1) - math.pi / 2, abs=1e-12)
+    assert e.theta_e == pytest.approx(-0.463648, abs=1e-6)
+
+
+def test_eq1_diagonal():
+    # robot (1, 1), theta = pi/4, target (2, 2): dX = dY = 1
+    # x_e = (sqrt2/2)*1 + (sqrt2/2)*1 = sqrt2; y_e = -(sqrt2/2) + (sqrt2/2) = 0
+    # look-ahead (1, 3): bearing atan2(2, 0) = pi/2 -> theta_e = pi/2 - pi/4 = pi/4
+    e = tracking_errors(1.0, 1.0, math.pi / 4, (2.0, 2.0), (1.0, 3.0))
+    assert e == pytest.approx((math.sqrt(2), 0.0, math.pi / 4), abs=1e-12)
+
+
+def test_first_call_target_and_lookahead():
+    t = PointTracker(LINE, arrlength=3, d_switch=0.5, d_e_switch=100)
+    # robot (-1, 1) facing east: target (0, 0): dX = 1, dY = -1 -> x_e = 1, y_e = -1;
+    # window = points 0..2, look-ahead (2, 0): bearing atan2(-1, 3) = -0.32175
+    e = t.update(-1.0, 1.0, 0.0)
+    assert e == pytest.approx((1.0, -1.0, math.atan2(-1, 3)), abs=1e-12)
+    assert t.index == 0 and t.target == (0.0, 0.0)
+    assert t.lookahead_index == 2 and t.lookahead == (2.0, 0.0)
+    assert len(t.window) == 3
+    assert not t.complete
+
+
+def test_advances_within_d_switch():
+    t = PointTracker(LINE, arrlength=3, d_switch=0.5)
+    assert t.update(-1.0, 0.0, 0.0).x_e == pytest.approx(1.0)
+    # robot (0.3, 0): 0.3 m from (0, 0) < 0.5 -> target (1, 0), 0.7 m ahead;
+    # window 1..3, look-ahead (3, 0) straight ahead -> theta_e = 0
+    e = t.update(0.3, 0.0, 0.0)
+    assert t.index == 1 and t.target == (1.0, 0.0) and t.lookahead == (3.0, 0.0)
+    assert e == pytest.approx((0.7, 0.0, 0.0), abs=1e-12)
+    # robot (0.5, 0) is exactly 0.5 m from the target (1, 0): not "within" (d < d_switch)
+    e = t.update(0.5, 0.0, 0.0)
+    assert t.index == 1 and e.x_e == pytest.approx(0.5)
+
+
+def test_skips_every_point_inside_the_circle():
+    pts = [(0.2 * i, 0.0) for i in range(11)]     # 0, 0.2, ..., 2.0
+    t = PointTracker(pts, arrlength=4, d_switch=0.5)
+    # robot at (0, 0): points 0 (0 m), 1 (0.2 m), 2 (0.4 m) are inside 0.5 m -> target 3 (0.6 m)
+    e = t.update(0.0, 0.0, 0.0)
+    assert t.index == 3
+    assert e.x_e == pytest.approx(0.6)
+    assert t.lookahead_index == 6
+
+
+def test_advances_after_d_e_switch_unchanged_calls():
+    t = PointTracker(LINE, arrlength=2, d_switch=0.5, d_e_switch=3)
+    # robot parked at (-5, 0): distance to (0, 0) is 5 m every call.
+    # call 1 sets the reference distance; calls 2, 3, 4 are unchanged (1, 2, 3):
+    # the 3rd unchanged call advances -> target (1, 0), x_e = 6.
+    for n in range(3):
+        assert t.update(-5.0, 0.0, 0.0).x_e == pytest.approx(5.0)
+        assert t.stagnant_calls == n
+    assert t.update(-5.0, 0.0, 0.0).x_e == pytest.approx(6.0)
+    assert t.index == 1 and t.stagnant_calls == 0
+    # the counter restarted, and the advancing call gave the reference distance to (1, 0):
+    # two more unchanged calls stay on (1, 0), the 3rd unchanged call advances to (2, 0)
+    for _ in range(2):
+        assert t.update(-5.0, 0.0, 0.0).x_e == pytest.approx(6.0)
+    assert t.update(-5.0, 0.0, 0.0).x_e == pytest.approx(7.0)
+
+
+def test_stagnation_tolerance_is_1mm():
+    t = PointTracker(LINE, arrlength=2, d_switch=0.5, d_e_switch=3)
+    # moving 0.5 mm per call counts as "not changed" -> advances on the 4th call
+    xs = [-5.0, -5.0005, -5.0, -5.0005]
+    for x in xs[:3]:
+        t.update(x, 0.0, 0.0)
+    t.update(xs[3], 0.0, 0.0)
+    assert t.index == 1
+    # moving 1 cm per call is progress -> never advances
+    t = PointTracker(LINE, arrlength=2, d_switch=0.5, d_e_switch=3)
+    for k in range(20):
+        t.update(-5.0 + 0.01 * (k % 2), 0.0, 0.0)
+    assert t.index == 0 and t.stagnant_calls == 0
+
+
+def test_stagnation_never_drops_the_last_point():
+    t = PointTracker([(0.0, 0.0), (1.0, 0.0)], arrlength=30, d_switch=0.5, d_e_switch=2)
+    for _ in range(3):
+        t.update(-5.0, 0.0, 0.0)
+    assert t.index == 1          # advanced once to the last point
+    for _ in range(50):
+        e = t.update(-5.0, 0.0, 0.0)
+    assert t.index == 1 and not t.complete
+    assert e.x_e == pytest.approx(6.0)
+
+
+def test_window_shrinks_near_the_end():
+    # driving along the points: each call is on a point, so that point is dropped;
+    # from (3, 0) the target is (4, 0) and the window holds (4, 0) alone
+    t2 = PointTracker(LINE, arrlength=3, d_switch=0.5)
+    for x in (0.0, 1.0, 2.0, 3.0):
+        t2.update(x, 0.0, 0.0)
+    assert t2.index == 4 and t2.lookahead_index == 4 and len(t2.window) == 1
+    # robot at (3, 1) facing east: target = look-ahead = (4, 0): dX = 1, dY = -1
+    # x_e = 1, y_e = -1, theta_e = atan2(-1, 1) = -pi/4
+    assert t2.update(3.0, 1.0, 0.0) == pytest.approx((1.0, -1.0, -math.pi / 4), abs=1e-12)
+
+
+def test_completion_at_the_last_point():
+    t = PointTracker(LINE, arrlength=3, d_switch=0.5)
+    for x in (0.0, 1.0, 2.0, 3.0):
+        t.update(x, 0.0, 0.0)
+    assert t.index == 4 and not t.complete
+    with pytest.raises(TrackComplete):
+        t.update(3.8, 0.0, 0.0)                  # 0.2 m from (4, 0)
+    assert t.complete
+    assert t.target == (4.0, 0.0)
+    # stays complete, whatever the pose
+    with pytest.raises(TrackComplete):
+        t.update(-10.0, 0.0, 0.0)
+    t.reset()
+    assert not t.complete and t.index == 0
+    assert t.update(-1.0, 0.0, 0.0).x_e == pytest.approx(1.0)
+
+
+def test_completion_in_one_call_through_a_short_track():
+    # both points within 0.5 m of (0.1, 0): skips (0, 0), then the last point completes
+    t = PointTracker([(0.0, 0.0), (0.2, 0.0)], d_switch=0.5)
+    with pytest.raises(TrackComplete):
+        t.update(0.1, 0.0, 0.0)
+    assert t.complete
+
+
+@pytest.mark.parametrize('theta, look, expected', [
+    # bearing -3pi/4 (to (-1, -1)) minus 3pi/4 = -3pi/2 -> +pi/2
+    (3 * math.pi / 4, (-1.0, -1.0), math.pi / 2),
+    # bearing 3pi/4 (to (-1, 1)) minus -3pi/4 = 3pi/2 -> -pi/2
+    (-3 * math.pi / 4, (-1.0, 1.0), -math.pi / 2),
+    # bearing -pi/2 minus pi/2 = -pi -> +pi (the interval is (-pi, pi])
+    (math.pi / 2, (0.0, -1.0), math.pi),
+    # bearing pi (to (-1, 0)) minus 0 = pi
+    (0.0, (-1.0, 0.0), math.pi),
+])
+def test_theta_e_wraps(theta, look, expected):
+    t = PointTracker([look, (look[0] * 2, look[1] * 2)], arrlength=1, d_switch=0.5)
+    e = t.update(0.0, 0.0, theta)
+    assert t.lookahead == look
+    assert e.theta_e == pytest.approx(expected, abs=1e-12)
+    assert -math.pi < e.theta_e <= math.pi
+
+
+def test_non_finite_pose_is_refused_without_changing_state():
+    t = PointTracker(LINE, arrlength=3, d_switch=0.5, d_e_switch=2)
+    t.update(-5.0, 0.0, 0.0)
+    for bad in ((float('nan'), 0.0, 0.0), (0.0, float('inf'), 0.0), (0.0, 0.0, float('nan'))):
+        with pytest.raises(ValueError, match='finite'):
+            t.update(*bad)
+    assert t.index == 0 and t.stagnant_calls == 0
+
+
+@pytest.mark.parametrize('kwargs', [
+    {'arrlength': 0}, {'arrlength': 2.5}, {'d_switch': 0.0}, {'d_switch': float('nan')},
+    {'d_e_switch': 0}, {'d_e_tol_m': -1.0},
+])
+def test_parameter_validation(kwargs):
+    with pytest.raises(ValueError):
+        PointTracker(LINE, **kwargs)
+
+
+def test_points_validation():
+    with pytest.raises(ValueError):
+        PointTracker(np.zeros((0, 2)))
+    with pytest.raises(ValueError):
+        PointTracker([(0.0, float('nan'))])
