@@ -1,0 +1,108 @@
+"""Motor driver logic over an SPI port and a pin bank (see hardware.py); ROS-free.
+
+Fail-safe rules: the safe state (both DACs 0, all four stop pins HIGH) is written at start,
+on :meth:`MotorDriver.stop`, when no command arrived for ``timeout_s`` (:meth:`tick`), and at
+:meth:`shutdown`. The LTC1661 keeps its last value while powered, so after the process exits
+the motors keep seeing 0 V; the part is deliberately not put to sleep (its outputs would no
+longer be driven to 0 V).
+
+Write order for every output: stop pins that become HIGH, direction pins, the two DAC frames
+(A = left, B = right, each between CS low and CS high), then stop pins that become LOW. So a
+wheel is never released before its direction and speed are set, and is stopped before its
+speed changes.
+"""
+from p2p_nav_core import ltc1661
+
+CS_ROLE = 'cs'
+
+
+class MotorDriver:
+    def __init__(self, spi, pins, timeout_s):
+        if not timeout_s > 0:
+            raise ValueError(f'timeout_s must be > 0, got {timeout_s}')
+        self._spi = spi
+        self._pins = pins
+        self._timeout_s = float(timeout_s)
+        self._last_command_s = None
+        self._safe = False
+        self._closed = False
+        self.output = None          # the last MotorOutput written
+
+    @property
+    def is_safe(self):
+        return self._safe
+
+    @property
+    def closed(self):
+        return self._closed
+
+    def start(self):
+        """CS idle HIGH, wake the DAC, then the safe state."""
+        self._pins.write(CS_ROLE, ltc1661.HIGH)
+        self._send(ltc1661.wake_frame())
+        self._apply(ltc1661.safe_output())
+        self._safe = True
+
+    def command(self, left, right, stamp_s):
+        """Write a [left, right] command received at ``stamp_s`` (seconds, ROS time)."""
+        if self._closed:
+            return
+        self._last_command_s = float(stamp_s)
+        self._apply(ltc1661.wheel_output(left, right))
+        self._safe = False
+
+    def stop(self):
+        """Write the safe state now (bad input, timeout)."""
+        if self._closed:
+            return
+        self._apply(ltc1661.safe_output())
+        self._safe = True
+
+    def tick(self, now_s):
+        """Watchdog: True (and the safe state written once) when the last command is older
+        than ``timeout_s`` or there never was one."""
+        if self._closed:
+            return True
+        stale = (self._last_command_s is None
+                 or now_s - self._last_command_s > self._timeout_s
+                 or now_s < self._last_command_s)          # time jumped back: be safe
+        if stale and not self._safe:
+            self.stop()
+        return stale
+
+    def shutdown(self):
+        """Safe state, then refuse every later command. Idempotent."""
+        if self._closed:
+            return
+        self._apply(ltc1661.safe_output())
+        self._safe = True
+        self._closed = True
+        self._spi.close()
+
+    def _send(self, data):
+        self._pins.write(CS_ROLE, ltc1661.LOW)
+        try:
+            self._spi.transfer(data)
+        finally:
+            self._pins.write(CS_ROLE, ltc1661.HIGH)
+
+    def _apply(self, out):
+        stops = ltc1661.LEFT_STOP_ROLES + ltc1661.RIGHT_STOP_ROLES
+        for role in stops:
+            if out.pins[role] == ltc1661.STOPPED_LEVEL:
+                self._pins.write(role, out.pins[role])
+        for role in (ltc1661.ENABLE_ROLE,) + ltc1661.LEFT_DIR_ROLES + ltc1661.RIGHT_DIR_ROLES:
+            self._pins.write(role, out.pins[role])
+        for data in out.frames():
+            self._send(data)
+        for role in stops:
+            if out.pins[role] != ltc1661.STOPPED_LEVEL:
+                self._pins.write(role, out.pins[role])
+        self.output = out
+
+
+def initial_levels():
+    """Level of every line when it is first opened: CS idle, enable on, safe state."""
+    levels = dict(ltc1661.safe_output().pins)
+    levels[CS_ROLE] = ltc1661.HIGH
+    return levels

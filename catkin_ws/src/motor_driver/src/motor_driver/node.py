@@ -1,0 +1,162 @@
+"""motor_driver node: steering_topic (std_msgs/Int16MultiArray [left, right]) -> LTC1661 + GPIO.
+
+Parameters (docs/interfaces.md): ~spi_bus (0), ~spi_device (0), ~spi_speed_hz (1000000, at most
+16.7 MHz), GPIO pins in BCM numbering (the authors' wiringPi numbers in brackets):
+~cs_pin 26 [25], ~enable_pin 4 [7], ~dir_front_left_pin 23 [4], ~dir_front_right_pin 24 [5],
+~dir_rear_left_pin 6 [22], ~dir_rear_right_pin 13 [23], ~stop_front_left_pin 17 [0],
+~stop_front_right_pin 27 [2], ~stop_rear_left_pin 22 [3], ~stop_rear_right_pin 5 [21];
+~timeout_s (0.5, s of silence on steering_topic before the safe state), ~dry_run (false: log the
+frames and pin levels instead of touching hardware), ~rate_hz (50, watchdog/apply timer).
+"""
+import math
+import sys
+import threading
+
+import rospy
+from std_msgs.msg import Int16MultiArray
+
+from motor_driver.driver import CS_ROLE, MotorDriver, initial_levels
+from motor_driver.hardware import (DryRunPins, DryRunSpi, GpiozeroPins, HardwareError,
+                                   SpidevPort)
+
+# role -> (default BCM pin, authors' wiringPi pin)
+PIN_DEFAULTS = {
+    CS_ROLE: (26, 25),
+    'enable': (4, 7),
+    'dir_front_left': (23, 4),
+    'dir_front_right': (24, 5),
+    'dir_rear_left': (6, 22),
+    'dir_rear_right': (13, 23),
+    'stop_front_left': (17, 0),
+    'stop_front_right': (27, 2),
+    'stop_rear_left': (22, 3),
+    'stop_rear_right': (5, 21),
+}
+SPI_MAX_SPEED_HZ = 16_700_000   # LTC1661 at 4.5-5.5 V
+
+
+class ParamError(ValueError):
+    pass
+
+
+def _int_param(name, default, lo, hi):
+    value = rospy.get_param('~' + name, default)
+    if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
+        raise ParamError(f'~{name} must be an integer in {lo}..{hi}, got {value!r}')
+    return value
+
+
+def _float_param(name, default):
+    value = rospy.get_param('~' + name, default)
+    if isinstance(value, bool) or not isinstance(value, (int, float)) \
+            or not math.isfinite(value) or not value > 0:
+        raise ParamError(f'~{name} must be a finite number > 0, got {value!r}')
+    return float(value)
+
+
+class MotorDriverNode:
+    def __init__(self):
+        self.spi_bus = _int_param('spi_bus', 0, 0, 255)
+        self.spi_device = _int_param('spi_device', 0, 0, 255)
+        self.spi_speed_hz = _int_param('spi_speed_hz', 1_000_000, 1, SPI_MAX_SPEED_HZ)
+        self.pins = {role: _int_param(role + '_pin', bcm, 0, 27)
+                     for role, (bcm, _wpi) in PIN_DEFAULTS.items()}
+        by_pin = {}
+        for role, pin in self.pins.items():
+            if pin in by_pin:
+                raise ParamError(f'~{role}_pin and ~{by_pin[pin]}_pin are both BCM {pin}')
+            by_pin[pin] = role
+        self.timeout_s = _float_param('timeout_s', 0.5)
+        self.rate_hz = _float_param('rate_hz', 50.0)
+        dry_run = rospy.get_param('~dry_run', False)
+        if not isinstance(dry_run, bool):
+            raise ParamError(f'~dry_run must be true or false, got {dry_run!r}')
+        self.dry_run = dry_run
+
+        if self.dry_run:
+            spi = DryRunSpi(self._report)
+            pins = DryRunPins(self.pins, self._report)
+            rospy.loginfo('motor_driver: dry run, no SPI/GPIO is touched; frames and pin '
+                          'changes are logged at debug level')
+        else:
+            spi = SpidevPort(self.spi_bus, self.spi_device, self.spi_speed_hz)  # HardwareError
+            try:
+                pins = GpiozeroPins(self.pins, initial_levels())
+            except HardwareError:
+                spi.close()
+                raise
+            rospy.loginfo('motor_driver: %s at %d Hz, CS on BCM %d', spi.path,
+                          self.spi_speed_hz, self.pins[CS_ROLE])
+
+        self._lock = threading.Lock()
+        self._latest = None           # (msg, receipt ROS time in s)
+        self._applied = None          # the msg last written
+        self.driver = MotorDriver(spi, pins, self.timeout_s)
+        self.driver.start()
+        rospy.on_shutdown(self._on_shutdown)
+        self.sub = rospy.Subscriber('steering_topic', Int16MultiArray, self._on_steering,
+                                    queue_size=1)
+        self.timer = rospy.Timer(rospy.Duration(1.0 / self.rate_hz), self._on_timer)
+
+    def _report(self, text):
+        rospy.logdebug('motor_driver dry run: %s', text)
+
+    def _on_steering(self, msg):
+        self._latest = (msg, rospy.get_rostime().to_sec())
+
+    def _on_timer(self, _event):
+        now_s = rospy.get_rostime().to_sec()
+        latest = self._latest
+        with self._lock:
+            if self.driver.closed:
+                return
+            try:
+                if latest is not None and latest[0] is not self._applied:
+                    self._applied = latest[0]
+                    data = list(latest[0].data)
+                    if len(data) != 2:
+                        rospy.logwarn_throttle(
+                            5.0, 'motor_driver: steering_topic needs data = [left, right], got '
+                                 '%d values; stopping', len(data))
+                        self.driver.stop()
+                    else:
+                        self.driver.command(data[0], data[1], latest[1])
+                if self.driver.tick(now_s) and latest is not None:
+                    rospy.logwarn_throttle(
+                        5.0, 'motor_driver: no steering_topic for %.2f s (> ~timeout_s %.2f): '
+                             'motors stopped', now_s - latest[1], self.timeout_s)
+            except (OSError, HardwareError) as exc:
+                rospy.logerr_throttle(2.0, 'motor_driver: hardware write failed: %s', exc)
+                self._try_stop()
+        out = self.driver.output
+        if self.dry_run and out is not None:
+            rospy.loginfo_throttle(
+                5.0, 'motor_driver dry run: DAC A (left) %d, B (right) %d, frames %s, pins %s',
+                out.dac_a, out.dac_b, ' '.join(f.hex() for f in out.frames()),
+                ' '.join(f'{r}={v}' for r, v in sorted(out.pins.items())))
+
+    def _try_stop(self):
+        try:
+            self.driver.stop()
+        except (OSError, HardwareError) as exc:
+            rospy.logerr_throttle(2.0, 'motor_driver: cannot write the safe state: %s', exc)
+
+    def _on_shutdown(self):
+        with self._lock:
+            try:
+                self.driver.shutdown()
+            except (OSError, HardwareError) as exc:
+                rospy.logerr('motor_driver: cannot write the safe state at shutdown: %s', exc)
+
+
+def main():
+    rospy.init_node('motor_driver')
+    try:
+        MotorDriverNode()
+    except ParamError as exc:
+        rospy.logfatal('motor_driver: invalid parameter: %s', exc)
+        sys.exit(2)
+    except HardwareError as exc:
+        rospy.logfatal('motor_driver: %s', exc)
+        sys.exit(1)
+    rospy.spin()
