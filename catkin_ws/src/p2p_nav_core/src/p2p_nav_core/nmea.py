@@ -37,19 +37,27 @@ def _hhmmss(stamp_s):
     return f'{t.hour:02d}{t.minute:02d}{t.second:02d}.{t.microsecond // 10000:02d}'
 
 
+_MINUTE_DECIMALS = 8
+
+
+def _deg_min(a):
+    """Degrees and minutes of ``a >= 0`` with the minutes rounded to 8 decimals first, so
+    the minutes never print as 60.00000000 (59.999999996 would)."""
+    scale = 10 ** _MINUTE_DECIMALS
+    total = round(a * 60.0 * scale)
+    deg, rem = divmod(total, 60 * scale)
+    return int(deg), rem / scale
+
+
 def _lat_field(lat):
     hemi = 'N' if lat >= 0 else 'S'
-    a = abs(lat)
-    deg = int(a)
-    minutes = (a - deg) * 60.0
+    deg, minutes = _deg_min(abs(lat))
     return f'{deg:02d}{minutes:011.8f}', hemi
 
 
 def _lon_field(lon):
     hemi = 'E' if lon >= 0 else 'W'
-    a = abs(lon)
-    deg = int(a)
-    minutes = (a - deg) * 60.0
+    deg, minutes = _deg_min(abs(lon))
     return f'{deg:03d}{minutes:011.8f}', hemi
 
 
@@ -84,4 +92,13 @@ def format_rmc(stamp_s, lat, lon, speed_mps, course_deg, valid=True, mode='R', t
         knots = max(0.0, speed_mps) * KNOTS_PER_MPS
         body = (f'{talker}RMC,{hms},A,{la},{ns},{lo},{ew},{knots:.3f},{course_deg % 360.0:.2f},'
                 f'{date},,,{mode}')
+    return with_checksum(body)
+
+
+def format_vtg(speed_mps, course_deg, mode='R', talker='GN'):
+    """A VTG sentence (with CRLF): course over ground (degrees true, clockwise from north)
+    and speed in knots and km/h; ``mode`` the FAA mode (N = not valid)."""
+    s = max(0.0, speed_mps)
+    body = (f'{talker}VTG,{course_deg % 360.0:.2f},T,,M,{s * KNOTS_PER_MPS:.3f},N,'
+            f'{s * 3.6:.3f},K,{mode}')
     return with_checksum(body)
