@@ -1,0 +1,39 @@
+"""ROS-free logic of drive_controller: body twist -> signed [left, right] DAC values, and the
+safety selection (stop latch, command timeout, non-finite commands)."""
+import math
+
+from p2p_nav_core.kinematics import wheel_speeds
+
+ZERO = (0, 0)
+
+
+def dac_pair(v_mps, omega_radps, fit, wheel_track_m, allow_reverse=False):
+    """(v, omega) -> (left, right) DAC values; negative = reverse (only with allow_reverse).
+
+    Wheel speeds by v -/+ a*omega (a = wheel_track_m / 2; p2p_nav_core.kinematics), each
+    through the DAC fit (``fit``: a :class:`p2p_nav_core.kinematics.DacFit`): capped at
+    dac_max, 0 for a speed <= 0 unless allow_reverse.
+    """
+    if not (math.isfinite(v_mps) and math.isfinite(omega_radps)):
+        return ZERO
+    out = []
+    for speed in wheel_speeds(v_mps, omega_radps, wheel_track_m):
+        value, forward = fit.to_dac(speed, allow_reverse)
+        out.append(value if forward else -value)
+    return tuple(out)
+
+
+def select_command(cmd, age_s, timeout_s, stopped):
+    """The (v, omega) to drive now, or (None, reason) when the output must be zero.
+
+    ``cmd`` the latest (v, omega) or None if none arrived; ``age_s`` its age (ROS time).
+    """
+    if stopped:
+        return None, 'stop_topic is true'
+    if cmd is None:
+        return None, 'no cmd_vel received yet'
+    if not age_s <= timeout_s:       # also catches a NaN age
+        return None, f'cmd_vel older than {timeout_s:g} s'
+    if not all(math.isfinite(c) for c in cmd):
+        return None, 'non-finite cmd_vel'
+    return cmd, ''

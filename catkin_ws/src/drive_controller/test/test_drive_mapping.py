@@ -1,0 +1,53 @@
+"""drive_controller's pure logic: wheel equations, DAC values, safety selection."""
+import math
+
+import pytest
+from hypothesis import assume, given, strategies as st
+
+from p2p_nav_core.kinematics import DacFit, wheel_speeds, wheel_speeds_paper
+
+from drive_controller.mapping import dac_pair, select_command
+
+FIT = DacFit()          # 421.3 * v - 71.43, cap 300
+TRACK = 0.46            # a = 0.23
+
+
+@given(st.floats(-2, 2), st.floats(-3, 3))
+def test_difference_form_matches_paper_form_where_defined(v, omega):
+    a = TRACK / 2
+    assume(abs(omega) > 1e-3 and abs(v) > 1e-3)
+    r = v / omega
+    assume(abs(r - a) > 1e-3 and abs(r + a) > 1e-3)      # the paper's form is singular there
+    lp, rp = wheel_speeds_paper(v, omega, TRACK)
+    ld, rd = wheel_speeds(v, omega, TRACK)
+    assert ld == pytest.approx(lp, rel=1e-9, abs=1e-9)
+    assert rd == pytest.approx(rp, rel=1e-9, abs=1e-9)
+
+
+@pytest.mark.parametrize('v, omega, rev, pair', [
+    (0.5, 0.0, False, (139, 139)),     # 421.3*0.5 - 71.43 = 139.22 -> 139
+    (1.0, 0.0, False, (300, 300)),     # 349.87 -> cap 300
+    (0.0, 0.0, False, (0, 0)),         # v <= 0 -> 0
+    (-0.5, 0.0, False, (0, 0)),        # no reverse by default
+    (-0.5, 0.0, True, (-139, -139)),   # reverse: sign selects the direction
+    (0.1, 0.0, False, (0, 0)),         # 42.13 - 71.43 < 0: dead band
+    # v 0.5, omega 1: wheels 0.5 -/+ 0.23 = 0.27, 0.73 -> 42.321 -> 42, 236.119 -> 236
+    (0.5, 1.0, False, (42, 236)),
+    # pivot v 0, omega 2: -0.46, +0.46 -> 0 (or -122 with reverse), 193.798 - 71.43 -> 122
+    (0.0, 2.0, False, (0, 122)),
+    (0.0, 2.0, True, (-122, 122)),
+    (float('nan'), 0.0, True, (0, 0)),
+    (0.5, float('inf'), True, (0, 0)),
+])
+def test_dac_pair_hand_computed(v, omega, rev, pair):
+    assert dac_pair(v, omega, FIT, TRACK, rev) == pair
+
+
+def test_select_command():
+    assert select_command((0.5, 0.1), 0.1, 0.5, False) == ((0.5, 0.1), '')
+    assert select_command((0.5, 0.1), 0.1, 0.5, True)[0] is None          # stop latched
+    assert select_command(None, math.inf, 0.5, False)[0] is None          # nothing yet
+    assert select_command((0.5, 0.1), 0.6, 0.5, False)[0] is None         # stale
+    assert select_command((0.5, 0.1), math.nan, 0.5, False)[0] is None
+    assert select_command((math.nan, 0.1), 0.0, 0.5, False)[0] is None    # non-finite
+    assert 'older' in select_command((0.5, 0.1), 0.6, 0.5, False)[1]
