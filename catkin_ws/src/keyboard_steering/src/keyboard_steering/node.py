@@ -1,0 +1,136 @@
+"""keyboard_steering node: drive the robot from a terminal, publishing cmd_vel at ~rate_hz.
+
+Parameters: ~speed_step_mps (0.1), ~max_speed_mps (0.8), ~omega_step_radps (0.2), ~rate_hz (10).
+Keys: see keyboard_steering.keys. Needs an interactive terminal on stdin; the terminal is put
+in cbreak mode (keys arrive one by one, no echo; Ctrl-C still interrupts) and restored however
+the node ends.
+"""
+import math
+import os
+import select
+import sys
+import termios
+import threading
+import time
+import tty
+
+import rospy
+from geometry_msgs.msg import Twist
+
+from keyboard_steering.keys import KeyDecoder, Teleop
+
+INSTRUCTIONS = """Drive the robot (cmd_vel, through drive_controller)
+---------------------------------------------------
+f / Up     forward          b / Down   backward
+l / Left   turn left        r / Right  turn right
+s          stop / s again to resume
+a          faster (wraps to the slowest after the maximum)
+q          quit (publishes zero)
+"""
+
+
+class Terminal:
+    """cbreak mode on a TTY file descriptor; :meth:`restore` is idempotent."""
+
+    def __init__(self, fd):
+        self.fd = fd
+        self._saved = termios.tcgetattr(fd)
+        self._lock = threading.Lock()
+        self._restored = False
+        tty.setcbreak(fd)
+
+    def restore(self):
+        with self._lock:
+            if not self._restored:
+                termios.tcsetattr(self.fd, termios.TCSADRAIN, self._saved)
+                self._restored = True
+
+
+class ParamError(ValueError):
+    pass
+
+
+def _param(name, default):
+    value = rospy.get_param('~' + name, default)
+    if isinstance(value, bool) or not isinstance(value, (int, float)) \
+            or not math.isfinite(value) or not value > 0:
+        raise ParamError(f'~{name} must be a finite number > 0, got {value!r}')
+    return float(value)
+
+
+class KeyboardSteeringNode:
+    def __init__(self, terminal):
+        speed_step = _param('speed_step_mps', 0.1)
+        max_speed = _param('max_speed_mps', 0.8)
+        omega_step = _param('omega_step_radps', 0.2)
+        self.rate_hz = _param('rate_hz', 10.0)
+        try:
+            self.teleop = Teleop(speed_step, max_speed, omega_step)
+        except ValueError as exc:
+            raise ParamError(f'~{exc}') from exc
+        self.terminal = terminal
+        self.decoder = KeyDecoder()
+        self._lock = threading.Lock()
+        self.pub = rospy.Publisher('cmd_vel', Twist, queue_size=1)
+        rospy.on_shutdown(self._on_shutdown)
+        self.timer = rospy.Timer(rospy.Duration(1.0 / self.rate_hz), self._on_timer)
+
+    def _publish(self, v, omega):
+        msg = Twist()
+        msg.linear.x = v
+        msg.angular.z = omega
+        self.pub.publish(msg)
+
+    def _on_timer(self, _event):
+        with self._lock:
+            v, omega = self.teleop.command()
+        if not rospy.is_shutdown():
+            self._publish(v, omega)
+
+    def _on_shutdown(self):
+        # Not guaranteed to be delivered this late (rospy), so quit also publishes zero first.
+        self._publish(0.0, 0.0)
+        self.terminal.restore()
+
+    def _show(self):
+        sys.stdout.write('\r' + self.teleop.status() + '\x1b[K')
+        sys.stdout.flush()
+
+    def run(self):
+        sys.stdout.write(INSTRUCTIONS + '\n')
+        self._show()
+        fd = self.terminal.fd
+        while not rospy.is_shutdown():
+            readable, _, _ = select.select([fd], [], [], 0.1)
+            if not readable:
+                continue
+            data = os.read(fd, 64)
+            tokens = self.decoder.feed(data.decode('utf-8', errors='ignore')) if data else ['q']
+            with self._lock:
+                for tok in tokens:
+                    self.teleop.handle(tok)
+                quit_now = self.teleop.quit
+            self._show()
+            if quit_now:
+                sys.stdout.write('\n')
+                self._publish(0.0, 0.0)
+                time.sleep(0.2)     # wall time: only to let the zero command leave the socket
+                rospy.signal_shutdown('q pressed')
+
+
+def main():
+    if not sys.stdin.isatty():
+        sys.stderr.write('keyboard_steering: stdin is not a terminal (TTY); run it interactively, '
+                         'e.g. `rosrun keyboard_steering keyboard_steering` in a shell\n')
+        sys.exit(1)
+    rospy.init_node('keyboard_steering')
+    terminal = Terminal(sys.stdin.fileno())
+    try:
+        node = KeyboardSteeringNode(terminal)
+        node.run()
+    except ParamError as exc:
+        terminal.restore()
+        rospy.logfatal('keyboard_steering: invalid parameter: %s', exc)
+        sys.exit(2)
+    finally:
+        terminal.restore()
