@@ -1,0 +1,286 @@
+"""fake_robot: the hardware stand-in of the simulation.
+
+Replaces the Reach receiver, the Razor IMU, motor_driver and the motors, so every real node
+runs unchanged (docs/interfaces.md):
+
+* reads ``steering_topic`` (std_msgs/Int16MultiArray ``[left, right]`` DAC values), or
+  ``cmd_vel`` directly with ``~input: cmd_vel``, and integrates the plant of
+  :mod:`p2p_nav_core.plant` at a fixed step ``~step_s`` (0.01 s);
+* serves Reach-like NMEA (GGA + RMC, GN talker, CRLF) at ``~gps_rate_hz`` on a TCP server
+  at ``~gps_host:~gps_port`` to every connected client (reach_rs_driver connects to it);
+* publishes ``imu`` (sensor_msgs/Imu, ``~imu_rate_hz``; yaw in ENU, so imu_driver reads it
+  with ``~yaw_offset_rad`` 0), ``ground_truth`` (nav_msgs/Odometry in ``map``, evaluation
+  only) and ``sim_gps_event`` (std_msgs/Header, latched: ``frame_id`` = the GPS state
+  fix / float / no_fix / outage, ``stamp`` = when it began);
+* with ``/use_sim_time`` it owns ``/clock`` (the one absolute name: the ROS sim clock is
+  global by definition): every step advances sim time by ``~step_s``, paced at ``~speedup``
+  times wall time. Wall time is used ONLY for that pacing; stamps, NMEA UTC times and
+  event windows are sim time. Without ``/use_sim_time`` the plant steps at the same fixed
+  step paced by wall time, and stamps are ROS (wall) time.
+
+Stale commands: if ``steering_topic`` goes silent the motors keep the last DAC values, as
+the real motor drivers hold the DAC output. Protection against a dead command source is
+drive_controller's ``~cmd_timeout_s`` (and motor_driver's watchdog on the robot), not the
+plant: a sim that stopped by itself would hide a missing timeout.
+
+The map datum is the first point of ``~track_file`` unless ``~datum_lat``/``~datum_lon``
+are set, the same rule as point_creator. GPS event windows (``~gps_events``) are timed from
+the first non-zero motor command, so they land mid-run however long the graph takes to
+start.
+"""
+import math
+import sys
+import threading
+import time
+
+import rospy
+from geometry_msgs.msg import Twist
+from nav_msgs.msg import Odometry
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import Imu
+from std_msgs.msg import Header, Int16MultiArray
+
+from p2p_nav_core.geodesy import GeodesyError, LocalFrame
+from p2p_nav_core.nmea import format_gga, format_rmc
+from p2p_nav_core.plant import (DiffDrivePlant, GpsModel, ImuModel, SimRandom, StateHistory,
+                                start_pose, yaw_to_quaternion)
+from p2p_nav_core.waypoints import WaypointError, load_waypoints
+
+from fake_robot.config import ConfigError, read_config
+from fake_robot.nmea_server import NmeaServer
+
+NS_PER_S = 1000000000
+GRAVITY_MPS2 = 9.80665
+# Razor-like fixed covariances for what the plant does not model (roll, pitch, accel).
+ROLL_PITCH_VAR_RAD2 = 0.0025
+ACCEL_VAR_MPS2_2 = 0.04
+
+
+def _get_private(name, default):
+    return rospy.get_param('~' + name, default)
+
+
+class FakeRobot:
+    def __init__(self):
+        self.cfg = read_config(_get_private)
+        cfg = self.cfg
+        track = load_waypoints(cfg.track_file)
+        if cfg.datum_lat is not None:
+            self.frame = LocalFrame(cfg.datum_lat, cfg.datum_lon)
+        else:
+            self.frame = LocalFrame(*track.first)
+        track_xy = self.frame.points_to_local(track.latlon)
+        x0, y0, th0 = start_pose(track_xy, cfg.start_offset_m, cfg.start_yaw_rad)
+
+        self.use_sim_time = bool(rospy.get_param('/use_sim_time', False))
+        self.speedup = cfg.speedup
+        if not self.use_sim_time and self.speedup != 1.0:
+            rospy.logwarn('fake_robot: ~speedup %.3g needs /use_sim_time; running at 1',
+                          self.speedup)
+            self.speedup = 1.0
+
+        self.plant = DiffDrivePlant(cfg.plant, x0, y0, th0, t_s=0.0)
+        self.rnd = SimRandom(cfg.seed)
+        self.gps = GpsModel(cfg.gps, self.rnd.gps)
+        self.imu = ImuModel(cfg.imu, self.rnd.imu)
+        self.history = StateHistory(max(1.0, 2.0 * cfg.gps.latency_s))
+        self.history.append(self.plant.state)
+        self.step_ns = int(round(cfg.plant.step_s * NS_PER_S))
+        self.t0_ns = int(round(cfg.start_time_unix_s * NS_PER_S))
+        self.gps_every = cfg.period_steps(cfg.gps_rate_hz)
+        self.imu_every = cfg.period_steps(cfg.imu_rate_hz)
+        self.truth_every = cfg.period_steps(cfg.ground_truth_rate_hz)
+        self.k = 0
+        self.motion_t_s = None          # plant time of the first non-zero command
+        self.gps_status = None
+
+        self._lock = threading.Lock()
+        self._cmd = None                # ('dac', l, r) or ('twist', v, omega)
+        self._cmd_count = 0
+
+        try:
+            self.server = NmeaServer(cfg.gps_host, cfg.gps_port)
+        except OSError as e:
+            raise ConfigError(f'~gps_port: cannot listen on {cfg.gps_host}:{cfg.gps_port} '
+                              f'({e.strerror or e}); is another fake_robot running?') from None
+        rospy.set_param('~gps_port_bound', self.server.port)
+
+        self.pub_clock = (rospy.Publisher('/clock', Clock, queue_size=10)
+                          if self.use_sim_time else None)
+        self.pub_imu = rospy.Publisher('imu', Imu, queue_size=10)
+        self.pub_truth = rospy.Publisher('ground_truth', Odometry, queue_size=10)
+        self.pub_event = rospy.Publisher('sim_gps_event', Header, queue_size=10, latch=True)
+        if cfg.input == 'cmd_vel':
+            rospy.Subscriber('cmd_vel', Twist, self._on_twist, queue_size=1)
+        else:
+            rospy.Subscriber('steering_topic', Int16MultiArray, self._on_steering, queue_size=1)
+        rospy.on_shutdown(self.server.close)
+        if self.pub_clock is not None:
+            self.pub_clock.publish(Clock(clock=self._stamp()))
+        rospy.loginfo('fake_robot: start (%.3f, %.3f) m, heading %.1f deg in map (datum %.8f, '
+                      '%.8f); NMEA on %s:%d at %g Hz; input %s; seed %d; %s',
+                      x0, y0, math.degrees(th0), self.frame.datum_lat, self.frame.datum_lon,
+                      cfg.gps_host, self.server.port, cfg.gps_rate_hz, cfg.input, cfg.seed,
+                      f'sim time x{self.speedup:g}' if self.use_sim_time else 'wall time')
+
+    # -- callbacks: store the latest command only ---------------------------------------
+
+    def _on_steering(self, msg):
+        data = list(msg.data)
+        if len(data) != 2:
+            rospy.logwarn_throttle(5.0, 'fake_robot: steering_topic needs data = [left, right], '
+                                        'got %d values; ignored', len(data))
+            return
+        with self._lock:
+            self._cmd = ('dac', float(data[0]), float(data[1]))
+            self._cmd_count += 1
+
+    def _on_twist(self, msg):
+        v, om = msg.linear.x, msg.angular.z
+        if not (math.isfinite(v) and math.isfinite(om)):
+            rospy.logwarn_throttle(5.0, 'fake_robot: non-finite cmd_vel (%r, %r); stopping', v, om)
+            v, om = 0.0, 0.0
+        with self._lock:
+            self._cmd = ('twist', v, om)
+            self._cmd_count += 1
+
+    # -- the fixed-step loop ----------------------------------------------------------
+
+    def _stamp(self):
+        """Sim time of step k (or ROS wall time without /use_sim_time)."""
+        if not self.use_sim_time:
+            return rospy.get_rostime()
+        ns = self.t0_ns + self.k * self.step_ns
+        return rospy.Time(ns // NS_PER_S, ns % NS_PER_S)
+
+    def _apply_command(self):
+        with self._lock:
+            cmd = self._cmd
+        if cmd is None:
+            return
+        if cmd[0] == 'dac':
+            self.plant.set_dac(cmd[1], cmd[2])
+            moving = self.plant.dac_to_speed(cmd[1]) != 0.0 or self.plant.dac_to_speed(cmd[2]) != 0.0
+        else:
+            self.plant.set_twist(cmd[1], cmd[2])
+            moving = cmd[1] != 0.0 or cmd[2] != 0.0
+        if moving and self.motion_t_s is None:
+            self.motion_t_s = self.plant.state.t_s
+            rospy.loginfo('fake_robot: first motor command; GPS event clock starts')
+
+    def step(self):
+        """One plant step and whatever outputs fall due."""
+        self._apply_command()
+        state = self.plant.step()
+        self.history.append(state)
+        self.k += 1
+        stamp = self._stamp()
+        if self.pub_clock is not None:
+            self.pub_clock.publish(Clock(clock=stamp))
+        if self.k % self.truth_every == 0:
+            self._publish_truth(state, stamp)
+        if self.k % self.imu_every == 0:
+            self._publish_imu(state, stamp)
+        if self.k % self.gps_every == 0:
+            self._send_gps(state, stamp)
+
+    def _event_clock(self, t_s):
+        return None if self.motion_t_s is None else t_s - self.motion_t_s
+
+    def _send_gps(self, state, stamp):
+        cfg = self.cfg
+        t_run = self._event_clock(state.t_s)
+        status = self.gps.status(t_run)
+        if status != self.gps_status:
+            self.pub_event.publish(Header(stamp=stamp, frame_id=status))
+            if self.gps_status is not None:
+                rospy.loginfo('fake_robot: GPS %s -> %s', self.gps_status, status)
+            self.gps_status = status
+        epoch = self.history.at(state.t_s - cfg.gps.latency_s)
+        sample = self.gps.measure(epoch, t_run)
+        if sample is None:
+            return                                  # outage: nothing on the wire
+        # UTC of the measurement epoch: the sentence arrives latency_s after it.
+        utc_s = stamp.to_sec() - (state.t_s - epoch.t_s)
+        if sample.status == 'no_fix':
+            text = (format_gga(utc_s, None, None, quality=sample.quality,
+                               num_sats=min(cfg.gps_num_sats, 3), hdop=cfg.gps_hdop)
+                    + format_rmc(utc_s, None, None, 0.0, 0.0, valid=False))
+        else:
+            try:
+                lat, lon = self.frame.to_geodetic(sample.x_m, sample.y_m)
+            except GeodesyError as e:
+                rospy.logwarn_throttle(5.0, 'fake_robot: cannot convert the GPS position: %s', e)
+                return
+            mode = 'R' if sample.status == 'fix' else 'F'
+            text = (format_gga(utc_s, lat, lon, quality=sample.quality,
+                               num_sats=cfg.gps_num_sats, hdop=cfg.gps_hdop)
+                    + format_rmc(utc_s, lat, lon, sample.speed_mps, sample.course_deg,
+                                 valid=True, mode=mode))
+        self.server.broadcast(text.encode('ascii'))
+
+    def _publish_imu(self, state, stamp):
+        yaw, gyro = self.imu.measure(state)
+        p = self.cfg.imu
+        m = Imu()
+        m.header.stamp = stamp
+        m.header.frame_id = self.cfg.imu_frame
+        qx, qy, qz, qw = yaw_to_quaternion(yaw)
+        m.orientation.x, m.orientation.y, m.orientation.z, m.orientation.w = qx, qy, qz, qw
+        # Yaw variance: the white noise plus the constant bias (what a calibration leaves);
+        # a floor of (0.1 deg)^2 so it is never "unknown" (all zero).
+        yaw_var = max(p.heading_noise_rad ** 2 + p.heading_bias_rad ** 2, 3.0e-6)
+        m.orientation_covariance = [ROLL_PITCH_VAR_RAD2, 0, 0, 0, ROLL_PITCH_VAR_RAD2, 0,
+                                    0, 0, yaw_var]
+        m.angular_velocity.z = gyro
+        gyro_var = max(p.gyro_noise_radps ** 2, 1.0e-8)
+        m.angular_velocity_covariance = [gyro_var, 0, 0, 0, gyro_var, 0, 0, 0, gyro_var]
+        # Body-frame acceleration of the plant: forward dv/dt is not tracked; centripetal
+        # v * omega to the left; gravity up.
+        m.linear_acceleration.y = state.v_mps * state.omega_radps
+        m.linear_acceleration.z = GRAVITY_MPS2
+        m.linear_acceleration_covariance = [ACCEL_VAR_MPS2_2, 0, 0, 0, ACCEL_VAR_MPS2_2, 0,
+                                            0, 0, ACCEL_VAR_MPS2_2]
+        self.pub_imu.publish(m)
+
+    def _publish_truth(self, state, stamp):
+        m = Odometry()
+        m.header.stamp = stamp
+        m.header.frame_id = self.cfg.map_frame
+        m.child_frame_id = self.cfg.base_frame
+        m.pose.pose.position.x = state.x_m
+        m.pose.pose.position.y = state.y_m
+        qx, qy, qz, qw = yaw_to_quaternion(state.theta_rad)
+        o = m.pose.pose.orientation
+        o.x, o.y, o.z, o.w = qx, qy, qz, qw
+        m.twist.twist.linear.x = state.v_mps
+        m.twist.twist.angular.z = state.omega_radps
+        self.pub_truth.publish(m)
+
+    def spin(self):
+        """Step at the fixed rate, paced at ~speedup x wall time, until shutdown."""
+        dt_wall = self.cfg.plant.step_s / self.speedup
+        base_wall = time.monotonic()
+        base_k = self.k
+        while not rospy.is_shutdown():
+            self.step()
+            target = base_wall + (self.k - base_k) * dt_wall
+            now = time.monotonic()
+            if target > now:
+                time.sleep(target - now)
+            elif now - target > 0.25:
+                # Cannot keep up: do not burst to catch up (the other nodes would fall
+                # behind sim time); just run slower than ~speedup from here.
+                rospy.logwarn_throttle(30.0, 'fake_robot: cannot keep up with ~speedup %.3g '
+                                             '(CPU?); running slower', self.speedup)
+                base_wall, base_k = now, self.k
+
+
+def main():
+    rospy.init_node('fake_robot')
+    try:
+        node = FakeRobot()
+    except (ConfigError, WaypointError, GeodesyError, ValueError) as e:
+        rospy.logfatal('fake_robot: %s', e)
+        sys.exit(2)
+    node.spin()

@@ -1,0 +1,83 @@
+"""fake_robot parameter reading and validation (ROS-free), and that config/sim.yaml holds
+exactly the node's parameters, each documented."""
+import os
+import re
+
+import pytest
+import yaml
+
+from fake_robot.config import (GPS_PARAMS, IMU_PARAMS, NODE_DEFAULTS, PLANT_PARAMS,
+                               ConfigError, read_config)
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+SIM_YAML = os.path.normpath(os.path.join(HERE, '..', '..', '..', '..', 'config', 'sim.yaml'))
+
+
+def cfg(**params):
+    params.setdefault('track_file', '/some/track.csv')
+    return read_config(lambda name, default: params.get(name, default))
+
+
+def test_defaults():
+    c = cfg()
+    assert c.plant.wheel_track_m == 0.46
+    assert c.plant.dac_max == 300
+    assert c.gps_rate_hz == 10.0 and c.imu_rate_hz == 50.0
+    assert c.period_steps(c.gps_rate_hz) == 10       # 0.1 s / 0.01 s
+    assert c.period_steps(c.imu_rate_hz) == 2
+    assert c.input == 'steering' and c.gps.events == ()
+
+
+def test_params_reach_the_models():
+    c = cfg(motor_gain_mismatch_frac=0.05, gps_fix_noise_m=0.02, gps_latency_s=0.1,
+            antenna_offset_left_m=0.2, imu_heading_bias_rad=0.03,
+            gps_events=[{'type': 'no_fix', 'start_s': 10, 'duration_s': 3}])
+    assert c.plant.motor_gain_mismatch_frac == 0.05
+    assert c.gps.fix_noise_m == 0.02 and c.gps.latency_s == 0.1
+    assert c.gps.antenna_offset_left_m == 0.2
+    assert c.imu.heading_bias_rad == 0.03
+    assert [(e.kind, e.start_s, e.duration_s) for e in c.gps.events] == [('no_fix', 10.0, 3.0)]
+
+
+@pytest.mark.parametrize('params, name', [
+    ({'track_file': ''}, '~track_file'),
+    ({'slip_frac': 1.5}, '~slip_frac'),
+    ({'motor_time_constant_s': -0.1}, '~motor_time_constant_s'),
+    ({'gps_fix_noise_m': -1.0}, '~gps_fix_noise_m'),
+    ({'gps_latency_s': 'soon'}, '~gps_latency_s'),
+    ({'imu_heading_drift_rad_per_sqrt_s': -1e-3}, '~imu_heading_drift_rad_per_sqrt_s'),
+    ({'dac_max': 2000}, 'dac_max'),
+    ({'dac_max': 10.5}, '~dac_max'),
+    ({'speedup': 0.0}, '~speedup'),
+    ({'seed': -3}, '~seed'),
+    ({'seed': True}, '~seed'),
+    ({'gps_port': 70000}, '~gps_port'),
+    ({'gps_rate_hz': 500.0}, '~gps_rate_hz'),
+    ({'input': 'joystick'}, '~input'),
+    ({'datum_lat': 50.9}, '~datum_lat'),
+    ({'gps_events': [{'type': 'lost', 'start_s': 1, 'duration_s': 1}]}, '~gps_events'),
+    ({'gps_events': 'no_fix at 10'}, '~gps_events'),
+])
+def test_invalid_params_are_refused_by_name(params, name):
+    with pytest.raises(ConfigError, match=re.escape(name)):
+        cfg(**params)
+
+
+def test_sim_yaml_lists_every_parameter_with_a_comment():
+    with open(SIM_YAML) as f:
+        text = f.read()
+    data = yaml.safe_load(text)
+    known = set(PLANT_PARAMS) | set(GPS_PARAMS) | set(IMU_PARAMS) | set(NODE_DEFAULTS)
+    # track_file, seed, speedup, start pose and datum come from sim.launch's arguments.
+    from_launch = {'track_file', 'seed', 'speedup', 'start_offset_m', 'start_yaw_rad',
+                   'datum_lat', 'datum_lon', 'gps_port', 'input', 'gps_events'}
+    assert set(data) <= known, f'unknown keys in sim.yaml: {sorted(set(data) - known)}'
+    assert known - from_launch <= set(data), \
+        f'missing from sim.yaml: {sorted(known - from_launch - set(data))}'
+    for key in data:
+        # each key carries a comment, or heads / belongs to a group of keys under one
+        m = re.search(rf'(?m)((^#.*\n)+(^\w+:.*\n)*{key}:|^{key}:.*#)', text)
+        assert m, f'{key} in sim.yaml has no comment'
+    # and the file is a valid configuration
+    c = cfg(**data)
+    assert c.gps.fix_noise_m > 0

@@ -1,0 +1,103 @@
+# fake_robot parameters (private ~params of the node), loaded by launch/sim.launch.
+#
+# Every disturbance is a separate physical parameter with its unit in its name, so the
+# "calibrated twin" issue can fit each one to the authors' field logs. The values below
+# are realistic guesses for the authors' robot (paper section 4: Maxon EC-max 40 motors on
+# 4-Q-EC drivers, Emlid Reach RTK with FLEPOS corrections, Sparkfun 9DoF Razor M0), not
+# fitted values. With the ideal plant (all disturbances 0) the SMC holds a line to a few
+# mm; the field logs show ~20 cm (data/field-data/README.upstream.md), so the defaults
+# keep every disturbance small but non-zero.
+#
+# Set by sim.launch's arguments instead of here: track_file, seed, speedup,
+# start_offset_m, start_yaw_rad, gps_port, input ('steering' = DAC values on
+# steering_topic, 'cmd_vel' = a body twist), gps_events, datum_lat/datum_lon.
+#
+# gps_events (launch arg): a list of windows, timed from the first non-zero motor command:
+#   [{type: float|no_fix|outage, start_s: 15.0, duration_s: 5.0}, ...]
+#   float = RTK float (GGA quality 5, gps_float_noise_m); no_fix = sentences without a
+#   position (GGA quality 0, RMC status V); outage = nothing sent at all.
+
+# ---------------------------------------------------------------- plant
+# Fixed integration step (s). 0.01 s = 100 Hz, 20x finer than the 0.05 s control cycle.
+step_s: 0.01
+# Distance between the left and right wheels (m); paper and the authors' launch files.
+wheel_track_m: 0.46
+# The motors' true DAC -> speed response: speed = (DAC - dac_offset) / dac_gain_per_mps
+# (m/s), the inverse of the authors' tachometer fit DAC = 421.3 v - 71.43. Equal to
+# drive_controller's defaults, i.e. the fit is assumed right; a twin may change these.
+dac_gain_per_mps: 421.3     # DAC counts per m/s
+dac_offset: -71.43          # DAC counts at 0 m/s
+# Cap of the DAC value (counts); the authors' code never sends more than 300.
+dac_max: 300
+# |DAC| at or below this (counts) leaves the wheel standing (static friction). 0 = only
+# the fit's own rule (DAC <= 0 stops): the fit gives 0.17 m/s at DAC 1, so the drivers
+# already have a large built-in deadband in speed.
+dac_deadband: 0.0
+# First-order motor lag, time constant (s): the 4-Q-EC drivers in speed mode with their
+# acceleration ramp on a ~30 kg platform; a few tenths of a second.
+motor_time_constant_s: 0.2
+# Left/right gain mismatch (fraction): left runs at 1 - f/2, right at 1 + f/2 of the
+# commanded speed (positive = right faster = the robot pulls left). Analogue set-values
+# of four drivers and unequal tyre pressure: ~1-2 % is typical; 5 % is a bad case.
+motor_gain_mismatch_frac: 0.02
+# Longitudinal slip (fraction of wheel surface speed lost) on field soil / grass.
+slip_frac: 0.03
+# Skid-steer turning loss (fraction of the wheel-speed difference lost to skidding): a
+# four-wheel skid-steer robot turns as if its track were wider (often 1.2-1.5x); 0.2 =
+# a 1.25x effective track.
+turn_slip_frac: 0.2
+
+# ---------------------------------------------------------------- GPS (Reach RTK)
+# Per-axis (east, north) position noise in RTK fix (m). Reach RTK spec: 7 mm + 1 ppm of
+# the baseline horizontally; FLEPOS baselines of 10-20 km give ~1-2 cm.
+gps_fix_noise_m: 0.015
+# Per-axis position noise in RTK float (m): decimetres.
+gps_float_noise_m: 0.25
+# Correlation time of the position noise (s), first-order Gauss-Markov; 0 = white.
+# Multipath and correction latency make RTK errors wander over seconds; white 10 Hz noise
+# would be averaged away by the Kalman filter and be unrealistically benign.
+gps_noise_correlation_time_s: 2.0
+# Per-axis noise of the Doppler velocity (m/s); ~0.03-0.05 m/s for a u-blox M8T.
+gps_velocity_noise_mps: 0.03
+# Age of a fix when its sentences go out (s): RTK solution + TCP over Wi-Fi, tens of ms.
+# The NMEA UTC time is the measurement epoch, as a receiver writes it.
+gps_latency_s: 0.05
+# Antenna position relative to the turning centre (m): forward, and to the left. The
+# paper puts the antenna "on the electricity box at the upper left side" without a
+# measurement, so 0 here until the twin fits it. No navigation node compensates an
+# offset: a lateral offset shows up 1:1 as a constant cross-track offset of the centre.
+antenna_offset_m: 0.0
+antenna_offset_left_m: 0.0
+# Output rate of GGA + RMC (Hz); the authors' Reach streamed at 10 Hz.
+gps_rate_hz: 10.0
+# Satellites used and HDOP written into GGA (reach_rs_driver scales its covariance by HDOP).
+gps_num_sats: 18
+gps_hdop: 0.6
+# Address of the NMEA TCP server (the port comes from sim.launch's gps_port).
+gps_host: 127.0.0.1
+
+# ---------------------------------------------------------------- IMU (Razor 9DoF M0)
+# White noise of the fused yaw (rad); 0.0087 = 0.5 deg per 50 Hz sample.
+imu_heading_noise_rad: 0.0087
+# Constant heading bias (rad); 0.0175 = 1 deg left after a magnetometer calibration
+# (motor currents and the battery disturb the field; the paper mounts the IMU high up
+# for this reason).
+imu_heading_bias_rad: 0.0175
+# Random-walk drift of the yaw (rad/sqrt(s)); 0.0005 wanders ~0.2 deg over a 60 s run.
+imu_heading_drift_rad_per_sqrt_s: 0.0005
+# White noise of the gyro z rate (rad/s); 0.005 = 0.3 deg/s with vibration.
+imu_gyro_noise_radps: 0.005
+# Gyro z bias (rad/s) after the startup calibration; 0.002 = 0.1 deg/s.
+imu_gyro_bias_radps: 0.002
+# Output rate of sensor_msgs/Imu (Hz); razor_imu_9dof publishes at 50 Hz.
+imu_rate_hz: 50.0
+
+# ---------------------------------------------------------------- outputs and frames
+# Rate of ground_truth (nav_msgs/Odometry, Hz): evaluation only.
+ground_truth_rate_hz: 50.0
+# Sim time at start (UNIX s, UTC): 2018-08-23 10:00 UTC, the day of the authors' track
+# files; NMEA UTC times and dates follow sim time. Must be > 0 (0 = "no clock" in ROS).
+start_time_unix_s: 1535018400.0
+map_frame: map              # frame of ground_truth
+base_frame: base_link       # child frame of ground_truth
+imu_frame: imu_link         # frame_id of imu
