@@ -1,0 +1,89 @@
+<?xml version="1.0"?>
+<!--
+  The whole real robot (paper Fig. 8):
+    reach_rs_driver, IMU publisher (razor_imu_9dof, optional), imu_driver, point_creator,
+    odometry_source, drive_controller, motor_driver, measure_gps_pos (optional).
+
+    roslaunch p2p_nav robot.launch waypoint_file:=/path/track.csv
+    roslaunch p2p_nav robot.launch waypoint_file:=... dry_run:=true     # no SPI/GPIO, no Razor
+    roslaunch p2p_nav robot.launch waypoint_file:=... ns:=robot1 gps_host:=192.168.42.1
+
+  Parameters come from config/robot.yaml (one section per node, loaded inside the robot
+  namespace so each section is that node's ~params). An argument left empty ('') keeps the
+  yaml value; a given argument overrides it.
+
+  imu_source: roslaunch cannot test whether a package is installed, so the IMU publisher is an
+  argument: 'razor' includes razor_imu_9dof's razor-pub.launch (which must be installed and
+  configured: its config/my_razor.yaml sets the serial port), 'none' starts no IMU publisher
+  (something else must publish `imu`; imu_driver's Angle fails until it does, and the robot
+  does not move). Default: 'none' with dry_run:=true, else 'razor'.
+-->
+<launch>
+  <arg name="waypoint_file" doc="required: track file (lat,lon per line) for point_creator"/>
+  <arg name="ns" default="/" doc="robot namespace; every node, topic and service lives in it"/>
+  <arg name="config" default="$(find p2p_nav)/config/robot.yaml" doc="parameter file"/>
+
+  <arg name="dry_run" default="" doc="true: motor_driver logs the frames instead of using SPI/GPIO ('' = yaml)"/>
+  <arg name="imu_source" default="$(eval 'none' if str(arg('dry_run')).lower() in ('true', '1') else 'razor')"
+       doc="razor | none (see above)"/>
+
+  <arg name="gps_host" default="" doc="Reach host for NMEA over TCP ('' = yaml)"/>
+  <arg name="gps_port" default="" doc="Reach NMEA TCP port ('' = yaml)"/>
+  <arg name="gps_serial_port" default="" doc="serial device instead of TCP ('' = yaml; yaml '' = TCP)"/>
+
+  <arg name="controller" default="" doc="odometry_source controller name ('' = yaml)"/>
+  <arg name="k1" default="" doc="SMC gain k1 [m/s] ('' = yaml)"/>
+  <arg name="k2" default="" doc="SMC gain k2 [rad/s] ('' = yaml)"/>
+  <arg name="k3" default="" doc="SMC gain k3 [1/s] ('' = yaml)"/>
+  <arg name="vr" default="" doc="reference speed [m/s] ('' = yaml)"/>
+
+  <arg name="d_switch" default="" doc="point_creator switch distance [m] ('' = yaml)"/>
+  <arg name="d_e_switch" default="" doc="point_creator stall count [calls] ('' = yaml)"/>
+  <arg name="arrlength" default="" doc="point_creator window length [points] ('' = yaml)"/>
+
+  <arg name="log_gps" default="false" doc="true: start measure_gps_pos"/>
+  <arg name="gps_log_file" default="$(optenv HOME /tmp)/p2p_nav_gps_log.csv"
+       doc="measure_gps_pos log file (with log_gps:=true)"/>
+
+  <group ns="$(arg ns)">
+    <rosparam command="load" file="$(arg config)"/>
+
+    <node pkg="reach_rs_driver" type="reach_rs_driver" name="reach_rs_driver" output="screen">
+      <param if="$(eval arg('gps_host') != '')" name="host" type="str" value="$(arg gps_host)"/>
+      <param if="$(eval arg('gps_port') != '')" name="port" type="int" value="$(arg gps_port)"/>
+      <param if="$(eval arg('gps_serial_port') != '')" name="serial_port" type="str"
+             value="$(arg gps_serial_port)"/>
+    </node>
+
+    <include if="$(eval arg('imu_source') == 'razor')"
+             file="$(find razor_imu_9dof)/launch/razor-pub.launch"/>
+
+    <node pkg="imu_driver" type="imu_driver" name="imu_driver" output="screen"/>
+
+    <node pkg="point_creator" type="point_creator" name="point_creator" output="screen">
+      <param name="waypoint_file" type="str" value="$(arg waypoint_file)"/>
+      <param if="$(eval arg('d_switch') != '')" name="d_switch" type="double" value="$(arg d_switch)"/>
+      <param if="$(eval arg('d_e_switch') != '')" name="d_e_switch" type="int" value="$(arg d_e_switch)"/>
+      <param if="$(eval arg('arrlength') != '')" name="arrlength" type="int" value="$(arg arrlength)"/>
+    </node>
+
+    <node pkg="odometry_source" type="odometry_source" name="odometry_source" output="screen">
+      <param if="$(eval arg('controller') != '')" name="controller" type="str" value="$(arg controller)"/>
+      <param if="$(eval arg('k1') != '')" name="k1" type="double" value="$(arg k1)"/>
+      <param if="$(eval arg('k2') != '')" name="k2" type="double" value="$(arg k2)"/>
+      <param if="$(eval arg('k3') != '')" name="k3" type="double" value="$(arg k3)"/>
+      <param if="$(eval arg('vr') != '')" name="vr" type="double" value="$(arg vr)"/>
+    </node>
+
+    <node pkg="drive_controller" type="drive_controller" name="drive_controller" output="screen"/>
+
+    <node pkg="motor_driver" type="motor_driver" name="motor_driver" output="screen">
+      <param if="$(eval arg('dry_run') != '')" name="dry_run" type="bool" value="$(arg dry_run)"/>
+    </node>
+
+    <node if="$(arg log_gps)" pkg="measure_gps_pos" type="measure_gps_pos" name="measure_gps_pos"
+          output="screen">
+      <param name="log_file" type="str" value="$(arg gps_log_file)"/>
+    </node>
+  </group>
+</launch>
