@@ -198,3 +198,50 @@ def test_bad_timeout_refused():
     bus = Bus()
     with pytest.raises(ValueError, match='timeout_s'):
         MotorDriver(FakeSpi(bus), FakePins(bus), timeout_s=0.0)
+
+
+def test_gpiozero_pins_with_mock_factory():
+    from gpiozero import Device
+    from gpiozero.pins.mock import MockFactory
+    old = Device.pin_factory
+    Device.pin_factory = MockFactory()
+    try:
+        from motor_driver.hardware import GpiozeroPins
+        pin_of_role = {CS_ROLE: 26, 'enable': 4, 'stop_front_left': 17, 'dir_front_left': 23}
+        lv = initial_levels()
+        pins = GpiozeroPins(pin_of_role, {r: lv[r] for r in pin_of_role})
+        state = {r: Device.pin_factory.pin(p).state for r, p in pin_of_role.items()}
+        assert state == {CS_ROLE: 1, 'enable': 1, 'stop_front_left': 1, 'dir_front_left': 1}
+        pins.write('stop_front_left', LOW)
+        assert Device.pin_factory.pin(17).state == 0
+        pins.close()
+    finally:
+        Device.pin_factory.reset()
+        Device.pin_factory = old
+
+
+def test_spidev_port_mode_speed_and_bytes(monkeypatch):
+    import sys
+    import types
+
+    class FakeSpiDev:
+        def __init__(self):
+            self.written = []
+            self.opened = None
+
+        def open(self, bus, device):
+            self.opened = (bus, device)
+
+        def writebytes(self, data):
+            self.written.append(data)
+
+        def close(self):
+            pass
+
+    monkeypatch.setitem(sys.modules, 'spidev', types.SimpleNamespace(SpiDev=FakeSpiDev))
+    monkeypatch.setattr('motor_driver.hardware.os.path.exists', lambda p: p == '/dev/spidev0.1')
+    port = SpidevPort(0, 1, 2_000_000)
+    dev = port._spi
+    assert dev.opened == (0, 1) and dev.mode == 0 and dev.max_speed_hz == 2_000_000
+    port.transfer(bytes([0x92, 0x2C]))
+    assert dev.written == [[0x92, 0x2C]]
