@@ -1,0 +1,193 @@
+"""reach_rs_driver node: NMEA from an Emlid Reach (TCP or serial) -> fix, vel, time_reference.
+
+Publishes (relative names, docs/interfaces.md):
+  fix             sensor_msgs/NavSatFix     one per GGA; status and covariance as
+                                            nmea_navsat_driver; NO_FIX has NaN lat/lon/alt
+  vel             geometry_msgs/TwistStamped from RMC (status A), or from VTG when no RMC
+                                            came for VTG_FALLBACK_S; linear.x east,
+                                            linear.y north (m/s)
+  time_reference  sensor_msgs/TimeReference the GPS (UTC) time of each GGA
+Every header.stamp is the ROS time the bytes were received; frame_id is ~frame_id.
+
+Parameters: ~host (reach.local), ~port (9001), ~serial_port ('' = use TCP), ~baud (115200),
+~frame_id (gps), ~epe_quality0/1/2/4/5/9 (m; nmea_navsat_driver's defaults 1e6, 4.0, 0.1,
+0.02, 4.0, 3.0), ~read_timeout_s (1.0: a link silent this long is re-opened),
+~reconnect_max_backoff_s (5.0), ~time_ref_source (gps).
+
+Lines with a bad or missing checksum, empty or out-of-range position, or any other defect
+are counted and warned about (throttled) and never published; nothing here is fatal.
+"""
+import math
+import sys
+
+import rospy
+from geometry_msgs.msg import TwistStamped
+from sensor_msgs.msg import NavSatFix, TimeReference
+
+from p2p_nav_core.nmea_parse import (DEFAULT_EPE_BY_QUALITY, GgaFix, GroundVelocity, Ignored,
+                                     Rejected, gga_unix_time, navsat_from_gga, parse_sentence)
+from reach_rs_driver.link import LinkReader, SerialTransport, TcpTransport
+
+VTG_FALLBACK_S = 1.0     # VTG is used for vel only when no RMC velocity came this long
+WARN_PERIOD_S = 5.0      # throttle of the warnings about bad lines and link problems
+STATS_PERIOD_S = 60.0    # period of the info line with the counters
+
+
+class ParamError(ValueError):
+    pass
+
+
+def _str_param(name, default, allow_empty=False):
+    value = rospy.get_param('~' + name, default)
+    if not isinstance(value, str) or (not allow_empty and not value.strip()):
+        raise ParamError(f'~{name} must be a {"" if allow_empty else "non-empty "}string, '
+                         f'got {value!r}')
+    return value.strip()
+
+
+def _int_param(name, default, lo, hi):
+    value = rospy.get_param('~' + name, default)
+    if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
+        raise ParamError(f'~{name} must be an integer in {lo}..{hi}, got {value!r}')
+    return value
+
+
+def _positive_param(name, default):
+    value = rospy.get_param('~' + name, default)
+    if isinstance(value, bool) or not isinstance(value, (int, float)) \
+            or not math.isfinite(value) or not value > 0:
+        raise ParamError(f'~{name} must be a finite number > 0, got {value!r}')
+    return float(value)
+
+
+class ReachRsDriver:
+    def __init__(self):
+        self.host = _str_param('host', 'reach.local')
+        self.port = _int_param('port', 9001, 1, 65535)
+        self.serial_port = _str_param('serial_port', '', allow_empty=True)
+        self.baud = _int_param('baud', 115200, 50, 10_000_000)
+        self.frame_id = _str_param('frame_id', 'gps')
+        self.read_timeout_s = _positive_param('read_timeout_s', 1.0)
+        self.reconnect_max_backoff_s = _positive_param('reconnect_max_backoff_s', 5.0)
+        self.time_ref_source = _str_param('time_ref_source', 'gps')
+        self.epe_by_quality = {q: _positive_param(f'epe_quality{q}', d)
+                               for q, d in DEFAULT_EPE_BY_QUALITY.items()}
+
+        self.counts = {'lines': 0, 'fixes': 0, 'no_fix': 0, 'vel': 0, 'time_ref': 0,
+                       'ignored': 0, 'rejected': 0}
+        self._last_gga_has_fix = False
+        self._last_rmc_vel_stamp = None
+
+        self.fix_pub = rospy.Publisher('fix', NavSatFix, queue_size=10)
+        self.vel_pub = rospy.Publisher('vel', TwistStamped, queue_size=10)
+        self.time_pub = rospy.Publisher('time_reference', TimeReference, queue_size=10)
+
+        if self.serial_port:
+            transport = SerialTransport(self.serial_port, self.baud, self.read_timeout_s)
+        else:
+            transport = TcpTransport(self.host, self.port, self.read_timeout_s)
+        self.reader = LinkReader(transport, self._on_lines, self._on_event,
+                                 reconnect_max_backoff_s=self.reconnect_max_backoff_s)
+        rospy.on_shutdown(self.shutdown)
+        rospy.loginfo('reach_rs_driver: reading NMEA from %s (read timeout %.2f s, '
+                      'back-off up to %.2f s), frame_id %s', transport.describe(),
+                      self.read_timeout_s, self.reconnect_max_backoff_s, self.frame_id)
+        self.reader.start()
+
+    # ------------------------------------------------------------------ reader thread side
+    def _on_event(self, kind, text):
+        if kind == 'connected':
+            rospy.loginfo('reach_rs_driver: connected to %s', text)
+        elif kind == 'lost':
+            rospy.logwarn_throttle(WARN_PERIOD_S, f'reach_rs_driver: link lost: {text}')
+        elif kind == 'open_failed':
+            rospy.logwarn_throttle(WARN_PERIOD_S, f'reach_rs_driver: cannot open {text}')
+        else:
+            rospy.logerr_throttle(WARN_PERIOD_S, f'reach_rs_driver: {kind}: {text}')
+
+    def _on_lines(self, lines):
+        stamp = rospy.get_rostime()
+        for line in lines:
+            self.handle_line(line, stamp)
+        rospy.loginfo_throttle(STATS_PERIOD_S, f'reach_rs_driver: {self.stats_text()}')
+
+    def handle_line(self, line, stamp):
+        """Parse one complete line received at ROS time ``stamp`` and publish."""
+        self.counts['lines'] += 1
+        result = parse_sentence(line)
+        if isinstance(result, GgaFix):
+            self._publish_fix(result, stamp)
+        elif isinstance(result, GroundVelocity):
+            self._publish_vel(result, stamp)
+        elif isinstance(result, Ignored):
+            self.counts['ignored'] += 1
+        elif isinstance(result, Rejected):
+            self.counts['rejected'] += 1
+            rospy.logwarn_throttle(
+                WARN_PERIOD_S, f'reach_rs_driver: NMEA line rejected ({result.reason}); '
+                               f'{self.counts["rejected"]} rejected of {self.counts["lines"]}')
+
+    def _publish_fix(self, gga, stamp):
+        content = navsat_from_gga(gga, self.epe_by_quality)
+        msg = NavSatFix()
+        msg.header.stamp = stamp
+        msg.header.frame_id = self.frame_id
+        msg.status.status = content.status
+        msg.status.service = content.service
+        msg.latitude = content.latitude
+        msg.longitude = content.longitude
+        msg.altitude = content.altitude
+        msg.position_covariance = list(content.position_covariance)
+        msg.position_covariance_type = content.position_covariance_type
+        self.fix_pub.publish(msg)
+        self._last_gga_has_fix = gga.has_fix
+        self.counts['fixes' if gga.has_fix else 'no_fix'] += 1
+        t = gga_unix_time(gga.utc_s, stamp.to_sec())
+        if t is not None:
+            ref = TimeReference()
+            ref.header.stamp = stamp
+            ref.header.frame_id = self.frame_id
+            ref.time_ref = rospy.Time.from_sec(t)
+            ref.source = self.time_ref_source
+            self.time_pub.publish(ref)
+            self.counts['time_ref'] += 1
+
+    def _publish_vel(self, vel, stamp):
+        if vel.sentence == 'RMC':
+            self._last_rmc_vel_stamp = stamp
+        else:
+            # VTG only as a fallback for a stream without RMC, and (as nmea_navsat_driver)
+            # only while the last GGA had a fix: VTG carries no validity of its own.
+            recent_rmc = (self._last_rmc_vel_stamp is not None
+                          and (stamp - self._last_rmc_vel_stamp).to_sec() < VTG_FALLBACK_S)
+            if recent_rmc or not self._last_gga_has_fix:
+                self.counts['ignored'] += 1
+                return
+        msg = TwistStamped()
+        msg.header.stamp = stamp
+        msg.header.frame_id = self.frame_id
+        msg.twist.linear.x = vel.east_mps
+        msg.twist.linear.y = vel.north_mps
+        self.vel_pub.publish(msg)
+        self.counts['vel'] += 1
+
+    def stats_text(self):
+        c = self.counts
+        return (f'{c["lines"]} lines: {c["fixes"]} fixes, {c["no_fix"]} no-fix, {c["vel"]} '
+                f'velocities, {c["ignored"]} ignored, {c["rejected"]} rejected; '
+                f'{self.reader.connections} connections, {self.reader.bytes_received} bytes, '
+                f'{self.reader.assembler.overflows} over-long lines')
+
+    def shutdown(self):
+        self.reader.stop()
+        rospy.loginfo('reach_rs_driver: stopped; %s', self.stats_text())
+
+
+def main():
+    rospy.init_node('reach_rs_driver')
+    try:
+        ReachRsDriver()
+    except ParamError as e:
+        rospy.logfatal(f'reach_rs_driver: invalid parameter: {e}')
+        sys.exit(2)
+    rospy.spin()

@@ -1,0 +1,362 @@
+#!/usr/bin/env python3
+"""rostest: reach_rs_driver fed a Reach-style NMEA stream over a loopback TCP socket.
+
+The test runs the NMEA server itself: it binds 127.0.0.1 port 0 (a free port chosen by the
+kernel), then starts the driver with `rosrun reach_rs_driver reach_rs_driver _port:=N`.
+It streams GGA + RMC at 10 Hz with a changing position, cut into random chunks, with
+corrupted lines in between, and checks:
+  * exactly the expected fixes (lat/lon within ~lat_lon_tol_deg) and velocities (within
+    ~vel_tol_mps) arrive, in order; no corrupted line produces a fix or a velocity;
+  * quality 0 gives STATUS_NO_FIX with NaN; RTK fixed and float differ in covariance;
+  * time_reference carries the GGA's UTC time;
+  * the driver reconnects after the server closes the connection, after a silent link,
+    and after the server goes away and comes back on the same port;
+  * it exits cleanly on SIGINT and closes the socket.
+Expected values and tolerances are <param>s in nmea_stream.test.
+"""
+import math
+import random
+import signal
+import socket
+import subprocess
+import threading
+import time
+import unittest
+
+import rospy
+import rostest
+from geometry_msgs.msg import TwistStamped
+from sensor_msgs.msg import NavSatFix, NavSatStatus, TimeReference
+
+from p2p_nav_core import nmea, nmea_parse
+
+PKG = 'reach_rs_driver'
+LAT0, LON0 = 50.98244959, 3.77793531      # the authors' field in Belgium
+STEP_DEG = 1e-6                           # per epoch: 10x the position tolerance
+HDOP = 0.6
+
+
+class Server:
+    """A loopback NMEA server the test drives by hand."""
+
+    def __init__(self, port=0):
+        self.listener = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+        self.listener.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        self.listener.bind(('127.0.0.1', port))
+        self.listener.listen(4)
+        self.port = self.listener.getsockname()[1]
+        self.conn = None
+        # While `keepalive` is set, a valid sentence the driver ignores (GSV) goes out
+        # every 0.2 s, so the link is never silent between the steps of the test.
+        self.keepalive = threading.Event()
+        self._send_lock = threading.Lock()
+        self._closed = threading.Event()
+        threading.Thread(target=self._keepalive_loop, daemon=True).start()
+
+    def _keepalive_loop(self):
+        gsv = nmea.with_checksum('GPGSV,1,1,01,03,03,111,00').encode('ascii')
+        while not self._closed.wait(0.2):
+            if self.keepalive.is_set():
+                with self._send_lock:
+                    if self.conn is not None and self.keepalive.is_set():
+                        try:
+                            self.conn.sendall(gsv)
+                        except OSError:
+                            pass
+
+    def accept(self, timeout_s):
+        self.listener.settimeout(timeout_s)
+        conn, _ = self.listener.accept()
+        conn.settimeout(5.0)
+        with self._send_lock:
+            self.conn = conn
+        self.keepalive.set()
+        return conn
+
+    def send(self, data, rng):
+        """Send ``data`` cut into random chunks (1..60 bytes), so sentences are split
+        across TCP segments. Holds the send lock throughout: no keepalive in between."""
+        i = 0
+        with self._send_lock:
+            while i < len(data):
+                n = rng.randint(1, 60)
+                self.conn.sendall(data[i:i + n])
+                i += n
+                if rng.random() < 0.3:
+                    time.sleep(0.001)
+
+    def close_conn(self):
+        self.keepalive.clear()
+        with self._send_lock:
+            conn, self.conn = self.conn, None
+        if conn is not None:
+            try:
+                conn.shutdown(socket.SHUT_RDWR)
+            except OSError:
+                pass
+            conn.close()
+
+    def close(self):
+        self._closed.set()
+        self.close_conn()
+        self.listener.close()
+
+
+def corrupt(line):
+    """Flip the checksum of a sentence (keeping it valid hex)."""
+    body, cs = line.strip().rsplit('*', 1)
+    return f'{body}*{(int(cs, 16) ^ 0x5A):02X}\r\n'
+
+
+def gga_fields(stamp, lat, lon, quality=4):
+    return nmea.format_gga(stamp, lat, lon, quality=quality, hdop=HDOP).strip()[1:-3]
+
+
+class Stream:
+    """Builds epochs and remembers what the driver must publish."""
+
+    def __init__(self):
+        self.k = 0
+        self.expected_fixes = []   # (lat, lon, quality) ; NaN lat/lon for no fix
+        self.expected_vels = []    # (east, north)
+        self.expected_utc = []     # UNIX stamps written into the GGAs
+
+    def epoch(self, quality=4, corrupted=()):
+        k = self.k
+        self.k += 1
+        stamp = round(time.time(), 2)
+        lat, lon = LAT0 + STEP_DEG * k, LON0 + 0.5 * STEP_DEG * k
+        out = nmea.format_gga(stamp, lat, lon, quality=quality, hdop=HDOP)
+        self.expected_utc.append(stamp)
+        if quality == 0:
+            self.expected_fixes.append((math.nan, math.nan, 0))
+            out += nmea.format_rmc(stamp, None, None, 0.0, 0.0, valid=False)
+        else:
+            self.expected_fixes.append((lat, lon, quality))
+            speed, course = 0.3 + 0.01 * k, (12.0 * k) % 360.0
+            out += nmea.format_rmc(stamp, lat, lon, speed, course,
+                                   mode='R' if quality == 4 else 'F')
+            c = math.radians(course)
+            self.expected_vels.append((speed * math.sin(c), speed * math.cos(c)))
+        return out.encode('ascii') + b''.join(bad.encode('latin-1') for bad in corrupted)
+
+
+def corrupted_lines(stamp):
+    """Every kind of bad line, each carrying a position (lat 10..19 deg) or a speed
+    (9 m/s) that must never show up on fix or vel."""
+    bad_gga = nmea.format_gga(stamp, 10.0, 1.0, quality=4)
+    trunc_body = gga_fields(stamp, 11.0, 1.0)
+    empty_lat = gga_fields(stamp, 12.0, 1.0).split(',')
+    empty_lat[2] = ''
+    empty_lon = gga_fields(stamp, 13.0, 1.0).split(',')
+    empty_lon[4] = ''
+    out_of_range = gga_fields(stamp, 14.0, 1.0).replace('1400.', '9400.')
+    return [
+        corrupt(bad_gga),                                            # bad checksum
+        nmea.format_gga(stamp, 15.0, 1.0).rsplit('*', 1)[0] + '\r\n',  # no checksum
+        nmea.format_gga(stamp, 16.0, 1.0)[:40] + '\r\n',              # truncated
+        nmea.with_checksum(trunc_body[:45]),                         # truncated, checksum ok
+        nmea.with_checksum(','.join(empty_lat)),                     # empty latitude
+        nmea.with_checksum(','.join(empty_lon)),                     # empty longitude
+        nmea.with_checksum(out_of_range),                            # latitude 94 deg
+        corrupt(nmea.format_rmc(stamp, 17.0, 1.0, 9.0, 90.0)),       # RMC bad checksum
+        nmea.format_rmc(stamp, 18.0, 1.0, 9.0, 90.0).replace('*', '#'),
+        '$GNGGA,\xe9\xe8junk\r\n',                                   # non-ASCII
+        'x' * 3000 + '\r\n',                                         # over-long junk
+        '\r\n\r\n',
+    ]
+
+
+class TestNmeaStream(unittest.TestCase):
+    server = None
+    driver = None
+
+    @classmethod
+    def setUpClass(cls):
+        rospy.init_node('rt_nmea_stream')
+        cls.p = {k: rospy.get_param('~' + k) for k in (
+            'lat_lon_tol_deg', 'vel_tol_mps', 'epochs', 'frame_id', 'epe_quality4',
+            'epe_quality5', 'read_timeout_s', 'reconnect_max_backoff_s', 'wait_s')}
+        cls.lock = threading.Lock()
+        cls.fixes, cls.vels, cls.refs = [], [], []
+        cls.subs = [
+            rospy.Subscriber('fix', NavSatFix, cls._store(cls.fixes)),
+            rospy.Subscriber('vel', TwistStamped, cls._store(cls.vels)),
+            rospy.Subscriber('time_reference', TimeReference, cls._store(cls.refs))]
+        cls.server = Server()
+        cls.driver = subprocess.Popen([
+            'rosrun', PKG, 'reach_rs_driver', '__name:=reach_rs_driver_under_test',
+            '_host:=127.0.0.1', f'_port:={cls.server.port}',
+            f'_frame_id:={cls.p["frame_id"]}',
+            f'_read_timeout_s:={cls.p["read_timeout_s"]}',
+            f'_reconnect_max_backoff_s:={cls.p["reconnect_max_backoff_s"]}',
+            f'_epe_quality4:={cls.p["epe_quality4"]}',
+            f'_epe_quality5:={cls.p["epe_quality5"]}'])
+        cls.rng = random.Random(20180814)
+        cls.stream = Stream()
+        # accept at once: from here on the keepalive keeps the link from going silent
+        cls.server.accept(cls.p['wait_s'])
+
+    @classmethod
+    def tearDownClass(cls):
+        if cls.driver is not None and cls.driver.poll() is None:
+            cls.driver.send_signal(signal.SIGINT)
+            try:
+                cls.driver.wait(10)
+            except subprocess.TimeoutExpired:
+                cls.driver.kill()
+        if cls.server is not None:
+            cls.server.close()
+
+    @classmethod
+    def _store(cls, into):
+        def cb(msg):
+            with cls.lock:
+                into.append(msg)
+        return cb
+
+    def wait_for(self, pred, what):
+        deadline = time.monotonic() + self.p['wait_s']
+        while time.monotonic() < deadline:
+            if pred():
+                return
+            time.sleep(0.05)
+        self.fail(f'timed out waiting for {what}')
+
+    def stream_epochs(self, n, quality_of=lambda i: 4, bad_at=()):
+        for i in range(n):
+            corrupted = corrupted_lines(time.time()) if i in bad_at else ()
+            self.server.send(self.stream.epoch(quality_of(i), corrupted), self.rng)
+            time.sleep(0.1)   # 10 Hz
+
+    def check_all_arrived(self):
+        n_fix, n_vel = len(self.stream.expected_fixes), len(self.stream.expected_vels)
+        self.wait_for(lambda: len(self.fixes) >= n_fix and len(self.vels) >= n_vel,
+                      f'{n_fix} fixes and {n_vel} velocities')
+        time.sleep(0.5)   # anything extra (a corrupted line let through) would show now
+        with self.lock:
+            fixes, vels = list(self.fixes), list(self.vels)
+        self.assertEqual(len(fixes), n_fix, 'fix count (a corrupted line published?)')
+        self.assertEqual(len(vels), n_vel, 'vel count (a corrupted line published?)')
+        tol = self.p['lat_lon_tol_deg']
+        for i, (msg, (lat, lon, quality)) in enumerate(zip(fixes, self.stream.expected_fixes)):
+            self.assertEqual(msg.header.frame_id, self.p['frame_id'])
+            self.assertGreater(msg.header.stamp.to_sec(), 0.0)
+            if quality == 0:
+                self.assertEqual(msg.status.status, NavSatStatus.STATUS_NO_FIX, i)
+                self.assertTrue(math.isnan(msg.latitude) and math.isnan(msg.longitude), i)
+                self.assertTrue(math.isnan(msg.altitude), i)
+                continue
+            self.assertAlmostEqual(msg.latitude, lat, delta=tol, msg=f'fix {i}')
+            self.assertAlmostEqual(msg.longitude, lon, delta=tol, msg=f'fix {i}')
+            self.assertEqual(msg.status.status, NavSatStatus.STATUS_GBAS_FIX, i)
+            self.assertEqual(msg.position_covariance_type,
+                             NavSatFix.COVARIANCE_TYPE_APPROXIMATED)
+            epe = self.p['epe_quality4'] if quality == 4 else self.p['epe_quality5']
+            self.assertAlmostEqual(msg.position_covariance[0], (HDOP * epe) ** 2, places=9)
+            self.assertAlmostEqual(msg.position_covariance[8], (4 * HDOP * epe) ** 2, places=6)
+        vtol = self.p['vel_tol_mps']
+        for i, (msg, (east, north)) in enumerate(zip(vels, self.stream.expected_vels)):
+            self.assertEqual(msg.header.frame_id, self.p['frame_id'])
+            self.assertAlmostEqual(msg.twist.linear.x, east, delta=vtol, msg=f'vel {i}')
+            self.assertAlmostEqual(msg.twist.linear.y, north, delta=vtol, msg=f'vel {i}')
+        for msg in fixes:
+            self.assertFalse(9.0 <= msg.latitude <= 20.0, 'a corrupted GGA was published')
+        for msg in vels:
+            self.assertLess(math.hypot(msg.twist.linear.x, msg.twist.linear.y), 5.0,
+                            'a corrupted RMC was published')
+
+    # ------------------------------------------------------------------------------ tests
+    def test_0_constants_match_messages(self):
+        self.assertEqual(nmea_parse.STATUS_NO_FIX, NavSatStatus.STATUS_NO_FIX)
+        self.assertEqual(nmea_parse.STATUS_FIX, NavSatStatus.STATUS_FIX)
+        self.assertEqual(nmea_parse.STATUS_SBAS_FIX, NavSatStatus.STATUS_SBAS_FIX)
+        self.assertEqual(nmea_parse.STATUS_GBAS_FIX, NavSatStatus.STATUS_GBAS_FIX)
+        self.assertEqual(nmea_parse.SERVICE_GPS, NavSatStatus.SERVICE_GPS)
+        self.assertEqual(nmea_parse.COVARIANCE_TYPE_UNKNOWN, NavSatFix.COVARIANCE_TYPE_UNKNOWN)
+        self.assertEqual(nmea_parse.COVARIANCE_TYPE_APPROXIMATED,
+                         NavSatFix.COVARIANCE_TYPE_APPROXIMATED)
+
+    def test_0_invalid_parameter_exits_nonzero(self):
+        for i, bad in enumerate(('_port:=70000', '_read_timeout_s:=0', '_epe_quality4:=-1')):
+            proc = subprocess.run(['rosrun', PKG, 'reach_rs_driver', f'__name:=bad_driver{i}',
+                                   bad], capture_output=True, text=True,
+                                  timeout=self.p['wait_s'])
+            self.assertEqual(proc.returncode, 2, bad)
+            name = bad[1:].split(':=')[0]
+            self.assertIn(f'~{name}', proc.stdout + proc.stderr, bad)
+
+    def test_1_stream_with_corrupted_lines(self):
+        self.wait_for(lambda: all(s.get_num_connections() > 0 for s in self.subs),
+                      'the driver\'s publishers')
+        n = self.p['epochs']
+        # epochs 0..n/2-1 RTK fixed, then RTK float; one no-fix epoch; bad lines in 4 epochs
+        self.stream_epochs(n, quality_of=lambda i: 0 if i == 7 else (4 if i < n // 2 else 5),
+                           bad_at=(1, 6, 7, n - 2))
+        self.check_all_arrived()
+        with self.lock:
+            fixes = list(self.fixes)
+        fixed = [f for f, e in zip(fixes, self.stream.expected_fixes) if e[2] == 4]
+        flt = [f for f, e in zip(fixes, self.stream.expected_fixes) if e[2] == 5]
+        self.assertTrue(fixed and flt)
+        self.assertLess(max(f.position_covariance[0] for f in fixed),
+                        min(f.position_covariance[0] for f in flt),
+                        'RTK fixed and float must be distinguishable')
+        # time_reference: one per GGA, carrying the UTC written (hundredths truncated)
+        self.wait_for(lambda: len(self.refs) >= n, f'{n} time references')
+        with self.lock:
+            refs = list(self.refs)
+        self.assertEqual(len(refs), n)
+        for ref, utc in zip(refs, self.stream.expected_utc):
+            self.assertAlmostEqual(ref.time_ref.to_sec(), utc, delta=0.0101)
+            self.assertEqual(ref.source, 'gps')
+
+    def test_2_reconnects_after_server_closes(self):
+        # A partial sentence is left in the driver's buffer when the link drops; the rest
+        # arrives on the next connection. Glued they would be a valid fix at lat 20 deg.
+        glued = nmea.format_gga(time.time(), 20.0, 1.0).encode()
+        self.server.keepalive.clear()
+        with self.server._send_lock:
+            self.server.conn.sendall(glued[:30])
+        time.sleep(0.2)
+        self.server.close_conn()
+        self.server.accept(self.p['wait_s'])
+        self.server.conn.sendall(glued[30:])
+        self.stream_epochs(5)
+        self.check_all_arrived()
+
+    def test_3_reconnects_after_silent_link(self):
+        self.server.keepalive.clear()
+        with self.server._send_lock:
+            old, self.server.conn = self.server.conn, None
+        # Send nothing: after ~read_timeout_s the driver must drop this link and dial again
+        self.server.accept(self.p['wait_s'])
+        old.settimeout(self.p['wait_s'])
+        self.assertEqual(old.recv(100), b'', 'the silent link was not closed by the driver')
+        old.close()
+        self.stream_epochs(3)
+        self.check_all_arrived()
+
+    def test_4_reconnects_when_server_comes_back(self):
+        port = self.server.port
+        self.server.close()
+        time.sleep(2.0 * self.p['reconnect_max_backoff_s'])   # driver: refused, backing off
+        self.assertIsNone(self.driver.poll(), 'the driver died without its server')
+        type(self).server = Server(port)
+        self.server.accept(self.p['wait_s'])
+        self.stream_epochs(3, quality_of=lambda i: 5)
+        self.check_all_arrived()
+
+    def test_5_clean_shutdown(self):
+        self.assertIsNone(self.driver.poll(), 'the driver exited')
+        self.server.keepalive.clear()
+        conn = self.server.conn
+        self.driver.send_signal(signal.SIGINT)
+        rc = self.driver.wait(self.p['wait_s'])
+        self.assertEqual(rc, 0)
+        conn.settimeout(self.p['wait_s'])
+        self.assertEqual(conn.recv(100), b'', 'socket not closed on shutdown')
+
+
+if __name__ == '__main__':
+    rostest.rosrun(PKG, 'rt_nmea_stream', TestNmeaStream)
