@@ -78,3 +78,46 @@ def evaluate_latlon(track_latlon, positions_latlon, max_plausible_error_m=None):
     frame = LocalFrame.from_points(track_latlon)
     return evaluate_xy(frame.points_to_local(track_latlon),
                        frame.points_to_local(positions_latlon), max_plausible_error_m)
+
+
+def project_positions(track_xy, positions_xy, chunk_size=256):
+    """Signed error, station and on-track flag of EVERY position, in chunks.
+
+    The same projection as :func:`cross_track_errors`, but nothing is dropped and the
+    memory stays bounded for long runs (a sim's ``ground_truth`` at 50 Hz for minutes).
+    Returns (errors_m, along_m, on_track): on_track is False for positions that project
+    before the start or beyond the end of the track.
+    """
+    line = track_xy if isinstance(track_xy, Polyline) else Polyline(track_xy)
+    pos = np.asarray(positions_xy, dtype=float).reshape(-1, 2)
+    if len(pos) == 0:
+        raise EvaluationError('no positions to evaluate')
+    err = np.empty(len(pos))
+    along = np.empty(len(pos))
+    on = np.empty(len(pos), dtype=bool)
+    step = max(1, int(chunk_size))
+    for i in range(0, len(pos), step):
+        r = line.project_many(pos[i:i + step])
+        err[i:i + step] = r['cross_track_m']
+        along[i:i + step] = r['along_track_m']
+        on[i:i + step] = ~(r['before_start'] | r['after_end'])
+    return err, along, on
+
+
+def evaluate_projected(track_length_m, errors_m, along_m, max_plausible_error_m=None):
+    """:class:`ErrorStats` of the errors and stations of the positions kept on the track.
+
+    The second half of :func:`evaluate_xy`, for callers that projected the positions
+    themselves (:func:`project_positions`) and need the arrays too (plots, durations).
+    """
+    err = np.asarray(errors_m, dtype=float)
+    along = np.asarray(along_m, dtype=float)
+    if err.size == 0:
+        raise EvaluationError('no position projects onto the track (wrong track?)')
+    med = float(np.median(np.abs(err)))
+    if max_plausible_error_m is not None and med > max_plausible_error_m:
+        raise EvaluationError(
+            f'median distance to the track is {med:.1f} m: the run does not lie near this '
+            f'track (wrong track, or wrong UTM zone?)')
+    covered = (along.max() - along.min()) / track_length_m if track_length_m > 0 else 0.0
+    return error_stats(err, track_length_m, covered)
