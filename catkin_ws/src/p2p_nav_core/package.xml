@@ -14,6 +14,14 @@
   <exec_depend>python3-pyproj</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-nmea2</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <!-- filterpy is not packaged by Debian: ./scripts/setup.sh installs it from PyPI
+       (scripts/requirements-pip.txt). -->
+  <exec_depend>python3-filterpy</exec_depend>
+  <!-- rosbag is imported lazily, only to read recorded runs. -->
+  <exec_depend>rosbag</exec_depend>
   <test_depend>rostest</test_depend>
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-hypothesis</test_depend>
 </package>
