@@ -101,3 +101,15 @@ start_time_unix_s: 1535018400.0
 map_frame: map              # frame of ground_truth
 base_frame: base_link       # child frame of ground_truth
 imu_frame: imu_link         # frame_id of imu
+
+# ---------------------------------------------------------------- pacing (sim time only)
+# At speedup x a node that gets the CPU 0.1 s (wall) late is 0.1 x s late in sim time and
+# its timeouts fire; so sim time waits while one of these topics lags more than
+# sync_max_lag_s (s, sim time) behind the clock, once the topic has published at all
+# (0 = never wait: pure speedup pacing). A topic silent for sync_max_wait_s (s, WALL time;
+# a node that stopped publishing, a GPS outage) is not waited for until it publishes again.
+# 0.12 s = 2.4 cycles of the 20 Hz nodes, 1.2 fix periods at 10 Hz: a healthy graph only
+# touches it when a fix is a little late, and then waits milliseconds.
+sync_topics: [steering_topic, cmd_vel, fix]
+sync_max_lag_s: 0.12
+sync_max_wait_s: 1.0

@@ -53,6 +53,9 @@ NODE_DEFAULTS = {
     'map_frame': 'map',
     'base_frame': 'base_link',
     'imu_frame': 'imu_link',
+    'sync_topics': ['steering_topic', 'cmd_vel', 'fix'],
+    'sync_max_lag_s': 0.12,
+    'sync_max_wait_s': 1.0,
 }
 
 
@@ -116,6 +119,9 @@ class SimConfig:
     map_frame: str
     base_frame: str
     imu_frame: str
+    sync_topics: tuple
+    sync_max_lag_s: float
+    sync_max_wait_s: float
 
     def period_steps(self, rate_hz):
         """Steps of the plant between two outputs at ``rate_hz``."""
@@ -176,6 +182,20 @@ def read_config(get):
         raise ConfigError(f'~gps_num_sats must be in 0..99, got {d["gps_num_sats"]}')
     if d['input'] not in INPUTS:
         raise ConfigError(f'~input must be one of {INPUTS}, got {d["input"]!r}')
+    d['sync_max_lag_s'] = _number('sync_max_lag_s', d['sync_max_lag_s'])
+    if d['sync_max_lag_s'] < 0.0:
+        raise ConfigError(f'~sync_max_lag_s must be >= 0 (0 = no pacing on the graph), '
+                          f'got {d["sync_max_lag_s"]}')
+    if 0.0 < d['sync_max_lag_s'] < 2 * plant.step_s:
+        raise ConfigError(f'~sync_max_lag_s must be 0 or at least 2 steps (2 * ~step_s), '
+                          f'got {d["sync_max_lag_s"]}')
+    d['sync_max_wait_s'] = _number('sync_max_wait_s', d['sync_max_wait_s'])
+    if d['sync_max_wait_s'] <= 0.0:
+        raise ConfigError(f'~sync_max_wait_s must be > 0, got {d["sync_max_wait_s"]}')
+    topics = d['sync_topics']
+    if not isinstance(topics, (list, tuple)) or not all(isinstance(t, str) and t for t in topics):
+        raise ConfigError(f'~sync_topics must be a list of topic names, got {topics!r}')
+    d['sync_topics'] = tuple(topics)
     for k in ('gps_host', 'map_frame', 'base_frame', 'imu_frame'):
         if not isinstance(d[k], str) or not d[k]:
             raise ConfigError(f'~{k} must be a non-empty string, got {d[k]!r}')

@@ -114,7 +114,20 @@ class FakeRobot:
             rospy.Subscriber('cmd_vel', Twist, self._on_twist, queue_size=1)
         else:
             rospy.Subscriber('steering_topic', Int16MultiArray, self._on_steering, queue_size=1)
-        rospy.on_shutdown(self.server.close)
+        # Pacing on the graph (sim time only): see _wait_for_graph.
+        self.sync_max_lag_steps = (int(round(cfg.sync_max_lag_s / cfg.plant.step_s))
+                                   if self.use_sim_time and cfg.sync_max_lag_s > 0 else 0)
+        self._beats = {}
+        self._beat_event = threading.Event()
+        self._input_topic = 'cmd_vel' if cfg.input == 'cmd_vel' else 'steering_topic'
+        if self.sync_max_lag_steps:
+            for topic in cfg.sync_topics:
+                self._beats[topic] = Heartbeat(topic)
+                if topic != self._input_topic:     # that one beats in its own callback
+                    rospy.Subscriber(topic, rospy.AnyMsg, self._on_beat, callback_args=topic,
+                                     queue_size=1)
+        # The server is closed after spin() returns, not in an on_shutdown hook: rospy runs
+        # hooks from the signal handler, which may interrupt broadcast() holding its lock.
         if self.pub_clock is not None:
             self.pub_clock.publish(Clock(clock=self._stamp()))
         rospy.loginfo('fake_robot: start (%.3f, %.3f) m, heading %.1f deg in map (datum %.8f, '
@@ -134,6 +147,7 @@ class FakeRobot:
         with self._lock:
             self._cmd = ('dac', float(data[0]), float(data[1]))
             self._cmd_count += 1
+        self._on_beat(None, self._input_topic)
 
     def _on_twist(self, msg):
         v, om = msg.linear.x, msg.angular.z
@@ -143,6 +157,53 @@ class FakeRobot:
         with self._lock:
             self._cmd = ('twist', v, om)
             self._cmd_count += 1
+        self._on_beat(None, self._input_topic)
+
+    def _on_beat(self, _msg, topic):
+        hb = self._beats.get(topic)
+        if hb is None:
+            return
+        with self._lock:
+            hb.last_k = self.k
+            if not hb.active:
+                hb.active = True
+                rospy.loginfo('fake_robot: pacing on %s', topic)
+        self._beat_event.set()
+
+    def _wait_for_graph(self):
+        """Hold sim time while a paced topic lags more than ~sync_max_lag_s behind it.
+
+        At ~speedup x, a node that gets the CPU 0.1 s (wall) late is 0.1 * speedup s late
+        in sim time, and its timeouts fire; so sim time waits for the nodes whose output
+        it sees (~sync_topics, e.g. cmd_vel and steering_topic), once each has published.
+        A topic silent for ~sync_max_wait_s of wall time (a node that stopped publishing,
+        a GPS outage) is no longer waited for until it publishes again.
+        Returns True when it waited."""
+        if not self.sync_max_lag_steps:
+            return False
+        deadline = None
+        waited = False
+        while not rospy.is_shutdown():
+            with self._lock:
+                late = [hb for hb in self._beats.values()
+                        if hb.active and self.k - hb.last_k > self.sync_max_lag_steps]
+            if not late:
+                return waited
+            now = time.monotonic()
+            if deadline is None:
+                deadline = now + self.cfg.sync_max_wait_s
+            if now >= deadline:
+                with self._lock:
+                    for hb in late:
+                        hb.active = False
+                rospy.loginfo('fake_robot: %s silent for %.1f s (wall); not pacing on it '
+                              'until it publishes again', ', '.join(h.topic for h in late),
+                              self.cfg.sync_max_wait_s)
+                return True
+            waited = True
+            self._beat_event.clear()
+            self._beat_event.wait(min(0.01, deadline - now))
+        return waited
 
     # -- the fixed-step loop ----------------------------------------------------------
 
@@ -263,6 +324,8 @@ class FakeRobot:
         base_wall = time.monotonic()
         base_k = self.k
         while not rospy.is_shutdown():
+            if self._wait_for_graph():
+                base_wall, base_k = time.monotonic(), self.k
             self.step()
             target = base_wall + (self.k - base_k) * dt_wall
             now = time.monotonic()
@@ -276,6 +339,15 @@ class FakeRobot:
                 base_wall, base_k = now, self.k
 
 
+class Heartbeat:
+    """The step at which a paced topic last published, and whether it is waited for."""
+
+    def __init__(self, topic):
+        self.topic = topic
+        self.last_k = 0
+        self.active = False
+
+
 def main():
     rospy.init_node('fake_robot')
     try:
@@ -283,4 +355,7 @@ def main():
     except (ConfigError, WaypointError, GeodesyError, ValueError) as e:
         rospy.logfatal('fake_robot: %s', e)
         sys.exit(2)
-    node.spin()
+    try:
+        node.spin()
+    finally:
+        node.server.close()

@@ -1,0 +1,273 @@
+"""sim_monitor: ends a simulated run and reports how it went.
+
+Subscribes ``ground_truth`` (fake_robot), ``reference_path`` and ``track_complete``
+(point_creator), ``cmd_vel``; the run ends when the track is complete (after a stop
+check), after ``~timeout_s``, or when the robot is stuck (see :mod:`fake_robot.run_judge`).
+It then prints a summary, writes it to ``~summary_file`` (YAML, or JSON when the name ends
+in .json) when set, publishes it latched on ``sim_summary`` (std_msgs/String, YAML), and
+with ``~shutdown_on_end`` (true) shuts itself down; sim.launch starts it with
+required="true", so roslaunch then ends the whole run.
+
+For rviz it also republishes, in ``map``: ``fix_path`` (the raw GPS fixes of ``fix``,
+converted with the datum of ``map_datum``), ``odom_path`` (the trail of ``odom``) and
+``ground_truth_path`` (nav_msgs/Path each).
+
+Parameters: ``~timeout_s`` (600), ``~stuck_timeout_s`` (30), ``~stuck_progress_m`` (0.1),
+``~stop_check_s`` (3), ``~stopped_speed_mps`` (0.02), ``~settle_distance_m`` (0: no extra
+statistics), ``~summary_file`` (''), ``~shutdown_on_end`` (true), ``~track_file`` ('':
+used only if ``reference_path`` never arrives; datum = its first point or
+``~datum_lat``/``~datum_lon``), ``~rate_hz`` (5), ``~path_max_len`` (20000), ``~map_frame``
+(map). All times are ROS (sim) time.
+"""
+import json
+import math
+import os
+import sys
+import threading
+
+import rospy
+import yaml
+from geometry_msgs.msg import PoseStamped, Twist
+from nav_msgs.msg import Odometry, Path
+from sensor_msgs.msg import NavSatFix, NavSatStatus
+from std_msgs.msg import Bool, String
+
+from p2p_nav_core.geodesy import GeodesyError, LocalFrame
+from p2p_nav_core.waypoints import WaypointError, load_waypoints
+
+from fake_robot.run_judge import RunJudge, format_summary
+
+
+class ParamError(ValueError):
+    pass
+
+
+def _num(name, default, minimum=0.0, strict=True):
+    v = rospy.get_param('~' + name, default)
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) \
+            or (v <= minimum if strict else v < minimum):
+        raise ParamError(f'~{name} must be a finite number {">" if strict else ">="} '
+                         f'{minimum:g}, got {v!r}')
+    return float(v)
+
+
+class SimMonitor:
+    def __init__(self):
+        self.judge = RunJudge(
+            timeout_s=_num('timeout_s', 600.0), stuck_timeout_s=_num('stuck_timeout_s', 30.0),
+            stuck_progress_m=_num('stuck_progress_m', 0.1),
+            stop_check_s=_num('stop_check_s', 3.0),
+            stop_window_s=min(1.0, _num('stop_check_s', 3.0)),
+            stopped_speed_mps=_num('stopped_speed_mps', 0.02),
+            settle_distance_m=_num('settle_distance_m', 0.0, strict=False))
+        self.summary_file = str(rospy.get_param('~summary_file', '') or '')
+        self.shutdown_on_end = bool(rospy.get_param('~shutdown_on_end', True))
+        self.track_file = str(rospy.get_param('~track_file', '') or '')
+        self.datum = (rospy.get_param('~datum_lat', None), rospy.get_param('~datum_lon', None))
+        self.rate_hz = _num('rate_hz', 5.0)
+        self.path_max_len = int(_num('path_max_len', 20000))
+        self.map_frame = str(rospy.get_param('~map_frame', 'map'))
+
+        self._lock = threading.Lock()
+        self._truth = []            # (t, x, y, v) since the last timer tick
+        self._cmds = []
+        self._complete_t = None
+        self._path = None           # latest reference_path as (N, 2) list
+        self._track_set = False
+        self._frame = None          # LocalFrame of map_datum
+        self._fix_poses = []
+        self._odom_poses = []
+        self._truth_poses = []
+        self._paths_dirty = False
+        self._done = False
+        self._tick = 0
+
+        self.pub_summary = rospy.Publisher('sim_summary', String, queue_size=1, latch=True)
+        self.pub_fix_path = rospy.Publisher('fix_path', Path, queue_size=1, latch=True)
+        self.pub_odom_path = rospy.Publisher('odom_path', Path, queue_size=1, latch=True)
+        self.pub_truth_path = rospy.Publisher('ground_truth_path', Path, queue_size=1, latch=True)
+        rospy.Subscriber('ground_truth', Odometry, self._on_truth, queue_size=50)
+        rospy.Subscriber('reference_path', Path, self._on_path, queue_size=1)
+        rospy.Subscriber('track_complete', Bool, self._on_complete, queue_size=5)
+        rospy.Subscriber('cmd_vel', Twist, self._on_cmd, queue_size=50)
+        rospy.Subscriber('fix', NavSatFix, self._on_fix, queue_size=20)
+        rospy.Subscriber('map_datum', NavSatFix, self._on_datum, queue_size=1)
+        rospy.Subscriber('odom', Odometry, self._on_odom, queue_size=20)
+        self.timer = rospy.Timer(rospy.Duration(1.0 / self.rate_hz), self._on_timer)
+
+    # -- callbacks store -------------------------------------------------------------
+
+    def _pose(self, stamp, x, y, q=None):
+        p = PoseStamped()
+        p.header.stamp = stamp
+        p.header.frame_id = self.map_frame
+        p.pose.position.x, p.pose.position.y = x, y
+        if q is not None:
+            p.pose.orientation = q
+        else:
+            p.pose.orientation.w = 1.0
+        return p
+
+    def _append(self, poses, pose, min_step_m=0.01):
+        if poses:
+            last = poses[-1].pose.position
+            if math.hypot(pose.pose.position.x - last.x, pose.pose.position.y - last.y) < min_step_m:
+                return
+        poses.append(pose)
+        if len(poses) > self.path_max_len:
+            del poses[:len(poses) - self.path_max_len]
+        self._paths_dirty = True
+
+    def _on_truth(self, msg):
+        p = msg.pose.pose.position
+        t = msg.header.stamp.to_sec()
+        with self._lock:
+            self._truth.append((t, p.x, p.y, msg.twist.twist.linear.x))
+            self._append(self._truth_poses, self._pose(msg.header.stamp, p.x, p.y,
+                                                       msg.pose.pose.orientation))
+
+    def _on_odom(self, msg):
+        p = msg.pose.pose.position
+        with self._lock:
+            self._append(self._odom_poses, self._pose(msg.header.stamp, p.x, p.y,
+                                                      msg.pose.pose.orientation))
+
+    def _on_path(self, msg):
+        pts = [(ps.pose.position.x, ps.pose.position.y) for ps in msg.poses]
+        if len(pts) < 2:
+            rospy.logwarn_throttle(10.0, 'sim_monitor: reference_path has %d poses; ignored',
+                                   len(pts))
+            return
+        with self._lock:
+            self._path = pts
+
+    def _on_complete(self, msg):
+        if msg.data:
+            with self._lock:
+                if self._complete_t is None:
+                    self._complete_t = rospy.get_rostime().to_sec()
+
+    def _on_cmd(self, msg):
+        with self._lock:
+            self._cmds.append((rospy.get_rostime().to_sec(), msg.linear.x, msg.angular.z))
+
+    def _on_datum(self, msg):
+        try:
+            frame = LocalFrame(msg.latitude, msg.longitude)
+        except GeodesyError as e:
+            rospy.logwarn_throttle(10.0, 'sim_monitor: unusable map_datum: %s', e)
+            return
+        with self._lock:
+            self._frame = frame
+
+    def _on_fix(self, msg):
+        with self._lock:
+            frame = self._frame
+        if frame is None or msg.status.status < NavSatStatus.STATUS_FIX:
+            return
+        try:
+            x, y = frame.to_local(msg.latitude, msg.longitude)
+        except GeodesyError:
+            return
+        with self._lock:
+            self._append(self._fix_poses, self._pose(msg.header.stamp, x, y), min_step_m=0.0)
+
+    # -- the timer ---------------------------------------------------------------------
+
+    def _fallback_track(self):
+        if not self.track_file:
+            return None
+        try:
+            track = load_waypoints(self.track_file)
+            if self.datum[0] is not None and self.datum[1] is not None:
+                frame = LocalFrame(float(self.datum[0]), float(self.datum[1]))
+            else:
+                frame = LocalFrame(*track.first)
+            return frame.points_to_local(track.latlon)
+        except (WaypointError, GeodesyError, ValueError) as e:
+            rospy.logwarn_throttle(30.0, 'sim_monitor: cannot use ~track_file: %s', e)
+            return None
+
+    def _on_timer(self, _event):
+        if self._done:
+            return
+        now = rospy.get_rostime().to_sec()
+        if now <= 0.0:
+            return
+        with self._lock:
+            truth, self._truth = self._truth, []
+            cmds, self._cmds = self._cmds, []
+            path, complete_t = self._path, self._complete_t
+        j = self.judge
+        if path is not None and not self._track_set:
+            j.set_track(path)
+            self._track_set = True
+        for s in truth:
+            j.add_truth(*s)
+        for c in cmds:
+            j.add_cmd(*c)
+        if complete_t is not None:
+            j.set_complete(complete_t)
+        if not self._track_set and j.t_start is not None and now - j.t_start > 10.0:
+            xy = self._fallback_track()
+            if xy is not None:
+                rospy.logwarn('sim_monitor: no reference_path after 10 s; evaluating against '
+                              '~track_file')
+                j.set_track(xy)
+                self._track_set = True
+        self._tick += 1
+        if self._tick % max(1, int(round(self.rate_hz / 2.0))) == 0:
+            self._publish_paths()
+        reason = j.check(now)
+        if reason is not None:
+            self._finish()
+
+    def _publish_paths(self):
+        with self._lock:
+            if not self._paths_dirty:
+                return
+            self._paths_dirty = False
+            sets = ((self.pub_fix_path, list(self._fix_poses)),
+                    (self.pub_odom_path, list(self._odom_poses)),
+                    (self.pub_truth_path, list(self._truth_poses)))
+        for pub, poses in sets:
+            m = Path()
+            m.header.stamp = rospy.get_rostime()
+            m.header.frame_id = self.map_frame
+            m.poses = poses
+            pub.publish(m)
+
+    def _finish(self):
+        self._done = True
+        s = self.judge.summary()
+        for line in format_summary(s):
+            print(line, flush=True)
+            rospy.loginfo('sim_monitor: %s', line)
+        text = yaml.safe_dump(s, sort_keys=False, default_flow_style=False)
+        self.pub_summary.publish(String(data=text))
+        if self.summary_file:
+            try:
+                d = os.path.dirname(os.path.abspath(self.summary_file))
+                os.makedirs(d, exist_ok=True)
+                with open(self.summary_file, 'w') as f:
+                    if self.summary_file.endswith('.json'):
+                        json.dump(s, f, indent=2)
+                    else:
+                        f.write(text)
+                rospy.loginfo('sim_monitor: summary written to %s', self.summary_file)
+            except OSError as e:
+                rospy.logerr('sim_monitor: cannot write ~summary_file %s: %s',
+                             self.summary_file, e)
+        self._publish_paths()
+        if self.shutdown_on_end:
+            rospy.signal_shutdown(f'sim run ended ({s["reason"]})')
+
+
+def main():
+    rospy.init_node('sim_monitor')
+    try:
+        SimMonitor()
+    except (ParamError, ValueError) as e:
+        rospy.logfatal('sim_monitor: %s', e)
+        sys.exit(2)
+    rospy.spin()

@@ -1,0 +1,114 @@
+<?xml version="1.0"?>
+<!--
+  The whole graph headless, with fake_robot in place of the hardware:
+    fake_robot (plant + Reach-like NMEA on 127.0.0.1:gps_port + imu + ground_truth + /clock)
+    reach_rs_driver (connects to fake_robot), imu_driver, point_creator, odometry_source,
+    drive_controller (the same nodes as robot.launch minus motor_driver), and sim_monitor,
+    which ends the run (track complete / timeout_s / stuck) and prints the summary.
+
+    roslaunch p2p_nav sim.launch
+    roslaunch p2p_nav sim.launch track:=$(rospack find p2p_nav)/data/field-data/tracks/slinger8.csv speedup:=5
+    roslaunch p2p_nav sim.launch start_yaw_rad:=1.5708 gui:=true
+    roslaunch p2p_nav sim.launch gps_events:="[{type: no_fix, start_s: 15, duration_s: 5}]"
+    ./scripts/sim.sh [the same arguments]       (exits non-zero when the track was not finished)
+
+  Parameters: config/robot.yaml for the real nodes (the same file robot.launch uses),
+  config/sim.yaml for fake_robot; the arguments below override them. The real nodes get
+  only what differs on the sim: the Reach is 127.0.0.1:gps_port, and the IMU publishes
+  ENU yaw about z (yaw_offset_rad 0, omega_axis z).
+-->
+<launch>
+  <arg name="track" default="$(find p2p_nav)/data/field-data/tracks/track_18mm_line.csv"
+       doc="track file (lat,lon per line): point_creator follows it, fake_robot starts at its first point"/>
+  <arg name="controller" default="smc" doc="odometry_source controller"/>
+  <arg name="k1" default="0.2" doc="SMC gain k1 [m/s]"/>
+  <arg name="k2" default="0.12" doc="SMC gain k2 [rad/s]"/>
+  <arg name="k3" default="0.0" doc="SMC gain k3 [1/s]"/>
+  <arg name="vr" default="0.3" doc="reference speed [m/s]"/>
+  <arg name="d_switch" default="0.5" doc="point_creator switch distance [m]"/>
+  <arg name="d_e_switch" default="100" doc="point_creator stall count [calls]"/>
+  <arg name="arrlength" default="30" doc="point_creator window [points]"/>
+  <arg name="seed" default="1" doc="seed of every noise source of fake_robot"/>
+  <arg name="speedup" default="1.0" doc="sim time runs this many times faster than wall time"/>
+  <arg name="start_offset_m" default="0.0" doc="start this far LEFT of the track's first point [m]"/>
+  <arg name="start_yaw_rad" default="0.0" doc="start heading relative to the track's start heading, CCW [rad]"/>
+  <arg name="gps_events" default="[]"
+       doc="scheduled GPS windows from the first motion: [{type: float|no_fix|outage, start_s: s, duration_s: s}]"/>
+  <arg name="input" default="steering" doc="fake_robot input: steering (DAC values) | cmd_vel"/>
+  <arg name="gui" default="false" doc="true: open rviz with rviz/p2p_nav.rviz"/>
+  <arg name="bag" default="" doc="record every topic to this bag file when set"/>
+  <arg name="ns" default="/" doc="robot namespace"/>
+  <arg name="timeout_s" default="600" doc="sim_monitor ends the run after this much sim time [s]"/>
+  <arg name="stuck_timeout_s" default="30" doc="... or after this long without progress [s]"/>
+  <arg name="settle_distance_m" default="0" doc="sim_monitor also reports errors after this station [m]"/>
+  <arg name="summary_file" default="" doc="sim_monitor writes its summary here (YAML, or JSON for *.json)"/>
+  <arg name="shutdown_on_end" default="true" doc="false: sim_monitor stays up after the run (rostests)"/>
+  <!-- A random port per launch (20000..31999, below the ephemeral range), so parallel runs
+       do not collide; fake_robot refuses to start, naming ~gps_port, if it is taken. -->
+  <arg name="gps_port" default="$(eval 20000 + int(anon('gps_port').split('_')[-1]) % 12000)"
+       doc="TCP port of fake_robot's NMEA server on 127.0.0.1"/>
+  <arg name="use_sim_time" default="true" doc="fake_robot owns /clock and paces it at speedup"/>
+  <arg name="robot_config" default="$(find p2p_nav)/config/robot.yaml" doc="parameters of the real nodes"/>
+  <arg name="sim_config" default="$(find p2p_nav)/config/sim.yaml" doc="parameters of fake_robot"/>
+
+  <param name="/use_sim_time" value="$(arg use_sim_time)"/>
+
+  <group ns="$(arg ns)">
+    <rosparam command="load" file="$(arg robot_config)"/>
+
+    <node pkg="fake_robot" type="fake_robot" name="fake_robot" output="screen" required="true">
+      <rosparam command="load" file="$(arg sim_config)"/>
+      <param name="track_file" type="str" value="$(arg track)"/>
+      <param name="seed" type="int" value="$(arg seed)"/>
+      <param name="speedup" type="double" value="$(arg speedup)"/>
+      <param name="start_offset_m" type="double" value="$(arg start_offset_m)"/>
+      <param name="start_yaw_rad" type="double" value="$(arg start_yaw_rad)"/>
+      <param name="gps_port" type="int" value="$(arg gps_port)"/>
+      <param name="input" type="str" value="$(arg input)"/>
+      <rosparam param="gps_events" subst_value="true">$(arg gps_events)</rosparam>
+    </node>
+
+    <node pkg="reach_rs_driver" type="reach_rs_driver" name="reach_rs_driver" output="screen">
+      <param name="host" type="str" value="127.0.0.1"/>
+      <param name="port" type="int" value="$(arg gps_port)"/>
+      <param name="serial_port" type="str" value=""/>
+    </node>
+
+    <node pkg="imu_driver" type="imu_driver" name="imu_driver" output="screen">
+      <param name="yaw_offset_rad" type="double" value="0.0"/>
+      <param name="omega_axis" type="str" value="z"/>
+    </node>
+
+    <node pkg="point_creator" type="point_creator" name="point_creator" output="screen">
+      <param name="waypoint_file" type="str" value="$(arg track)"/>
+      <param name="d_switch" type="double" value="$(arg d_switch)"/>
+      <param name="d_e_switch" type="int" value="$(arg d_e_switch)"/>
+      <param name="arrlength" type="int" value="$(arg arrlength)"/>
+    </node>
+
+    <node pkg="odometry_source" type="odometry_source" name="odometry_source" output="screen">
+      <param name="controller" type="str" value="$(arg controller)"/>
+      <param name="k1" type="double" value="$(arg k1)"/>
+      <param name="k2" type="double" value="$(arg k2)"/>
+      <param name="k3" type="double" value="$(arg k3)"/>
+      <param name="vr" type="double" value="$(arg vr)"/>
+    </node>
+
+    <node pkg="drive_controller" type="drive_controller" name="drive_controller" output="screen"/>
+
+    <node pkg="fake_robot" type="sim_monitor" name="sim_monitor" output="screen" required="true">
+      <param name="timeout_s" type="double" value="$(arg timeout_s)"/>
+      <param name="stuck_timeout_s" type="double" value="$(arg stuck_timeout_s)"/>
+      <param name="settle_distance_m" type="double" value="$(arg settle_distance_m)"/>
+      <param name="summary_file" type="str" value="$(arg summary_file)"/>
+      <param name="shutdown_on_end" type="bool" value="$(arg shutdown_on_end)"/>
+      <param name="track_file" type="str" value="$(arg track)"/>
+    </node>
+
+    <node if="$(arg gui)" pkg="rviz" type="rviz" name="rviz"
+          args="-d $(find p2p_nav)/rviz/p2p_nav.rviz"/>
+
+    <node if="$(eval arg('bag') != '')" pkg="rosbag" type="record" name="record"
+          args="--all --output-name=$(arg bag)"/>
+  </group>
+</launch>
