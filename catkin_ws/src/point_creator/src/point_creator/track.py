@@ -1,0 +1,57 @@
+"""ROS-free helpers of the point_creator node: waypoint file -> map-frame points."""
+from dataclasses import dataclass
+import math
+
+import numpy as np
+
+from p2p_nav_core.geodesy import LocalFrame
+from p2p_nav_core.polyline import resample
+from p2p_nav_core.waypoints import DEFAULT_MAX_GAP_M, load_waypoints
+
+
+@dataclass(frozen=True)
+class MapTrack:
+    """A waypoint file in the ``map`` frame."""
+
+    frame: LocalFrame           # the datum used (publish it on map_datum)
+    points_xy: np.ndarray       # (N, 2) metres east / north of the datum
+    source: str                 # the file it came from
+    n_file_points: int          # points in the file (before resampling)
+
+
+def load_map_track(path, datum_lat=None, datum_lon=None, d_traject=0.0,
+                   max_gap_m=DEFAULT_MAX_GAP_M):
+    """Load ``path`` (raises WaypointError), convert to the map frame, optionally resample.
+
+    The datum is (datum_lat, datum_lon) when both are given, else the file's first point.
+    ``d_traject`` > 0 resamples the track to that spacing (m); 0 keeps the file's points.
+    """
+    if (datum_lat is None) != (datum_lon is None):
+        raise ValueError('datum_lat and datum_lon must be given together (or neither)')
+    if not (math.isfinite(d_traject) and d_traject >= 0.0):
+        raise ValueError(f'd_traject must be a finite number >= 0 (m), got {d_traject}')
+    track = load_waypoints(path, max_gap_m=max_gap_m)
+    if datum_lat is None:
+        frame = LocalFrame(*track.first)
+    else:
+        frame = LocalFrame(datum_lat, datum_lon)
+    xy = frame.points_to_local(track.latlon)
+    if d_traject > 0.0:
+        xy = resample(xy, d_traject)
+    return MapTrack(frame, xy, track.source, len(track))
+
+
+def path_yaws(points_xy):
+    """Heading (rad, ENU) of each point: towards the next point; the last point keeps the
+    heading of the last segment. A zero-length step keeps the previous heading (0 first)."""
+    pts = np.asarray(points_xy, dtype=float)
+    yaws = np.zeros(len(pts))
+    prev = 0.0
+    for i in range(len(pts) - 1):
+        dx, dy = pts[i + 1] - pts[i]
+        if dx != 0.0 or dy != 0.0:
+            prev = math.atan2(dy, dx)
+        yaws[i] = prev
+    if len(pts) > 1:
+        yaws[-1] = yaws[-2]
+    return yaws
