@@ -46,6 +46,23 @@ if [ "$TIER" != ros ]; then
 fi
 
 if [ "$TIER" != unit ]; then
+  echo "=== launch file checks (roslaunch-check)"
+  CHECK="$(rospack find roslaunch)/scripts/roslaunch-check"
+  mapfile -t LAUNCHES < <(find -L "$WS/src" -path '*/launch/*.launch' -not -path '*/build/*' | sort | grep -F -- "$PATTERN")
+  for f in "${LAUNCHES[@]}"; do
+    name="${f#"$WS/src/"}"
+    log="$LOGDIR/roslaunch-check__$(basename "$f" .launch).log"
+    # -t: test dependencies count; -i: required args (e.g. waypoint_file) may stay unset.
+    if "$CHECK" -t -i -o "$LOGDIR/roslaunch-check_$(basename "$f" .launch).xml" "$f" > "$log" 2>&1; then
+      printf '  PASS %-45s\n' "$name"
+      passed_total=$((passed_total + 1))
+    else
+      printf '  FAIL %-45s (log: %s)\n' "$name" "$log"
+      tail -20 "$log"
+      failed_total=$((failed_total + 1)); fail=1
+    fi
+  done
+
   echo "=== graph tests (rostest)"
   mapfile -t TESTS < <(cd "$WS/src" && find -L . -path '*/test/*.test' -not -path './*/build/*' | sort | grep -F -- "$PATTERN")
   if [ "${#TESTS[@]}" -eq 0 ]; then

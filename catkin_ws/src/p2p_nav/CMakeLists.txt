@@ -8,7 +8,7 @@ catkin_package()
 # so `roslaunch p2p_nav x.launch` and `roslaunch launch/x.launch` reach the same file.
 file(GLOB _launch_files RELATIVE ${PROJECT_SOURCE_DIR} launch/*.launch)
 foreach(_f ${_launch_files})
-  roslaunch_add_file_check(${_f} USE_TEST_DEPENDENCIES)
+  roslaunch_add_file_check(${_f} USE_TEST_DEPENDENCIES IGNORE_UNSET_ARGS)
 endforeach()
 
 install(DIRECTORY config data launch rviz
