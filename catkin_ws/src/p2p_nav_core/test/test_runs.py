@@ -204,6 +204,34 @@ def test_usage_errors_exit_2(field_data):
     assert r.returncode == 2
 
 
+# ----------------------------------------------------------------------------- recording
+
+def test_record_topic_list():
+    from p2p_nav_core.runs import record_topics
+    robot = record_topics(sim=False)
+    for t in ('fix', 'vel', 'imu', 'cmd_vel', 'steering_topic', 'odom', 'reference_path',
+              'target_point', 'map_datum', 'track_complete', '/tf', '/diagnostics'):
+        assert t in robot
+    assert 'ground_truth' not in robot                # the truth is the sim's only
+    sim = record_topics(sim=True, extra='rosout  /clock fix')
+    assert 'ground_truth' in sim and sim[-2:] == ['rosout', '/clock']
+    assert sim.count('fix') == 1                       # no duplicates
+    with pytest.raises(ValueError):
+        record_topics(extra=['~private'])
+
+
+def test_bag_names_carry_date_time_and_track():
+    import datetime
+    from p2p_nav_core.runs import bag_prefix, safe_name
+    when = datetime.datetime(2019, 8, 23, 11, 12, 5)
+    p = bag_prefix('/data/runs', '/home/u/tracks/track 18mm_line.csv', when)
+    assert p == '/data/runs/2019-08-23-11-12-05_track_18mm_line'
+    assert bag_prefix('~/x', 'slinger7', when).startswith(os.path.expanduser('~/x/'))
+    assert safe_name('') == 'run' and safe_name('../..') == 'run'
+    assert safe_name('line1.1') == 'line1.1'           # only track-file extensions go
+    assert safe_name('a/b/c.waypoint') == 'c'
+
+
 # ----------------------------------------------------------------------------- bags
 
 try:                     # the bag tests need ROS's Python packages; the rest does not

@@ -238,3 +238,53 @@ def plot_evaluations(evaluations, path, title=None, dpi=100):
     fig.tight_layout()
     fig.savefig(os.fspath(path), dpi=dpi)
     plt.close(fig)
+
+
+# ----------------------------------------------------------------------------- recording
+
+#: Topics of a run, relative to the robot's namespace (docs/interfaces.md).
+RECORD_TOPICS = ('fix', 'vel', 'imu', 'cmd_vel', 'steering_topic', 'odom', 'reference_path',
+                 'target_point', 'map_datum', 'track_complete', 'stop_topic', 'diagnostics')
+#: Recorded in the sim only: the truth the navigation never sees.
+SIM_TOPICS = ('ground_truth',)
+#: Global by ROS convention (tf2 and diagnostic_updater publish these absolute names).
+GLOBAL_TOPICS = ('/tf', '/tf_static', '/diagnostics')
+
+
+def record_topics(sim=False, extra=()):
+    """The topic list of a recording (relative names stay relative; the recorder resolves
+    them in its namespace). Never "everything" (``-a``): camera streams and the like would
+    fill the card. Duplicates are dropped, order kept."""
+    if isinstance(extra, str):
+        extra = extra.split()
+    names = list(RECORD_TOPICS) + (list(SIM_TOPICS) if sim else []) + list(GLOBAL_TOPICS) \
+        + list(extra)
+    out = []
+    for n in names:
+        n = n.strip()
+        if not n or n.startswith('~') or any(c.isspace() for c in n):
+            raise ValueError(f'not a topic name: {n!r}')
+        if n not in out:
+            out.append(n)
+    return out
+
+
+def safe_name(text, default='run'):
+    """A file-name-safe run label from a track name or path: its base name without a
+    track file's extension, anything but letters, digits, '.', '-' and '_' replaced by '_'."""
+    import re
+    base = os.path.basename(os.fspath(text).rstrip('/'))
+    stem, ext = os.path.splitext(base)
+    if stem and ext.lower() in ('.csv', '.waypoint', '.waypoints', '.txt', '.geojson',
+                                '.json', '.kml', '.log', '.bag', '.yaml'):
+        base = stem
+    base = re.sub(r'[^A-Za-z0-9._-]+', '_', base).strip('._')
+    return base or default
+
+
+def bag_prefix(bag_dir, track, when):
+    """``<bag_dir>/<YYYY-MM-DD-HH-MM-SS>_<track>``: the recording's name (rosbag adds
+    ``.bag``, or ``_0.bag``, ``_1.bag``, ... when splitting; the parameters go to
+    ``<prefix>_params.yaml``). ``when``: a datetime."""
+    return os.path.join(os.path.expanduser(os.fspath(bag_dir)),
+                        f'{when:%Y-%m-%d-%H-%M-%S}_{safe_name(track)}')
