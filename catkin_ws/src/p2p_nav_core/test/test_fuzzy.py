@@ -118,3 +118,10 @@ def test_fuzzy_pid_uses_the_systems():
     c.reset()
     out2 = c.compute(ControlInput(1.0, 0.25, 0.0, dt=0.05))
     assert out2.v == pytest.approx(c.speed(0.25, 0.0))
+
+
+def test_scalar_degree_equals_vectorised_membership(omega_fis, speed_fis):
+    xs = np.linspace(-1.0, 4.5, 1101)
+    for var in omega_fis.inputs + omega_fis.outputs + speed_fis.inputs:
+        for mf in var.mfs:
+            assert [mf.degree(float(x)) for x in xs] == pytest.approx(mf(xs).tolist())

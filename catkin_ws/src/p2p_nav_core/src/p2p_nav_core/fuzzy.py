@@ -61,6 +61,27 @@ class MembershipFunction:
         fn, _ = _SHAPES[self.shape]
         return fn(x, *self.params)
 
+    def degree(self, x):
+        """Membership of one float (the same values as ``__call__``, without numpy)."""
+        p = self.params
+        if self.shape == 'trimf':
+            a, b, c = p
+            if x == b:
+                return 1.0
+            if a < x < b:
+                return (x - a) / (b - a)
+            if b < x < c:
+                return (c - x) / (c - b)
+            return 0.0
+        a, b, c, d = p
+        if b <= x <= c:
+            return 1.0
+        if a < x < b:
+            return (x - a) / (b - a)
+        if c < x < d:
+            return (d - x) / (d - c)
+        return 0.0
+
 
 @dataclass(frozen=True)
 class Variable:
@@ -97,7 +118,7 @@ class FuzzySystem:
             if not np.isfinite(x):
                 raise ValueError(f'{self.name}: input {var.name} is not finite')
             x = min(max(float(x), var.range[0]), var.range[1])
-            degrees.append([float(mf(np.array([x]))[0]) for mf in var.mfs])
+            degrees.append([mf.degree(x) for mf in var.mfs])
         strengths = []
         for rule in self.rules:
             terms = []
