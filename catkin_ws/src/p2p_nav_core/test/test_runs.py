@@ -408,6 +408,31 @@ def test_bag_positions_after_track_complete_left_out(tmp_path):
 
 
 @needs_ros
+def test_bag_standstill_before_the_first_motion_left_out(tmp_path):
+    from p2p_nav_core.bagio import read_bag_run
+    track, frame, xy = _straight_track(tmp_path)
+    pts = _left_offset_points(xy, 0.1)
+    bag = tmp_path / 'start.bag'
+    with rosbag.Bag(str(bag), 'w') as b:
+        b.write('/map_datum', _fix(frame.datum_lat, frame.datum_lon, T0), rospy.Time.from_sec(T0))
+        for i in range(30):              # 3 s held at the start, 0.5 m left of the line
+            m = _odom(pts[0, 0] - 0.5 / math.sqrt(2), pts[0, 1] + 0.5 / math.sqrt(2), T0 + 0.1 * i)
+            b.write('/ground_truth', m, rospy.Time.from_sec(T0 + 0.1 * i))
+        for i, (x, y) in enumerate(pts):
+            t = T0 + 3.0 + 0.1 * i
+            m = _odom(x, y, t)
+            m.twist.twist.linear.x = 1.0  # moving
+            b.write('/ground_truth', m, rospy.Time.from_sec(t))
+    ev = evaluate_run(load_waypoints(track).latlon, read_bag_run(str(bag)))
+    assert ev.stats.n_samples == len(pts)
+    assert ev.stats.max_abs_error_m == pytest.approx(0.1, abs=1e-6)
+    full = evaluate_run(load_waypoints(track).latlon, read_bag_run(str(bag),
+                                                                   trim_at_complete=False))
+    assert full.stats.n_samples == len(pts) + 30
+    assert full.stats.max_abs_error_m == pytest.approx(0.6, abs=1e-6)
+
+
+@needs_ros
 def test_bag_in_a_namespace_and_several_robots(tmp_path):
     from p2p_nav_core.bagio import read_bag_run
     track, frame, xy = _straight_track(tmp_path)

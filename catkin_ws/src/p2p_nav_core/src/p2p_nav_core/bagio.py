@@ -11,7 +11,10 @@ ROS at all. Which positions a bag gives (:func:`read_bag_run`):
 * ``fix`` messages without a fix (status NO_FIX, NaN or (0, 0) lat/lon) are skipped;
 * stamps are the header stamps (the bag's receipt time where a header stamp is zero);
 * positions received after the first ``track_complete`` = true are left out (the robot
-  stands at the end of the track; the time it stands there is not part of the run);
+  stands at the end of the track; the time it stands there is not part of the run), and so
+  are Odometry positions before the first motion (twist above 0.01 m/s: the sim holds the
+  robot at the start until the graph is up), as sim_monitor does (``--no-trim`` keeps
+  all);
 * the bag's ``reference_path`` (nav_msgs/Path in ``map``) becomes ``Run.track_latlon``:
   the track the robot was given, when no track file is named.
 
@@ -32,6 +35,7 @@ DEFAULT_POSITION_TOPICS = ('ground_truth', 'fix')
 _MAP_TYPES = ('nav_msgs/Odometry', 'geometry_msgs/PoseStamped', 'geometry_msgs/PointStamped')
 _FIX_TYPE = 'sensor_msgs/NavSatFix'
 _SPLIT_RE = re.compile(r'_(\d+)\.bag$')
+MOVING_MPS = 0.01        # an Odometry twist above this counts as motion (as sim_monitor)
 
 
 def _rosbag():
@@ -168,6 +172,8 @@ def _read_datum(bags, topic, path):
 
 def read_bag_run(paths, topic=None, name=None, datum=None, trim_at_complete=True,
                  map_frame='map'):
+    # trim_at_complete: drop the standstill before the first motion and after the track
+    # was complete (see the module doc)
     """A :class:`p2p_nav_core.runs.Run` from one bag or a split set (see the module doc).
 
     ``paths``: a path, a split-set prefix or a list of bag files; ``topic``: the position
@@ -228,16 +234,20 @@ def read_bag_run(paths, topic=None, name=None, datum=None, trim_at_complete=True
                     if msg.data and (t_complete is None or t.to_sec() < t_complete):
                         t_complete = t.to_sec()
 
-        pts, stamps, recv = [], [], []
+        pts, stamps, recv, moving = [], [], [], []
         for b in bags:
             for _, msg, t in b.read_messages(topics=[chosen]):
                 if mtype == _FIX_TYPE:
                     if not _valid_fix(msg):
                         continue
                     pts.append((msg.latitude, msg.longitude))
+                    moving.append(True)
                 else:
                     _check_frame(msg.header.frame_id, map_frame, chosen, where)
                     pts.append(_xy(msg))
+                    tw = getattr(msg, 'twist', None)
+                    moving.append(tw is None or math.hypot(tw.twist.linear.x,
+                                                           tw.twist.linear.y) > MOVING_MPS)
                 stamps.append(_stamp(msg, t))
                 recv.append(t.to_sec())
         if not pts:
@@ -246,8 +256,12 @@ def read_bag_run(paths, topic=None, name=None, datum=None, trim_at_complete=True
         pts = np.array(pts, dtype=float)
         stamps = np.array(stamps, dtype=float)
         recv = np.array(recv, dtype=float)
+        moving = np.array(moving, dtype=bool)
         order = np.argsort(recv, kind='stable')          # split files, several bags
-        pts, stamps, recv = pts[order], stamps[order], recv[order]
+        pts, stamps, recv, moving = pts[order], stamps[order], recv[order], moving[order]
+        if trim_at_complete and moving.any() and not moving.all():
+            first = int(np.argmax(moving))
+            pts, stamps, recv = pts[first:], stamps[first:], recv[first:]
         if t_complete is not None:
             keep = recv <= t_complete
             if not keep.any():

@@ -1,0 +1,68 @@
+#!/usr/bin/env python3
+"""A recorded sim run evaluates, from its bag, to the sim's own summary (record_sim.test)."""
+import glob
+import os
+import shutil
+import time
+import unittest
+
+import rosnode
+import rospy
+import rostest
+import yaml
+from std_msgs.msg import String
+
+from p2p_nav_core.bagio import read_bag_run
+from p2p_nav_core.runs import evaluate_run
+
+PKG = 'p2p_nav'
+
+
+class RecordSim(unittest.TestCase):
+
+    def test_bag_reproduces_the_sim_summary(self):
+        rospy.init_node('record_sim_check')
+        wall = float(rospy.get_param('~wall_timeout_s', 100.0))
+        tol = float(rospy.get_param('~tolerance_m', 0.001))
+        rel_n = float(rospy.get_param('~samples_rel_tolerance', 0.01))
+        msg = rospy.wait_for_message('sim_summary', String, timeout=wall)
+        summary = yaml.safe_load(msg.data)
+        self.assertTrue(summary['finished'], summary)
+        sim = summary['cross_track']
+        time.sleep(1.0)                       # the last messages into the bag
+        recorder = rospy.resolve_name('record_run')
+        bag_dir = rospy.get_param(recorder + '/bag_dir')
+        self.addCleanup(shutil.rmtree, bag_dir, True)
+        rosnode.kill_nodes([recorder])
+        end = time.monotonic() + 30.0
+        while time.monotonic() < end and (glob.glob(os.path.join(bag_dir, '*.active'))
+                                          or not glob.glob(os.path.join(bag_dir, '*.bag'))):
+            time.sleep(0.2)
+        time.sleep(1.0)
+        self.assertEqual(glob.glob(os.path.join(bag_dir, '*.active')), [])
+        bags = sorted(glob.glob(os.path.join(bag_dir, '*_track_18mm_line_*.bag')))
+        self.assertGreaterEqual(len(bags), 2, bags)       # ~50 sim s, split every 20 s
+        prefix = bags[0][:-len('_0.bag')]
+        self.assertTrue(os.path.isfile(prefix + '_params.yaml'))
+        with open(prefix + '_params.yaml') as f:
+            params = yaml.safe_load(f)
+        self.assertIn('k1', params['odometry_source'])    # the run's parameters are there
+
+        run = read_bag_run(prefix)                        # the whole split set
+        self.assertEqual(run.topic, rospy.resolve_name('ground_truth'))
+        self.assertIsNotNone(run.track_latlon, 'no reference_path in the bag')
+        ev = evaluate_run(run.track_latlon, run)
+        s = ev.stats
+        print(f'MEASURED bag: max {s.max_abs_error_m:.5f} RMS {s.rms_error_m:.5f} '
+              f'n {s.n_samples}; sim_monitor: max {sim["max_abs_error_m"]} RMS '
+              f'{sim["rms_error_m"]} n {sim["n_samples"]}', flush=True)
+        self.assertAlmostEqual(s.max_abs_error_m, sim['max_abs_error_m'], delta=tol)
+        self.assertAlmostEqual(s.rms_error_m, sim['rms_error_m'], delta=tol)
+        self.assertAlmostEqual(s.mean_abs_error_m, sim['mean_abs_error_m'], delta=tol)
+        self.assertAlmostEqual(s.track_length_m, sim['track_length_m'], delta=tol)
+        self.assertLessEqual(abs(s.n_samples - sim['n_samples']), rel_n * sim['n_samples'])
+        self.assertAlmostEqual(ev.duration_s, summary['time_s'], delta=0.5)
+
+
+if __name__ == '__main__':
+    rostest.rosrun(PKG, 'record_sim', RecordSim)
