@@ -1,0 +1,94 @@
+#!/usr/bin/env python3
+"""Checker of a whole sim run (launch/sim.launch): the robot finishes the track, its
+ground-truth cross-track error stays within the tolerances of the .test file, and at the
+end it stops and stays stopped.
+
+Params (<param> in the .test): wall_timeout_s (limit to wait for the run, wall s),
+max_error_m, max_rms_m (after settle_distance_m along the track, default 0),
+min_covered_fraction (0.9), max_time_s (sim s from the first motion to track_complete;
+0 = no check), stop_hold_s (sim s to watch after track_complete; 0 = only the monitor's
+check), stop_settle_s (sim s allowed to come to rest, 1.5), stopped_speed_mps (0.01),
+max_drift_m (0.02).
+"""
+import sys
+import unittest
+
+import rospy
+import rostest
+
+from sim_check import SimRecorder, param
+
+PKG = 'p2p_nav'
+
+
+class SimTrack(unittest.TestCase):
+    rec = None
+
+    @classmethod
+    def setUpClass(cls):
+        rospy.init_node('sim_track_check')
+        cls.rec = SimRecorder()
+        cls.ended = cls.rec.wait_summary(float(param('wall_timeout_s')))
+        cls.hold = float(param('stop_hold_s', 0.0))
+        if cls.ended and cls.hold > 0 and cls.rec.complete_t is not None:
+            cls.rec.wait_sim_time(cls.rec.complete_t + cls.hold, float(param('wall_timeout_s')))
+
+    def test_1_finishes(self):
+        r = self.rec
+        self.assertTrue(self.ended, 'sim_monitor published no summary: the run did not end')
+        s = r.summary
+        self.assertTrue(s['finished'], f'track not finished: {s}')
+        self.assertEqual(s['reason'], 'complete')
+        self.assertIsNotNone(r.complete_t, 'track_complete never became true')
+        self.assertTrue(s['stopped_after_end'], 'sim_monitor saw the robot still moving '
+                                                'after the end of the track')
+        max_time = float(param('max_time_s', 0.0))
+        if max_time > 0:
+            self.assertLessEqual(s['time_s'], max_time)
+
+    def test_2_cross_track_error(self):
+        r = self.rec
+        self.assertTrue(self.ended)
+        self.assertIsNotNone(r.path_xy, 'no reference_path received')
+        settle = float(param('settle_distance_m', 0.0))
+        st = r.error_stats(r.first_motion_t(), r.complete_t, min_along_m=settle)
+        rospy.loginfo('sim_track_check: after %.1f m: max %.4f m, RMS %.4f m, p95 %.4f m, '
+                      'covered %.3f', settle, st.max_abs_error_m, st.rms_error_m,
+                      st.p95_abs_error_m, st.covered_fraction)
+        print(f'MEASURED after {settle} m: max {st.max_abs_error_m:.4f} m RMS '
+              f'{st.rms_error_m:.4f} m p95 {st.p95_abs_error_m:.4f} m '
+              f'time {r.summary.get("time_s")} s', flush=True)
+        self.assertLessEqual(st.max_abs_error_m, float(param('max_error_m')))
+        self.assertLessEqual(st.rms_error_m, float(param('max_rms_m')))
+        self.assertGreaterEqual(st.covered_fraction,
+                                float(param('min_covered_fraction', 0.9)) - settle / st.track_length_m)
+        if settle == 0.0:
+            # sim_monitor computed the same statistics from the same ground truth
+            m = r.summary['cross_track']
+            self.assertAlmostEqual(m['max_abs_error_m'], st.max_abs_error_m, delta=0.005)
+            self.assertAlmostEqual(m['rms_error_m'], st.rms_error_m, delta=0.005)
+
+    def test_3_stays_stopped(self):
+        if self.hold <= 0:
+            self.skipTest('stop_hold_s is 0: only the monitor\'s stop check')
+        r = self.rec
+        self.assertTrue(self.ended)
+        tc = r.complete_t
+        settle = float(param('stop_settle_s', 1.5))
+        t_end = r.truth_array()[-1, 0]
+        self.assertGreaterEqual(t_end, tc + self.hold - 0.1, 'did not watch long enough')
+        v = r.max_speed(tc + settle, tc + self.hold)
+        drift = r.displacement(tc + settle, tc + self.hold)
+        print(f'MEASURED after the end: max speed {v:.5f} m/s, drift {drift:.5f} m over '
+              f'{self.hold - settle:.1f} s', flush=True)
+        self.assertLess(v, float(param('stopped_speed_mps', 0.01)))
+        self.assertLess(drift, float(param('max_drift_m', 0.02)))
+        c = r.cmd_array()
+        late = c[c[:, 0] >= tc + 0.2]
+        self.assertGreater(len(late), 0, 'no cmd_vel after the end (zero commands expected)')
+        self.assertTrue((abs(late[:, 1]) < 1e-9).all() and (abs(late[:, 2]) < 1e-9).all(),
+                        f'non-zero cmd_vel after the end: {late[abs(late[:, 1]) >= 1e-9][:3]}')
+
+
+if __name__ == '__main__':
+    rostest.rosrun(PKG, 'sim_track_check', SimTrack, sys.argv)
