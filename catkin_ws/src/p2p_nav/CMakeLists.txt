@@ -11,6 +11,10 @@ foreach(_f ${_launch_files})
   roslaunch_add_file_check(${_f} USE_TEST_DEPENDENCIES IGNORE_UNSET_ARGS)
 endforeach()
 
+# The run recorder used by launch/record.launch.
+catkin_install_python(PROGRAMS scripts/record_run
+  DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+
 install(DIRECTORY config data launch rviz
   DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 
