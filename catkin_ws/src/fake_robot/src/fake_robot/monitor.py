@@ -8,9 +8,9 @@ in .json) when set, publishes it latched on ``sim_summary`` (std_msgs/String, YA
 with ``~shutdown_on_end`` (true) shuts itself down; sim.launch starts it with
 required="true", so roslaunch then ends the whole run.
 
-For rviz it also republishes, in ``map``: ``fix_path`` (the raw GPS fixes of ``fix``,
-converted with the datum of ``map_datum``), ``odom_path`` (the trail of ``odom``) and
-``ground_truth_path`` (nav_msgs/Path each).
+For rviz it also republishes, in ``map``: ``fix_point`` (geometry_msgs/PointStamped, each
+raw GPS fix of ``fix`` converted with the datum of ``map_datum``), ``fix_path`` (the same
+as a nav_msgs/Path), ``odom_path`` (the trail of ``odom``) and ``ground_truth_path``.
 
 Parameters: ``~timeout_s`` (600), ``~stuck_timeout_s`` (30), ``~stuck_progress_m`` (0.1),
 ``~stop_check_s`` (3), ``~stopped_speed_mps`` (0.02), ``~settle_distance_m`` (0: no extra
@@ -27,7 +27,7 @@ import threading
 
 import rospy
 import yaml
-from geometry_msgs.msg import PoseStamped, Twist
+from geometry_msgs.msg import PointStamped, PoseStamped, Twist
 from nav_msgs.msg import Odometry, Path
 from sensor_msgs.msg import NavSatFix, NavSatStatus
 from std_msgs.msg import Bool, String
@@ -84,6 +84,7 @@ class SimMonitor:
 
         self.pub_summary = rospy.Publisher('sim_summary', String, queue_size=1, latch=True)
         self.pub_fix_path = rospy.Publisher('fix_path', Path, queue_size=1, latch=True)
+        self.pub_fix_point = rospy.Publisher('fix_point', PointStamped, queue_size=20)
         self.pub_odom_path = rospy.Publisher('odom_path', Path, queue_size=1, latch=True)
         self.pub_truth_path = rospy.Publisher('ground_truth_path', Path, queue_size=1, latch=True)
         rospy.Subscriber('ground_truth', Odometry, self._on_truth, queue_size=50)
@@ -171,6 +172,11 @@ class SimMonitor:
             return
         with self._lock:
             self._append(self._fix_poses, self._pose(msg.header.stamp, x, y), min_step_m=0.0)
+        pt = PointStamped()
+        pt.header.stamp = msg.header.stamp
+        pt.header.frame_id = self.map_frame
+        pt.point.x, pt.point.y = x, y
+        self.pub_fix_point.publish(pt)
 
     # -- the timer ---------------------------------------------------------------------
 
