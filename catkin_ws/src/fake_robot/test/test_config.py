@@ -26,6 +26,8 @@ def test_defaults():
     assert c.period_steps(c.gps_rate_hz) == 10       # 0.1 s / 0.01 s
     assert c.period_steps(c.imu_rate_hz) == 2
     assert c.input == 'steering' and c.gps.events == ()
+    assert c.sync_topics == ('steering_topic', 'cmd_vel', 'fix') and c.sync_max_lag_s == 0.12
+    assert cfg(sync_max_lag_s=0).sync_max_lag_s == 0.0          # 0 = no pacing
 
 
 def test_params_reach_the_models():
@@ -57,6 +59,10 @@ def test_params_reach_the_models():
     ({'datum_lat': 50.9}, '~datum_lat'),
     ({'gps_events': [{'type': 'lost', 'start_s': 1, 'duration_s': 1}]}, '~gps_events'),
     ({'gps_events': 'no_fix at 10'}, '~gps_events'),
+    ({'sync_max_lag_s': -0.1}, '~sync_max_lag_s'),
+    ({'sync_max_lag_s': 0.015}, '~sync_max_lag_s'),      # less than 2 steps of 0.01 s
+    ({'sync_max_wait_s': 0.0}, '~sync_max_wait_s'),
+    ({'sync_topics': 'cmd_vel'}, '~sync_topics'),
 ])
 def test_invalid_params_are_refused_by_name(params, name):
     with pytest.raises(ConfigError, match=re.escape(name)):
