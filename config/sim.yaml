@@ -4,13 +4,19 @@
 # "calibrated twin" issue can fit each one to the authors' field logs. The values below
 # are realistic guesses for the authors' robot (paper section 4: Maxon EC-max 40 motors on
 # 4-Q-EC drivers, Emlid Reach RTK with FLEPOS corrections, Sparkfun 9DoF Razor M0), not
-# fitted values. With the ideal plant (all disturbances 0) the SMC holds a line to a few
-# mm; the field logs show ~20 cm (data/field-data/README.upstream.md), so the defaults
-# keep every disturbance small but non-zero.
+# fitted values. With the ideal plant (every disturbance below set to 0) the SMC holds the
+# straight field line to under 1 mm (measured: max 0.000 m); the field logs show ~20 cm
+# (data/field-data/README.upstream.md), so the defaults keep every disturbance small but
+# non-zero. With them the line gives max ~0.08-0.095 m, RMS ~0.055 m (seeds 1-5), mostly
+# the standing offset the 2 % gain mismatch needs against the weak k2 = 0.12 rad/s.
 #
 # Set by sim.launch's arguments instead of here: track_file, seed, speedup,
 # start_offset_m, start_yaw_rad, gps_port, input ('steering' = DAC values on
 # steering_topic, 'cmd_vel' = a body twist), gps_events, datum_lat/datum_lon.
+#
+# Stale commands: when steering_topic goes silent the simulated motors keep the last DAC
+# values, as the real motor drivers hold their DAC input; what stops a robot whose
+# command source died is drive_controller's cmd_timeout_s (and motor_driver's watchdog).
 #
 # gps_events (launch arg): a list of windows, timed from the first non-zero motor command:
 #   [{type: float|no_fix|outage, start_s: 15.0, duration_s: 5.0}, ...]

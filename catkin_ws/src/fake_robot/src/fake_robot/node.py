@@ -27,6 +27,16 @@ The map datum is the first point of ``~track_file`` unless ``~datum_lat``/``~dat
 are set, the same rule as point_creator. GPS event windows (``~gps_events``) are timed from
 the first non-zero motor command, so they land mid-run however long the graph takes to
 start.
+
+Why a loop and not a rospy.Timer: this node IS the clock. A sim-time Timer would wait for
+the /clock it is meant to publish; so ``spin()`` steps the plant in the main thread, paced
+by wall time, and the callbacks only store the latest command.
+
+Pacing on the graph (``~sync_topics``, ``~sync_max_lag_s``, ``~sync_max_wait_s``): sim time
+waits while a node whose output fake_robot sees lags behind it; see ``_wait_for_graph``.
+
+Extra outputs beyond docs/interfaces.md: ``sim_gps_event`` (above) and the private param
+``~gps_port_bound`` (the NMEA port actually bound; useful with ``~gps_port: 0``).
 """
 import math
 import sys
