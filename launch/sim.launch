@@ -10,6 +10,7 @@
     roslaunch p2p_nav sim.launch track:=$(rospack find p2p_nav)/data/field-data/tracks/slinger8.csv speedup:=5
     roslaunch p2p_nav sim.launch start_yaw_rad:=1.5708 gui:=true
     roslaunch p2p_nav sim.launch gps_events:="[{type: no_fix, start_s: 15, duration_s: 5}]"
+    roslaunch p2p_nav sim.launch record:=true bag_dir:=/tmp/runs   (or bag:=/tmp/all.bag)
     ./scripts/sim.sh [the same arguments]       (exits non-zero when the track was not finished)
 
   Parameters: config/robot.yaml for the real nodes (the same file robot.launch uses),
@@ -36,7 +37,10 @@
        doc="scheduled GPS windows from the first motion: [{type: float|no_fix|outage, start_s: s, duration_s: s}]"/>
   <arg name="input" default="steering" doc="fake_robot input: steering (DAC values) | cmd_vel"/>
   <arg name="gui" default="false" doc="true: open rviz with rviz/p2p_nav.rviz"/>
-  <arg name="bag" default="" doc="record every topic to this bag file when set"/>
+  <arg name="bag" default="" doc="record every topic to this bag file when set (rosbag record --all)"/>
+  <arg name="record" default="false"
+       doc="true: record the run with launch/record.launch (the named topics + ground_truth, split bags, parameters) into bag_dir"/>
+  <arg name="bag_dir" default="$(optenv HOME /tmp)/.ros/p2p_runs" doc="where record:=true puts the bags"/>
   <arg name="ns" default="/" doc="robot namespace"/>
   <arg name="timeout_s" default="600" doc="sim_monitor ends the run after this much sim time [s]"/>
   <arg name="stuck_timeout_s" default="30" doc="... or after this long without progress [s]"/>
@@ -110,5 +114,11 @@
 
     <node if="$(eval arg('bag') != '')" pkg="rosbag" type="record" name="record"
           args="--all --output-name=$(arg bag)"/>
+
+    <include if="$(arg record)" file="$(find p2p_nav)/launch/record.launch">
+      <arg name="sim" value="true"/>
+      <arg name="bag_dir" value="$(arg bag_dir)"/>
+      <arg name="track" value="$(arg track)"/>
+    </include>
   </group>
 </launch>
