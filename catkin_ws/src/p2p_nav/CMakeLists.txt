@@ -4,11 +4,18 @@ project(p2p_nav)
 find_package(catkin REQUIRED COMPONENTS roslaunch)
 catkin_package()
 
-# launch/, config/, rviz/ and data/ are links to the top-level folders of the repository,
-# so `roslaunch p2p_nav x.launch` and `roslaunch launch/x.launch` reach the same file.
+# launch/, config/, rviz/ and data/ live here; the top-level folders of the repository are
+# links to them, so `roslaunch p2p_nav x.launch` and `roslaunch launch/x.launch` reach the
+# same file (and roslaunch-check finds the package of every launch file).
+# robot.launch is checked in dry run: its real-IMU branch includes razor_imu_9dof, which
+# is not packaged for Debian (install it from source on the robot).
 file(GLOB _launch_files RELATIVE ${PROJECT_SOURCE_DIR} launch/*.launch)
 foreach(_f ${_launch_files})
-  roslaunch_add_file_check(${_f} USE_TEST_DEPENDENCIES IGNORE_UNSET_ARGS)
+  if(_f STREQUAL "launch/robot.launch")
+    roslaunch_add_file_check(${_f} USE_TEST_DEPENDENCIES IGNORE_UNSET_ARGS dry_run:=true)
+  else()
+    roslaunch_add_file_check(${_f} USE_TEST_DEPENDENCIES IGNORE_UNSET_ARGS)
+  endif()
 endforeach()
 
 # The run recorder used by launch/record.launch.

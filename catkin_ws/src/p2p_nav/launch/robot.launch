@@ -44,6 +44,9 @@
   <arg name="log_gps" default="false" doc="true: start measure_gps_pos"/>
   <arg name="gps_log_file" default="$(optenv HOME /tmp)/p2p_nav_gps_log.csv"
        doc="measure_gps_pos log file (with log_gps:=true)"/>
+  <arg name="record" default="false"
+       doc="true: record the run with launch/record.launch (named topics, split bags, parameters) into bag_dir"/>
+  <arg name="bag_dir" default="$(optenv HOME /tmp)/.ros/p2p_runs" doc="where record:=true puts the bags"/>
 
   <group ns="$(arg ns)">
     <rosparam command="load" file="$(arg config)"/>
@@ -85,5 +88,11 @@
           output="screen">
       <param name="log_file" type="str" value="$(arg gps_log_file)"/>
     </node>
+
+    <include if="$(arg record)" file="$(find p2p_nav)/launch/record.launch">
+      <arg name="sim" value="false"/>
+      <arg name="bag_dir" value="$(arg bag_dir)"/>
+      <arg name="track" value="$(arg waypoint_file)"/>
+    </include>
   </group>
 </launch>
