@@ -16,7 +16,8 @@ import math
 import numpy as np
 
 from p2p_nav_core.control import ControlInput, make_controller, wrap_angle
-from p2p_nav_core.polyline import Polyline
+from p2p_nav_core.polyline import Polyline, resample
+from p2p_nav_core.trajectory import PointTracker, TrackComplete
 
 
 @dataclass(frozen=True)
@@ -35,6 +36,16 @@ class Scenario:
     # changed (within 1 mm) for d_e_switch calls at 20 Hz; the Simulink model had no such
     # rule (None). Given in seconds here: 100 calls at 20 Hz = 5 s.
     stagnation_switch_s: float = None
+    # 'simulink': the current point is the target and sets theta_e (the Simulink model).
+    # 'ros': the authors' ROS point_creator (p2p_nav_core.trajectory.PointTracker) on the
+    # points resampled to ros_spacing_m, called at ros_rate_hz with the command held between
+    # calls, as odometry_source does on the robot.
+    targeting: str = 'simulink'
+    ros_spacing_m: float = 0.02
+    ros_arrlength: int = 30
+    ros_d_switch_m: float = 0.5
+    ros_d_e_switch: int = 100
+    ros_rate_hz: float = 20.0
 
 
 def diagonal(end, n):
@@ -90,6 +101,16 @@ def simulate(scenario, controller=None, position_noise_m=0.0, heading_noise_rad=
     line = Polyline(pts)
     dt = scenario.dt_s
     n = int(round(scenario.duration_s / dt))
+    ros = scenario.targeting == 'ros'
+    if scenario.targeting not in ('simulink', 'ros'):
+        raise ValueError(f'unknown targeting {scenario.targeting!r}')
+    if ros:
+        tracker = PointTracker(resample(pts, scenario.ros_spacing_m), scenario.ros_arrlength,
+                               scenario.ros_d_switch_m, scenario.ros_d_e_switch)
+        every = max(1, int(round(1.0 / (scenario.ros_rate_hz * dt))))
+    else:
+        every = 1
+    ctrl_dt = every * dt
     x, y, th = scenario.start
     idx = 0
     omega_meas = 0.0
@@ -99,34 +120,26 @@ def simulate(scenario, controller=None, position_noise_m=0.0, heading_noise_rad=
     k = 0
     stagnant_s = 0.0
     last_d = None
+    cmd = (0.0, 0.0)
     for k in range(n + 1):
-        mx = x + rng.normal(0.0, position_noise_m) if position_noise_m else x
-        my = y + rng.normal(0.0, position_noise_m) if position_noise_m else y
-        mth = th + rng.normal(0.0, heading_noise_rad) if heading_noise_rad else th
-        while idx < len(pts) - 1 and math.hypot(pts[idx, 0] - mx, pts[idx, 1] - my) < scenario.d_switch_m:
-            idx += 1
-        if scenario.stagnation_switch_s is not None and idx < len(pts) - 1:
-            d = math.hypot(pts[idx, 0] - mx, pts[idx, 1] - my)
-            if last_d is not None and abs(d - last_d) < 1e-3 * dt / 0.05:
-                stagnant_s += dt
+        if k % every == 0:
+            mx = x + rng.normal(0.0, position_noise_m) if position_noise_m else x
+            my = y + rng.normal(0.0, position_noise_m) if position_noise_m else y
+            mth = th + rng.normal(0.0, heading_noise_rad) if heading_noise_rad else th
+            if ros:
+                try:
+                    x_e, y_e, theta_e = tracker.update(mx, my, mth)
+                except TrackComplete:
+                    finished = True
             else:
-                stagnant_s = 0.0
-            last_d = d
-            if stagnant_s >= scenario.stagnation_switch_s:
-                idx += 1
-                stagnant_s, last_d = 0.0, None
-        if idx == len(pts) - 1 and math.hypot(pts[idx, 0] - mx, pts[idx, 1] - my) < scenario.d_switch_m:
-            finished = True
-        dx, dy = pts[idx, 0] - mx, pts[idx, 1] - my
-        x_e = math.cos(mth) * dx + math.sin(mth) * dy
-        y_e = -math.sin(mth) * dx + math.cos(mth) * dy
-        theta_e = wrap_angle(math.atan2(dy, dx) - mth)
-        cross = line.cross_track(mx, my)
-        cmd = (0.0, 0.0) if finished else None
-        if cmd is None:
-            c = ctrl.compute(ControlInput(x_e, y_e, theta_e, omega=omega_meas, v=v_meas, dt=dt,
-                                          cross_track_m=cross))
-            cmd = (c.v, c.omega)
+                x_e, y_e, theta_e, idx, stagnant_s, last_d, finished = _simulink_target(
+                    scenario, pts, idx, mx, my, mth, dt, stagnant_s, last_d)
+            if finished:
+                cmd = (0.0, 0.0)
+            else:
+                c = ctrl.compute(ControlInput(x_e, y_e, theta_e, omega=omega_meas, v=v_meas,
+                                              dt=ctrl_dt, cross_track_m=line.cross_track(mx, my)))
+                cmd = (c.v, c.omega)
         rec[k] = (k * dt, x, y, th, cmd[0], cmd[1])
         if finished:
             break
@@ -147,6 +160,29 @@ def simulate(scenario, controller=None, position_noise_m=0.0, heading_noise_rad=
                  err, finished)
     res.summary = summarize(res, converge_band_m)
     return res
+
+
+def _simulink_target(scenario, pts, idx, mx, my, mth, dt, stagnant_s, last_d):
+    """The Simulink model's point switching; returns errors and the updated switch state."""
+    last = len(pts) - 1
+    while idx < last and math.hypot(pts[idx, 0] - mx, pts[idx, 1] - my) < scenario.d_switch_m:
+        idx += 1
+    if scenario.stagnation_switch_s is not None and idx < last:
+        d = math.hypot(pts[idx, 0] - mx, pts[idx, 1] - my)
+        if last_d is not None and abs(d - last_d) < 1e-3 * dt / 0.05:
+            stagnant_s += dt
+        else:
+            stagnant_s = 0.0
+        last_d = d
+        if stagnant_s >= scenario.stagnation_switch_s:
+            idx += 1
+            stagnant_s, last_d = 0.0, None
+    finished = idx == last and math.hypot(pts[idx, 0] - mx, pts[idx, 1] - my) < scenario.d_switch_m
+    dx, dy = pts[idx, 0] - mx, pts[idx, 1] - my
+    x_e = math.cos(mth) * dx + math.sin(mth) * dy
+    y_e = -math.sin(mth) * dx + math.cos(mth) * dy
+    theta_e = wrap_angle(math.atan2(dy, dx) - mth)
+    return x_e, y_e, theta_e, idx, stagnant_s, last_d, finished
 
 
 def summarize(res, converge_band_m=0.05):
