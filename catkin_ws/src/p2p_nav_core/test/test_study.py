@@ -65,8 +65,8 @@ def test_contradiction_smc_as_printed_orbits_the_first_target():
 
 
 def test_smc_converges_once_off_the_orbit():
-    # Started 0.2 rad closer to the line's heading, the orbit is not entered (from the
-    # other side it is): the limit cycle is a property of the start, not a coding error.
+    # Started facing east (pi/4 closer to the line's heading than Fig. 2's start) the orbit
+    # is not entered: the limit cycle is a property of the start, not a coding error.
     res = simulate(_scenario('smc', start=(0.0, 0.0, 0.0), duration_s=40.0))
     assert res.finished
     assert res.summary['converge_time_s'] < 2.0
