@@ -12,10 +12,15 @@ FIT = DacFit()          # 421.3 * v - 71.43, cap 300
 TRACK = 0.46            # a = 0.23
 
 
-@given(st.floats(-2, 2), st.floats(-3, 3))
+# Magnitudes away from 0 and a random sign (filtering zeros out with assume() makes
+# hypothesis's filter-too-much health check fail at random).
+_NONZERO_V = st.builds(lambda m, s: m * s, st.floats(1e-3, 2), st.sampled_from((-1.0, 1.0)))
+_NONZERO_W = st.builds(lambda m, s: m * s, st.floats(1e-3, 3), st.sampled_from((-1.0, 1.0)))
+
+
+@given(_NONZERO_V, _NONZERO_W)
 def test_difference_form_matches_paper_form_where_defined(v, omega):
     a = TRACK / 2
-    assume(abs(omega) > 1e-3 and abs(v) > 1e-3)
     r = v / omega
     assume(abs(r - a) > 1e-3 and abs(r + a) > 1e-3)      # the paper's form is singular there
     lp, rp = wheel_speeds_paper(v, omega, TRACK)

@@ -81,7 +81,7 @@ def test_zone_is_computed_from_the_position(lat, lon, number):
 
 def test_forced_zone_and_inverse_round_trip():
     lat, lon = 50.98, 6.001                         # zone 32 by position
-    e31, n31, z31 = to_utm(lat, lon, zone=31)       # forced: keep a field in one grid
+    e31, n31, z31 = to_utm(lat, lon, zone=UtmZone(31))   # forced: keep a field in one grid
     assert z31.number == 31
     e32, _, _ = to_utm(lat, lon)
     assert abs(e31 - e32) > 100000                  # a different grid indeed

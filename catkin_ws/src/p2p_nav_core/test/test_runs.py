@@ -224,7 +224,7 @@ def test_bag_names_carry_date_time_and_track():
     import datetime
     from p2p_nav_core.runs import bag_prefix, safe_name
     when = datetime.datetime(2019, 8, 23, 11, 12, 5)
-    p = bag_prefix('/data/runs', '/home/u/tracks/track 18mm_line.csv', when)
+    p = bag_prefix('/data/runs', '/srv/field/tracks/track 18mm_line.csv', when)
     assert p == '/data/runs/2019-08-23-11-12-05_track_18mm_line'
     assert bag_prefix('~/x', 'slinger7', when).startswith(os.path.expanduser('~/x/'))
     assert safe_name('') == 'run' and safe_name('../..') == 'run'
