@@ -1,0 +1,88 @@
+"""Reading and validating node parameters, the same way in every node.
+
+ROS-free: :class:`Params` takes a getter ``get(name, default)`` (in a node,
+``lambda n, d: rospy.get_param('~' + n, d)``) and refuses an invalid value with a
+:class:`ParamError` whose message names the parameter, e.g.
+``~rate_hz must be a finite number > 0, got 0``. Nodes catch it, log it as fatal and exit
+non-zero.
+"""
+import math
+
+
+class ParamError(ValueError):
+    """An invalid parameter value; the message names the parameter."""
+
+
+def _is_number(value):
+    return (not isinstance(value, bool) and isinstance(value, (int, float))
+            and math.isfinite(value))
+
+
+class Params:
+    """Typed, validated access to a node's private parameters."""
+
+    def __init__(self, get, prefix='~'):
+        self._get = get
+        self.prefix = prefix
+
+    def _name(self, name):
+        return f'{self.prefix}{name}'
+
+    def raw(self, name, default=None):
+        return self._get(name, default)
+
+    def number(self, name, default, positive=False, nonnegative=False, lo=None, hi=None):
+        """A finite float; optionally > 0, >= 0, or within [lo, hi]."""
+        value = self._get(name, default)
+        conds = []
+        if positive:
+            conds.append('> 0')
+        if nonnegative:
+            conds.append('>= 0')
+        if lo is not None and hi is not None:
+            conds.append(f'in [{lo:g}, {hi:g}]')
+        elif lo is not None:
+            conds.append(f'>= {lo:g}')
+        elif hi is not None:
+            conds.append(f'<= {hi:g}')
+        ok = _is_number(value)
+        if ok:
+            v = float(value)
+            ok = ((not positive or v > 0) and (not nonnegative or v >= 0)
+                  and (lo is None or v >= lo) and (hi is None or v <= hi))
+        if not ok:
+            cond = f' {" and ".join(conds)}' if conds else ''
+            raise ParamError(f'{self._name(name)} must be a finite number{cond}, got {value!r}')
+        return float(value)
+
+    def integer(self, name, default, lo=None, hi=None):
+        """An int (not a bool) within [lo, hi]."""
+        value = self._get(name, default)
+        ok = isinstance(value, int) and not isinstance(value, bool)
+        if ok and lo is not None and value < lo:
+            ok = False
+        if ok and hi is not None and value > hi:
+            ok = False
+        if not ok:
+            rng = f' in {lo}..{hi}' if lo is not None and hi is not None else (
+                f' >= {lo}' if lo is not None else (f' <= {hi}' if hi is not None else ''))
+            raise ParamError(f'{self._name(name)} must be an integer{rng}, got {value!r}')
+        return value
+
+    def string(self, name, default, allow_empty=False, choices=None):
+        """A string, stripped; non-empty unless ``allow_empty``; one of ``choices`` if given."""
+        value = self._get(name, default)
+        if not isinstance(value, str) or (not allow_empty and not value.strip()):
+            kind = 'a string' if allow_empty else 'a non-empty string'
+            raise ParamError(f'{self._name(name)} must be {kind}, got {value!r}')
+        value = value.strip()
+        if choices is not None and value not in choices:
+            raise ParamError(f'{self._name(name)} must be one of {sorted(choices)}, '
+                             f'got {value!r}')
+        return value
+
+    def boolean(self, name, default):
+        value = self._get(name, default)
+        if not isinstance(value, bool):
+            raise ParamError(f'{self._name(name)} must be true or false, got {value!r}')
+        return value
