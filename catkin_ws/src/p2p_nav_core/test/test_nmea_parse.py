@@ -218,6 +218,15 @@ def test_corrupted_lines_rejected(line, why):
     assert isinstance(r, Rejected), r
     assert why.lower() in r.reason.lower(), r.reason
     assert not r
+    # only a well-formed "no valid fix" report (RMC status V, mode N) is flagged no_fix
+    assert r.no_fix == (why in ('status', 'mode N')), r
+
+
+def test_no_fix_report_with_a_defect_is_not_no_fix():
+    body, cs = REACH_RMC_VOID.rsplit('*', 1)
+    assert parse_sentence(REACH_RMC_VOID).no_fix
+    assert not parse_sentence(f'{body}*{int(cs, 16) ^ 1:02X}').no_fix     # bad checksum
+    assert not parse_sentence(body).no_fix                                 # no checksum
 
 
 @settings(max_examples=400, deadline=None)

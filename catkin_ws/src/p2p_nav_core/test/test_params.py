@@ -1,7 +1,7 @@
 """Parameter validation shared by every node."""
 import pytest
 
-from p2p_nav_core.params import ParamError, Params
+from p2p_nav_core.params import REQUIRED, ParamError, Params
 
 
 def _params(**values):
@@ -44,3 +44,20 @@ def test_integers_strings_booleans_refused():
         _params(axis='w').string('axis', 'z', choices=('x', 'y', 'z'))
     with pytest.raises(ParamError, match='true or false'):
         _params(b='yes').boolean('b', False)
+
+
+def test_required_parameter_without_default():
+    # unset: refused by name whatever the type asked for; set: read as usual
+    for read in (lambda p: p.string('waypoint_file', REQUIRED),
+                 lambda p: p.number('waypoint_file', REQUIRED),
+                 lambda p: p.raw('waypoint_file', REQUIRED)):
+        with pytest.raises(ParamError, match=r'~waypoint_file is required'):
+            read(_params())
+    assert _params(waypoint_file=' /a.csv ').string('waypoint_file', REQUIRED) == '/a.csv'
+    assert _params(n=3).integer('n', REQUIRED) == 3
+
+
+def test_string_lower_before_choices():
+    assert _params(axis=' Y ').string('axis', 'z', choices=('x', 'y', 'z'), lower=True) == 'y'
+    with pytest.raises(ParamError, match="one of"):
+        _params(axis='Y').string('axis', 'z', choices=('x', 'y', 'z'))     # case kept

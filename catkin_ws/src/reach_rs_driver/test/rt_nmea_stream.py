@@ -8,6 +8,8 @@ corrupted lines in between, and checks:
   * exactly the expected fixes (lat/lon within ~lat_lon_tol_deg) and velocities (within
     ~vel_tol_mps) arrive, in order; no corrupted line produces a fix or a velocity;
   * quality 0 gives STATUS_NO_FIX with NaN; RTK fixed and float differ in covariance;
+  * a no-fix stream (GGA quality 0 + RMC status V, what a receiver sends without a fix)
+    gives no warning, while a corrupted line does;
   * time_reference carries the GGA's UTC time;
   * the driver reconnects after the server closes the connection, after a silent link,
     and after the server goes away and comes back on the same port;
@@ -26,11 +28,14 @@ import unittest
 import rospy
 import rostest
 from geometry_msgs.msg import TwistStamped
+from rosgraph_msgs.msg import Log
 from sensor_msgs.msg import NavSatFix, NavSatStatus, TimeReference
 
 from p2p_nav_core import nmea, nmea_parse
 
 PKG = 'reach_rs_driver'
+DRIVER_NAME = 'reach_rs_driver_under_test'
+WARN_PERIOD_S = 5.0                       # the driver's warning throttle (reach_rs_driver.node)
 LAT0, LON0 = 50.98244959, 3.77793531      # the authors' field in Belgium
 STEP_DEG = 1e-6                           # per epoch: 10x the position tolerance
 HDOP = 0.6
@@ -178,14 +183,15 @@ class TestNmeaStream(unittest.TestCase):
             'lat_lon_tol_deg', 'vel_tol_mps', 'epochs', 'frame_id', 'epe_quality4',
             'epe_quality5', 'read_timeout_s', 'reconnect_max_backoff_s', 'wait_s')}
         cls.lock = threading.Lock()
-        cls.fixes, cls.vels, cls.refs = [], [], []
+        cls.fixes, cls.vels, cls.refs, cls.warnings = [], [], [], []
+        cls.rosout = rospy.Subscriber('/rosout', Log, cls._on_log)
         cls.subs = [
             rospy.Subscriber('fix', NavSatFix, cls._store(cls.fixes)),
             rospy.Subscriber('vel', TwistStamped, cls._store(cls.vels)),
             rospy.Subscriber('time_reference', TimeReference, cls._store(cls.refs))]
         cls.server = Server()
         cls.driver = subprocess.Popen([
-            'rosrun', PKG, 'reach_rs_driver', '__name:=reach_rs_driver_under_test',
+            'rosrun', PKG, 'reach_rs_driver', f'__name:={DRIVER_NAME}',
             '_host:=127.0.0.1', f'_port:={cls.server.port}',
             f'_frame_id:={cls.p["frame_id"]}',
             f'_read_timeout_s:={cls.p["read_timeout_s"]}',
@@ -214,6 +220,12 @@ class TestNmeaStream(unittest.TestCase):
             with cls.lock:
                 into.append(msg)
         return cb
+
+    @classmethod
+    def _on_log(cls, msg):
+        if msg.name.strip('/') == DRIVER_NAME and msg.level >= Log.WARN:
+            with cls.lock:
+                cls.warnings.append(msg.msg)
 
     def wait_for(self, pred, what):
         deadline = time.monotonic() + self.p['wait_s']
@@ -285,6 +297,31 @@ class TestNmeaStream(unittest.TestCase):
             self.assertEqual(proc.returncode, 2, bad)
             name = bad[1:].split(':=')[0]
             self.assertIn(f'~{name}', proc.stdout + proc.stderr, bad)
+
+    def test_0_no_fix_stream_is_not_warned(self):
+        self.addCleanup(self._forget_received)
+        self.wait_for(lambda: all(s.get_num_connections() > 0 for s in self.subs),
+                      'the driver\'s publishers')
+        # control: a corrupted line is warned about, so the driver's /rosout reaches us
+        self.server.send(corrupted_lines(time.time())[0].encode('ascii'), self.rng)
+        self.wait_for(lambda: any('rejected' in w for w in self.warnings),
+                      'the warning about a corrupted line on /rosout')
+        time.sleep(WARN_PERIOD_S + 0.5)     # let the throttle of that warning expire
+        with self.lock:
+            before = len(self.warnings)
+        self.stream_epochs(5, quality_of=lambda i: 0)       # GGA quality 0 + RMC status V
+        self.check_all_arrived()
+        time.sleep(1.0)     # a warning about these lines would have arrived by now
+        with self.lock:
+            new = self.warnings[before:]
+        self.assertEqual(new, [], 'a no-fix RMC (status V) was warned about')
+
+    def _forget_received(self):
+        """The following tests count what arrives from an empty record."""
+        with self.lock:
+            for received in (self.fixes, self.vels, self.refs):
+                received.clear()
+        type(self).stream = Stream()
 
     def test_1_stream_with_corrupted_lines(self):
         self.wait_for(lambda: all(s.get_num_connections() > 0 for s in self.subs),

@@ -15,40 +15,22 @@ from geometry_msgs.msg import Twist
 from std_msgs.msg import Bool, Int16MultiArray
 
 from p2p_nav_core.kinematics import DAC_FULL_SCALE, DacFit
+from p2p_nav_core.params import ParamError, Params
 
 from drive_controller.mapping import ZERO, dac_pair, select_command
 
 
-class ParamError(ValueError):
-    pass
-
-
-def _num_param(name, default, positive=True):
-    value = rospy.get_param('~' + name, default)
-    if isinstance(value, bool) or not isinstance(value, (int, float)) \
-            or not math.isfinite(value) or (positive and not value > 0):
-        cond = 'a finite number > 0' if positive else 'a finite number'
-        raise ParamError(f'~{name} must be {cond}, got {value!r}')
-    return float(value)
-
-
 class DriveControllerNode:
     def __init__(self):
-        self.wheel_track_m = _num_param('wheel_track_m', 0.46)
-        gain = _num_param('dac_gain_per_mps', 421.3)
-        offset = _num_param('dac_offset', -71.43, positive=False)
-        dac_max = rospy.get_param('~dac_max', 300)
-        if isinstance(dac_max, bool) or not isinstance(dac_max, int) \
-                or not 1 <= dac_max <= DAC_FULL_SCALE:
-            raise ParamError(f'~dac_max must be an integer in 1..{DAC_FULL_SCALE}, '
-                             f'got {dac_max!r}')
+        params = Params(lambda n, d: rospy.get_param('~' + n, d))
+        self.wheel_track_m = params.number('wheel_track_m', 0.46, positive=True)
+        gain = params.number('dac_gain_per_mps', 421.3, positive=True)
+        offset = params.number('dac_offset', -71.43)
+        dac_max = params.integer('dac_max', 300, 1, DAC_FULL_SCALE)
         self.fit = DacFit(gain, offset, dac_max)
-        allow_reverse = rospy.get_param('~allow_reverse', False)
-        if not isinstance(allow_reverse, bool):
-            raise ParamError(f'~allow_reverse must be true or false, got {allow_reverse!r}')
-        self.allow_reverse = allow_reverse
-        self.cmd_timeout_s = _num_param('cmd_timeout_s', 0.5)
-        self.rate_hz = _num_param('rate_hz', 20.0)
+        self.allow_reverse = params.boolean('allow_reverse', False)
+        self.cmd_timeout_s = params.number('cmd_timeout_s', 0.5, positive=True)
+        self.rate_hz = params.number('rate_hz', 20.0, positive=True)
 
         self._lock = threading.Lock()
         self._cmd = None            # latest (v, omega)
@@ -64,7 +46,7 @@ class DriveControllerNode:
         self.timer = rospy.Timer(rospy.Duration(1.0 / self.rate_hz), self._on_timer)
         rospy.loginfo('drive_controller: track %.3f m, DAC = %.4g*v %+.4g capped at %d, '
                       'reverse %s, cmd timeout %.2f s, %.1f Hz', self.wheel_track_m, gain,
-                      offset, dac_max, 'allowed' if allow_reverse else 'off',
+                      offset, dac_max, 'allowed' if self.allow_reverse else 'off',
                       self.cmd_timeout_s, self.rate_hz)
 
     # Every publication happens under the lock, so a stop or a bad command can never be

@@ -3,11 +3,12 @@
 Every parameter is a private ``~name`` of the node; ``config/sim.yaml`` documents each one
 with its unit. :func:`read_config` takes a ``get(name, default)`` function (``rospy.get_param``
 with the ``~`` prefix in the node, a dict lookup in the tests) and returns a
-:class:`SimConfig`, or raises :class:`ConfigError` naming the offending parameter.
+:class:`SimConfig`, or raises :class:`ConfigError` naming the offending parameter. The
+values are read and checked with :class:`p2p_nav_core.params.Params`, as in every node.
 """
 from dataclasses import dataclass, fields
-import math
 
+from p2p_nav_core.params import REQUIRED, ParamError, Params
 from p2p_nav_core.plant import GpsEvent, GpsParams, ImuParams, PlantParams
 
 INPUTS = ('steering', 'cmd_vel')
@@ -33,7 +34,7 @@ IMU_PARAMS = {
 
 # The node's own parameters and their defaults.
 NODE_DEFAULTS = {
-    'track_file': None,          # required
+    'track_file': REQUIRED,
     'datum_lat': None,           # unset: the first point of track_file (point_creator's rule)
     'datum_lon': None,
     'seed': 0,
@@ -59,31 +60,21 @@ NODE_DEFAULTS = {
 }
 
 
-class ConfigError(ValueError):
-    """An invalid parameter; ``str()`` names it (``~name``)."""
+ConfigError = ParamError
+"""An invalid parameter; ``str()`` names it (``~name``). The same class as every node's."""
 
 
-def _number(name, value, integer=False):
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ConfigError(f'~{name} must be a number, got {value!r}')
-    if integer:
-        if isinstance(value, float) and not value.is_integer():
-            raise ConfigError(f'~{name} must be an integer, got {value!r}')
-        return int(value)
-    v = float(value)
-    if not math.isfinite(v):
-        raise ConfigError(f'~{name} must be finite, got {value!r}')
-    return v
-
-
-def _build(cls, mapping, get, extra=None):
+def _build(cls, mapping, params, extra=None):
     """Construct a model dataclass from parameters, naming the parameter on error."""
     kwargs = dict(extra or {})
     defaults = cls()
     back = {}
     for pname, fname in mapping.items():
         default = getattr(defaults, fname)
-        kwargs[fname] = _number(pname, get(pname, default), integer=(fname == 'dac_max'))
+        if fname == 'dac_max':
+            kwargs[fname] = params.integer(pname, default)
+        else:
+            kwargs[fname] = params.number(pname, default)
         back[fname] = pname
     try:
         return cls(**kwargs)
@@ -143,60 +134,43 @@ def parse_events(value):
 
 def read_config(get):
     """:class:`SimConfig` from ``get(name, default)``; raises :class:`ConfigError`."""
-    plant = _build(PlantParams, PLANT_PARAMS, get)
-    gps = _build(GpsParams, GPS_PARAMS, get, {'events': parse_events(get('gps_events', []))})
-    imu = _build(ImuParams, IMU_PARAMS, get)
+    p = Params(get)
+    dflt = NODE_DEFAULTS
+    plant = _build(PlantParams, PLANT_PARAMS, p)
+    gps = _build(GpsParams, GPS_PARAMS, p, {'events': parse_events(p.raw('gps_events', []))})
+    imu = _build(ImuParams, IMU_PARAMS, p)
 
-    d = {k: get(k, v) for k, v in NODE_DEFAULTS.items() if k != 'gps_events'}
-    if not d['track_file'] or not isinstance(d['track_file'], str):
-        raise ConfigError('~track_file is required: the waypoint file whose first point is '
-                          'the map datum and where the robot starts')
-    if (d['datum_lat'] is None) != (d['datum_lon'] is None):
+    d = {'track_file': p.string('track_file', dflt['track_file'])}
+    lat, lon = p.raw('datum_lat', None), p.raw('datum_lon', None)
+    if (lat is None) != (lon is None):
         raise ConfigError('~datum_lat and ~datum_lon must be given together (or neither)')
-    if d['datum_lat'] is not None:
-        d['datum_lat'] = _number('datum_lat', d['datum_lat'])
-        d['datum_lon'] = _number('datum_lon', d['datum_lon'])
-    seed = _number('seed', d['seed'], integer=True)
-    if seed < 0:
-        raise ConfigError(f'~seed must be an integer >= 0, got {seed}')
-    d['seed'] = seed
-    for k in ('speedup', 'start_offset_m', 'start_yaw_rad', 'start_time_unix_s',
-              'gps_rate_hz', 'gps_hdop', 'imu_rate_hz', 'ground_truth_rate_hz'):
-        d[k] = _number(k, d[k])
-    if not 0.0 < d['speedup'] <= 100.0:
-        raise ConfigError(f'~speedup must be in (0, 100], got {d["speedup"]}')
-    if d['start_time_unix_s'] <= 0.0:
-        raise ConfigError(f'~start_time_unix_s must be > 0 (sim time 0 means "no clock yet" '
-                          f'to ROS), got {d["start_time_unix_s"]}')
-    max_rate = 1.0 / plant.step_s
+    d['datum_lat'] = None if lat is None else p.number('datum_lat', None)
+    d['datum_lon'] = None if lon is None else p.number('datum_lon', None)
+    d['seed'] = p.integer('seed', dflt['seed'], lo=0)
+    d['speedup'] = p.number('speedup', dflt['speedup'], positive=True, hi=100.0)
+    d['input'] = p.string('input', dflt['input'], choices=INPUTS)
+    for k in ('start_offset_m', 'start_yaw_rad'):
+        d[k] = p.number(k, dflt[k])
+    # > 0: sim time 0 means "no clock yet" to ROS
+    d['start_time_unix_s'] = p.number('start_time_unix_s', dflt['start_time_unix_s'],
+                                      positive=True)
+    d['gps_host'] = p.string('gps_host', dflt['gps_host'])
+    d['gps_port'] = p.integer('gps_port', dflt['gps_port'], 0, 65535)    # 0 = any free port
+    max_rate = 1.0 / plant.step_s       # at most one output per plant step
     for k in ('gps_rate_hz', 'imu_rate_hz', 'ground_truth_rate_hz'):
-        if not 0.0 < d[k] <= max_rate:
-            raise ConfigError(f'~{k} must be in (0, {max_rate:g}] (1 / ~step_s), got {d[k]}')
-    if d['gps_hdop'] <= 0.0:
-        raise ConfigError(f'~gps_hdop must be > 0, got {d["gps_hdop"]}')
-    d['gps_port'] = _number('gps_port', d['gps_port'], integer=True)
-    if not 0 <= d['gps_port'] <= 65535:
-        raise ConfigError(f'~gps_port must be in 0..65535 (0 = any free port), got {d["gps_port"]}')
-    d['gps_num_sats'] = _number('gps_num_sats', d['gps_num_sats'], integer=True)
-    if not 0 <= d['gps_num_sats'] <= 99:
-        raise ConfigError(f'~gps_num_sats must be in 0..99, got {d["gps_num_sats"]}')
-    if d['input'] not in INPUTS:
-        raise ConfigError(f'~input must be one of {INPUTS}, got {d["input"]!r}')
-    d['sync_max_lag_s'] = _number('sync_max_lag_s', d['sync_max_lag_s'])
-    if d['sync_max_lag_s'] < 0.0:
-        raise ConfigError(f'~sync_max_lag_s must be >= 0 (0 = no pacing on the graph), '
-                          f'got {d["sync_max_lag_s"]}')
-    if 0.0 < d['sync_max_lag_s'] < 2 * plant.step_s:
-        raise ConfigError(f'~sync_max_lag_s must be 0 or at least 2 steps (2 * ~step_s), '
-                          f'got {d["sync_max_lag_s"]}')
-    d['sync_max_wait_s'] = _number('sync_max_wait_s', d['sync_max_wait_s'])
-    if d['sync_max_wait_s'] <= 0.0:
-        raise ConfigError(f'~sync_max_wait_s must be > 0, got {d["sync_max_wait_s"]}')
-    topics = d['sync_topics']
+        d[k] = p.number(k, dflt[k], positive=True, hi=max_rate)
+    d['gps_num_sats'] = p.integer('gps_num_sats', dflt['gps_num_sats'], 0, 99)
+    d['gps_hdop'] = p.number('gps_hdop', dflt['gps_hdop'], positive=True)
+    for k in ('map_frame', 'base_frame', 'imu_frame'):
+        d[k] = p.string(k, dflt[k])
+    topics = p.raw('sync_topics', dflt['sync_topics'])
     if not isinstance(topics, (list, tuple)) or not all(isinstance(t, str) and t for t in topics):
         raise ConfigError(f'~sync_topics must be a list of topic names, got {topics!r}')
     d['sync_topics'] = tuple(topics)
-    for k in ('gps_host', 'map_frame', 'base_frame', 'imu_frame'):
-        if not isinstance(d[k], str) or not d[k]:
-            raise ConfigError(f'~{k} must be a non-empty string, got {d[k]!r}')
+    d['sync_max_lag_s'] = p.number('sync_max_lag_s', dflt['sync_max_lag_s'],
+                                   nonnegative=True)             # 0 = no pacing on the graph
+    if 0.0 < d['sync_max_lag_s'] < 2 * plant.step_s:
+        raise ConfigError(f'~sync_max_lag_s must be 0 or at least 2 steps (2 * ~step_s), '
+                          f'got {d["sync_max_lag_s"]}')
+    d['sync_max_wait_s'] = p.number('sync_max_wait_s', dflt['sync_max_wait_s'], positive=True)
     return SimConfig(plant=plant, gps=gps, imu=imu, **d)

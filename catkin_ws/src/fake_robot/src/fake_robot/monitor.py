@@ -33,40 +33,32 @@ from sensor_msgs.msg import NavSatFix, NavSatStatus
 from std_msgs.msg import Bool, String
 
 from p2p_nav_core.geodesy import GeodesyError, LocalFrame
+from p2p_nav_core.params import ParamError, Params
 from p2p_nav_core.waypoints import WaypointError, load_waypoints
 
 from fake_robot.run_judge import RunJudge, format_summary
 
 
-class ParamError(ValueError):
-    pass
-
-
-def _num(name, default, minimum=0.0, strict=True):
-    v = rospy.get_param('~' + name, default)
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) \
-            or (v <= minimum if strict else v < minimum):
-        raise ParamError(f'~{name} must be a finite number {">" if strict else ">="} '
-                         f'{minimum:g}, got {v!r}')
-    return float(v)
-
-
 class SimMonitor:
     def __init__(self):
+        params = Params(lambda n, d: rospy.get_param('~' + n, d))
+        stop_check_s = params.number('stop_check_s', 3.0, positive=True)
         self.judge = RunJudge(
-            timeout_s=_num('timeout_s', 600.0), stuck_timeout_s=_num('stuck_timeout_s', 30.0),
-            stuck_progress_m=_num('stuck_progress_m', 0.1),
-            stop_check_s=_num('stop_check_s', 3.0),
-            stop_window_s=min(1.0, _num('stop_check_s', 3.0)),
-            stopped_speed_mps=_num('stopped_speed_mps', 0.02),
-            settle_distance_m=_num('settle_distance_m', 0.0, strict=False))
-        self.summary_file = str(rospy.get_param('~summary_file', '') or '')
-        self.shutdown_on_end = bool(rospy.get_param('~shutdown_on_end', True))
-        self.track_file = str(rospy.get_param('~track_file', '') or '')
-        self.datum = (rospy.get_param('~datum_lat', None), rospy.get_param('~datum_lon', None))
-        self.rate_hz = _num('rate_hz', 5.0)
-        self.path_max_len = int(_num('path_max_len', 20000))
-        self.map_frame = str(rospy.get_param('~map_frame', 'map'))
+            timeout_s=params.number('timeout_s', 600.0, positive=True),
+            stuck_timeout_s=params.number('stuck_timeout_s', 30.0, positive=True),
+            stuck_progress_m=params.number('stuck_progress_m', 0.1, positive=True),
+            stop_check_s=stop_check_s,
+            stop_window_s=min(1.0, stop_check_s),
+            stopped_speed_mps=params.number('stopped_speed_mps', 0.02, positive=True),
+            settle_distance_m=params.number('settle_distance_m', 0.0, nonnegative=True))
+        self.summary_file = params.string('summary_file', '', allow_empty=True)
+        self.shutdown_on_end = params.boolean('shutdown_on_end', True)
+        self.track_file = params.string('track_file', '', allow_empty=True)
+        # checked only if the fallback track is needed (see _fallback_track)
+        self.datum = (params.raw('datum_lat', None), params.raw('datum_lon', None))
+        self.rate_hz = params.number('rate_hz', 5.0, positive=True)
+        self.path_max_len = params.integer('path_max_len', 20000, lo=1)
+        self.map_frame = params.string('map_frame', 'map')
 
         self._lock = threading.Lock()
         self._truth = []            # (t, x, y, v) since the last timer tick

@@ -52,11 +52,12 @@ from std_msgs.msg import Header, Int16MultiArray
 
 from p2p_nav_core.geodesy import GeodesyError, LocalFrame
 from p2p_nav_core.nmea import format_gga, format_rmc
+from p2p_nav_core.params import ParamError
 from p2p_nav_core.plant import (DiffDrivePlant, GpsModel, ImuModel, SimRandom, StateHistory,
                                 start_pose, yaw_to_quaternion)
 from p2p_nav_core.waypoints import WaypointError, load_waypoints
 
-from fake_robot.config import ConfigError, read_config
+from fake_robot.config import read_config
 from fake_robot.nmea_server import NmeaServer
 
 NS_PER_S = 1000000000
@@ -66,13 +67,9 @@ ROLL_PITCH_VAR_RAD2 = 0.0025
 ACCEL_VAR_MPS2_2 = 0.04
 
 
-def _get_private(name, default):
-    return rospy.get_param('~' + name, default)
-
-
 class FakeRobot:
     def __init__(self):
-        self.cfg = read_config(_get_private)
+        self.cfg = read_config(lambda n, d: rospy.get_param('~' + n, d))
         cfg = self.cfg
         track = load_waypoints(cfg.track_file)
         if cfg.datum_lat is not None:
@@ -111,7 +108,7 @@ class FakeRobot:
         try:
             self.server = NmeaServer(cfg.gps_host, cfg.gps_port)
         except OSError as e:
-            raise ConfigError(f'~gps_port: cannot listen on {cfg.gps_host}:{cfg.gps_port} '
+            raise ParamError(f'~gps_port: cannot listen on {cfg.gps_host}:{cfg.gps_port} '
                               f'({e.strerror or e}); is another fake_robot running?') from None
         rospy.set_param('~gps_port_bound', self.server.port)
 
@@ -362,7 +359,7 @@ def main():
     rospy.init_node('fake_robot')
     try:
         node = FakeRobot()
-    except (ConfigError, WaypointError, GeodesyError, ValueError) as e:
+    except (ParamError, WaypointError, GeodesyError, ValueError) as e:
         rospy.logfatal('fake_robot: %s', e)
         sys.exit(2)
     try:

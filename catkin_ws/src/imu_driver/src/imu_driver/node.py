@@ -7,7 +7,6 @@ from the stored message with :func:`p2p_nav_core.imu.heading_from_imu` and fails
 within ``~timeout_s`` or the reading is invalid (zero / non-finite / non-unit quaternion,
 orientation or angular velocity marked "not provided").
 """
-import math
 import sys
 import threading
 
@@ -18,41 +17,27 @@ from imu_driver.srv import Angle, AngleResponse
 from p2p_nav_core.imu import (DEFAULT_MAX_QUATERNION_NORM_ERROR, DEFAULT_STD_DEV_ANG_RAD,
                               DEFAULT_STD_DEV_OMEGA_RADPS, ImuConfig, ImuInvalid,
                               heading_from_imu)
-
-
-class ConfigError(ValueError):
-    """An invalid private parameter; the message names it."""
-
-
-def _number(name, default):
-    value = rospy.get_param('~' + name, default)
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ConfigError(f'~{name} must be a number, got {value!r}')
-    return float(value)
+from p2p_nav_core.params import ParamError, Params
 
 
 class ImuDriver:
     def __init__(self):
-        axis = rospy.get_param('~omega_axis', 'z')
-        if not isinstance(axis, str) or axis.strip().lower() not in ('x', 'y', 'z'):
-            raise ConfigError(f"~omega_axis must be 'x', 'y' or 'z', got {axis!r}")
+        params = Params(lambda n, d: rospy.get_param('~' + n, d))
+        axis = params.string('omega_axis', 'z', choices=('x', 'y', 'z'), lower=True)
+        kwargs = dict(
+            yaw_offset_rad=params.number('yaw_offset_rad', 0.0),
+            omega_axis=axis,
+            default_std_dev_ang_rad=params.number(
+                'default_std_dev_ang_rad', DEFAULT_STD_DEV_ANG_RAD, positive=True),
+            default_std_dev_omega_radps=params.number(
+                'default_std_dev_omega_radps', DEFAULT_STD_DEV_OMEGA_RADPS, positive=True),
+            max_quaternion_norm_error=params.number(
+                'max_quaternion_norm_error', DEFAULT_MAX_QUATERNION_NORM_ERROR, positive=True))
         try:
-            self.config = ImuConfig(
-                yaw_offset_rad=_number('yaw_offset_rad', 0.0),
-                omega_axis=axis.strip().lower(),
-                default_std_dev_ang_rad=_number('default_std_dev_ang_rad',
-                                                DEFAULT_STD_DEV_ANG_RAD),
-                default_std_dev_omega_radps=_number('default_std_dev_omega_radps',
-                                                    DEFAULT_STD_DEV_OMEGA_RADPS),
-                max_quaternion_norm_error=_number('max_quaternion_norm_error',
-                                                  DEFAULT_MAX_QUATERNION_NORM_ERROR))
-        except ConfigError:
-            raise
+            self.config = ImuConfig(**kwargs)
         except ValueError as e:      # ImuConfig names the field = the parameter
-            raise ConfigError(f'~{e}') from None
-        self.timeout_s = _number('timeout_s', 0.5)
-        if not (math.isfinite(self.timeout_s) and self.timeout_s > 0.0):
-            raise ConfigError(f'~timeout_s must be a finite number > 0, got {self.timeout_s}')
+            raise ParamError(f'~{e}') from None
+        self.timeout_s = params.number('timeout_s', 0.5, positive=True)
 
         self._lock = threading.Lock()
         self._msg = None
@@ -108,7 +93,7 @@ def main():
     rospy.init_node('imu_driver')
     try:
         ImuDriver()
-    except ConfigError as e:
+    except ParamError as e:
         rospy.logfatal('imu_driver: %s', e)
         sys.exit(1)
     rospy.spin()

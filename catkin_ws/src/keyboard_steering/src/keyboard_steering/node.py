@@ -5,7 +5,6 @@ Keys: see keyboard_steering.keys. Needs an interactive terminal on stdin; the te
 in cbreak mode (keys arrive one by one, no echo; Ctrl-C still interrupts) and restored however
 the node ends.
 """
-import math
 import os
 import select
 import sys
@@ -16,6 +15,8 @@ import tty
 
 import rospy
 from geometry_msgs.msg import Twist
+
+from p2p_nav_core.params import ParamError, Params
 
 from keyboard_steering.keys import KeyDecoder, Teleop
 
@@ -46,24 +47,13 @@ class Terminal:
                 self._restored = True
 
 
-class ParamError(ValueError):
-    pass
-
-
-def _param(name, default):
-    value = rospy.get_param('~' + name, default)
-    if isinstance(value, bool) or not isinstance(value, (int, float)) \
-            or not math.isfinite(value) or not value > 0:
-        raise ParamError(f'~{name} must be a finite number > 0, got {value!r}')
-    return float(value)
-
-
 class KeyboardSteeringNode:
     def __init__(self, terminal):
-        speed_step = _param('speed_step_mps', 0.1)
-        max_speed = _param('max_speed_mps', 0.8)
-        omega_step = _param('omega_step_radps', 0.2)
-        self.rate_hz = _param('rate_hz', 10.0)
+        params = Params(lambda n, d: rospy.get_param('~' + n, d))
+        speed_step = params.number('speed_step_mps', 0.1, positive=True)
+        max_speed = params.number('max_speed_mps', 0.8, positive=True)
+        omega_step = params.number('omega_step_radps', 0.2, positive=True)
+        self.rate_hz = params.number('rate_hz', 10.0, positive=True)
         try:
             self.teleop = Teleop(speed_step, max_speed, omega_step)
         except ValueError as exc:

@@ -12,26 +12,18 @@ import threading
 import rospy
 from sensor_msgs.msg import NavSatFix
 
+from p2p_nav_core.params import REQUIRED, ParamError, Params
+
 from measure_gps_pos.logformat import FixLog
 
 WARN_PERIOD_S = 10.0
 
 
-class ParamError(ValueError):
-    pass
-
-
 class MeasureGpsPos:
     def __init__(self):
-        if not rospy.has_param('~log_file'):
-            raise ParamError('~log_file is required (the file to append the fixes to)')
-        path = rospy.get_param('~log_file')
-        if not isinstance(path, str) or not path.strip():
-            raise ParamError(f'~log_file must be a non-empty path, got {path!r}')
-        with_stamp = rospy.get_param('~with_stamp', False)
-        if not isinstance(with_stamp, bool):
-            raise ParamError(f'~with_stamp must be true or false, got {with_stamp!r}')
-        path = os.path.expanduser(path.strip())
+        params = Params(lambda n, d: rospy.get_param('~' + n, d))
+        path = os.path.expanduser(params.string('log_file', REQUIRED))
+        with_stamp = params.boolean('with_stamp', False)
         try:
             self.log = FixLog(path, with_stamp)
         except OSError as e:

@@ -8,12 +8,13 @@ Parameters (docs/interfaces.md): ~spi_bus (0), ~spi_device (0), ~spi_speed_hz (1
 ~timeout_s (0.5, s of silence on steering_topic before the safe state), ~dry_run (false: log the
 frames and pin levels instead of touching hardware), ~rate_hz (50, watchdog/apply timer).
 """
-import math
 import sys
 import threading
 
 import rospy
 from std_msgs.msg import Int16MultiArray
+
+from p2p_nav_core.params import ParamError, Params
 
 from motor_driver.driver import CS_ROLE, MotorDriver, initial_levels
 from motor_driver.hardware import (DryRunPins, DryRunSpi, GpiozeroPins, HardwareError,
@@ -35,43 +36,22 @@ PIN_DEFAULTS = {
 SPI_MAX_SPEED_HZ = 16_700_000   # LTC1661 at 4.5-5.5 V
 
 
-class ParamError(ValueError):
-    pass
-
-
-def _int_param(name, default, lo, hi):
-    value = rospy.get_param('~' + name, default)
-    if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
-        raise ParamError(f'~{name} must be an integer in {lo}..{hi}, got {value!r}')
-    return value
-
-
-def _float_param(name, default):
-    value = rospy.get_param('~' + name, default)
-    if isinstance(value, bool) or not isinstance(value, (int, float)) \
-            or not math.isfinite(value) or not value > 0:
-        raise ParamError(f'~{name} must be a finite number > 0, got {value!r}')
-    return float(value)
-
-
 class MotorDriverNode:
     def __init__(self):
-        self.spi_bus = _int_param('spi_bus', 0, 0, 255)
-        self.spi_device = _int_param('spi_device', 0, 0, 255)
-        self.spi_speed_hz = _int_param('spi_speed_hz', 1_000_000, 1, SPI_MAX_SPEED_HZ)
-        self.pins = {role: _int_param(role + '_pin', bcm, 0, 27)
+        params = Params(lambda n, d: rospy.get_param('~' + n, d))
+        self.spi_bus = params.integer('spi_bus', 0, 0, 255)
+        self.spi_device = params.integer('spi_device', 0, 0, 255)
+        self.spi_speed_hz = params.integer('spi_speed_hz', 1_000_000, 1, SPI_MAX_SPEED_HZ)
+        self.pins = {role: params.integer(role + '_pin', bcm, 0, 27)
                      for role, (bcm, _wpi) in PIN_DEFAULTS.items()}
         by_pin = {}
         for role, pin in self.pins.items():
             if pin in by_pin:
                 raise ParamError(f'~{role}_pin and ~{by_pin[pin]}_pin are both BCM {pin}')
             by_pin[pin] = role
-        self.timeout_s = _float_param('timeout_s', 0.5)
-        self.rate_hz = _float_param('rate_hz', 50.0)
-        dry_run = rospy.get_param('~dry_run', False)
-        if not isinstance(dry_run, bool):
-            raise ParamError(f'~dry_run must be true or false, got {dry_run!r}')
-        self.dry_run = dry_run
+        self.timeout_s = params.number('timeout_s', 0.5, positive=True)
+        self.rate_hz = params.number('rate_hz', 50.0, positive=True)
+        self.dry_run = params.boolean('dry_run', False)
 
         if self.dry_run:
             spi = DryRunSpi(self._report)

@@ -38,6 +38,7 @@ from point_creator.srv import GetPoint, GetPointRequest
 from p2p_nav_core.control import ControlInput, make_controller
 from p2p_nav_core.geodesy import GeodesyError, LocalFrame
 from p2p_nav_core.kalman import DEFAULT_MODEL, MODELS, PoseKalman
+from p2p_nav_core.params import ParamError, Params
 
 from odometry_source.logic import (DEFAULT_VEL_VARIANCE_M2PS2, angle_variances,
                                    body_velocity, fix_covariance, fix_problem,
@@ -49,28 +50,8 @@ REASON_LOG_PERIOD_S = 5.0       # a persisting zero-command reason is repeated t
 INFO_REASONS = ('waiting for map_datum', 'waiting for a GPS fix', 'track complete')
 
 
-class ParamError(ValueError):
-    pass
-
-
 class ServiceFailed(Exception):
     pass
-
-
-def _num_param(name, default, positive=True):
-    value = rospy.get_param('~' + name, default)
-    if isinstance(value, bool) or not isinstance(value, (int, float)) \
-            or not math.isfinite(value) or (positive and not value > 0):
-        raise ParamError(f'~{name} must be a finite number{" > 0" if positive else ""}, '
-                         f'got {value!r}')
-    return float(value)
-
-
-def _str_param(name, default):
-    value = rospy.get_param('~' + name, default)
-    if not isinstance(value, str) or not value:
-        raise ParamError(f'~{name} must be a non-empty string, got {value!r}')
-    return value
 
 
 class TimedService:
@@ -117,20 +98,16 @@ class TimedService:
 
 class OdometrySourceNode:
     def __init__(self):
-        self.rate_hz = _num_param('rate_hz', 20.0)
-        self.fix_timeout_s = _num_param('fix_timeout_s', 0.5)
-        self.service_timeout_s = _num_param('service_timeout_s', 0.2)
-        self.map_frame = _str_param('map_frame', 'map')
-        self.base_frame = _str_param('base_frame', 'base_link')
-        publish_tf = rospy.get_param('~publish_tf', True)
-        if not isinstance(publish_tf, bool):
-            raise ParamError(f'~publish_tf must be true or false, got {publish_tf!r}')
-        self.publish_tf = publish_tf
-        model = rospy.get_param('~kalman_model', DEFAULT_MODEL)
-        if model not in MODELS:
-            raise ParamError(f'~kalman_model must be one of {list(MODELS)}, got {model!r}')
+        params = Params(lambda n, d: rospy.get_param('~' + n, d))
+        self.rate_hz = params.number('rate_hz', 20.0, positive=True)
+        self.fix_timeout_s = params.number('fix_timeout_s', 0.5, positive=True)
+        self.service_timeout_s = params.number('service_timeout_s', 0.2, positive=True)
+        self.map_frame = params.string('map_frame', 'map')
+        self.base_frame = params.string('base_frame', 'base_link')
+        self.publish_tf = params.boolean('publish_tf', True)
+        model = params.string('kalman_model', DEFAULT_MODEL, choices=MODELS)
         self.kalman = PoseKalman(model)
-        name = _str_param('controller', 'smc')
+        name = params.string('controller', 'smc')
         try:
             self.controller = make_controller(name)
             self.controller.set_params(**self._gain_params())
@@ -152,6 +129,7 @@ class OdometrySourceNode:
         self._reason_logged = rospy.Time(0)
         self._datum_changed = False
         self._shutting_down = False
+        self._cmd_lock = threading.Lock()   # the shutdown's zero command is the last one
 
         self.cmd_pub = rospy.Publisher('cmd_vel', Twist, queue_size=1)
         self.odom_pub = rospy.Publisher('odom', Odometry, queue_size=5)
@@ -228,8 +206,17 @@ class OdometrySourceNode:
 
     # --- the cycle ------------------------------------------------------------------
     def _on_timer(self, _event):
-        if self._shutting_down:
+        if self._shutting_down or rospy.is_shutdown():
             return
+        try:
+            self._run_cycle()
+        except rospy.ROSException:
+            # a publisher closed under a cycle that was running when shutdown began
+            if self._shutting_down or rospy.is_shutdown():
+                return
+            raise
+
+    def _run_cycle(self):
         now = rospy.get_rostime()
         with self._lock:
             fix, fix_new, self._fix_new = self._fix, self._fix_new, False
@@ -243,9 +230,10 @@ class OdometrySourceNode:
         except (ValueError, RuntimeError, np.linalg.LinAlgError) as e:
             self._reset_filter()
             cmd, reason = (0.0, 0.0), f'estimation failed ({e}); filter reset'
-        if self._shutting_down:
-            return
-        self._publish_cmd(cmd)
+        with self._cmd_lock:
+            if self._shutting_down:
+                return
+            self._publish_cmd(cmd)
         self._last_cmd = cmd
         if reason != self._reason or (
                 reason and (now - self._reason_logged).to_sec() >= REASON_LOG_PERIOD_S):
@@ -375,12 +363,14 @@ class OdometrySourceNode:
             self.tf_pub.sendTransform(tf)
 
     def _on_shutdown(self):
-        self._shutting_down = True
+        with self._cmd_lock:        # waits for a cycle publishing its command right now
+            self._shutting_down = True
+            try:
+                self._publish_cmd((0.0, 0.0))
+            except rospy.ROSException:
+                pass
         self.timer.shutdown()
-        try:
-            self._publish_cmd((0.0, 0.0))
-        except rospy.ROSException:
-            pass
+        self.param_timer.shutdown()
         self.angle_srv.close()
         self.point_srv.close()
 

@@ -3,7 +3,9 @@
 * :func:`parse_sentence` takes one line (``str`` or ``bytes``) and returns exactly one of
   :class:`GgaFix`, :class:`GroundVelocity`, :class:`Ignored` (a valid sentence of a type
   we do not use, e.g. GSV) or :class:`Rejected` (with a human-readable ``reason``). It
-  never raises, whatever the input.
+  never raises, whatever the input. A well-formed RMC/VTG that says "no valid fix" (RMC
+  status V, FAA mode N), as a receiver sends while it has no fix, is Rejected with
+  ``no_fix=True``: nothing to use, but not a defect of the line.
 * Checksums are enforced: a sentence without ``*HH`` or with a wrong one is rejected
   (upper- and lower-case hex are both accepted). pynmea2 (Debian ``python3-nmea2``) does
   the sentence framing / typing with ``check=True``; because pynmea2 has holes (an empty
@@ -115,9 +117,12 @@ class Ignored:
 
 @dataclass(frozen=True)
 class Rejected:
-    """A line that must not be used; ``reason`` says why."""
+    """A line that must not be used; ``reason`` says why. ``no_fix``: the line is
+    well-formed and only reports that the receiver has no valid fix (RMC status V, RMC or
+    VTG mode N), which is normal, not a defect."""
 
     reason: str
+    no_fix: bool = False
 
     def __bool__(self):
         return False
@@ -140,6 +145,10 @@ class NavSatContent:
 
 class _Bad(Exception):
     """Internal: a field failed validation (never leaves this module)."""
+
+
+class _NoFix(_Bad):
+    """Internal: a well-formed sentence that reports no valid fix."""
 
 
 def _number(text, what):
@@ -250,9 +259,9 @@ def _parse_rmc(talker, f):
     f = _fields(f, 11, 'RMC')
     utc = _utc_seconds(f[0])
     if f[1] != 'A':
-        raise _Bad(f'RMC status {f[1]!r} is not A (valid)')
+        raise _NoFix(f'RMC status {f[1]!r} is not A (valid)')
     if len(f) > 11 and f[11] == 'N':
-        raise _Bad('RMC mode N (not valid)')
+        raise _NoFix('RMC mode N (not valid)')
     # The position must be sane too, or the whole sentence is suspect.
     _angle(f[2], f[3], _LAT, 90.0, 'latitude', 'N', 'S')
     _angle(f[4], f[5], _LON, 180.0, 'longitude', 'E', 'W')
@@ -265,7 +274,7 @@ def _parse_rmc(talker, f):
 def _parse_vtg(talker, f):
     f = _fields(f, 8, 'VTG')
     if len(f) > 8 and f[8] == 'N':
-        raise _Bad('VTG mode N (not valid)')
+        raise _NoFix('VTG mode N (not valid)')
     if f[4] != '':
         speed = _number(f[4], 'speed (knots)') / KNOTS_PER_MPS
     elif f[6] != '':
@@ -339,6 +348,8 @@ def _parse(line):
         return Rejected(f'pynmea2 read {addr} as {getattr(msg, "sentence_type", None)!r}')
     try:
         return parser(msg.talker, list(msg.data))
+    except _NoFix as e:
+        return Rejected(f'{addr}: {e}', no_fix=True)
     except _Bad as e:
         return Rejected(f'{addr}: {e}')
 

@@ -4,13 +4,23 @@ ROS-free: :class:`Params` takes a getter ``get(name, default)`` (in a node,
 ``lambda n, d: rospy.get_param('~' + n, d)``) and refuses an invalid value with a
 :class:`ParamError` whose message names the parameter, e.g.
 ``~rate_hz must be a finite number > 0, got 0``. Nodes catch it, log it as fatal and exit
-non-zero.
+non-zero. A default of :data:`REQUIRED` makes a parameter mandatory
+(``~waypoint_file is required (no default)``).
 """
 import math
 
 
 class ParamError(ValueError):
     """An invalid parameter value; the message names the parameter."""
+
+
+class _Required:
+    def __repr__(self):
+        return 'REQUIRED'
+
+
+REQUIRED = _Required()
+"""Default meaning "no default": an unset parameter is a :class:`ParamError`."""
 
 
 def _is_number(value):
@@ -29,11 +39,15 @@ class Params:
         return f'{self.prefix}{name}'
 
     def raw(self, name, default=None):
-        return self._get(name, default)
+        """The value as it is (or :data:`REQUIRED`'s error), unchecked."""
+        value = self._get(name, default)
+        if value is REQUIRED:
+            raise ParamError(f'{self._name(name)} is required (no default)')
+        return value
 
     def number(self, name, default, positive=False, nonnegative=False, lo=None, hi=None):
         """A finite float; optionally > 0, >= 0, or within [lo, hi]."""
-        value = self._get(name, default)
+        value = self.raw(name, default)
         conds = []
         if positive:
             conds.append('> 0')
@@ -57,7 +71,7 @@ class Params:
 
     def integer(self, name, default, lo=None, hi=None):
         """An int (not a bool) within [lo, hi]."""
-        value = self._get(name, default)
+        value = self.raw(name, default)
         ok = isinstance(value, int) and not isinstance(value, bool)
         if ok and lo is not None and value < lo:
             ok = False
@@ -69,20 +83,21 @@ class Params:
             raise ParamError(f'{self._name(name)} must be an integer{rng}, got {value!r}')
         return value
 
-    def string(self, name, default, allow_empty=False, choices=None):
-        """A string, stripped; non-empty unless ``allow_empty``; one of ``choices`` if given."""
-        value = self._get(name, default)
+    def string(self, name, default, allow_empty=False, choices=None, lower=False):
+        """A string, stripped (and lower-cased if ``lower``); non-empty unless
+        ``allow_empty``; one of ``choices`` if given."""
+        value = self.raw(name, default)
         if not isinstance(value, str) or (not allow_empty and not value.strip()):
             kind = 'a string' if allow_empty else 'a non-empty string'
             raise ParamError(f'{self._name(name)} must be {kind}, got {value!r}')
-        value = value.strip()
+        value = value.strip().lower() if lower else value.strip()
         if choices is not None and value not in choices:
             raise ParamError(f'{self._name(name)} must be one of {sorted(choices)}, '
                              f'got {value!r}')
         return value
 
     def boolean(self, name, default):
-        value = self._get(name, default)
+        value = self.raw(name, default)
         if not isinstance(value, bool):
             raise ParamError(f'{self._name(name)} must be true or false, got {value!r}')
         return value

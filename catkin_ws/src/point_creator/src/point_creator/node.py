@@ -20,6 +20,7 @@ from sensor_msgs.msg import NavSatFix, NavSatStatus
 from std_msgs.msg import Bool
 
 from p2p_nav_core.geodesy import GeodesyError
+from p2p_nav_core.params import REQUIRED, ParamError, Params
 from p2p_nav_core.trajectory import (DEFAULT_ARRLENGTH, DEFAULT_D_E_SWITCH, DEFAULT_D_SWITCH_M,
                                      PointTracker, TrackComplete)
 from p2p_nav_core.waypoints import DEFAULT_MAX_GAP_M, WaypointError
@@ -27,59 +28,30 @@ from point_creator.srv import GetPoint, GetPointResponse
 from point_creator.track import load_map_track, path_yaws
 
 
-class ConfigError(ValueError):
-    """An invalid private parameter; the message names it."""
-
-
-def _number(name, default, integer=False, minimum=None, strict_minimum=False):
-    value = rospy.get_param('~' + name, default)
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ConfigError(f'~{name} must be a number, got {value!r}')
-    value = float(value)
-    if not math.isfinite(value):
-        raise ConfigError(f'~{name} must be finite, got {value}')
-    if integer:
-        if value != int(value):
-            raise ConfigError(f'~{name} must be an integer, got {value}')
-        value = int(value)
-    if minimum is not None and (value < minimum or (strict_minimum and value == minimum)):
-        rel = '>' if strict_minimum else '>='
-        raise ConfigError(f'~{name} must be {rel} {minimum:g}, got {value}')
-    return value
-
-
-def _string(name, default=None):
-    value = rospy.get_param('~' + name, default)
-    if value is None:
-        raise ConfigError(f'~{name} is required (no default)')
-    if not isinstance(value, str) or not value.strip():
-        raise ConfigError(f'~{name} must be a non-empty string, got {value!r}')
-    return value
-
-
 class PointCreator:
     def __init__(self):
-        waypoint_file = _string('waypoint_file')
-        arrlength = _number('arrlength', DEFAULT_ARRLENGTH, integer=True, minimum=1)
-        d_switch = _number('d_switch', DEFAULT_D_SWITCH_M, minimum=0.0, strict_minimum=True)
-        d_e_switch = _number('d_e_switch', DEFAULT_D_E_SWITCH, integer=True, minimum=1)
-        d_traject = _number('d_traject', 0.0, minimum=0.0)
-        max_gap_m = _number('max_gap_m', DEFAULT_MAX_GAP_M, minimum=0.0, strict_minimum=True)
-        self.frame_id = _string('frame_id', 'map')
+        params = Params(lambda n, d: rospy.get_param('~' + n, d))
+        waypoint_file = params.string('waypoint_file', REQUIRED)
+        arrlength = params.integer('arrlength', DEFAULT_ARRLENGTH, lo=1)
+        d_switch = params.number('d_switch', DEFAULT_D_SWITCH_M, positive=True)
+        d_e_switch = params.integer('d_e_switch', DEFAULT_D_E_SWITCH, lo=1)
+        d_traject = params.number('d_traject', 0.0, nonnegative=True)
+        max_gap_m = params.number('max_gap_m', DEFAULT_MAX_GAP_M, positive=True)
+        self.frame_id = params.string('frame_id', 'map')
         has_lat, has_lon = rospy.has_param('~datum_lat'), rospy.has_param('~datum_lon')
         if has_lat != has_lon:
-            raise ConfigError('~datum_lat and ~datum_lon must be set together (or neither: '
-                              'the first waypoint is the datum)')
-        datum_lat = _number('datum_lat', 0.0) if has_lat else None
-        datum_lon = _number('datum_lon', 0.0) if has_lon else None
+            raise ParamError('~datum_lat and ~datum_lon must be set together (or neither: '
+                             'the first waypoint is the datum)')
+        datum_lat = params.number('datum_lat', REQUIRED) if has_lat else None
+        datum_lon = params.number('datum_lon', REQUIRED) if has_lon else None
         try:
             track = load_map_track(waypoint_file, datum_lat, datum_lon, d_traject, max_gap_m)
         except GeodesyError as e:
-            raise ConfigError(f'~datum_lat/~datum_lon: {e}') from None
+            raise ParamError(f'~datum_lat/~datum_lon: {e}') from None
         except WaypointError:
             raise
         except ValueError as e:      # resampling of a track without length
-            raise ConfigError(f'~waypoint_file {waypoint_file}: {e}') from None
+            raise ParamError(f'~waypoint_file {waypoint_file}: {e}') from None
         self.track = track
         self.tracker = PointTracker(track.points_xy, arrlength, d_switch, d_e_switch)
         self._lock = threading.Lock()
@@ -159,7 +131,7 @@ def main():
     rospy.init_node('point_creator')
     try:
         PointCreator()
-    except (ConfigError, WaypointError) as e:
+    except (ParamError, WaypointError) as e:
         rospy.logfatal('point_creator: %s', e)
         sys.exit(1)
     rospy.spin()

@@ -15,9 +15,10 @@ Parameters: ~host (reach.local), ~port (9001), ~serial_port ('' = use TCP), ~bau
 ~reconnect_max_backoff_s (5.0), ~time_ref_source (gps).
 
 Lines with a bad or missing checksum, empty or out-of-range position, or any other defect
-are counted and warned about (throttled) and never published; nothing here is fatal.
+are counted and warned about (throttled) and never published; nothing here is fatal. A
+well-formed RMC/VTG reporting no valid fix (status V or mode N, normal while the receiver
+has no fix) publishes no vel and is only counted ("no-fix velocity"), without a warning.
 """
-import math
 import sys
 
 import rospy
@@ -26,6 +27,7 @@ from sensor_msgs.msg import NavSatFix, TimeReference
 
 from p2p_nav_core.nmea_parse import (DEFAULT_EPE_BY_QUALITY, GgaFix, GroundVelocity, Ignored,
                                      Rejected, gga_unix_time, navsat_from_gga, parse_sentence)
+from p2p_nav_core.params import ParamError, Params
 from reach_rs_driver.link import LinkReader, SerialTransport, TcpTransport
 
 VTG_FALLBACK_S = 1.0     # VTG is used for vel only when no RMC velocity came this long
@@ -33,48 +35,23 @@ WARN_PERIOD_S = 5.0      # throttle of the warnings about bad lines and link pro
 STATS_PERIOD_S = 60.0    # period of the info line with the counters
 
 
-class ParamError(ValueError):
-    pass
-
-
-def _str_param(name, default, allow_empty=False):
-    value = rospy.get_param('~' + name, default)
-    if not isinstance(value, str) or (not allow_empty and not value.strip()):
-        raise ParamError(f'~{name} must be a {"" if allow_empty else "non-empty "}string, '
-                         f'got {value!r}')
-    return value.strip()
-
-
-def _int_param(name, default, lo, hi):
-    value = rospy.get_param('~' + name, default)
-    if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
-        raise ParamError(f'~{name} must be an integer in {lo}..{hi}, got {value!r}')
-    return value
-
-
-def _positive_param(name, default):
-    value = rospy.get_param('~' + name, default)
-    if isinstance(value, bool) or not isinstance(value, (int, float)) \
-            or not math.isfinite(value) or not value > 0:
-        raise ParamError(f'~{name} must be a finite number > 0, got {value!r}')
-    return float(value)
-
-
 class ReachRsDriver:
     def __init__(self):
-        self.host = _str_param('host', 'reach.local')
-        self.port = _int_param('port', 9001, 1, 65535)
-        self.serial_port = _str_param('serial_port', '', allow_empty=True)
-        self.baud = _int_param('baud', 115200, 50, 10_000_000)
-        self.frame_id = _str_param('frame_id', 'gps')
-        self.read_timeout_s = _positive_param('read_timeout_s', 1.0)
-        self.reconnect_max_backoff_s = _positive_param('reconnect_max_backoff_s', 5.0)
-        self.time_ref_source = _str_param('time_ref_source', 'gps')
-        self.epe_by_quality = {q: _positive_param(f'epe_quality{q}', d)
+        params = Params(lambda n, d: rospy.get_param('~' + n, d))
+        self.host = params.string('host', 'reach.local')
+        self.port = params.integer('port', 9001, 1, 65535)
+        self.serial_port = params.string('serial_port', '', allow_empty=True)
+        self.baud = params.integer('baud', 115200, 50, 10_000_000)
+        self.frame_id = params.string('frame_id', 'gps')
+        self.read_timeout_s = params.number('read_timeout_s', 1.0, positive=True)
+        self.reconnect_max_backoff_s = params.number('reconnect_max_backoff_s', 5.0,
+                                                     positive=True)
+        self.time_ref_source = params.string('time_ref_source', 'gps')
+        self.epe_by_quality = {q: params.number(f'epe_quality{q}', d, positive=True)
                                for q, d in DEFAULT_EPE_BY_QUALITY.items()}
 
-        self.counts = {'lines': 0, 'fixes': 0, 'no_fix': 0, 'vel': 0, 'time_ref': 0,
-                       'ignored': 0, 'rejected': 0}
+        self.counts = {'lines': 0, 'fixes': 0, 'no_fix': 0, 'vel': 0, 'no_fix_vel': 0,
+                       'time_ref': 0, 'ignored': 0, 'rejected': 0}
         self._last_gga_has_fix = False
         self._last_rmc_vel_stamp = None
 
@@ -121,6 +98,8 @@ class ReachRsDriver:
             self._publish_vel(result, stamp)
         elif isinstance(result, Ignored):
             self.counts['ignored'] += 1
+        elif isinstance(result, Rejected) and result.no_fix:
+            self.counts['no_fix_vel'] += 1      # the receiver says "no fix": normal, no vel
         elif isinstance(result, Rejected):
             self.counts['rejected'] += 1
             rospy.logwarn_throttle(
@@ -174,7 +153,7 @@ class ReachRsDriver:
     def stats_text(self):
         c = self.counts
         return (f'{c["lines"]} lines: {c["fixes"]} fixes, {c["no_fix"]} no-fix, {c["vel"]} '
-                f'velocities, {c["ignored"]} ignored, {c["rejected"]} rejected; '
+                f'velocities, {c["no_fix_vel"]} no-fix velocities, {c["ignored"]} ignored, {c["rejected"]} rejected; '
                 f'{self.reader.connections} connections, {self.reader.bytes_received} bytes, '
                 f'{self.reader.assembler.overflows} over-long lines')
 
