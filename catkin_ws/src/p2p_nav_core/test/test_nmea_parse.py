@@ -258,6 +258,9 @@ def test_any_single_character_change_is_rejected_or_identical(pos, ch):
        stamp=st.floats(0.0, 4.0e9))
 def test_gga_round_trip(lat, lon, quality, hdop, stamp):
     r = parse_sentence(nmea.format_gga(stamp, lat, lon, quality=quality, hdop=hdop))
+    if abs(lat) < 1e-9 and abs(lon) < 1e-9:      # written as 0000.00000000 / 00000.00000000
+        assert isinstance(r, Rejected) and '(0, 0)' in r.reason, r
+        return
     assert isinstance(r, GgaFix), r
     assert r.lat_deg == pytest.approx(lat, abs=1e-9)
     assert r.lon_deg == pytest.approx(lon, abs=1e-9)

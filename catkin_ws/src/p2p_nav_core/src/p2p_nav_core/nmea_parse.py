@@ -10,7 +10,8 @@
   (upper- and lower-case hex are both accepted). pynmea2 (Debian ``python3-nmea2``) does
   the sentence framing / typing with ``check=True``; because pynmea2 has holes (an empty
   latitude reads as 0.0, ``$`` is optional, ``float()`` accepts ``nan``/``inf``/``1_0``),
-  every field we use is validated here from the raw text with strict patterns.
+  every field we use is validated here from the raw text with strict patterns; a
+  position of exactly (0, 0) is refused.
 * :class:`LineAssembler` turns arbitrary byte chunks into complete lines, with a bounded
   buffer (a stream of junk without newlines cannot grow memory).
 * :func:`navsat_from_gga` maps a GGA record to the content of a ``sensor_msgs/NavSatFix``
@@ -205,6 +206,13 @@ def _angle(value_text, hemi_text, pattern, max_deg, what, pos, neg):
     raise _Bad(f'{what} hemisphere {hemi_text!r} is not {pos} or {neg}')
 
 
+def _not_null_island(lat, lon):
+    # A receiver (or a parser like pynmea2 reading empty fields) writing zeros for an
+    # unknown position: (0, 0) is never a real fix of this robot.
+    if lat == 0.0 and lon == 0.0:
+        raise _Bad('position (0, 0) is not a real fix (zeroed position fields?)')
+
+
 def _velocity(talker, sentence, speed_mps, course_text, utc_s=None, date=None):
     if not 0.0 <= speed_mps <= MAX_SPEED_MPS:
         raise _Bad(f'speed {speed_mps:g} m/s out of range [0, {MAX_SPEED_MPS:g}]')
@@ -246,6 +254,7 @@ def _parse_gga(talker, f):
         return GgaFix(talker, utc, _NAN, _NAN, quality, num_sats, hdop, _NAN, _NAN)
     lat = _angle(f[1], f[2], _LAT, 90.0, 'latitude', 'N', 'S')
     lon = _angle(f[3], f[4], _LON, 180.0, 'longitude', 'E', 'W')
+    _not_null_island(lat, lon)
     if not (math.isfinite(hdop) and 0.0 < hdop <= MAX_HDOP):
         raise _Bad(f'HDOP {f[7]!r} missing or out of range (0, {MAX_HDOP:g}]')
     if math.isfinite(alt) and not MIN_ALT_M <= alt <= MAX_ALT_M:
@@ -263,8 +272,8 @@ def _parse_rmc(talker, f):
     if len(f) > 11 and f[11] == 'N':
         raise _NoFix('RMC mode N (not valid)')
     # The position must be sane too, or the whole sentence is suspect.
-    _angle(f[2], f[3], _LAT, 90.0, 'latitude', 'N', 'S')
-    _angle(f[4], f[5], _LON, 180.0, 'longitude', 'E', 'W')
+    _not_null_island(_angle(f[2], f[3], _LAT, 90.0, 'latitude', 'N', 'S'),
+                     _angle(f[4], f[5], _LON, 180.0, 'longitude', 'E', 'W'))
     if f[6] == '':
         raise _Bad('empty speed over ground')
     knots = _number(f[6], 'speed')
