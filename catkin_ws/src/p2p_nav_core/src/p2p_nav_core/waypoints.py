@@ -24,6 +24,17 @@ from p2p_nav_core.geodesy import haversine_m
 DEFAULT_MAX_GAP_M = 50.0
 _SPLIT = re.compile(r'[,\t; ]+')
 _GLUED = re.compile(r'^[+-]?\d+(\.\d*)?-\d+(\.\d*)?$')
+# Line ends are CR LF, LF or CR only: str.splitlines() would also break at form feed,
+# U+2028 etc. inside a comment, making the rest a "data line" and shifting line numbers.
+_LINE_END = re.compile(r'\r\n|\r|\n')
+# An ASCII decimal number: float() alone also takes '5_0.98' and non-ASCII digits.
+_DECIMAL = re.compile(r'^[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?$', re.ASCII)
+_MAX_QUOTED = 60
+
+
+def _q(text):
+    """repr() of a token or line for a message, clipped (a 1 MB line stays readable)."""
+    return repr(text) if len(text) <= _MAX_QUOTED else repr(text[:_MAX_QUOTED - 3]) + '...'
 
 
 class WaypointError(ValueError):
@@ -57,9 +68,11 @@ def _parse_number(token, path, lineno, what):
     try:
         value = float(token)
     except ValueError:
-        raise WaypointError(path, lineno, f'{what} {token!r} is not a number') from None
+        raise WaypointError(path, lineno, f'{what} {_q(token)} is not a number') from None
     if not math.isfinite(value):
-        raise WaypointError(path, lineno, f'{what} {token!r} is not a finite number')
+        raise WaypointError(path, lineno, f'{what} {_q(token)} is not a finite number')
+    if not _DECIMAL.match(token):
+        raise WaypointError(path, lineno, f'{what} {_q(token)} is not a decimal number')
     return value
 
 
@@ -75,7 +88,7 @@ def parse_waypoints(text, source='<string>', max_gap_m=DEFAULT_MAX_GAP_M, extra_
         text = text[1:]
     points = []
     lines = []
-    for lineno, raw in enumerate(text.splitlines(), start=1):
+    for lineno, raw in enumerate(_LINE_END.split(text), start=1):
         line = raw.split('#', 1)[0].strip()
         if not line:
             continue
@@ -83,13 +96,13 @@ def parse_waypoints(text, source='<string>', max_gap_m=DEFAULT_MAX_GAP_M, extra_
         if len(fields) == 1 and _GLUED.match(fields[0]):
             raise WaypointError(
                 source, lineno,
-                f'latitude and longitude glued by a minus sign ({fields[0]!r}); this is '
+                f'latitude and longitude glued by a minus sign ({_q(fields[0])}); this is '
                 'ambiguous (it would read as a negative longitude), so the file is refused: '
                 'write "lat lon" or "lat,lon"')
         if not 2 <= len(fields) <= 2 + extra_columns:
             want = '2' if not extra_columns else f'2 to {2 + extra_columns}'
             raise WaypointError(source, lineno,
-                                f'expected {want} columns (lat lon), found {len(fields)}: {line!r}')
+                                f'expected {want} columns (lat lon), found {len(fields)}: {_q(line)}')
         lat = _parse_number(fields[0], source, lineno, 'latitude')
         lon = _parse_number(fields[1], source, lineno, 'longitude')
         for extra in fields[2:]:
