@@ -1,5 +1,6 @@
 """odometry_source's ROS-free helpers."""
 import math
+import re
 
 import numpy as np
 import pytest
@@ -65,3 +66,63 @@ def test_odom_covariances():
     # heading north: forward = north (var vY = 4), left = -east (var vX = 2)
     assert twist[0, 0] == pytest.approx(4.0) and twist[1, 1] == pytest.approx(2.0)
     assert twist[5, 5] == 6.0
+
+
+def test_process_noise_validation():
+    from odometry_source.logic import DEFAULT_PROCESS_NOISE, process_noise
+    assert process_noise(list(DEFAULT_PROCESS_NOISE)) == DEFAULT_PROCESS_NOISE
+    assert process_noise(1.0) == (1.0,) * 6                   # the paper's Q = I
+    for bad, where in (([1.0] * 5, 'expected 6'), ([1, 1, 0, 1, 1, 1], 'process_noise[2]'),
+                       ([1, 1, 1, -1, 1, 1], 'process_noise[3]'), ('x', 'expected 6'),
+                       ([1, 1, 1, 1, 1, math.inf], 'process_noise[5]'),
+                       ([True] * 6, 'process_noise[0]')):
+        with pytest.raises(ValueError, match=re.escape(where)):
+            process_noise(bad)
+
+
+def test_fix_gate_rejects_then_reinitialises():
+    from odometry_source.logic import FixGate
+    g = FixGate(chi2=18.42, max_rejected_s=1.0, consistent_fixes=3)
+    assert not g.trusted
+    g.initialized_from_fix()                                  # fix 1 (initialisation)
+    assert g.judge(1.0, 0.1) == 'accept'                      # fix 2
+    assert not g.trusted
+    assert g.judge(18.42, 0.2) == 'accept'                    # fix 3: at the limit
+    assert g.trusted
+    # a 1 m jump (d^2 1250) for 0.9 s: rejected, still trusted (the fix timeout stops)
+    for k in range(10):
+        assert g.judge(1250.0, 0.3 + 0.1 * k) == 'reject'
+    assert g.trusted and g.rejecting_since_s == pytest.approx(0.3)
+    # 1.0 s after the first rejection: re-initialise, no longer trusted
+    assert g.judge(1250.0, 1.3) == 'reinit'
+    assert not g.trusted and g.rejecting_since_s is None
+    assert g.rejected_total == 11 and g.accepted_total == 2
+    assert g.max_accepted_nis == pytest.approx(18.42)
+
+
+def test_fix_gate_good_fix_ends_rejection_and_untrusted_start_restarts_count():
+    from odometry_source.logic import FixGate
+    g = FixGate(chi2=10.0, max_rejected_s=1.0, consistent_fixes=3)
+    g.initialized_from_fix()
+    assert g.judge(50.0, 0.0) == 'reject'          # before trust: the count starts again
+    assert g.judge(1.0, 0.1) == 'accept'
+    assert g.judge(1.0, 0.2) == 'accept'
+    assert not g.trusted                            # 2 in a row since the rejection
+    assert g.judge(1.0, 0.3) == 'accept'
+    assert g.trusted
+    assert g.judge(50.0, 0.4) == 'reject'
+    assert g.judge(1.0, 1.35) == 'accept'           # a good fix ends the rejection window
+    assert g.judge(50.0, 1.4) == 'reject'
+    assert g.judge(50.0, 2.3) == 'reject'           # 0.9 s since the new first rejection
+    assert g.judge(math.nan, 2.4) == 'reinit'       # a non-finite d^2 is never accepted
+
+
+def test_fix_gate_disabled_and_bad_arguments():
+    from odometry_source.logic import FixGate
+    g = FixGate(chi2=0.0, consistent_fixes=1)
+    assert g.judge(1e9, 0.0) == 'accept' and g.trusted
+    for kwargs, name in (({'chi2': -1.0}, 'gate_chi2'), ({'max_rejected_s': 0.0},
+                         'max_rejected_s'), ({'consistent_fixes': 0}, 'consistent_fixes'),
+                         ({'consistent_fixes': 1.5}, 'consistent_fixes')):
+        with pytest.raises(ValueError, match=name):
+            FixGate(**kwargs)

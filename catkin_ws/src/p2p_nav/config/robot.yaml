@@ -25,7 +25,7 @@ imu_driver:
   omega_axis: z              # IMU axis whose angular velocity is the turn rate, x|y|z [-] (z; the authors' robot: y)
   default_std_dev_ang_rad: 0.01745       # heading std dev when the covariance is unknown [rad] (0.01745 = 1 deg)
   default_std_dev_omega_radps: 0.0698    # turn-rate std dev when unknown [rad/s] (0.0698 = 4 deg/s)
-  timeout_s: 0.5             # Angle fails when no imu message came this long [s] (0.5)
+  timeout_s: 0.2             # Angle fails when no valid imu message came this long [s] (0.2)
   max_quaternion_norm_error: 0.1   # Angle fails when | |q| - 1 | exceeds this [-] (0.1)
 
 point_creator:
@@ -48,6 +48,13 @@ odometry_source:
   vr: 0.3                    # reference speed v_r [m/s] (0.3); arg vr
   kalman_model: cv           # Kalman process model, cv (constant velocity) | paper (eq. 7 as printed) [-] (cv)
   fix_timeout_s: 0.5         # fix older than this = stale -> zero command [s] (0.5)
+  # Process noise Q per cycle, variances of [X m2, vX (m/s)2, Y m2, vY (m/s)2, theta rad2,
+  # omega (rad/s)2] ([1e-4, 1e-2, 1e-4, 1e-2, 1.0, 1.0]); 1.0 = the paper's Q = I, which
+  # makes P ~ 1 m2 so that no fix can be gated.
+  process_noise: [1.0e-4, 1.0e-2, 1.0e-4, 1.0e-2, 1.0, 1.0]
+  gate_chi2: 18.42           # reject a fix whose squared Mahalanobis distance exceeds this; 0 = off [-] (18.42)
+  max_rejected_s: 1.0        # fixes rejected this long -> filter re-initialised, robot stops [s] (1.0)
+  consistent_fixes: 3        # accepted fixes in a row before motion after a (re)start [-] (3)
   service_timeout_s: 0.2     # wait for the point/Angle services per call [s] (0.2)
   map_frame: map             # parent frame of odom and TF [-] (map)
   base_frame: base_link      # child frame of odom and TF [-] (base_link)

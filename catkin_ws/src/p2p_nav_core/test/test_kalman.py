@@ -187,3 +187,18 @@ def test_converges_from_a_wrong_start():
     assert np.all(err[10:] < 0.06)
     th_err = np.array([wrap_angle(a) for a in r.est[10:, 4] - r.truth[10:, 4]])
     assert np.sqrt(np.mean(th_err ** 2)) < 1.5 * SCENARIO_STD[4]     # RMS ~ the IMU noise
+
+
+def test_position_nis_by_hand():
+    # P = I initially; predicted (X, Y) = (1, 2); fix (1.3, 1.6) with R = 0.25 I:
+    # r = (0.3, -0.4), S = 1.25 I, d^2 = (0.09 + 0.16) / 1.25 = 0.2
+    kf = PoseKalman('cv')
+    kf.initialize([1.0, 0.0, 2.0, 0.0, 0.0, 0.0], 1.0)
+    assert kf.position_nis(1.3, 1.6, 0.25) == pytest.approx(0.2)
+    # a 1 m jump at RTK sigma 2 cm with P_xy = (2 cm)^2: d^2 = 1 / 8e-4 = 1250
+    kf.initialize([0.0, 0.0, 0.0, 0.0, 0.0, 0.0], [4e-4, 1, 4e-4, 1, 1, 1])
+    assert kf.position_nis(1.0, 0.0, 4e-4) == pytest.approx(1250.0)
+    # it only looks: the state is unchanged
+    assert kf.x[0] == 0.0 and kf.P[0, 0] == pytest.approx(4e-4)
+    with pytest.raises(ValueError):
+        kf.position_nis(math.nan, 0.0, 4e-4)

@@ -1,11 +1,14 @@
 """imu_driver: heading service ``Angle`` from the sensor_msgs/Imu on ``imu``.
 
-The subscriber only stores the latest message and its receipt time (ROS time); messages
-whose header stamp does not increase are ignored. The ``Angle`` handler computes the answer
-from the stored message with :func:`p2p_nav_core.imu.heading_from_imu` and fails
-(rospy.ServiceException on the client, so the controller stops) when no message arrived
-within ``~timeout_s`` or the reading is invalid (zero / non-finite / non-unit quaternion,
-orientation or angular velocity marked "not provided").
+The subscriber keeps the latest VALID reading and its receipt time (ROS time): each
+message is checked on receipt with :func:`p2p_nav_core.imu.heading_from_imu` (a few
+arithmetic operations), and one is dropped, with a throttled warning, when its header stamp
+does not increase or the reading is invalid (zero / non-finite / non-unit quaternion,
+orientation or angular velocity marked "not provided" by covariance[0] = -1). The
+``Angle`` handler answers from the kept reading and fails (rospy.ServiceException on the
+client, so odometry_source commands zero) when there is none or it is older than
+``~timeout_s`` (0.2 s: ten periods of the Razor's 50 Hz). So an invalid message is a
+missing one, and no valid message for 0.2 s stops the robot.
 """
 import sys
 import threading
@@ -37,12 +40,14 @@ class ImuDriver:
             self.config = ImuConfig(**kwargs)
         except ValueError as e:      # ImuConfig names the field = the parameter
             raise ParamError(f'~{e}') from None
-        self.timeout_s = params.number('timeout_s', 0.5, positive=True)
+        self.timeout_s = params.number('timeout_s', 0.2, positive=True)
 
         self._lock = threading.Lock()
-        self._msg = None
-        self._receipt = None
-        self._last_stamp = None
+        self._heading = None        # the last valid reading (p2p_nav_core.imu heading)
+        self._receipt = None        # its receipt time
+        self._last_stamp = None     # header stamp of the last message used
+        self._invalid = 0
+        self._last_problem = None
         self._sub = rospy.Subscriber('imu', Imu, self._on_imu, queue_size=10)
         self._srv = rospy.Service('Angle', Angle, self._handle_angle)
         rospy.loginfo('imu_driver: yaw offset %g rad, omega about %s, timeout %g s',
@@ -51,40 +56,43 @@ class ImuDriver:
     def _on_imu(self, msg):
         now = rospy.get_rostime()
         stamp = msg.header.stamp
+        q, av = msg.orientation, msg.angular_velocity
+        try:
+            heading = heading_from_imu((q.w, q.x, q.y, q.z), msg.orientation_covariance,
+                                       (av.x, av.y, av.z), msg.angular_velocity_covariance,
+                                       self.config)
+            problem = None
+        except ImuInvalid as e:
+            heading, problem = None, f'invalid IMU reading: {e}'
         with self._lock:
             if self._receipt is not None and now < self._receipt:
                 # ROS time jumped backwards (simulation or bag restarted): start afresh
-                self._msg = self._receipt = self._last_stamp = None
+                self._heading = self._receipt = self._last_stamp = None
             if self._last_stamp is not None and stamp <= self._last_stamp:
-                last = self._last_stamp
-                ignore = True
-            else:
-                self._msg, self._receipt, self._last_stamp = msg, now, stamp
-                ignore = False
-        if ignore:
-            rospy.logwarn_throttle(
-                5.0, 'imu_driver: imu header.stamp %.6f does not increase (last %.6f); '
-                'message ignored' % (stamp.to_sec(), last.to_sec()))
+                problem = (f'imu header.stamp {stamp.to_sec():.6f} does not increase (last '
+                           f'{self._last_stamp.to_sec():.6f})')
+            elif heading is not None:
+                self._heading, self._receipt, self._last_stamp = heading, now, stamp
+            if problem:
+                self._invalid += 1
+                self._last_problem = problem
+        if problem:
+            rospy.logwarn_throttle(5.0, f'imu_driver: {problem}; message dropped')
 
     def _handle_angle(self, _req):
         now = rospy.get_rostime()
         with self._lock:
-            msg, receipt = self._msg, self._receipt
-        if msg is None:
+            h, receipt, problem = self._heading, self._receipt, self._last_problem
+        if h is None:
+            why = f' (last message dropped: {problem})' if problem else ''
             raise rospy.ServiceException(
-                f'no IMU message received on {rospy.resolve_name("imu")}')
+                f'no valid IMU message received on {rospy.resolve_name("imu")}{why}')
         age = (now - receipt).to_sec()
         if not 0.0 <= age <= self.timeout_s:
+            why = f'; last message dropped: {problem}' if problem else ''
             raise rospy.ServiceException(
-                f'IMU stale: last message {age:.3f} s ago (timeout_s {self.timeout_s:g})')
-        q, av = msg.orientation, msg.angular_velocity
-        try:
-            h = heading_from_imu((q.w, q.x, q.y, q.z), msg.orientation_covariance,
-                                 (av.x, av.y, av.z), msg.angular_velocity_covariance,
-                                 self.config)
-        except ImuInvalid as e:
-            rospy.logwarn_throttle(5.0, f'imu_driver: invalid IMU reading: {e}')
-            raise rospy.ServiceException(f'IMU reading invalid: {e}') from None
+                f'IMU stale: last valid message {age:.3f} s ago (timeout_s '
+                f'{self.timeout_s:g}){why}')
         return AngleResponse(angle=h.angle, std_dev_ang=h.std_dev_ang, omega=h.omega,
                              std_dev_omega=h.std_dev_omega)
 

@@ -84,3 +84,99 @@ def odom_covariances(p, theta):
                      p[5, 5]])
     twist[:2, :2] = vel
     return pose.ravel().tolist(), twist.ravel().tolist()
+
+
+# Per-cycle process noise Q of the filter, [X, vX, Y, vY, theta, omega]: position
+# (0.01 m)^2 per 0.05 s cycle (a random walk of 0.045 m/sqrt(s): wheel slip, terrain); the
+# velocity prior from the command is wrong by ~0.1 m/s (motor lag, DAC dead band, slip);
+# heading and turn rate keep the paper's 1 (the IMU is trusted each cycle, as before).
+# The paper's Q = I made P ~ 1 m^2, which lets any fix through a gate.
+DEFAULT_PROCESS_NOISE = (1.0e-4, 1.0e-2, 1.0e-4, 1.0e-2, 1.0, 1.0)
+# Chi-square(2) quantile of the fix gate: P(d^2 > 18.42) = 1e-4 for a consistent fix.
+DEFAULT_GATE_CHI2 = 18.42
+
+
+def process_noise(values):
+    """Validate ``~process_noise`` (6 per-cycle variances, or one for all); a tuple of 6."""
+    if isinstance(values, (int, float)) and not isinstance(values, bool):
+        values = [values] * 6
+    if not isinstance(values, (list, tuple)) or len(values) != 6:
+        raise ValueError(f'process_noise: expected 6 variances [X, vX, Y, vY, theta, omega] '
+                         f'or one number, got {values!r}')
+    out = []
+    for i, v in enumerate(values):
+        if isinstance(v, bool) or not isinstance(v, (int, float)) \
+                or not math.isfinite(v) or v <= 0.0:
+            raise ValueError(f'process_noise[{i}]: must be a finite variance > 0, got {v!r}')
+        out.append(float(v))
+    return tuple(out)
+
+
+class FixGate:
+    """Mahalanobis gate on GPS fixes, with re-initialisation after persistent rejection.
+
+    :meth:`judge` gets each new fix's NIS (see PoseKalman.position_nis) and the time (s):
+
+    * ``'accept'``: d^2 <= chi2, use the fix;
+    * ``'reject'``: an outlier (a jump far outside the fix's covariance); drop it, the
+      filter keeps predicting;
+    * ``'reinit'``: fixes have been rejected for ``max_rejected_s`` (the filter, not the
+      GPS, may be wrong): the caller resets the filter, which restarts from the next fix.
+
+    After a (re)start, :attr:`trusted` is False until ``consistent_fixes`` fixes in a row
+    were accepted: the robot stays stopped until the GPS agrees with itself. Once trusted,
+    a rejected fix is only a missing one (the caller's fix timeout, counted from the last
+    accepted fix, stops the robot when they go on). ``chi2`` 0 disables the gate (every
+    fix accepted)."""
+
+    def __init__(self, chi2=DEFAULT_GATE_CHI2, max_rejected_s=1.0, consistent_fixes=3):
+        if not (math.isfinite(chi2) and chi2 >= 0.0):
+            raise ValueError(f'gate_chi2: must be >= 0 (0 = no gate), got {chi2}')
+        if not (math.isfinite(max_rejected_s) and max_rejected_s > 0.0):
+            raise ValueError(f'max_rejected_s: must be > 0, got {max_rejected_s}')
+        if int(consistent_fixes) != consistent_fixes or consistent_fixes < 1:
+            raise ValueError(f'consistent_fixes: must be an integer >= 1, got '
+                             f'{consistent_fixes}')
+        self.chi2 = float(chi2)
+        self.max_rejected_s = float(max_rejected_s)
+        self.consistent_fixes = int(consistent_fixes)
+        self.rejected_total = 0
+        self.accepted_total = 0
+        self.max_accepted_nis = 0.0     # the largest d^2 let through (is chi2 too tight?)
+        self.restart()
+
+    def restart(self):
+        """A new filter: no fix accepted yet, nothing being rejected."""
+        self._first_rejected_s = None
+        self._accepted_in_row = 0
+
+    def initialized_from_fix(self):
+        """The filter was initialised from a fix: it counts as the first accepted one."""
+        self._first_rejected_s = None
+        self._accepted_in_row = 1
+
+    @property
+    def trusted(self):
+        return self._accepted_in_row >= self.consistent_fixes
+
+    @property
+    def rejecting_since_s(self):
+        return self._first_rejected_s
+
+    def judge(self, nis, now_s):
+        if self.chi2 == 0.0 or (math.isfinite(nis) and nis <= self.chi2):
+            self._first_rejected_s = None
+            self._accepted_in_row += 1
+            self.accepted_total += 1
+            if math.isfinite(nis):
+                self.max_accepted_nis = max(self.max_accepted_nis, nis)
+            return 'accept'
+        self.rejected_total += 1
+        if not self.trusted:
+            self._accepted_in_row = 0       # not consistent yet: start counting again
+        if self._first_rejected_s is None:
+            self._first_rejected_s = now_s
+        if now_s - self._first_rejected_s >= self.max_rejected_s:
+            self.restart()
+            return 'reinit'
+        return 'reject'

@@ -17,8 +17,20 @@ the next fix + Angle.
 Parameters (docs/interfaces.md): ~rate_hz (20), ~controller (smc), the controller's gains
 (smc: ~k1 0.2, ~k2 0.12, ~k3 0.0, ~vr 0.3; re-read every second, so they can be changed
 live with rosparam set), ~kalman_model (cv or paper; default p2p_nav_core.kalman.
-DEFAULT_MODEL), ~fix_timeout_s (0.5), ~service_timeout_s (0.2), ~map_frame (map),
-~base_frame (base_link), ~publish_tf (true).
+DEFAULT_MODEL), ~process_noise (6 per-cycle variances, logic.DEFAULT_PROCESS_NOISE),
+~fix_timeout_s (0.5), ~service_timeout_s (0.2), ~gate_chi2 (18.42; 0 = no gate),
+~max_rejected_s (1.0), ~consistent_fixes (3), ~map_frame (map), ~base_frame (base_link),
+~publish_tf (true).
+
+Fix gate: a fix whose squared Mahalanobis distance from the prediction exceeds ~gate_chi2
+is dropped (a jump far outside its covariance); the fix timeout counts from the last
+accepted fix, so the robot stops ~fix_timeout_s after the last good one. After
+~max_rejected_s of rejections the filter re-initialises from the next fix, and the
+command stays zero until ~consistent_fixes fixes in a row pass the gate.
+
+Deadline rule: a command is held by drive_controller until the next cycle, so the node
+stops at the last cycle before a deadline (fix age + one period > ~fix_timeout_s), not at
+the first cycle after it.
 """
 import concurrent.futures
 import math
@@ -40,14 +52,16 @@ from p2p_nav_core.geodesy import GeodesyError, LocalFrame
 from p2p_nav_core.kalman import DEFAULT_MODEL, MODELS, PoseKalman
 from p2p_nav_core.params import ParamError, Params
 
-from odometry_source.logic import (DEFAULT_VEL_VARIANCE_M2PS2, angle_variances,
+from odometry_source.logic import (DEFAULT_GATE_CHI2, DEFAULT_PROCESS_NOISE,
+                                   DEFAULT_VEL_VARIANCE_M2PS2, FixGate, angle_variances,
                                    body_velocity, fix_covariance, fix_problem,
-                                   odom_covariances, yaw_quaternion)
+                                   odom_covariances, process_noise, yaw_quaternion)
 
 MAX_PREDICT_DT_S = 1.0          # a longer gap (stalled timer) is predicted as this
 PARAM_REREAD_S = 1.0
 REASON_LOG_PERIOD_S = 5.0       # a persisting zero-command reason is repeated this often
-INFO_REASONS = ('waiting for map_datum', 'waiting for a GPS fix', 'track complete')
+INFO_REASONS = ('waiting for map_datum', 'waiting for a GPS fix', 'track complete',
+                'waiting for ')
 
 
 class ServiceFailed(Exception):
@@ -106,7 +120,17 @@ class OdometrySourceNode:
         self.base_frame = params.string('base_frame', 'base_link')
         self.publish_tf = params.boolean('publish_tf', True)
         model = params.string('kalman_model', DEFAULT_MODEL, choices=MODELS)
-        self.kalman = PoseKalman(model)
+        gate_args = (params.number('gate_chi2', DEFAULT_GATE_CHI2, nonnegative=True),
+                     params.number('max_rejected_s', 1.0, positive=True),
+                     params.integer('consistent_fixes', 3, 1, 1000))
+        try:
+            q = process_noise(params.raw('process_noise', list(DEFAULT_PROCESS_NOISE)))
+        except ValueError as e:
+            raise ParamError(f'~{e}') from None
+        self.gate = FixGate(*gate_args)
+        self.kalman = PoseKalman(model, q=q)
+        self.period_s = 1.0 / self.rate_hz
+        self._last_accepted = None  # ROS time of the last fix the gate accepted
         name = params.string('controller', 'smc')
         try:
             self.controller = make_controller(name)
@@ -143,9 +167,12 @@ class OdometrySourceNode:
         rospy.on_shutdown(self._on_shutdown)
         self.timer = rospy.Timer(rospy.Duration(1.0 / self.rate_hz), self._on_timer)
         self.param_timer = rospy.Timer(rospy.Duration(PARAM_REREAD_S), self._reread_params)
-        rospy.loginfo('odometry_source: controller %s %s, Kalman model %s, %.1f Hz, fix '
-                      'timeout %.2f s, service timeout %.2f s', name, self._gains, model,
-                      self.rate_hz, self.fix_timeout_s, self.service_timeout_s)
+        rospy.loginfo('odometry_source: controller %s %s, Kalman model %s, Q %s, %.1f Hz, '
+                      'fix timeout %.2f s, service timeout %.2f s, fix gate chi2 %g '
+                      '(re-init after %.2f s of rejections, %d consistent fixes to start)',
+                      name, self._gains, model, list(q), self.rate_hz, self.fix_timeout_s,
+                      self.service_timeout_s, self.gate.chi2, self.gate.max_rejected_s,
+                      self.gate.consistent_fixes)
 
     # --- parameters -----------------------------------------------------------------
     def _gain_params(self):
@@ -237,7 +264,8 @@ class OdometrySourceNode:
         self._last_cmd = cmd
         if reason != self._reason or (
                 reason and (now - self._reason_logged).to_sec() >= REASON_LOG_PERIOD_S):
-            log = rospy.loginfo if not reason or reason in INFO_REASONS else rospy.logwarn
+            log = rospy.loginfo if not reason or reason.startswith(INFO_REASONS) \
+                else rospy.logwarn
             log(f'odometry_source: zero command: {reason}' if reason
                 else 'odometry_source: tracking')
             self._reason_logged = now
@@ -245,7 +273,9 @@ class OdometrySourceNode:
 
     def _reset_filter(self):
         self.kalman.reset()
+        self.gate.restart()
         self._last_predict = None
+        self._last_accepted = None
 
     def _cycle(self, now, frame, fix, fix_new, vel, vel_new, complete):
         """One cycle; returns the (v, omega) to command and why it is zero ('' if not)."""
@@ -255,8 +285,10 @@ class OdometrySourceNode:
         if fix is None:
             return zero, 'waiting for a GPS fix'
         msg, stamp = fix
+        # The command published now is held until the next cycle: stop when the fix will
+        # be older than the timeout by then (the last cycle before the deadline).
         problem = fix_problem(msg.status.status, msg.latitude, msg.longitude,
-                              (now - stamp).to_sec(), self.fix_timeout_s)
+                              (now - stamp).to_sec() + self.period_s, self.fix_timeout_s)
         if problem:
             if self.kalman.initialized:
                 self._reset_filter()
@@ -292,18 +324,39 @@ class OdometrySourceNode:
         if not self.kalman.initialized:
             vx, vy = vel_xy if vel_xy is not None else (0.0, 0.0)
             self.kalman.initialize([pos[0], vx, pos[1], vy, ang.angle, ang.omega], 1.0)
+            self.gate.initialized_from_fix()
             self._last_predict = now
+            self._last_accepted = stamp
             rospy.loginfo('odometry_source: filter initialised at x %.3f y %.3f theta %.3f',
                           pos[0], pos[1], ang.angle)
         else:
             self._predict_only(now)
             if fix_new:
-                self.kalman.update_position(pos[0], pos[1], pos_cov)
+                nis = self.kalman.position_nis(pos[0], pos[1], pos_cov)
+                verdict = self.gate.judge(nis, stamp.to_sec())
+                if verdict == 'accept':
+                    self.kalman.update_position(pos[0], pos[1], pos_cov)
+                    self._last_accepted = stamp
+                elif verdict == 'reinit':
+                    self._reset_filter()
+                    return zero, (f'GPS fixes inconsistent with the estimate for '
+                                  f'{self.gate.max_rejected_s:g} s (last d^2 {nis:.0f}); '
+                                  f'filter reset')
+                else:
+                    rospy.logwarn_throttle(
+                        2.0, f'odometry_source: fix rejected: {math.sqrt(nis):.1f} sigma '
+                             f'from the estimate (gate {math.sqrt(self.gate.chi2):.1f}); '
+                             f'{self.gate.rejected_total} rejected so far')
             if vel_xy is not None:
                 self.kalman.update_velocity(vel_xy[0], vel_xy[1], DEFAULT_VEL_VARIANCE_M2PS2)
             self.kalman.update_heading(ang.angle, var_ang, ang.omega, var_om)
         self._publish_estimate(now)
 
+        if (now - self._last_accepted).to_sec() + self.period_s > self.fix_timeout_s:
+            return zero, f'no fix consistent with the estimate for {self.fix_timeout_s:g} s'
+        if not self.gate.trusted:
+            return zero, (f'waiting for {self.gate.consistent_fixes} consistent GPS fixes '
+                          f'in a row')
         if complete:
             return zero, 'track complete'
         x, y, theta = self.kalman.pose
@@ -371,6 +424,10 @@ class OdometrySourceNode:
                 pass
         self.timer.shutdown()
         self.param_timer.shutdown()
+        g = self.gate
+        rospy.loginfo('odometry_source: fix gate: %d fixes accepted (largest d^2 %.2f, gate '
+                      '%.2f), %d rejected', g.accepted_total, g.max_accepted_nis, g.chi2,
+                      g.rejected_total)
         self.angle_srv.close()
         self.point_srv.close()
 

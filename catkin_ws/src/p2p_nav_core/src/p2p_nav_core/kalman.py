@@ -177,6 +177,19 @@ class PoseKalman:
         """GPS fix in the map frame (m) with its 2x2 (or 2 variances) covariance."""
         self._update((IX, IY), (x, y), cov, 'position')
 
+    def position_nis(self, x, y, cov):
+        """Normalised innovation squared of a fix, without using it: d^2 = r' S^-1 r with
+        r = (x, y) - (X, Y) and S = P_xy + R, the squared Mahalanobis distance of the fix
+        from the prediction. Chi-square with 2 degrees of freedom when the filter is
+        consistent (mean 2; P(d^2 > 18.4) = 1e-4), so it gates outliers."""
+        kf = self._require()
+        z = np.asarray((x, y), dtype=float)
+        if not np.all(np.isfinite(z)):
+            raise ValueError('position: measurement must be finite')
+        r = z - kf.x[[IX, IY]]
+        s = kf.P[np.ix_([IX, IY], [IX, IY])] + _as_cov(cov, 2, 'position')
+        return float(r @ np.linalg.solve(s, r))
+
     def update_velocity(self, vx, vy, cov):
         """GPS velocity east/north (m/s) with its covariance."""
         self._update((IVX, IVY), (vx, vy), cov, 'velocity')
