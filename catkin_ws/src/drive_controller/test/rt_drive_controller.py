@@ -1,5 +1,12 @@
 #!/usr/bin/env python3
-"""rostest: drive_controller cmd_vel -> DAC pair, timeout, stop latch, non-finite command."""
+"""rostest: drive_controller cmd_vel -> DAC pair, and its three stop paths timed as the worst
+of N trials (wall time from this test's publish of the last / bad / stop message to the
+receipt of the first [0, 0] on steering_topic): cmd_vel silent, non-finite cmd_vel,
+stop_topic latch (stays zero while commands keep coming, resumes on false). Then invalid
+parameters: the real node started with each must exit non-zero naming the parameter."""
+import statistics
+import subprocess
+import sys
 import threading
 import time
 import unittest
@@ -9,6 +16,8 @@ import rostest
 from geometry_msgs.msg import Twist
 from std_msgs.msg import Bool, Int16MultiArray
 
+ZERO = (0, 0)
+
 
 class DriveControllerTest(unittest.TestCase):
     @classmethod
@@ -16,48 +25,100 @@ class DriveControllerTest(unittest.TestCase):
         rospy.init_node('rt_drive_controller')
         cls.p = {k: rospy.get_param('~' + k) for k in (
             'cmd_v', 'cmd_omega', 'expected_left', 'expected_right', 'cap_v',
-            'expected_cap', 'cmd_timeout_s', 'wait_s')}
+            'expected_cap', 'wait_s', 'trials', 'cmd_rate_hz', 'node_rate_hz',
+            'timeout_bound_s', 'timeout_min_s', 'nonfinite_bound_s', 'stop_bound_s',
+            'stop_hold_s', 'stop_long_hold_s', 'zero_hold_s', 'bad_params')}
+        cls.results = {}
+
+    @classmethod
+    def tearDownClass(cls):
+        for path, lat in cls.results.items():
+            line = (f'[timing] drive_controller {path}: worst {max(lat):.4f} s, median '
+                    f'{statistics.median(lat):.4f} s, best {min(lat):.4f} s over {len(lat)}')
+            print(line, file=sys.stderr)
+            rospy.loginfo(line)
 
     def setUp(self):
         self.lock = threading.Lock()
-        self.msgs = []                    # (receipt wall time, (left, right))
+        self.msgs = []                    # (receipt monotonic time, (left, right))
         self.cmd = None                   # Twist to keep publishing, or None
+        self.last_pub = None              # monotonic time of the last cmd_vel publish
         self.cmd_pub = rospy.Publisher('cmd_vel', Twist, queue_size=1)
         self.stop_pub = rospy.Publisher('stop_topic', Bool, queue_size=1, latch=True)
         self.sub = rospy.Subscriber('steering_topic', Int16MultiArray, self._on_steer)
-        self.timer = rospy.Timer(rospy.Duration(0.05), self._tick)
+        self._running = True
+        self.thread = threading.Thread(target=self._publish_loop, daemon=True)
+        self.thread.start()
         self._wait_for(lambda: self.sub.get_num_connections() > 0
-                       and self.cmd_pub.get_num_connections() > 0, 'connections')
+                       and self.cmd_pub.get_num_connections() > 0
+                       and self.stop_pub.get_num_connections() > 0, 'connections')
         self.stop_pub.publish(Bool(False))
 
     def tearDown(self):
-        self.timer.shutdown()
+        self._running = False
+        self.thread.join()
         self.sub.unregister()
 
+    # -- plumbing ---------------------------------------------------------------------------
     def _on_steer(self, msg):
+        t = time.monotonic()
         with self.lock:
-            self.msgs.append((time.monotonic(), tuple(msg.data)))
+            self.msgs.append((t, tuple(msg.data)))
 
-    def _tick(self, _ev):
-        cmd = self.cmd
-        if cmd is not None:
-            self.cmd_pub.publish(cmd)
+    def _publish_loop(self):
+        period = 1.0 / self.p['cmd_rate_hz']
+        while self._running and not rospy.is_shutdown():
+            with self.lock:
+                if self.cmd is not None:
+                    self.last_pub = time.monotonic()
+                    self.cmd_pub.publish(self.cmd)
+            time.sleep(period)
 
-    def _wait_for(self, cond, what):
-        deadline = time.monotonic() + self.p['wait_s']
+    def _set_cmd(self, twist):
+        """Publish ``twist`` now and keep publishing it; None: stop publishing. Returns the
+        time of this publish (a Twist) or of the last one (None)."""
+        with self.lock:
+            self.cmd = twist
+            if twist is not None:
+                self.last_pub = time.monotonic()
+                self.cmd_pub.publish(twist)
+            return self.last_pub
+
+    def _stop(self, value):
+        with self.lock:
+            t = time.monotonic()
+            self.stop_pub.publish(Bool(value))
+            return t
+
+    def _wait_for(self, cond, what, wait_s=None):
+        deadline = time.monotonic() + (wait_s or self.p['wait_s'])
         while time.monotonic() < deadline and not rospy.is_shutdown():
             if cond():
                 return
-            time.sleep(0.02)
-        self.fail(f'timed out waiting for {what}')
+            time.sleep(0.005)
+        self.fail(f'timed out waiting for {what() if callable(what) else what}')
 
     def _latest(self):
         with self.lock:
             return self.msgs[-1][1] if self.msgs else None
 
-    def _since(self, t0):
+    def _since(self, t0, t1=float('inf')):
         with self.lock:
-            return [m for t, m in self.msgs if t >= t0]
+            return [m for t, m in self.msgs if t0 <= t < t1]
+
+    def _first(self, t0, pair, what):
+        """Receipt time of the first ``pair`` received at or after ``t0`` (waits for it)."""
+        found = []
+
+        def seen():
+            with self.lock:
+                for t, m in self.msgs:
+                    if t >= t0 and m == pair:
+                        found.append(t)
+                        return True
+            return False
+        self._wait_for(seen, lambda: f'{what}: {pair} (last {self._latest()})')
+        return found[0]
 
     @staticmethod
     def _twist(v, w):
@@ -66,48 +127,100 @@ class DriveControllerTest(unittest.TestCase):
         t.angular.z = w
         return t
 
-    def _expect(self, pair, what):
-        self._wait_for(lambda: self._latest() == pair, f'{what}: {pair} (last {self._latest()})')
+    def _expected(self):
+        return (self.p['expected_left'], self.p['expected_right'])
 
-    def test_command_timeout_stop_latch(self):
+    def _drive(self, what):
+        """Command the test twist and wait until its DAC pair comes back."""
+        t = self._set_cmd(self._twist(self.p['cmd_v'], self.p['cmd_omega']))
+        return self._first(t, self._expected(), what)
+
+    def _record(self, path, latencies):
+        type(self).results[path] = latencies
+
+    # -- tests ------------------------------------------------------------------------------
+    def test_1_mapping_and_cap(self):
         p = self.p
-        expected = (p['expected_left'], p['expected_right'])
-        # zero before any command
-        self._expect((0, 0), 'zero before any cmd_vel')
-        # the command -> the DAC pair
-        self.cmd = self._twist(p['cmd_v'], p['cmd_omega'])
-        self._expect(expected, 'DAC pair of the command')
-        # capped
-        self.cmd = self._twist(p['cap_v'], 0.0)
-        self._expect((p['expected_cap'], p['expected_cap']), 'capped DAC pair')
-        # silence -> zero after the timeout, and it stays zero
-        self.cmd = self._twist(p['cmd_v'], p['cmd_omega'])
-        self._expect(expected, 'DAC pair again')
-        self.cmd = None
-        t_silent = time.monotonic()
-        self._expect((0, 0), 'zero after cmd_timeout_s')
-        self.assertGreater(time.monotonic() - t_silent, 0.5 * p['cmd_timeout_s'],
-                           'zeroed long before the timeout')
-        time.sleep(0.5)
-        self.assertEqual(set(self._since(time.monotonic() - 0.4)), {(0, 0)})
+        self._wait_for(lambda: self._latest() == ZERO, 'zero before any cmd_vel')
+        self._drive('DAC pair of the command')
+        t = self._set_cmd(self._twist(p['cap_v'], 0.0))
+        self._first(t, (p['expected_cap'], p['expected_cap']), 'capped DAC pair')
+        self._set_cmd(None)
 
-        # stop_topic true latches zero while commands keep coming
-        self.cmd = self._twist(p['cmd_v'], p['cmd_omega'])
-        self._expect(expected, 'DAC pair before stop')
-        self.stop_pub.publish(Bool(True))
-        self._expect((0, 0), 'zero on stop_topic')
-        t_stop = time.monotonic()
-        time.sleep(1.5)                          # > cmd_timeout_s, commands still flowing
-        after = self._since(t_stop)
-        self.assertTrue(len(after) >= 5, 'steering_topic went silent')
-        self.assertEqual(set(after), {(0, 0)}, 'stop latch released without stop false')
-        self.stop_pub.publish(Bool(False))
-        self._expect(expected, 'DAC pair after releasing stop')
+    def test_2_silent_cmd_vel_worst_of_n(self):
+        p = self.p
+        lat = []
+        for k in range(p['trials']):
+            t_seen = self._drive(f'trial {k}: DAC pair')
+            t_last = self._set_cmd(None)
+            # zeros of the previous trial may still arrive until the pair is seen
+            t_zero = self._first(max(t_last, t_seen), ZERO, f'trial {k}: zero after silence')
+            lat.append(t_zero - t_last)
+            # a gap in cmd_vel shorter than the timeout must not zero the output
+            self.assertGreater(lat[-1], p['timeout_min_s'],
+                               f'trial {k}: zeroed {lat[-1]:.3f} s after the last cmd_vel')
+            time.sleep(p['zero_hold_s'])
+            self.assertEqual(set(self._since(t_zero)), {ZERO},
+                             f'trial {k}: not zero after the timeout')
+        self._record('cmd_vel silent', lat)
+        self.assertLess(max(lat), p['timeout_bound_s'],
+                        f'silence -> zero: worst {max(lat):.3f} s of {lat}')
 
-        # a non-finite command -> zero
-        self.cmd = self._twist(float('nan'), 0.0)
-        self._expect((0, 0), 'zero on a NaN command')
-        self.cmd = None
+    def test_3_non_finite_cmd_vel_worst_of_n(self):
+        p = self.p
+        lat = []
+        for k in range(p['trials']):
+            self._drive(f'trial {k}: DAC pair')
+            bad = (self._twist(float('nan'), p['cmd_omega']) if k % 2 == 0
+                   else self._twist(p['cmd_v'], float('inf')))
+            t_bad = self._set_cmd(bad)            # and keep sending it
+            t_zero = self._first(t_bad, ZERO, f'trial {k}: zero on a non-finite cmd_vel')
+            lat.append(t_zero - t_bad)
+            time.sleep(p['zero_hold_s'])
+            self.assertEqual(set(self._since(t_zero)), {ZERO},
+                             f'trial {k}: output while non-finite commands arrive')
+        self._set_cmd(None)
+        self._record('non-finite cmd_vel', lat)
+        self.assertLess(max(lat), p['nonfinite_bound_s'],
+                        f'non-finite -> zero: worst {max(lat):.4f} s of {lat}')
+
+    def test_4_stop_latch_worst_of_n(self):
+        p = self.p
+        lat, release = [], []
+        for k in range(p['trials']):
+            self._drive(f'trial {k}: DAC pair before stop')
+            t_stop = self._stop(True)
+            t_zero = self._first(t_stop, ZERO, f'trial {k}: zero on stop_topic')
+            lat.append(t_zero - t_stop)
+            # longer than cmd_timeout_s once, so the latch is not mistaken for the timeout
+            hold = p['stop_long_hold_s'] if k == 0 else p['stop_hold_s']
+            time.sleep(hold)                      # non-zero cmd_vel keeps arriving
+            t_rel = self._stop(False)
+            held = self._since(t_zero, t_rel)
+            self.assertGreaterEqual(len(held), int(0.5 * hold * p['node_rate_hz']),
+                                    f'trial {k}: steering_topic went silent while stopped')
+            self.assertEqual(set(held), {ZERO},
+                             f'trial {k}: non-zero output while stop_topic is true')
+            t_resume = self._first(t_rel, self._expected(),
+                                   f'trial {k}: DAC pair after releasing stop')
+            release.append(t_resume - t_rel)
+        self._set_cmd(None)
+        self._record('stop_topic true', lat)
+        self._record('stop_topic false -> resumed (not bounded)', release)
+        self.assertLess(max(lat), p['stop_bound_s'],
+                        f'stop -> zero: worst {max(lat):.4f} s of {lat}')
+
+    def test_5_bad_parameters_exit_non_zero(self):
+        for k, case in enumerate(self.p['bad_params']):
+            name, value, words = case['param'], case['value'], case['expect']
+            args = [f'_{name}:={value}'] + [f'_{n}:={v}' for n, v in
+                                            case.get('with', {}).items()]
+            proc = subprocess.run(['rosrun', 'drive_controller', 'drive_controller',
+                                   f'__name:=dc_bad_{k}_{name}', *args],
+                                  capture_output=True, text=True, timeout=30)
+            out = proc.stdout + proc.stderr
+            self.assertNotEqual(proc.returncode, 0, f'~{name}:={value} accepted: {out}')
+            self.assertIn(words, out, f'~{name}:={value}: message does not name it')
 
 
 if __name__ == '__main__':

@@ -49,10 +49,36 @@ def test_dac_pair_hand_computed(v, omega, rev, pair):
 
 
 def test_select_command():
-    assert select_command((0.5, 0.1), 0.1, 0.5, False) == ((0.5, 0.1), '')
-    assert select_command((0.5, 0.1), 0.1, 0.5, True)[0] is None          # stop latched
-    assert select_command(None, math.inf, 0.5, False)[0] is None          # nothing yet
-    assert select_command((0.5, 0.1), 0.6, 0.5, False)[0] is None         # stale
-    assert select_command((0.5, 0.1), math.nan, 0.5, False)[0] is None
-    assert select_command((math.nan, 0.1), 0.0, 0.5, False)[0] is None    # non-finite
-    assert 'older' in select_command((0.5, 0.1), 0.6, 0.5, False)[1]
+    P = 0.05                        # 20 Hz control period
+    assert select_command((0.5, 0.1), 0.1, 0.5, False, P) == ((0.5, 0.1), '')
+    assert select_command((0.5, 0.1), 0.1, 0.5, True, P)[0] is None       # stop latched
+    assert select_command(None, math.inf, 0.5, False, P)[0] is None       # nothing yet
+    assert select_command((0.5, 0.1), 0.6, 0.5, False, P)[0] is None      # stale
+    assert select_command((0.5, 0.1), math.nan, 0.5, False, P)[0] is None
+    assert select_command((math.nan, 0.1), 0.0, 0.5, False, P)[0] is None  # non-finite
+    assert 'older' in select_command((0.5, 0.1), 0.6, 0.5, False, P)[1]
+
+
+@pytest.mark.parametrize('age_s, drive', [
+    # stale when age + period > timeout: 0.5 - 0.05 = 0.45 s is the last age still driven
+    (0.40, True),       # 0.40 + 0.05 = 0.45 <= 0.5
+    (0.44, True),       # 0.49 <= 0.5: the next tick (age 0.49) still comes before 0.5 s
+    (0.46, False),      # 0.51 > 0.5: held until the next tick it would be 0.51 s old
+    (0.49, False),      # the old rule (age <= timeout) drove here, and the receiver then
+                        # held it until age 0.54 s
+    (0.50, False),
+])
+def test_select_command_stale_before_the_next_tick(age_s, drive):
+    cmd, reason = select_command((0.5, 0.1), age_s, 0.5, False, 0.05)
+    assert (cmd is not None) == drive
+    assert (reason == '') == drive
+
+
+def test_select_command_last_tick_before_the_deadline():
+    # ticks every 0.05 s at a phase of 0.013 s after the last command: ages 0.013, 0.063,
+    # ... The last one driven is 0.413 (0.463 <= 0.5), the first zero is at 0.463
+    # (0.513 > 0.5), i.e. before the 0.5 s deadline, not after it (0.513 under the old rule).
+    ages = [0.013 + 0.05 * k for k in range(12)]
+    first_zero = next(a for a in ages if select_command((0.5, 0.1), a, 0.5, False, 0.05)[0]
+                      is None)
+    assert first_zero == pytest.approx(0.463)

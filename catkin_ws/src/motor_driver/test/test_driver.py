@@ -1,7 +1,7 @@
 """MotorDriver with fake SPI/GPIO: exact bytes, CS framing and pin levels (pytest, no ROS)."""
 import pytest
 
-from motor_driver.driver import CS_ROLE, MotorDriver, initial_levels
+from motor_driver.driver import CS_ROLE, MotorDriver, initial_levels, is_safe_output
 from motor_driver.hardware import DryRunPins, DryRunSpi, HardwareError, SpidevPort
 
 HIGH, LOW = 1, 0
@@ -55,7 +55,7 @@ class FakePins:
 @pytest.fixture
 def rig():
     bus = Bus()
-    drv = MotorDriver(FakeSpi(bus), FakePins(bus), timeout_s=0.5)
+    drv = MotorDriver(FakeSpi(bus), FakePins(bus), timeout_s=0.5, period_s=0.02)
     return bus, drv
 
 
@@ -134,11 +134,13 @@ def test_timeout_gives_zero_and_stop(rig):
     bus, drv = rig
     drv.start()
     drv.command(150, 150, stamp_s=100.0)
-    assert drv.tick(100.4) is False                      # 0.4 s <= 0.5 s
+    # stale when age + period (0.02 s) > timeout (0.5 s), i.e. age > 0.48 s
+    assert drv.tick(100.4) is False                      # 0.42 <= 0.5
+    assert drv.tick(100.47) is False                     # 0.49 <= 0.5: next tick is at 0.49
     assert levels(bus, STOPS) == {LOW}
     bus.clear()
-    assert drv.tick(100.6) is True                       # 0.6 s > 0.5 s
-    assert bus.frames() == [[0x90, 0x00], [0xA0, 0x00]]
+    assert drv.tick(100.49) is True                      # 0.51 > 0.5 (the old rule: 0.49
+    assert bus.frames() == [[0x90, 0x00], [0xA0, 0x00]]  # <= 0.5 kept driving until 0.51)
     assert levels(bus, STOPS) == {HIGH}
     bus.clear()
     assert drv.tick(100.7) is True                       # written once, not every tick
@@ -181,7 +183,8 @@ def test_initial_levels_are_safe():
 def test_dry_run_reports_frames_and_pin_changes():
     lines = []
     pins = {r: i for i, r in enumerate(initial_levels())}
-    drv = MotorDriver(DryRunSpi(lines.append), DryRunPins(pins, lines.append), timeout_s=0.5)
+    drv = MotorDriver(DryRunSpi(lines.append), DryRunPins(pins, lines.append), timeout_s=0.5,
+                      period_s=0.02)
     drv.start()
     drv.command(139, 0, stamp_s=1.0)
     assert 'SPI 0x92 0x2C' in lines
@@ -197,7 +200,59 @@ def test_missing_spi_device_names_it():
 def test_bad_timeout_refused():
     bus = Bus()
     with pytest.raises(ValueError, match='timeout_s'):
-        MotorDriver(FakeSpi(bus), FakePins(bus), timeout_s=0.0)
+        MotorDriver(FakeSpi(bus), FakePins(bus), timeout_s=0.0, period_s=0.0)
+    # a watchdog period as long as the timeout could never drive
+    with pytest.raises(ValueError, match=r'period \(0\.5 s\).*timeout_s \(0\.5 s\)'):
+        MotorDriver(FakeSpi(bus), FakePins(bus), timeout_s=0.5, period_s=0.5)
+
+
+def test_every_write_is_reported_once():
+    bus = Bus()
+    seen = []
+    drv = MotorDriver(FakeSpi(bus), FakePins(bus), timeout_s=0.5, period_s=0.02,
+                      on_output=seen.append)
+    drv.start()                                          # 1: safe
+    drv.command(100, 120, stamp_s=1.0)                   # 2: 100 / 120, running
+    assert drv.tick(1.2) is False                        # nothing written
+    drv.stop()                                           # 3: safe
+    drv.command(100, 120, stamp_s=2.0)                   # 4
+    assert drv.tick(2.49) is True                        # 5: watchdog (0.49 + 0.02 > 0.5)
+    assert drv.tick(2.6) is True                         # already safe: nothing written
+    drv.shutdown()                                       # 6: safe
+    drv.command(100, 120, stamp_s=3.0)                   # closed: nothing
+    assert [(o.dac_a, o.dac_b, is_safe_output(o)) for o in seen] == [
+        (0, 0, True), (100, 120, False), (0, 0, True), (100, 120, False), (0, 0, True),
+        (0, 0, True)]
+    assert seen[1].pins['stop_front_left'] == LOW and seen[0].pins['stop_front_left'] == HIGH
+
+
+def test_is_safe_output():
+    from p2p_nav_core.ltc1661 import MotorOutput, safe_output, wheel_output
+    assert is_safe_output(safe_output())
+    assert is_safe_output(wheel_output(0, 0))
+    assert not is_safe_output(wheel_output(0, 1))          # right side runs
+    pins = dict(safe_output().pins, stop_rear_right=LOW)    # codes 0, one stop line released
+    assert not is_safe_output(MotorOutput(0, 0, pins))
+
+
+def test_out_of_range_commands_are_clamped_and_sign_is_direction(rig):
+    # the driver knows no dac_max (drive_controller's parameter): |value| is clamped to the
+    # DAC's full scale 1023 and a negative value reverses that side
+    bus, drv = rig
+    drv.start()
+    bus.clear()
+    drv.command(2000, -50, stamp_s=1.0)
+    # 1023 << 2 = 0xFFC -> 0x9FFC; 50 << 2 = 0xC8 -> 0xA0C8
+    assert bus.frames() == [[0x9F, 0xFC], [0xA0, 0xC8]]
+    assert (drv.output.dac_a, drv.output.dac_b) == (1023, 50)
+    assert levels(bus, LEFT_DIR) == {HIGH}                # left forward
+    assert levels(bus, RIGHT_DIR) == {HIGH}               # right reversed (forward is LOW)
+    assert levels(bus, STOPS) == {LOW}
+    bus.clear()
+    drv.command(-32768, 32767, stamp_s=1.1)               # int16 extremes
+    assert bus.frames() == [[0x9F, 0xFC], [0xAF, 0xFC]]
+    assert levels(bus, LEFT_DIR) == {LOW}
+    assert levels(bus, RIGHT_DIR) == {LOW}
 
 
 def test_gpiozero_pins_with_mock_factory():

@@ -23,17 +23,23 @@ def dac_pair(v_mps, omega_radps, fit, wheel_track_m, allow_reverse=False):
     return tuple(out)
 
 
-def select_command(cmd, age_s, timeout_s, stopped):
+def select_command(cmd, age_s, timeout_s, stopped, period_s):
     """The (v, omega) to drive now, or (None, reason) when the output must be zero.
 
-    ``cmd`` the latest (v, omega) or None if none arrived; ``age_s`` its age (ROS time).
+    ``cmd`` the latest (v, omega) or None if none arrived; ``age_s`` its age (ROS time);
+    ``period_s`` the control period. What is published now is held by the receiver until
+    the next tick, ``period_s`` later, so the command is stale when it WILL be older than
+    ``timeout_s`` by then: ``age_s + period_s > timeout_s``. The output is thus zero at the
+    last tick before the deadline, never after it (at most ``timeout_s`` after the last
+    command, not ``timeout_s + period_s``).
     """
     if stopped:
         return None, 'stop_topic is true'
     if cmd is None:
         return None, 'no cmd_vel received yet'
-    if not age_s <= timeout_s:       # also catches a NaN age
-        return None, f'cmd_vel older than {timeout_s:g} s'
+    if not age_s + period_s <= timeout_s:       # also catches a NaN age
+        return None, (f'cmd_vel would be older than {timeout_s:g} s before the next tick '
+                      f'({period_s:g} s)')
     if not all(math.isfinite(c) for c in cmd):
         return None, 'non-finite cmd_vel'
     return cmd, ''

@@ -3,8 +3,10 @@
 
 Parameters (docs/interfaces.md): ~wheel_track_m (0.46), ~dac_gain_per_mps (421.3),
 ~dac_offset (-71.43), ~dac_max (300), ~allow_reverse (false), ~cmd_timeout_s (0.5),
-~rate_hz (20). Safety: stop_topic true latches zero until false; no cmd_vel for
-~cmd_timeout_s or a non-finite command gives zero at once.
+~rate_hz (20). Safety: stop_topic true latches zero until false (published at once);
+a non-finite command gives zero at once; no cmd_vel gives zero at the last tick before
+the command is ~cmd_timeout_s old (stale when age + 1/~rate_hz > ~cmd_timeout_s, since a
+published value is held until the next tick).
 """
 import math
 import sys
@@ -31,6 +33,10 @@ class DriveControllerNode:
         self.allow_reverse = params.boolean('allow_reverse', False)
         self.cmd_timeout_s = params.number('cmd_timeout_s', 0.5, positive=True)
         self.rate_hz = params.number('rate_hz', 20.0, positive=True)
+        self.period_s = 1.0 / self.rate_hz
+        if not self.cmd_timeout_s > self.period_s:
+            raise ParamError(f'~cmd_timeout_s ({self.cmd_timeout_s:g} s) must be longer than '
+                             f'one control period 1/~rate_hz ({self.period_s:g} s)')
 
         self._lock = threading.Lock()
         self._cmd = None            # latest (v, omega)
@@ -43,7 +49,7 @@ class DriveControllerNode:
         rospy.Subscriber('stop_topic', Bool, self._on_stop, queue_size=10)
         rospy.on_shutdown(self._on_shutdown)
         self._publish(ZERO)
-        self.timer = rospy.Timer(rospy.Duration(1.0 / self.rate_hz), self._on_timer)
+        self.timer = rospy.Timer(rospy.Duration(self.period_s), self._on_timer)
         rospy.loginfo('drive_controller: track %.3f m, DAC = %.4g*v %+.4g capped at %d, '
                       'reverse %s, cmd timeout %.2f s, %.1f Hz', self.wheel_track_m, gain,
                       offset, dac_max, 'allowed' if self.allow_reverse else 'off',
@@ -79,7 +85,8 @@ class DriveControllerNode:
         with self._lock:
             stamp = self._cmd_stamp
             age = (now - stamp).to_sec() if stamp is not None else float('inf')
-            cmd, reason = select_command(self._cmd, age, self.cmd_timeout_s, self._stopped)
+            cmd, reason = select_command(self._cmd, age, self.cmd_timeout_s, self._stopped,
+                                         self.period_s)
             if cmd is None:
                 self._publish(ZERO)
             else:

@@ -1,10 +1,11 @@
 """Motor driver logic over an SPI port and a pin bank (see hardware.py); ROS-free.
 
 Fail-safe rules: the safe state (both DACs 0, all four stop pins HIGH) is written at start,
-on :meth:`MotorDriver.stop`, when no command arrived for ``timeout_s`` (:meth:`tick`), and at
-:meth:`shutdown`. The LTC1661 keeps its last value while powered, so after the process exits
-the motors keep seeing 0 V; the part is deliberately not put to sleep (its outputs would no
-longer be driven to 0 V).
+on :meth:`MotorDriver.stop`, when the last command would be older than ``timeout_s`` by the
+next watchdog tick (:meth:`tick`), and at :meth:`shutdown`. The LTC1661 keeps its last value
+while powered, so after a clean exit the motors keep seeing 0 V; the part is deliberately not
+put to sleep (its outputs would no longer be driven to 0 V). After a SIGKILL nothing is
+written: the DAC keeps the last command.
 
 Write order for every output: stop pins that become HIGH, direction pins, the two DAC frames
 (A = left, B = right, each between CS low and CS high), then stop pins that become LOW. So a
@@ -17,12 +18,22 @@ CS_ROLE = 'cs'
 
 
 class MotorDriver:
-    def __init__(self, spi, pins, timeout_s):
+    """``timeout_s``: silence after which the safe state is written; ``period_s``: the
+    interval between two :meth:`tick` calls; ``on_output``: called with every
+    :class:`p2p_nav_core.ltc1661.MotorOutput` completely written (start, command, stop,
+    watchdog, shutdown), or None."""
+
+    def __init__(self, spi, pins, timeout_s, period_s, on_output=None):
         if not timeout_s > 0:
             raise ValueError(f'timeout_s must be > 0, got {timeout_s}')
+        if not 0 <= period_s < timeout_s:
+            raise ValueError(f'the watchdog period ({period_s} s) must be >= 0 and shorter '
+                             f'than timeout_s ({timeout_s} s)')
         self._spi = spi
         self._pins = pins
         self._timeout_s = float(timeout_s)
+        self._period_s = float(period_s)
+        self._on_output = on_output
         self._last_command_s = None
         self._safe = False
         self._closed = False
@@ -59,12 +70,14 @@ class MotorDriver:
         self._safe = True
 
     def tick(self, now_s):
-        """Watchdog: True (and the safe state written once) when the last command is older
-        than ``timeout_s`` or there never was one."""
+        """Watchdog: True (and the safe state written once) when there never was a command
+        or the last one will be older than ``timeout_s`` before the next tick (the output
+        written now is held until then): age + period_s > timeout_s. So the motors stop at
+        most ``timeout_s`` after the last command, not ``timeout_s + period_s``."""
         if self._closed:
             return True
         stale = (self._last_command_s is None
-                 or now_s - self._last_command_s > self._timeout_s
+                 or not now_s - self._last_command_s + self._period_s <= self._timeout_s
                  or now_s < self._last_command_s)          # time jumped back: be safe
         if stale and not self._safe:
             self.stop()
@@ -99,6 +112,15 @@ class MotorDriver:
             if out.pins[role] != ltc1661.STOPPED_LEVEL:
                 self._pins.write(role, out.pins[role])
         self.output = out
+        if self._on_output is not None:
+            self._on_output(out)
+
+
+def is_safe_output(out):
+    """True when both DAC codes are 0 and all four stop lines are asserted."""
+    stops = ltc1661.LEFT_STOP_ROLES + ltc1661.RIGHT_STOP_ROLES
+    return (out.dac_a == 0 and out.dac_b == 0
+            and all(out.pins[r] == ltc1661.STOPPED_LEVEL for r in stops))
 
 
 def initial_levels():

@@ -7,6 +7,11 @@ Parameters (docs/interfaces.md): ~spi_bus (0), ~spi_device (0), ~spi_speed_hz (1
 ~stop_front_right_pin 27 [2], ~stop_rear_left_pin 22 [3], ~stop_rear_right_pin 5 [21];
 ~timeout_s (0.5, s of silence on steering_topic before the safe state), ~dry_run (false: log the
 frames and pin levels instead of touching hardware), ~rate_hz (50, watchdog/apply timer).
+
+Publishes motor_driver/MotorOutput, latched, on ~output at every write (start, command, stop,
+watchdog, shutdown): the DAC codes, the GPIO levels, and whether it is the safe state.
+The watchdog stops at the last tick before the deadline: stale when
+age + 1/~rate_hz > ~timeout_s (the output written now is held until the next tick).
 """
 import sys
 import threading
@@ -16,7 +21,9 @@ from std_msgs.msg import Int16MultiArray
 
 from p2p_nav_core.params import ParamError, Params
 
-from motor_driver.driver import CS_ROLE, MotorDriver, initial_levels
+from motor_driver.msg import MotorOutput
+
+from motor_driver.driver import CS_ROLE, MotorDriver, initial_levels, is_safe_output
 from motor_driver.hardware import (DryRunPins, DryRunSpi, GpiozeroPins, HardwareError,
                                    SpidevPort)
 
@@ -51,6 +58,10 @@ class MotorDriverNode:
             by_pin[pin] = role
         self.timeout_s = params.number('timeout_s', 0.5, positive=True)
         self.rate_hz = params.number('rate_hz', 50.0, positive=True)
+        self.period_s = 1.0 / self.rate_hz
+        if not self.timeout_s > self.period_s:
+            raise ParamError(f'~timeout_s ({self.timeout_s:g} s) must be longer than one '
+                             f'watchdog period 1/~rate_hz ({self.period_s:g} s)')
         self.dry_run = params.boolean('dry_run', False)
 
         if self.dry_run:
@@ -71,12 +82,29 @@ class MotorDriverNode:
         self._lock = threading.Lock()
         self._latest = None           # (msg, receipt ROS time in s)
         self._applied = None          # the msg last written
-        self.driver = MotorDriver(spi, pins, self.timeout_s)
+        self.output_pub = rospy.Publisher('~output', MotorOutput, queue_size=10, latch=True)
+        self.driver = MotorDriver(spi, pins, self.timeout_s, self.period_s,
+                                  on_output=self._publish_output)
         self.driver.start()
         rospy.on_shutdown(self._on_shutdown)
         self.sub = rospy.Subscriber('steering_topic', Int16MultiArray, self._on_steering,
                                     queue_size=1)
-        self.timer = rospy.Timer(rospy.Duration(1.0 / self.rate_hz), self._on_timer)
+        self.timer = rospy.Timer(rospy.Duration(self.period_s), self._on_timer)
+
+    def _publish_output(self, out):
+        """~output: what was just written (called by the driver after every write)."""
+        msg = MotorOutput()
+        msg.header.stamp = rospy.get_rostime()
+        msg.dac_left = out.dac_a
+        msg.dac_right = out.dac_b
+        msg.safe = is_safe_output(out)
+        roles = sorted(out.pins)
+        msg.pin_roles = roles
+        msg.pin_levels = [int(out.pins[r]) for r in roles]
+        try:
+            self.output_pub.publish(msg)
+        except rospy.ROSException as exc:       # publisher closed during shutdown
+            rospy.logdebug('motor_driver: ~output not published: %s', exc)
 
     def _report(self, text):
         rospy.logdebug('motor_driver dry run: %s', text)
@@ -85,8 +113,8 @@ class MotorDriverNode:
         self._latest = (msg, rospy.get_rostime().to_sec())
 
     def _on_timer(self, _event):
-        now_s = rospy.get_rostime().to_sec()
         latest = self._latest
+        now_s = rospy.get_rostime().to_sec()      # after reading latest: never older than it
         with self._lock:
             if self.driver.closed:
                 return
