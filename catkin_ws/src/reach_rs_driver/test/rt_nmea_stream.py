@@ -13,6 +13,8 @@ corrupted lines in between, and checks:
   * time_reference carries the GGA's UTC time;
   * the driver reconnects after the server closes the connection, after a silent link,
     and after the server goes away and comes back on the same port;
+  * a server that hangs (silent link) and then restarts: the silence is noticed within
+    ~silent_notice_max_s and fixes are back within ~resume_max_s of the server's return;
   * it exits cleanly on SIGINT and closes the socket.
 Expected values and tolerances are <param>s in nmea_stream.test.
 """
@@ -51,6 +53,7 @@ class Server:
         self.listener.listen(4)
         self.port = self.listener.getsockname()[1]
         self.conn = None
+        self.last_sent_at = None    # monotonic time of the last byte sent
         # While `keepalive` is set, a valid sentence the driver ignores (GSV) goes out
         # every 0.2 s, so the link is never silent between the steps of the test.
         self.keepalive = threading.Event()
@@ -66,6 +69,7 @@ class Server:
                     if self.conn is not None and self.keepalive.is_set():
                         try:
                             self.conn.sendall(gsv)
+                            self.last_sent_at = time.monotonic()
                         except OSError:
                             pass
 
@@ -86,6 +90,7 @@ class Server:
             while i < len(data):
                 n = rng.randint(1, 60)
                 self.conn.sendall(data[i:i + n])
+                self.last_sent_at = time.monotonic()
                 i += n
                 if rng.random() < 0.3:
                     time.sleep(0.001)
@@ -181,7 +186,8 @@ class TestNmeaStream(unittest.TestCase):
         rospy.init_node('rt_nmea_stream')
         cls.p = {k: rospy.get_param('~' + k) for k in (
             'lat_lon_tol_deg', 'vel_tol_mps', 'epochs', 'frame_id', 'epe_quality4',
-            'epe_quality5', 'read_timeout_s', 'reconnect_max_backoff_s', 'wait_s')}
+            'epe_quality5', 'read_timeout_s', 'reconnect_max_backoff_s', 'wait_s',
+            'silent_notice_max_s', 'resume_max_s')}
         cls.lock = threading.Lock()
         cls.fixes, cls.vels, cls.refs, cls.warnings = [], [], [], []
         cls.rosout = rospy.Subscriber('/rosout', Log, cls._on_log)
@@ -372,6 +378,36 @@ class TestNmeaStream(unittest.TestCase):
         self.assertEqual(old.recv(100), b'', 'the silent link was not closed by the driver')
         old.close()
         self.stream_epochs(3)
+        self.check_all_arrived()
+
+    def test_3b_silent_then_server_restarts(self):
+        # A Reach that hangs (link open, nothing sent) and then restarts (refused for a
+        # while, then back on the same port): the driver notices the silence, rides out
+        # the refused attempts and publishes fixes soon after the server is back.
+        port = self.server.port
+        self.server.keepalive.clear()
+        with self.server._send_lock:
+            hung, self.server.conn = self.server.conn, None
+            last_sent_at = self.server.last_sent_at
+        self.server.close()             # the listener goes; the hung link stays open
+        hung.settimeout(self.p['wait_s'])
+        self.assertEqual(hung.recv(100), b'', 'the silent link was not closed by the driver')
+        noticed_s = time.monotonic() - last_sent_at
+        hung.close()
+        time.sleep(1.0)   # refused meanwhile: the driver dials 0.25, 0.75 s after the drop
+        type(self).server = Server(port)
+        returned_at = time.monotonic()
+        self.server.accept(self.p['wait_s'])
+        with self.lock:
+            n_fix = len(self.fixes)
+        self.server.send(self.stream.epoch(), self.rng)
+        self.wait_for(lambda: len(self.fixes) > n_fix, 'a fix from the restarted server')
+        resumed_s = time.monotonic() - returned_at
+        rospy.loginfo('rt_nmea_stream: silent link noticed after %.3f s, fixes back %.3f s '
+                      'after the server returned', noticed_s, resumed_s)
+        self.assertLessEqual(noticed_s, self.p['silent_notice_max_s'])
+        self.assertLessEqual(resumed_s, self.p['resume_max_s'])
+        self.stream_epochs(2)
         self.check_all_arrived()
 
     def test_4_reconnects_when_server_comes_back(self):

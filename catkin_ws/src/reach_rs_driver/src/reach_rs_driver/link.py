@@ -11,13 +11,23 @@ waiting on an Event, so it never busy-loops and shutdown interrupts the wait at 
 
 The read timeout and the back-off are wall-clock I/O timeouts (socket / serial timeouts),
 not control logic: they must work whatever ``/clock`` does.
+
+The defaults bound the outage the driver adds (issue 7, test/test_link_faults.py): a link
+silent for ``DEFAULT_READ_TIMEOUT_S`` is closed and re-opened (noticed within 2 s), and
+once the Reach is back the next attempt comes at most ``DEFAULT_RECONNECT_MAX_BACKOFF_S``
+later (data within 5 s of its return).
 """
 import socket
+import struct
 import threading
 
 from p2p_nav_core.nmea_parse import LineAssembler
 
 READ_CHUNK_BYTES = 4096
+DEFAULT_READ_TIMEOUT_S = 1.0            # no byte this long: the link is silent, re-open it
+DEFAULT_CONNECT_TIMEOUT_S = 2.0         # TCP connect (at least the read timeout)
+DEFAULT_INITIAL_BACKOFF_S = 0.25        # first wait after a failure
+DEFAULT_RECONNECT_MAX_BACKOFF_S = 2.0   # cap of the doubling wait between attempts
 
 
 class LinkError(OSError):
@@ -35,11 +45,13 @@ class LinkClosed(LinkError):
 class TcpTransport:
     """TCP client to the Reach's NMEA output (``host``:``port``)."""
 
-    def __init__(self, host, port, read_timeout_s, connect_timeout_s=None):
+    def __init__(self, host, port, read_timeout_s=DEFAULT_READ_TIMEOUT_S,
+                 connect_timeout_s=None):
         self.host = host
         self.port = int(port)
         self.read_timeout_s = float(read_timeout_s)
-        self.connect_timeout_s = float(connect_timeout_s or max(2.0, read_timeout_s))
+        self.connect_timeout_s = float(connect_timeout_s or
+                                       max(DEFAULT_CONNECT_TIMEOUT_S, self.read_timeout_s))
         self._sock = None
         self._lock = threading.Lock()
 
@@ -47,8 +59,20 @@ class TcpTransport:
         return f'tcp://{self.host}:{self.port}'
 
     def open(self):
+        self.close()        # never two sockets: a stale one would leak its descriptor
         sock = socket.create_connection((self.host, self.port), timeout=self.connect_timeout_s)
-        sock.settimeout(self.read_timeout_s)
+        try:
+            # TCP simultaneous open: dialling a free local port can pick that very port as
+            # the source and connect the socket to itself, a silent link that also keeps
+            # the Reach (or a test server) from listening on it again.
+            if sock.getsockname() == sock.getpeername():
+                # abort (RST, SO_LINGER 0): a normal close would hold the port in TIME_WAIT
+                sock.setsockopt(socket.SOL_SOCKET, socket.SO_LINGER, struct.pack('ii', 1, 0))
+                raise LinkClosed('connected to itself (nothing listens on the port)')
+            sock.settimeout(self.read_timeout_s)
+        except OSError:
+            sock.close()
+            raise
         with self._lock:
             self._sock = sock
 
@@ -148,8 +172,9 @@ class LinkReader:
     complete lines (``bytes``) of every chunk received. ``on_event(kind, text)`` reports
     link events: kind is 'connected', 'lost' (with the reason) or 'open_failed'."""
 
-    def __init__(self, transport, on_lines, on_event=None, reconnect_max_backoff_s=5.0,
-                 initial_backoff_s=0.25, max_line_bytes=None):
+    def __init__(self, transport, on_lines, on_event=None,
+                 reconnect_max_backoff_s=DEFAULT_RECONNECT_MAX_BACKOFF_S,
+                 initial_backoff_s=DEFAULT_INITIAL_BACKOFF_S, max_line_bytes=None):
         self.transport = transport
         self.on_lines = on_lines
         self.on_event = on_event or (lambda kind, text: None)
@@ -177,6 +202,10 @@ class LinkReader:
     @property
     def stopped(self):
         return self._stop.is_set()
+
+    def is_alive(self):
+        """True while the reader thread runs."""
+        return self._thread.is_alive()
 
     def _run(self):
         while not self._stop.is_set():

@@ -12,7 +12,8 @@ Every header.stamp is the ROS time the bytes were received; frame_id is ~frame_i
 Parameters: ~host (reach.local), ~port (9001), ~serial_port ('' = use TCP), ~baud (115200),
 ~frame_id (gps), ~epe_quality0/1/2/4/5/9 (m; nmea_navsat_driver's defaults 1e6, 4.0, 0.1,
 0.02, 4.0, 3.0), ~read_timeout_s (1.0: a link silent this long is re-opened),
-~reconnect_max_backoff_s (5.0), ~time_ref_source (gps).
+~reconnect_max_backoff_s (2.0: longest wait between attempts, so data is back within
+about 2 s of the Reach's return), ~time_ref_source (gps).
 
 Lines with a bad or missing checksum, empty or out-of-range position, or any other defect
 are counted and warned about (throttled) and never published; nothing here is fatal. A
@@ -28,7 +29,8 @@ from sensor_msgs.msg import NavSatFix, TimeReference
 from p2p_nav_core.nmea_parse import (DEFAULT_EPE_BY_QUALITY, GgaFix, GroundVelocity, Ignored,
                                      Rejected, gga_unix_time, navsat_from_gga, parse_sentence)
 from p2p_nav_core.params import ParamError, Params
-from reach_rs_driver.link import LinkReader, SerialTransport, TcpTransport
+from reach_rs_driver.link import (DEFAULT_READ_TIMEOUT_S, DEFAULT_RECONNECT_MAX_BACKOFF_S,
+                                  LinkReader, SerialTransport, TcpTransport)
 
 VTG_FALLBACK_S = 1.0     # VTG is used for vel only when no RMC velocity came this long
 WARN_PERIOD_S = 5.0      # throttle of the warnings about bad lines and link problems
@@ -43,9 +45,10 @@ class ReachRsDriver:
         self.serial_port = params.string('serial_port', '', allow_empty=True)
         self.baud = params.integer('baud', 115200, 50, 10_000_000)
         self.frame_id = params.string('frame_id', 'gps')
-        self.read_timeout_s = params.number('read_timeout_s', 1.0, positive=True)
-        self.reconnect_max_backoff_s = params.number('reconnect_max_backoff_s', 5.0,
-                                                     positive=True)
+        self.read_timeout_s = params.number('read_timeout_s', DEFAULT_READ_TIMEOUT_S,
+                                            positive=True)
+        self.reconnect_max_backoff_s = params.number(
+            'reconnect_max_backoff_s', DEFAULT_RECONNECT_MAX_BACKOFF_S, positive=True)
         self.time_ref_source = params.string('time_ref_source', 'gps')
         self.epe_by_quality = {q: params.number(f'epe_quality{q}', d, positive=True)
                                for q, d in DEFAULT_EPE_BY_QUALITY.items()}
