@@ -7,7 +7,8 @@ import pytest
 import yaml
 
 from fake_robot.config import (GPS_PARAMS, IMU_PARAMS, NODE_DEFAULTS, PLANT_PARAMS,
-                               ConfigError, read_config)
+                               ConfigError, parse_fault, read_config)
+from p2p_nav_core.plant import GpsEvent, ImuFault
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 SIM_YAML = os.path.normpath(os.path.join(HERE, '..', '..', '..', '..', 'config', 'sim.yaml'))
@@ -59,6 +60,9 @@ def test_params_reach_the_models():
     ({'datum_lat': 50.9}, '~datum_lat'),
     ({'gps_events': [{'type': 'lost', 'start_s': 1, 'duration_s': 1}]}, '~gps_events'),
     ({'gps_events': 'no_fix at 10'}, '~gps_events'),
+    ({'imu_events': [{'type': 'frozen', 'start_s': 1, 'duration_s': 1}]}, '~imu_events'),
+    ({'imu_events': [{'type': 'silence', 'start_s': 1}]}, '~imu_events'),
+    ({'imu_events': 5}, '~imu_events'),
     ({'sync_max_lag_s': -0.1}, '~sync_max_lag_s'),
     ({'sync_max_lag_s': 0.015}, '~sync_max_lag_s'),      # less than 2 steps of 0.01 s
     ({'sync_max_wait_s': 0.0}, '~sync_max_wait_s'),
@@ -76,7 +80,8 @@ def test_sim_yaml_lists_every_parameter_with_a_comment():
     known = set(PLANT_PARAMS) | set(GPS_PARAMS) | set(IMU_PARAMS) | set(NODE_DEFAULTS)
     # track_file, seed, speedup, start pose and datum come from sim.launch's arguments.
     from_launch = {'track_file', 'seed', 'speedup', 'start_offset_m', 'start_yaw_rad',
-                   'datum_lat', 'datum_lon', 'gps_port', 'input', 'gps_events'}
+                   'datum_lat', 'datum_lon', 'gps_port', 'input', 'gps_events',
+                   'imu_events'}
     assert set(data) <= known, f'unknown keys in sim.yaml: {sorted(set(data) - known)}'
     assert known - from_launch <= set(data), \
         f'missing from sim.yaml: {sorted(known - from_launch - set(data))}'
@@ -87,3 +92,25 @@ def test_sim_yaml_lists_every_parameter_with_a_comment():
     # and the file is a valid configuration
     c = cfg(**data)
     assert c.gps.fix_noise_m > 0
+
+
+def test_imu_events_and_injected_faults():
+    c = cfg(imu_events=[{'type': 'silence', 'start_s': 5.0, 'duration_s': 0.5},
+                        {'type': 'non_unit_quaternion', 'start_s': 7.0, 'end_s': 8.0,
+                         'scale': 2.0}])
+    assert c.imu_events == (ImuFault('silence', 5.0, 0.5), ImuFault('non_unit_quaternion',
+                                                                     7.0, 1.0, 2.0))
+    assert cfg().imu_events == ()
+    # an injected fault starts at the given event-clock time; GPS or IMU by its type
+    j = parse_fault({'type': 'jump', 'duration_s': 2.5, 'dx_m': 1.0, 'dy_m': -0.5}, 12.0)
+    assert j == GpsEvent('jump', 12.0, 2.5, 1.0, -0.5)
+    assert parse_fault({'type': 'stale_stamp', 'duration_s': 0.5}, 3.0) == \
+        ImuFault('stale_stamp', 3.0, 0.5)
+    for bad, what in (({'type': 'jump', 'duration_s': 1, 'start_s': 2}, 'starts now'),
+                      ({'type': 'melt', 'duration_s': 1}, 'unknown type'),
+                      ({'type': 'outage'}, 'duration_s'),
+                      ({'type': 'outage', 'duration_s': -1}, 'duration_s'),
+                      ({'type': 'jump', 'duration_s': 1, 'dx_m': 'far'}, 'far'),
+                      ('outage', 'mapping')):
+        with pytest.raises(ValueError, match=what):
+            parse_fault(bad, 0.0)

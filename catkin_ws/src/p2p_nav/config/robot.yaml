@@ -17,7 +17,7 @@ reach_rs_driver:
   epe_quality5: 4.0          # ... quality 5, RTK float [m] (4.0)
   epe_quality9: 3.0          # ... quality 9, WAAS [m] (3.0); covariance = (HDOP * epe)^2
   read_timeout_s: 1.0        # a link silent this long is re-opened [s] (1.0)
-  reconnect_max_backoff_s: 5.0   # longest wait between reconnection attempts [s] (5.0)
+  reconnect_max_backoff_s: 2.0   # longest wait between reconnection attempts [s] (2.0)
   time_ref_source: gps       # source field of time_reference [-] (gps)
 
 imu_driver:
@@ -49,9 +49,9 @@ odometry_source:
   kalman_model: cv           # Kalman process model, cv (constant velocity) | paper (eq. 7 as printed) [-] (cv)
   fix_timeout_s: 0.5         # fix older than this = stale -> zero command [s] (0.5)
   # Process noise Q per cycle, variances of [X m2, vX (m/s)2, Y m2, vY (m/s)2, theta rad2,
-  # omega (rad/s)2] ([1e-4, 1e-2, 1e-4, 1e-2, 1.0, 1.0]); 1.0 = the paper's Q = I, which
+  # omega (rad/s)2] ([1e-4, 0.25, 1e-4, 0.25, 1.0, 1.0]); 1.0 = the paper's Q = I, which
   # makes P ~ 1 m2 so that no fix can be gated.
-  process_noise: [1.0e-4, 1.0e-2, 1.0e-4, 1.0e-2, 1.0, 1.0]
+  process_noise: [1.0e-4, 0.25, 1.0e-4, 0.25, 1.0, 1.0]
   gate_chi2: 18.42           # reject a fix whose squared Mahalanobis distance exceeds this; 0 = off [-] (18.42)
   max_rejected_s: 1.0        # fixes rejected this long -> filter re-initialised, robot stops [s] (1.0)
   consistent_fixes: 3        # accepted fixes in a row before motion after a (re)start [-] (3)

@@ -19,9 +19,19 @@
 # command source died is drive_controller's cmd_timeout_s (and motor_driver's watchdog).
 #
 # gps_events (launch arg): a list of windows, timed from the first non-zero motor command:
-#   [{type: float|no_fix|outage, start_s: 15.0, duration_s: 5.0}, ...]
-#   float = RTK float (GGA quality 5, gps_float_noise_m); no_fix = sentences without a
-#   position (GGA quality 0, RMC status V); outage = nothing sent at all.
+#   [{type: float|jump|empty|no_fix|outage|disconnect, start_s: 15.0, duration_s: 5.0}, ...]
+#   float = RTK float (GGA quality 5, gps_float_noise_m); jump = an RTK fix displaced by
+#   dx_m (east) / dy_m (north) metres; empty = sentences with every field empty (valid
+#   checksum); no_fix = sentences without a position (GGA quality 0, RMC status V);
+#   outage = nothing sent, the connection stays open (a silent link); disconnect = the
+#   NMEA server is gone (clients closed, connections refused; back on the same port).
+# imu_events (launch arg): the same form for the IMU output:
+#   silence = nothing published; stale_stamp = header stamps frozen; zero_quaternion;
+#   non_unit_quaternion (the true one times scale, default 1.5); no_orientation =
+#   orientation_covariance[0] = -1.
+# Faults can also be injected while running: a YAML mapping on the sim_fault topic
+# (std_msgs/String), e.g. {type: outage, duration_s: 1.0}; every window is announced on
+# sim_fault_event (std_msgs/Header, frame_id "<type> start" / "<type> end").
 
 # ---------------------------------------------------------------- plant
 # Fixed integration step (s). 0.01 s = 100 Hz, 20x finer than the 0.05 s control cycle.

@@ -9,8 +9,9 @@ import numpy as np
 import pytest
 
 from p2p_nav_core.nmea import QUALITY_INVALID, QUALITY_RTK_FIXED, QUALITY_RTK_FLOAT
-from p2p_nav_core.plant import (DiffDrivePlant, GpsEvent, GpsModel, GpsParams, ImuModel,
-                                ImuParams, PlantParams, PlantState, SimRandom, StateHistory,
+from p2p_nav_core.plant import (DiffDrivePlant, GpsEvent, GpsModel, GpsParams, ImuFault,
+                                ImuModel, ImuParams, PlantParams, PlantState, SimRandom,
+                                StateHistory,
                                 start_pose, track_start_heading, yaw_to_quaternion)
 
 V100 = (100 + 71.43) / 421.3      # 0.406907 m/s: wheel speed at DAC 100
@@ -273,6 +274,45 @@ def test_gps_events():
         GpsEvent.from_dict({'type': 'no_fix', 'start_s': 3.0})
     with pytest.raises(ValueError, match='unknown key'):
         GpsEvent.from_dict({'type': 'no_fix', 'start_s': 3.0, 'duration_s': 1, 'when': 2})
+
+
+def test_gps_fault_events():
+    # jump: the fix displaced by (dx, dy), RTK fixed quality; two jumps add up
+    ev = (GpsEvent('jump', 1.0, 2.0, dx_m=1.0, dy_m=-0.5), GpsEvent('jump', 2.0, 0.5, 0.25),
+          GpsEvent('empty', 4.0, 1.0), GpsEvent('disconnect', 6.0, 1.0),
+          GpsEvent('no_fix', 6.5, 2.0))
+    g = _gps(fix_noise_m=0.0, events=ev)
+    st = PlantState(0.0, 1.0, 2.0, 0.0)
+    s = g.measure(st, 1.5)
+    assert (s.status, s.quality, s.x_m, s.y_m) == ('fix', QUALITY_RTK_FIXED, 2.0, 1.5)
+    s = g.measure(st, 2.2)
+    assert (s.x_m, s.y_m) == (2.25, 1.5)
+    assert g.measure(st, 3.5).x_m == 1.0                    # over
+    assert g.status(4.5) == 'empty' and g.measure(st, 4.5).quality == QUALITY_INVALID
+    # disconnect is the worst: nothing to send, whatever else is active
+    assert g.status(6.7) == 'disconnect' and g.measure(st, 6.7) is None
+    assert g.status(7.2) == 'no_fix'
+    # added at run time
+    g.add_event(GpsEvent('outage', 10.0, 1.0))
+    assert g.status(10.5) == 'outage' and g.measure(st, 10.5) is None
+    with pytest.raises(ValueError):
+        g.add_event({'type': 'outage'})
+    with pytest.raises(ValueError, match='dx_m'):
+        GpsEvent('jump', 0.0, 1.0, dx_m=math.nan)
+
+
+def test_imu_fault_windows():
+    f = ImuFault.from_dict({'type': 'zero_quaternion', 'start_s': 2.0, 'end_s': 2.5})
+    assert (f.kind, f.start_s, f.duration_s, f.scale) == ('zero_quaternion', 2.0, 0.5, 1.5)
+    assert [f.active(t) for t in (None, 1.99, 2.0, 2.49, 2.5)] == \
+        [False, False, True, True, False]
+    for bad, what in (({'type': 'melt', 'start_s': 0, 'duration_s': 1}, 'kind'),
+                      ({'type': 'silence', 'duration_s': 1}, 'start_s'),
+                      ({'type': 'silence', 'start_s': 0}, 'duration_s'),
+                      ({'type': 'silence', 'start_s': 0, 'duration_s': 0}, 'duration_s'),
+                      ({'type': 'silence', 'start_s': 0, 'duration_s': 1, 'x': 1}, 'unknown')):
+        with pytest.raises(ValueError, match=what):
+            ImuFault.from_dict(bad)
 
 
 def test_state_history_gives_the_delayed_state():

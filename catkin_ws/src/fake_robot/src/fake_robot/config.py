@@ -9,7 +9,8 @@ values are read and checked with :class:`p2p_nav_core.params.Params`, as in ever
 from dataclasses import dataclass, fields
 
 from p2p_nav_core.params import REQUIRED, ParamError, Params
-from p2p_nav_core.plant import GpsEvent, GpsParams, ImuParams, PlantParams
+from p2p_nav_core.plant import (GPS_EVENT_KINDS, IMU_FAULT_KINDS, GpsEvent, GpsParams,
+                                ImuFault, ImuParams, PlantParams)
 
 INPUTS = ('steering', 'cmd_vel')
 
@@ -49,6 +50,7 @@ NODE_DEFAULTS = {
     'gps_num_sats': 18,
     'gps_hdop': 0.6,
     'gps_events': [],
+    'imu_events': [],
     'imu_rate_hz': 50.0,
     'ground_truth_rate_hz': 50.0,
     'map_frame': 'map',
@@ -113,6 +115,7 @@ class SimConfig:
     sync_topics: tuple
     sync_max_lag_s: float
     sync_max_wait_s: float
+    imu_events: tuple = ()
 
     def period_steps(self, rate_hz):
         """Steps of the plant between two outputs at ``rate_hz``."""
@@ -130,6 +133,37 @@ def parse_events(value):
         return tuple(GpsEvent.from_dict(d) for d in value)
     except (ValueError, TypeError) as e:
         raise ConfigError(f'~gps_events: {e}') from None
+
+
+def parse_imu_events(value):
+    """``~imu_events``: a list of ``{type, start_s, duration_s|end_s}`` -> tuple of ImuFault."""
+    if value is None or value == '':
+        return ()
+    if not isinstance(value, (list, tuple)):
+        raise ConfigError(f'~imu_events must be a list of {{type, start_s, duration_s}}, '
+                          f'got {value!r}')
+    try:
+        return tuple(ImuFault.from_dict(d) for d in value)
+    except (ValueError, TypeError) as e:
+        raise ConfigError(f'~imu_events: {e}') from None
+
+
+def parse_fault(d, start_s):
+    """A fault injected at run time (the ``sim_fault`` topic): a mapping ``{type,
+    duration_s[, dx_m, dy_m, scale]}`` starting at ``start_s`` -> GpsEvent or ImuFault.
+    Raises ValueError naming what is wrong."""
+    if not isinstance(d, dict):
+        raise ValueError(f'a fault must be a mapping {{type, duration_s, ...}}, got {d!r}')
+    if 'start_s' in d or 'end_s' in d:
+        raise ValueError(f'fault {d!r}: an injected fault starts now; give duration_s only')
+    kind = d.get('type', d.get('kind'))
+    d = dict(d, start_s=start_s)
+    if kind in GPS_EVENT_KINDS:
+        return GpsEvent.from_dict(d)
+    if kind in IMU_FAULT_KINDS:
+        return ImuFault.from_dict(d)
+    raise ValueError(f'fault {d!r}: unknown type {kind!r}; GPS: {list(GPS_EVENT_KINDS)}, '
+                     f'IMU: {list(IMU_FAULT_KINDS)}')
 
 
 def read_config(get):
@@ -173,4 +207,5 @@ def read_config(get):
         raise ConfigError(f'~sync_max_lag_s must be 0 or at least 2 steps (2 * ~step_s), '
                           f'got {d["sync_max_lag_s"]}')
     d['sync_max_wait_s'] = p.number('sync_max_wait_s', dflt['sync_max_wait_s'], positive=True)
+    d['imu_events'] = parse_imu_events(p.raw('imu_events', []))
     return SimConfig(plant=plant, gps=gps, imu=imu, **d)

@@ -168,7 +168,11 @@ class SimMonitor:
         pt.header.stamp = msg.header.stamp
         pt.header.frame_id = self.map_frame
         pt.point.x, pt.point.y = x, y
-        self.pub_fix_point.publish(pt)
+        try:
+            self.pub_fix_point.publish(pt)
+        except rospy.ROSException:
+            if not rospy.is_shutdown():     # closed under a callback during shutdown: fine
+                raise
 
     # -- the timer ---------------------------------------------------------------------
 

@@ -10,34 +10,66 @@ class NmeaServer:
     not take the data within ``send_timeout_s`` or has gone away is dropped."""
 
     def __init__(self, host, port, send_timeout_s=0.2):
-        self._sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
-        self._sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-        try:
-            self._sock.bind((host, int(port)))
-            self._sock.listen(4)
-        except OSError:
-            self._sock.close()
-            raise
-        self._sock.settimeout(0.2)
         self.host = host
-        self.port = self._sock.getsockname()[1]
         self.send_timeout_s = send_timeout_s
         self._clients = []
         self._lock = threading.Lock()
         self._closed = threading.Event()
         self.accepted = 0
         self.dropped = 0
-        self._thread = threading.Thread(target=self._accept_loop, name='nmea_accept',
-                                        daemon=True)
+        self._sock = self._thread = None
+        self.port = int(port)
+        self._listen()
+        self.port = self._sock.getsockname()[1]
+
+    def _listen(self):
+        sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        try:
+            sock.bind((self.host, self.port))
+            sock.listen(4)
+        except OSError:
+            sock.close()
+            raise
+        sock.settimeout(0.2)
+        stop = threading.Event()
+        self._sock, self._stop_accept = sock, stop
+        self._thread = threading.Thread(target=self._accept_loop, args=(sock, stop),
+                                        name='nmea_accept', daemon=True)
         self._thread.start()
 
-    def _accept_loop(self):
-        while not self._closed.is_set():
+    @property
+    def listening(self):
+        return self._sock is not None
+
+    def suspend(self):
+        """The receiver's server dies: stop listening (new connections are refused) and
+        close every client connection. :meth:`resume` brings it back on the same port."""
+        sock, self._sock = self._sock, None
+        if sock is not None:
+            self._stop_accept.set()
             try:
-                conn, _ = self._sock.accept()
+                sock.close()
+            except OSError:
+                pass
+            self._thread.join(timeout=1.0)
+        self._drop_all()
+
+    def resume(self):
+        """Listen again on the same port after :meth:`suspend` (no-op when listening)."""
+        if self._sock is None and not self._closed.is_set():
+            self._listen()
+
+    def _accept_loop(self, sock, stop):
+        while not (self._closed.is_set() or stop.is_set()):
+            try:
+                conn, _ = sock.accept()
             except socket.timeout:
                 continue
             except OSError:
+                break
+            if stop.is_set() or self._closed.is_set():     # suspended while accepting
+                conn.close()
                 break
             conn.settimeout(self.send_timeout_s)
             conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
@@ -76,10 +108,15 @@ class NmeaServer:
 
     def close(self):
         self._closed.set()
-        try:
-            self._sock.close()
-        except OSError:
-            pass
+        sock, self._sock = self._sock, None
+        if sock is not None:
+            try:
+                sock.close()
+            except OSError:
+                pass
+        self._drop_all()
+
+    def _drop_all(self):
         with self._lock:
             clients, self._clients = self._clients, []
         for c in clients:

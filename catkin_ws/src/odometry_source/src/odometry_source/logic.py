@@ -88,10 +88,13 @@ def odom_covariances(p, theta):
 
 # Per-cycle process noise Q of the filter, [X, vX, Y, vY, theta, omega]: position
 # (0.01 m)^2 per 0.05 s cycle (a random walk of 0.045 m/sqrt(s): wheel slip, terrain); the
-# velocity prior from the command is wrong by ~0.1 m/s (motor lag, DAC dead band, slip);
-# heading and turn rate keep the paper's 1 (the IMU is trusted each cycle, as before).
-# The paper's Q = I made P ~ 1 m^2, which lets any fix through a gate.
-DEFAULT_PROCESS_NOISE = (1.0e-4, 1.0e-2, 1.0e-4, 1.0e-2, 1.0, 1.0)
+# velocity prior from the command may be wrong by the whole command, ~0.5 m/s: the robot
+# does not move as commanded under drive_controller's stop latch, in the DAC dead band
+# (< 0.17 m/s), with a negative v and no reverse, or during the motor lag; heading and turn
+# rate keep the paper's 1 (the IMU is trusted each cycle, as before). The paper's Q = I
+# made P ~ 1 m^2, which lets any fix through a gate; (0.1 m/s)^2 on the velocity made a
+# standing robot whose command was not executed reject its own good fixes.
+DEFAULT_PROCESS_NOISE = (1.0e-4, 0.25, 1.0e-4, 0.25, 1.0, 1.0)
 # Chi-square(2) quantile of the fix gate: P(d^2 > 18.42) = 1e-4 for a consistent fix.
 DEFAULT_GATE_CHI2 = 18.42
 

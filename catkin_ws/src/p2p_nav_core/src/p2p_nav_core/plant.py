@@ -268,22 +268,29 @@ class StateHistory:
 # GPS
 
 
-GPS_EVENT_KINDS = ('float', 'no_fix', 'outage')
+GPS_EVENT_KINDS = ('float', 'jump', 'empty', 'no_fix', 'outage', 'disconnect')
 # When windows overlap the worst one wins.
-_GPS_SEVERITY = {'fix': 0, 'float': 1, 'no_fix': 2, 'outage': 3}
+_GPS_SEVERITY = {'fix': 0, 'jump': 1, 'float': 2, 'empty': 3, 'no_fix': 4, 'outage': 5,
+                 'disconnect': 6}
 
 
 @dataclass(frozen=True)
 class GpsEvent:
     """A scheduled GPS window: ``kind`` for ``duration_s`` from ``start_s``.
 
-    ``float``: RTK float (quality 5, float noise); ``no_fix``: sentences keep coming but
-    without a position (GGA quality 0, RMC status V); ``outage``: no output at all.
+    ``float``: RTK float (quality 5, float noise); ``jump``: an RTK fix displaced by
+    (``dx_m`` east, ``dy_m`` north), e.g. a wrong ambiguity fix or multipath; ``empty``:
+    sentences whose every field is empty (valid checksum); ``no_fix``: sentences keep
+    coming but without a position (GGA quality 0, RMC status V); ``outage``: no output at
+    all, the connection stays open (a silent link); ``disconnect``: the receiver's server
+    is gone: connections are closed and new ones refused (the caller does the socket part).
     """
 
     kind: str
     start_s: float
     duration_s: float
+    dx_m: float = 0.0
+    dy_m: float = 0.0
 
     def __post_init__(self):
         _check(self.kind in GPS_EVENT_KINDS, 'gps event kind', self.kind,
@@ -291,6 +298,8 @@ class GpsEvent:
         _finite('gps event start_s', self.start_s)
         _finite('gps event duration_s', self.duration_s)
         _check(self.duration_s > 0, 'gps event duration_s', self.duration_s, '> 0')
+        _finite('gps event dx_m', self.dx_m)
+        _finite('gps event dy_m', self.dy_m)
 
     def active(self, t_s):
         return self.start_s <= t_s < self.start_s + self.duration_s
@@ -300,7 +309,7 @@ class GpsEvent:
         """From ``{type|kind: ..., start_s: ..., duration_s: ...}`` (or ``end_s``)."""
         if not isinstance(d, dict):
             raise ValueError(f'a gps event must be a mapping, got {d!r}')
-        known = {'type', 'kind', 'start_s', 'duration_s', 'end_s'}
+        known = {'type', 'kind', 'start_s', 'duration_s', 'end_s', 'dx_m', 'dy_m'}
         unknown = set(d) - known
         if unknown:
             raise ValueError(f'gps event {d!r}: unknown key(s) {sorted(unknown)}; '
@@ -315,7 +324,8 @@ class GpsEvent:
             duration = float(d['end_s']) - start
         else:
             raise ValueError(f'gps event {d!r}: give duration_s or end_s')
-        return cls(str(kind), start, duration)
+        return cls(str(kind), start, duration, float(d.get('dx_m', 0.0)),
+                   float(d.get('dy_m', 0.0)))
 
 
 @dataclass(frozen=True)
@@ -372,17 +382,34 @@ class GpsModel:
         self.rng = rng
         self._err = np.zeros(2)      # current (Gauss-Markov) position error, unit variance
         self._last_t = None
+        self._added = []             # events injected while running (add_event)
+
+    def add_event(self, event):
+        """Schedule one more :class:`GpsEvent` (e.g. injected at run time)."""
+        if not isinstance(event, GpsEvent):
+            raise ValueError(f'not a GpsEvent: {event!r}')
+        self._added.append(event)
+
+    def _active(self, t_run_s):
+        return [e for e in tuple(self.p.events) + tuple(self._added) if e.active(t_run_s)]
 
     def status(self, t_run_s):
-        """fix | float | no_fix | outage at ``t_run_s`` (seconds on the event clock;
-        ``None`` = the event clock has not started: plain fix)."""
+        """fix | jump | float | empty | no_fix | outage | disconnect at ``t_run_s`` (seconds
+        on the event clock; ``None`` = the event clock has not started: plain fix)."""
         worst = 'fix'
         if t_run_s is None:
             return worst
-        for e in self.p.events:
-            if e.active(t_run_s) and _GPS_SEVERITY[e.kind] > _GPS_SEVERITY[worst]:
+        for e in self._active(t_run_s):
+            if _GPS_SEVERITY[e.kind] > _GPS_SEVERITY[worst]:
                 worst = e.kind
         return worst
+
+    def jump_offset(self, t_run_s):
+        """(dx_m, dy_m): the sum of the active jump windows' displacements."""
+        if t_run_s is None:
+            return 0.0, 0.0
+        jumps = [e for e in self._active(t_run_s) if e.kind == 'jump']
+        return sum(e.dx_m for e in jumps), sum(e.dy_m for e in jumps)
 
     def antenna(self, state):
         """True antenna position and velocity (east, north) of a state."""
@@ -412,16 +439,18 @@ class GpsModel:
         Returns a :class:`GpsSample`, or ``None`` during an outage (nothing is sent).
         """
         st = self.status(t_run_s)
-        if st == 'outage':
+        if st in ('outage', 'disconnect'):
             return None
-        if st == 'no_fix':
-            return GpsSample('no_fix', QUALITY_INVALID)
+        if st in ('no_fix', 'empty'):
+            return GpsSample(st, QUALITY_INVALID)
         x, y, vx, vy = self.antenna(state)
-        sigma = self.p.fix_noise_m if st == 'fix' else self.p.float_noise_m
+        sigma = self.p.float_noise_m if st == 'float' else self.p.fix_noise_m
         ex, ey = sigma * self._unit_error(state.t_s)
         nv = self.p.velocity_noise_mps * self.rng.standard_normal(2)
-        q = QUALITY_RTK_FIXED if st == 'fix' else QUALITY_RTK_FLOAT
-        return GpsSample(st, q, x + ex, y + ey, vx + nv[0], vy + nv[1])
+        q = QUALITY_RTK_FLOAT if st == 'float' else QUALITY_RTK_FIXED
+        jx, jy = self.jump_offset(t_run_s)
+        return GpsSample('float' if st == 'float' else 'fix', q, x + ex + jx, y + ey + jy,
+                         vx + nv[0], vy + nv[1])
 
 
 # --------------------------------------------------------------------------------------
@@ -467,6 +496,57 @@ class ImuModel:
                          + self.p.heading_noise_rad * n_yaw)
         gyro = state.omega_radps + self.p.gyro_bias_radps + self.p.gyro_noise_radps * n_gyro
         return yaw, gyro
+
+
+IMU_FAULT_KINDS = ('silence', 'stale_stamp', 'zero_quaternion', 'non_unit_quaternion',
+                   'no_orientation')
+
+
+@dataclass(frozen=True)
+class ImuFault:
+    """A window in which the IMU output is broken, ``kind`` for ``duration_s`` from
+    ``start_s`` (the GPS events' clock): ``silence`` = nothing published; ``stale_stamp``
+    = header stamps frozen at the window's start; ``zero_quaternion`` = orientation
+    (0, 0, 0, 0); ``non_unit_quaternion`` = the true quaternion times ``scale`` (1.5);
+    ``no_orientation`` = orientation_covariance[0] = -1 ("not provided")."""
+
+    kind: str
+    start_s: float
+    duration_s: float
+    scale: float = 1.5
+
+    def __post_init__(self):
+        _check(self.kind in IMU_FAULT_KINDS, 'imu fault kind', self.kind,
+               f'one of {IMU_FAULT_KINDS}')
+        _finite('imu fault start_s', self.start_s)
+        _finite('imu fault duration_s', self.duration_s)
+        _check(self.duration_s > 0, 'imu fault duration_s', self.duration_s, '> 0')
+        _finite('imu fault scale', self.scale)
+
+    def active(self, t_s):
+        return t_s is not None and self.start_s <= t_s < self.start_s + self.duration_s
+
+    @classmethod
+    def from_dict(cls, d):
+        """From ``{type|kind, start_s, duration_s|end_s[, scale]}``."""
+        if not isinstance(d, dict):
+            raise ValueError(f'an imu fault must be a mapping, got {d!r}')
+        known = {'type', 'kind', 'start_s', 'duration_s', 'end_s', 'scale'}
+        unknown = set(d) - known
+        if unknown:
+            raise ValueError(f'imu fault {d!r}: unknown key(s) {sorted(unknown)}; '
+                             f'known: {sorted(known)}')
+        if 'start_s' not in d:
+            raise ValueError(f'imu fault {d!r}: start_s is missing')
+        start = float(d['start_s'])
+        if 'duration_s' in d:
+            duration = float(d['duration_s'])
+        elif 'end_s' in d:
+            duration = float(d['end_s']) - start
+        else:
+            raise ValueError(f'imu fault {d!r}: give duration_s or end_s')
+        return cls(str(d.get('kind', d.get('type'))), start, duration,
+                   float(d.get('scale', 1.5)))
 
 
 def yaw_to_quaternion(yaw_rad):
