@@ -17,6 +17,24 @@
   configured: its config/my_razor.yaml sets the serial port), 'none' starts no IMU publisher
   (something else must publish `imu`; imu_driver's Angle fails until it does, and the robot
   does not move). Default: 'none' with dry_run:=true, else 'razor'.
+
+  respawn (default true): reach_rs_driver, imu_driver, odometry_source, drive_controller,
+  motor_driver and measure_gps_pos are restarted 1 s (respawn_delay) after they exit. Every
+  node exits on its own (exit code 3) when it loses the ROS master: ~master_lost_after_s,
+  1.0 s without an answer (docs/interfaces.md); it commands zero first. point_creator is
+  NOT respawned: it does not keep its progress along the track, so a new one would aim at
+  the first waypoint again and turn the robot back; without it odometry_source's `point`
+  calls fail and the robot stays stopped until the operator relaunches. The razor include
+  is not ours and has no respawn. A master that roslaunch started itself is required:
+  when it dies roslaunch shuts everything down; respawn helps with a master run apart
+  (roscore, another machine). A new master has none of this file's parameters, so nodes
+  respawned against it run on their defaults (e.g. motor_driver without dry_run,
+  measure_gps_pos without log_file): relaunch after a master restart. respawn:=false for
+  tests that must see a node die.
+
+  /rosout_disable_topics_generation is set (to its default, false) because while it is
+  unset every rospy log call asks the master for it, and hangs with a master that accepts
+  connections and never answers; set, it is read once.
 -->
 <launch>
   <arg name="waypoint_file" doc="required: track file (lat,lon per line) for point_creator"/>
@@ -41,6 +59,8 @@
   <arg name="d_e_switch" default="" doc="point_creator stall count [calls] ('' = yaml)"/>
   <arg name="arrlength" default="" doc="point_creator window length [points] ('' = yaml)"/>
 
+  <arg name="respawn" default="true" doc="restart the nodes (not point_creator) 1 s after they exit (see above)"/>
+
   <arg name="log_gps" default="false" doc="true: start measure_gps_pos"/>
   <arg name="gps_log_file" default="$(optenv HOME /tmp)/p2p_nav_gps_log.csv"
        doc="measure_gps_pos log file (with log_gps:=true)"/>
@@ -48,10 +68,13 @@
        doc="true: record the run with launch/record.launch (named topics, split bags, parameters) into bag_dir"/>
   <arg name="bag_dir" default="$(optenv HOME /tmp)/.ros/p2p_runs" doc="where record:=true puts the bags"/>
 
+  <param name="/rosout_disable_topics_generation" type="bool" value="false"/>
+
   <group ns="$(arg ns)">
     <rosparam command="load" file="$(arg config)"/>
 
-    <node pkg="reach_rs_driver" type="reach_rs_driver" name="reach_rs_driver" output="screen">
+    <node pkg="reach_rs_driver" type="reach_rs_driver" name="reach_rs_driver" output="screen"
+          respawn="$(arg respawn)" respawn_delay="1">
       <param if="$(eval arg('gps_host') != '')" name="host" type="str" value="$(arg gps_host)"/>
       <param if="$(eval arg('gps_port') != '')" name="port" type="int" value="$(arg gps_port)"/>
       <param if="$(eval arg('gps_serial_port') != '')" name="serial_port" type="str"
@@ -61,7 +84,8 @@
     <include if="$(eval arg('imu_source') == 'razor')"
              file="$(find razor_imu_9dof)/launch/razor-pub.launch"/>
 
-    <node pkg="imu_driver" type="imu_driver" name="imu_driver" output="screen"/>
+    <node pkg="imu_driver" type="imu_driver" name="imu_driver" output="screen"
+          respawn="$(arg respawn)" respawn_delay="1"/>
 
     <node pkg="point_creator" type="point_creator" name="point_creator" output="screen">
       <param name="waypoint_file" type="str" value="$(arg waypoint_file)"/>
@@ -70,7 +94,8 @@
       <param if="$(eval arg('arrlength') != '')" name="arrlength" type="int" value="$(arg arrlength)"/>
     </node>
 
-    <node pkg="odometry_source" type="odometry_source" name="odometry_source" output="screen">
+    <node pkg="odometry_source" type="odometry_source" name="odometry_source" output="screen"
+          respawn="$(arg respawn)" respawn_delay="1">
       <param if="$(eval arg('controller') != '')" name="controller" type="str" value="$(arg controller)"/>
       <param if="$(eval arg('k1') != '')" name="k1" type="double" value="$(arg k1)"/>
       <param if="$(eval arg('k2') != '')" name="k2" type="double" value="$(arg k2)"/>
@@ -78,14 +103,16 @@
       <param if="$(eval arg('vr') != '')" name="vr" type="double" value="$(arg vr)"/>
     </node>
 
-    <node pkg="drive_controller" type="drive_controller" name="drive_controller" output="screen"/>
+    <node pkg="drive_controller" type="drive_controller" name="drive_controller" output="screen"
+          respawn="$(arg respawn)" respawn_delay="1"/>
 
-    <node pkg="motor_driver" type="motor_driver" name="motor_driver" output="screen">
+    <node pkg="motor_driver" type="motor_driver" name="motor_driver" output="screen"
+          respawn="$(arg respawn)" respawn_delay="1">
       <param if="$(eval arg('dry_run') != '')" name="dry_run" type="bool" value="$(arg dry_run)"/>
     </node>
 
     <node if="$(arg log_gps)" pkg="measure_gps_pos" type="measure_gps_pos" name="measure_gps_pos"
-          output="screen">
+          output="screen" respawn="$(arg respawn)" respawn_delay="1">
       <param name="log_file" type="str" value="$(arg gps_log_file)"/>
     </node>
 

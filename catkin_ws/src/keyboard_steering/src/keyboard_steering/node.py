@@ -13,9 +13,11 @@ import threading
 import time
 import tty
 
+import rosgraph
 import rospy
 from geometry_msgs.msg import Twist
 
+from p2p_nav_core.master_watch import watch_node
 from p2p_nav_core.params import ParamError, Params
 
 from keyboard_steering.keys import KeyDecoder, Teleop
@@ -61,6 +63,7 @@ class KeyboardSteeringNode:
         self.terminal = terminal
         self.decoder = KeyDecoder()
         self._lock = threading.Lock()
+        self._closing = False       # set by the shutdown hook: its zero is the last command
         self.pub = rospy.Publisher('cmd_vel', Twist, queue_size=1)
         rospy.on_shutdown(self._on_shutdown)
         self.timer = rospy.Timer(rospy.Duration(1.0 / self.rate_hz), self._on_timer)
@@ -72,14 +75,19 @@ class KeyboardSteeringNode:
         self.pub.publish(msg)
 
     def _on_timer(self, _event):
+        # Publishes under the lock: a tick can never overtake the shutdown's zero (rospy runs
+        # the hooks before is_shutdown() turns true, and timers keep firing meanwhile).
         with self._lock:
+            if self._closing or rospy.is_shutdown():
+                return
             v, omega = self.teleop.command()
-        if not rospy.is_shutdown():
             self._publish(v, omega)
 
     def _on_shutdown(self):
         # Not guaranteed to be delivered this late (rospy), so quit also publishes zero first.
-        self._publish(0.0, 0.0)
+        with self._lock:
+            self._closing = True
+            self._publish(0.0, 0.0)
         self.terminal.restore()
 
     def _show(self):
@@ -117,6 +125,7 @@ def main():
     terminal = Terminal(sys.stdin.fileno())
     try:
         node = KeyboardSteeringNode(terminal)
+        watch_node(rospy, rosgraph.get_master_uri())
         node.run()
     except ParamError as exc:
         terminal.restore()

@@ -9,9 +9,11 @@ import os
 import sys
 import threading
 
+import rosgraph
 import rospy
 from sensor_msgs.msg import NavSatFix
 
+from p2p_nav_core.master_watch import watch_node
 from p2p_nav_core.params import REQUIRED, ParamError, Params
 
 from measure_gps_pos.logformat import FixLog
@@ -62,6 +64,7 @@ def main():
     rospy.init_node('measure_gps_pos')
     try:
         MeasureGpsPos()
+        watch_node(rospy, rosgraph.get_master_uri())
     except ParamError as e:
         rospy.logfatal(f'measure_gps_pos: invalid parameter: {e}')
         sys.exit(2)

@@ -13,6 +13,7 @@ import math
 import sys
 import threading
 
+import rosgraph
 import rospy
 from geometry_msgs.msg import PointStamped, PoseStamped
 from nav_msgs.msg import Path
@@ -20,6 +21,7 @@ from sensor_msgs.msg import NavSatFix, NavSatStatus
 from std_msgs.msg import Bool
 
 from p2p_nav_core.geodesy import GeodesyError
+from p2p_nav_core.master_watch import watch_node
 from p2p_nav_core.params import REQUIRED, ParamError, Params
 from p2p_nav_core.trajectory import (DEFAULT_ARRLENGTH, DEFAULT_D_E_SWITCH, DEFAULT_D_SWITCH_M,
                                      PointTracker, TrackComplete)
@@ -131,6 +133,7 @@ def main():
     rospy.init_node('point_creator')
     try:
         PointCreator()
+        watch_node(rospy, rosgraph.get_master_uri())
     except (ParamError, WaypointError) as e:
         rospy.logfatal('point_creator: %s', e)
         sys.exit(1)
