@@ -18,8 +18,8 @@ foreach(_f ${_launch_files})
   endif()
 endforeach()
 
-# The run recorder used by launch/record.launch.
-catkin_install_python(PROGRAMS scripts/record_run
+# The run recorder (launch/record.launch) and the fault campaign (launch/faults.launch).
+catkin_install_python(PROGRAMS scripts/record_run scripts/fault_campaign
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 install(DIRECTORY config data launch rviz

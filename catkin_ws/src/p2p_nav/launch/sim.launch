@@ -10,6 +10,9 @@
     roslaunch p2p_nav sim.launch track:=$(rospack find p2p_nav)/data/field-data/tracks/slinger8.csv speedup:=5
     roslaunch p2p_nav sim.launch start_yaw_rad:=1.5708 gui:=true
     roslaunch p2p_nav sim.launch gps_events:="[{type: no_fix, start_s: 15, duration_s: 5}]"
+    roslaunch p2p_nav sim.launch imu_events:="[{type: silence, start_s: 10, duration_s: 1}]"
+    rostopic pub -1 sim_fault std_msgs/String "data: '{type: jump, duration_s: 3, dx_m: 1.0}'"
+    roslaunch p2p_nav sim.launch motor_driver:=true respawn:=true   (what the fault tests run)
     roslaunch p2p_nav sim.launch record:=true bag_dir:=/tmp/runs   (or bag:=/tmp/all.bag)
     ./scripts/sim.sh [the same arguments]       (exits non-zero when the track was not finished)
 
@@ -34,7 +37,14 @@
   <arg name="start_offset_m" default="0.0" doc="start this far LEFT of the track's first point [m]"/>
   <arg name="start_yaw_rad" default="0.0" doc="start heading relative to the track's start heading, CCW [rad]"/>
   <arg name="gps_events" default="[]"
-       doc="scheduled GPS windows from the first motion: [{type: float|no_fix|outage, start_s: s, duration_s: s}]"/>
+       doc="scheduled GPS windows from the first motion: [{type: float|jump|empty|no_fix|outage|disconnect, start_s: s, duration_s: s[, dx_m, dy_m]}]"/>
+  <arg name="imu_events" default="[]"
+       doc="scheduled IMU faults from the first motion: [{type: silence|stale_stamp|zero_quaternion|non_unit_quaternion|no_orientation, start_s: s, duration_s: s}]"/>
+  <arg name="motor_driver" default="false"
+       doc="true: also run motor_driver in dry run on steering_topic (its watchdog and motor_driver/output)"/>
+  <arg name="respawn" default="false" doc="respawn the real nodes (not point_creator) when they die (fault tests kill them)"/>
+  <arg name="pace_on_graph" default="true"
+       doc="false: sim time never waits for lagging nodes (fake_robot ~sync_max_lag_s 0), as a real clock does not wait for a dead node"/>
   <arg name="input" default="steering" doc="fake_robot input: steering (DAC values) | cmd_vel"/>
   <arg name="gui" default="false" doc="true: open rviz with rviz/p2p_nav.rviz"/>
   <arg name="bag" default="" doc="record every topic to this bag file when set (rosbag record --all)"/>
@@ -70,19 +80,24 @@
       <param name="gps_port" type="int" value="$(arg gps_port)"/>
       <param name="input" type="str" value="$(arg input)"/>
       <rosparam param="gps_events" subst_value="true">$(arg gps_events)</rosparam>
+      <rosparam param="imu_events" subst_value="true">$(arg imu_events)</rosparam>
+      <param unless="$(arg pace_on_graph)" name="sync_max_lag_s" type="double" value="0.0"/>
     </node>
 
-    <node pkg="reach_rs_driver" type="reach_rs_driver" name="reach_rs_driver" output="screen">
+    <node pkg="reach_rs_driver" type="reach_rs_driver" name="reach_rs_driver" output="screen"
+          respawn="$(arg respawn)" respawn_delay="1">
       <param name="host" type="str" value="127.0.0.1"/>
       <param name="port" type="int" value="$(arg gps_port)"/>
       <param name="serial_port" type="str" value=""/>
     </node>
 
-    <node pkg="imu_driver" type="imu_driver" name="imu_driver" output="screen">
+    <node pkg="imu_driver" type="imu_driver" name="imu_driver" output="screen"
+          respawn="$(arg respawn)" respawn_delay="1">
       <param name="yaw_offset_rad" type="double" value="0.0"/>
       <param name="omega_axis" type="str" value="z"/>
     </node>
 
+    <!-- never respawned (as in robot.launch): a new one would aim at the first waypoint -->
     <node pkg="point_creator" type="point_creator" name="point_creator" output="screen">
       <param name="waypoint_file" type="str" value="$(arg track)"/>
       <param name="d_switch" type="double" value="$(arg d_switch)"/>
@@ -90,7 +105,8 @@
       <param name="arrlength" type="int" value="$(arg arrlength)"/>
     </node>
 
-    <node pkg="odometry_source" type="odometry_source" name="odometry_source" output="screen">
+    <node pkg="odometry_source" type="odometry_source" name="odometry_source" output="screen"
+          respawn="$(arg respawn)" respawn_delay="1">
       <param name="controller" type="str" value="$(arg controller)"/>
       <param name="k1" type="double" value="$(arg k1)"/>
       <param name="k2" type="double" value="$(arg k2)"/>
@@ -98,7 +114,13 @@
       <param name="vr" type="double" value="$(arg vr)"/>
     </node>
 
-    <node pkg="drive_controller" type="drive_controller" name="drive_controller" output="screen"/>
+    <node pkg="drive_controller" type="drive_controller" name="drive_controller" output="screen"
+          respawn="$(arg respawn)" respawn_delay="1"/>
+
+    <node if="$(arg motor_driver)" pkg="motor_driver" type="motor_driver" name="motor_driver"
+          output="screen" respawn="$(arg respawn)" respawn_delay="1">
+      <param name="dry_run" type="bool" value="true"/>
+    </node>
 
     <node pkg="fake_robot" type="sim_monitor" name="sim_monitor" output="screen" required="true">
       <param name="timeout_s" type="double" value="$(arg timeout_s)"/>

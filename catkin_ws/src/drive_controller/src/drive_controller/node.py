@@ -12,11 +12,13 @@ import math
 import sys
 import threading
 
+import rosgraph
 import rospy
 from geometry_msgs.msg import Twist
 from std_msgs.msg import Bool, Int16MultiArray
 
 from p2p_nav_core.kinematics import DAC_FULL_SCALE, DacFit
+from p2p_nav_core.master_watch import watch_node
 from p2p_nav_core.params import ParamError, Params
 
 from drive_controller.mapping import ZERO, dac_pair, select_command
@@ -112,6 +114,7 @@ def main():
     rospy.init_node('drive_controller')
     try:
         DriveControllerNode()
+        watch_node(rospy, rosgraph.get_master_uri())
     except (ParamError, ValueError) as e:
         rospy.logfatal(f'drive_controller: {e}')
         sys.exit(1)

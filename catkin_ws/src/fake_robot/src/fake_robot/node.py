@@ -35,29 +35,43 @@ by wall time, and the callbacks only store the latest command.
 Pacing on the graph (``~sync_topics``, ``~sync_max_lag_s``, ``~sync_max_wait_s``): sim time
 waits while a node whose output fake_robot sees lags behind it; see ``_wait_for_graph``.
 
-Extra outputs beyond docs/interfaces.md: ``sim_gps_event`` (above) and the private param
-``~gps_port_bound`` (the NMEA port actually bound; useful with ``~gps_port: 0``).
+Faults (issue 7): ``~gps_events`` also take ``jump`` (a fix displaced by dx_m/dy_m),
+``empty`` (sentences with every field empty) and ``disconnect`` (the NMEA server is gone:
+clients closed, connections refused, back on the same port at the end); ``~imu_events``
+(same form) break the IMU output: ``silence``, ``stale_stamp``, ``zero_quaternion``,
+``non_unit_quaternion``, ``no_orientation``. A fault can also be injected while running by
+publishing a YAML mapping on ``sim_fault`` (std_msgs/String), e.g. ``{type: outage,
+duration_s: 1.0}``: it starts at the next plant step. Every window, scheduled or injected,
+is announced on ``sim_fault_event`` (std_msgs/Header: ``frame_id`` "<type> start" or
+"<type> end", ``stamp`` = the sim time it took effect).
+
+Extra outputs beyond docs/interfaces.md: ``sim_gps_event`` (above), ``sim_fault_event``
+and the private param ``~gps_port_bound`` (the NMEA port actually bound; useful with
+``~gps_port: 0``).
 """
 import math
 import sys
 import threading
 import time
 
+import rosgraph
 import rospy
+import yaml
 from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu
-from std_msgs.msg import Header, Int16MultiArray
+from std_msgs.msg import Header, Int16MultiArray, String
 
 from p2p_nav_core.geodesy import GeodesyError, LocalFrame
-from p2p_nav_core.nmea import format_gga, format_rmc
+from p2p_nav_core.master_watch import watch_node
+from p2p_nav_core.nmea import format_gga, format_rmc, with_checksum
 from p2p_nav_core.params import ParamError
-from p2p_nav_core.plant import (DiffDrivePlant, GpsModel, ImuModel, SimRandom, StateHistory,
-                                start_pose, yaw_to_quaternion)
+from p2p_nav_core.plant import (DiffDrivePlant, GpsEvent, GpsModel, ImuModel, SimRandom,
+                                StateHistory, start_pose, yaw_to_quaternion)
 from p2p_nav_core.waypoints import WaypointError, load_waypoints
 
-from fake_robot.config import read_config
+from fake_robot.config import parse_fault, read_config
 from fake_robot.nmea_server import NmeaServer
 
 NS_PER_S = 1000000000
@@ -100,6 +114,12 @@ class FakeRobot:
         self.k = 0
         self.motion_t_s = None          # plant time of the first non-zero command
         self.gps_status = None
+        # Fault windows on the event clock: scheduled ones now, injected ones as they come.
+        self.imu_faults = list(cfg.imu_events)
+        self._windows = [[e, False, False] for e in cfg.gps.events + cfg.imu_events]
+        self._pending_faults = []
+        self._imu_frozen_stamp = None
+        self._last_imu_stamp = None
 
         self._lock = threading.Lock()
         self._cmd = None                # ('dac', l, r) or ('twist', v, omega)
@@ -117,6 +137,8 @@ class FakeRobot:
         self.pub_imu = rospy.Publisher('imu', Imu, queue_size=10)
         self.pub_truth = rospy.Publisher('ground_truth', Odometry, queue_size=10)
         self.pub_event = rospy.Publisher('sim_gps_event', Header, queue_size=10, latch=True)
+        self.pub_fault = rospy.Publisher('sim_fault_event', Header, queue_size=20)
+        rospy.Subscriber('sim_fault', String, self._on_fault, queue_size=10)
         if cfg.input == 'cmd_vel':
             rospy.Subscriber('cmd_vel', Twist, self._on_twist, queue_size=1)
         else:
@@ -165,6 +187,46 @@ class FakeRobot:
             self._cmd = ('twist', v, om)
             self._cmd_count += 1
         self._on_beat(None, self._input_topic)
+
+    def _on_fault(self, msg):
+        try:
+            d = yaml.safe_load(msg.data)
+            parse_fault(d, 0.0)                      # check it now; it starts at the next step
+        except (yaml.YAMLError, ValueError, TypeError) as e:
+            rospy.logerr('fake_robot: sim_fault refused: %s', e)
+            return
+        with self._lock:
+            self._pending_faults.append(d)
+
+    def _start_pending_faults(self, t_s):
+        with self._lock:
+            pending, self._pending_faults = self._pending_faults, []
+        for d in pending:
+            if self.motion_t_s is None:
+                rospy.logwarn('fake_robot: sim_fault %s ignored: the robot has not moved yet '
+                              '(faults are timed from the first motion)', d)
+                continue
+            fault = parse_fault(d, self._event_clock(t_s))
+            if isinstance(fault, GpsEvent):
+                self.gps.add_event(fault)
+            else:
+                self.imu_faults.append(fault)
+            self._windows.append([fault, False, False])
+            rospy.loginfo('fake_robot: fault injected: %s', d)
+
+    def _announce_windows(self, t_s, stamp):
+        t_run = self._event_clock(t_s)
+        if t_run is None:
+            return
+        for w in self._windows:
+            fault, started, ended = w
+            if not started and t_run >= fault.start_s:
+                w[1] = True
+                self.pub_fault.publish(Header(stamp=stamp, frame_id=f'{fault.kind} start'))
+            if not ended and t_run >= fault.start_s + fault.duration_s:
+                w[2] = True
+                self.pub_fault.publish(Header(stamp=stamp, frame_id=f'{fault.kind} end'))
+        self._windows = [w for w in self._windows if not w[2]]
 
     def _on_beat(self, _msg, topic):
         hb = self._beats.get(topic)
@@ -245,6 +307,8 @@ class FakeRobot:
         stamp = self._stamp()
         if self.pub_clock is not None:
             self.pub_clock.publish(Clock(clock=stamp))
+        self._start_pending_faults(state.t_s)
+        self._announce_windows(state.t_s, stamp)
         if self.k % self.truth_every == 0:
             self._publish_truth(state, stamp)
         if self.k % self.imu_every == 0:
@@ -263,7 +327,15 @@ class FakeRobot:
             self.pub_event.publish(Header(stamp=stamp, frame_id=status))
             if self.gps_status is not None:
                 rospy.loginfo('fake_robot: GPS %s -> %s', self.gps_status, status)
+            if status == 'disconnect':
+                self.server.suspend()
+            elif self.gps_status == 'disconnect':
+                self._resume_server()
             self.gps_status = status
+        if status == 'empty':                       # every field empty, valid checksums
+            self.server.broadcast((with_checksum('GNGGA' + ',' * 14)
+                                   + with_checksum('GNRMC' + ',' * 12)).encode('ascii'))
+            return
         epoch = self.history.at(state.t_s - cfg.gps.latency_s)
         sample = self.gps.measure(epoch, t_run)
         if sample is None:
@@ -287,19 +359,45 @@ class FakeRobot:
                                  valid=True, mode=mode))
         self.server.broadcast(text.encode('ascii'))
 
+    def _resume_server(self):
+        try:
+            self.server.resume()
+        except OSError as e:
+            rospy.logerr_throttle(5.0, 'fake_robot: cannot listen on port %d again: %s',
+                                  self.server.port, e)
+
     def _publish_imu(self, state, stamp):
         yaw, gyro = self.imu.measure(state)
+        t_run = self._event_clock(state.t_s)
+        kinds = {f.kind for f in self.imu_faults if f.active(t_run)}
+        if 'stale_stamp' in kinds:
+            if self._imu_frozen_stamp is None:
+                self._imu_frozen_stamp = self._last_imu_stamp or stamp
+            stamp = self._imu_frozen_stamp
+        else:
+            self._imu_frozen_stamp = None
+        if 'silence' in kinds:
+            return
+        self._last_imu_stamp = stamp
         p = self.cfg.imu
         m = Imu()
         m.header.stamp = stamp
         m.header.frame_id = self.cfg.imu_frame
         qx, qy, qz, qw = yaw_to_quaternion(yaw)
+        if 'zero_quaternion' in kinds:
+            qx = qy = qz = qw = 0.0
+        elif 'non_unit_quaternion' in kinds:
+            scale = max(f.scale for f in self.imu_faults
+                        if f.kind == 'non_unit_quaternion' and f.active(t_run))
+            qx, qy, qz, qw = (scale * c for c in (qx, qy, qz, qw))
         m.orientation.x, m.orientation.y, m.orientation.z, m.orientation.w = qx, qy, qz, qw
         # Yaw variance: the white noise plus the constant bias (what a calibration leaves);
         # a floor of (0.1 deg)^2 so it is never "unknown" (all zero).
         yaw_var = max(p.heading_noise_rad ** 2 + p.heading_bias_rad ** 2, 3.0e-6)
         m.orientation_covariance = [ROLL_PITCH_VAR_RAD2, 0, 0, 0, ROLL_PITCH_VAR_RAD2, 0,
                                     0, 0, yaw_var]
+        if 'no_orientation' in kinds:
+            m.orientation_covariance[0] = -1.0
         m.angular_velocity.z = gyro
         gyro_var = max(p.gyro_noise_radps ** 2, 1.0e-8)
         m.angular_velocity_covariance = [gyro_var, 0, 0, 0, gyro_var, 0, 0, 0, gyro_var]
@@ -359,6 +457,7 @@ def main():
     rospy.init_node('fake_robot')
     try:
         node = FakeRobot()
+        watch_node(rospy, rosgraph.get_master_uri())
     except (ParamError, WaypointError, GeodesyError, ValueError) as e:
         rospy.logfatal('fake_robot: %s', e)
         sys.exit(2)

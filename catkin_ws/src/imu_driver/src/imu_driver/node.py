@@ -13,6 +13,7 @@ missing one, and no valid message for 0.2 s stops the robot.
 import sys
 import threading
 
+import rosgraph
 import rospy
 from sensor_msgs.msg import Imu
 
@@ -20,6 +21,7 @@ from imu_driver.srv import Angle, AngleResponse
 from p2p_nav_core.imu import (DEFAULT_MAX_QUATERNION_NORM_ERROR, DEFAULT_STD_DEV_ANG_RAD,
                               DEFAULT_STD_DEV_OMEGA_RADPS, ImuConfig, ImuInvalid,
                               heading_from_imu)
+from p2p_nav_core.master_watch import watch_node
 from p2p_nav_core.params import ParamError, Params
 
 
@@ -101,6 +103,7 @@ def main():
     rospy.init_node('imu_driver')
     try:
         ImuDriver()
+        watch_node(rospy, rosgraph.get_master_uri())
     except ParamError as e:
         rospy.logfatal('imu_driver: %s', e)
         sys.exit(1)

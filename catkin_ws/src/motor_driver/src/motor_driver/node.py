@@ -16,9 +16,11 @@ age + 1/~rate_hz > ~timeout_s (the output written now is held until the next tic
 import sys
 import threading
 
+import rosgraph
 import rospy
 from std_msgs.msg import Int16MultiArray
 
+from p2p_nav_core.master_watch import watch_node
 from p2p_nav_core.params import ParamError, Params
 
 from motor_driver.msg import MotorOutput
@@ -161,6 +163,7 @@ def main():
     rospy.init_node('motor_driver')
     try:
         MotorDriverNode()
+        watch_node(rospy, rosgraph.get_master_uri())
     except ParamError as exc:
         rospy.logfatal('motor_driver: invalid parameter: %s', exc)
         sys.exit(2)

@@ -38,6 +38,7 @@ import sys
 import threading
 
 import numpy as np
+import rosgraph
 import rospy
 import tf2_ros
 from geometry_msgs.msg import TransformStamped, Twist, TwistStamped
@@ -50,6 +51,7 @@ from point_creator.srv import GetPoint, GetPointRequest
 from p2p_nav_core.control import ControlInput, make_controller
 from p2p_nav_core.geodesy import GeodesyError, LocalFrame
 from p2p_nav_core.kalman import DEFAULT_MODEL, MODELS, PoseKalman
+from p2p_nav_core.master_watch import watch_node
 from p2p_nav_core.params import ParamError, Params
 
 from odometry_source.logic import (DEFAULT_GATE_CHI2, DEFAULT_PROCESS_NOISE,
@@ -436,6 +438,7 @@ def main():
     rospy.init_node('odometry_source')
     try:
         OdometrySourceNode()
+        watch_node(rospy, rosgraph.get_master_uri())
     except ParamError as e:
         rospy.logfatal(f'odometry_source: {e}')
         sys.exit(1)

@@ -22,10 +22,12 @@ has no fix) publishes no vel and is only counted ("no-fix velocity"), without a 
 """
 import sys
 
+import rosgraph
 import rospy
 from geometry_msgs.msg import TwistStamped
 from sensor_msgs.msg import NavSatFix, TimeReference
 
+from p2p_nav_core.master_watch import watch_node
 from p2p_nav_core.nmea_parse import (DEFAULT_EPE_BY_QUALITY, GgaFix, GroundVelocity, Ignored,
                                      Rejected, gga_unix_time, navsat_from_gga, parse_sentence)
 from p2p_nav_core.params import ParamError, Params
@@ -169,6 +171,7 @@ def main():
     rospy.init_node('reach_rs_driver')
     try:
         ReachRsDriver()
+        watch_node(rospy, rosgraph.get_master_uri())
     except ParamError as e:
         rospy.logfatal(f'reach_rs_driver: invalid parameter: {e}')
         sys.exit(2)
