@@ -13,6 +13,7 @@ The bounds are <param>s of sim_faults.test (sim time, seconds):
   resume_s           gps_disconnect: fixes within 5 s of the server returning
   jump_error_m       gps_jump_short: the estimate never follows a 1 m jump
 """
+import time
 import unittest
 
 import rospy
@@ -33,14 +34,11 @@ class SimFaults(unittest.TestCase):
         rospy.init_node('rt_sim_faults')
         cls.results = None
         sub = rospy.Subscriber('fault_campaign/results', String, cls._on_results)
-        deadline = rospy.Time.now().to_sec()
-        wall = float(rospy.get_param('~wall_timeout_s'))
-        import time
-        t_end = time.monotonic() + wall
+        # wall time: the campaign's length in sim time is what it measures, not a limit
+        t_end = time.monotonic() + float(rospy.get_param('~wall_timeout_s'))
         while cls.results is None and time.monotonic() < t_end and not rospy.is_shutdown():
             time.sleep(0.5)
         sub.unregister()
-        del deadline
 
     @classmethod
     def _on_results(cls, msg):
