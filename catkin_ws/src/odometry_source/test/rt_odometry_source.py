@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
 """rostest: odometry_source with fake point/Angle services and published fix/vel/map_datum."""
 import math
+import subprocess
 import threading
 import time
 import unittest
@@ -28,7 +29,8 @@ class OdometrySourceTest(unittest.TestCase):
             'theta_tol_rad', 'wait_s', 'angle_delay_s', 'live_vr', 'live_expected_v',
             'live_expected_omega')}
 
-    def setUp(self):
+    def _start_fakes(self):
+        """The fake point/Angle services and the sensor publishers (once per process)."""
         p = self.p
         self.lock = threading.Lock()
         self.cmds = []                 # (wall time, (v, omega))
@@ -126,6 +128,7 @@ class OdometrySourceTest(unittest.TestCase):
         self.assertEqual(set(after), {(0.0, 0.0)}, f'{what}: not held at zero: {after[-3:]}')
 
     def test_eq5_command_and_zero_cases(self):
+        self._start_fakes()
         p = self.p
         # 1. fixes and services, but no map datum yet: zero
         self._wait_for(lambda: len(self._since(0)) >= 10, 'cmd_vel')
@@ -186,6 +189,17 @@ class OdometrySourceTest(unittest.TestCase):
         # 8. track complete -> zero
         self.done_pub.publish(Bool(True))
         self._expect_zero('zero when the track is complete')
+
+    def test_bad_parameters_exit_non_zero(self):
+        """The real node, started with one bad parameter, refuses to start and names it."""
+        for k, case in enumerate(rospy.get_param('~bad_params')):
+            name, value, words = case['param'], case['value'], case['expect']
+            proc = subprocess.run(['rosrun', 'odometry_source', 'odometry_source',
+                                   f'__name:=odom_bad_{k}', f'_{name}:={value}'],
+                                  capture_output=True, text=True, timeout=30)
+            out = proc.stdout + proc.stderr
+            self.assertNotEqual(proc.returncode, 0, f'~{name}:={value} accepted: {out}')
+            self.assertIn(words, out, f'~{name}:={value}: message does not name it')
 
 
 if __name__ == '__main__':
