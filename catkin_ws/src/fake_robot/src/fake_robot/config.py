@@ -122,30 +122,28 @@ class SimConfig:
         return max(1, int(round(1.0 / (rate_hz * self.plant.step_s))))
 
 
-def parse_events(value):
-    """``~gps_events``: a list of ``{type, start_s, duration_s|end_s}`` -> tuple of GpsEvent."""
+def _parse_windows(value, name, cls):
+    """``~gps_events`` / ``~imu_events``: a list of ``{type, start_s, duration_s|end_s}``
+    -> tuple of ``cls`` (GpsEvent / ImuFault); ConfigError naming the parameter."""
     if value is None or value == '':
         return ()
     if not isinstance(value, (list, tuple)):
-        raise ConfigError(f'~gps_events must be a list of {{type, start_s, duration_s}}, '
+        raise ConfigError(f'~{name} must be a list of {{type, start_s, duration_s}}, '
                           f'got {value!r}')
     try:
-        return tuple(GpsEvent.from_dict(d) for d in value)
+        return tuple(cls.from_dict(d) for d in value)
     except (ValueError, TypeError) as e:
-        raise ConfigError(f'~gps_events: {e}') from None
+        raise ConfigError(f'~{name}: {e}') from None
+
+
+def parse_events(value):
+    """``~gps_events`` -> tuple of GpsEvent."""
+    return _parse_windows(value, 'gps_events', GpsEvent)
 
 
 def parse_imu_events(value):
-    """``~imu_events``: a list of ``{type, start_s, duration_s|end_s}`` -> tuple of ImuFault."""
-    if value is None or value == '':
-        return ()
-    if not isinstance(value, (list, tuple)):
-        raise ConfigError(f'~imu_events must be a list of {{type, start_s, duration_s}}, '
-                          f'got {value!r}')
-    try:
-        return tuple(ImuFault.from_dict(d) for d in value)
-    except (ValueError, TypeError) as e:
-        raise ConfigError(f'~imu_events: {e}') from None
+    """``~imu_events`` -> tuple of ImuFault."""
+    return _parse_windows(value, 'imu_events', ImuFault)
 
 
 def parse_fault(d, start_s):

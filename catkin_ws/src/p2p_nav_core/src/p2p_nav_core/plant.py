@@ -306,26 +306,33 @@ class GpsEvent:
 
     @classmethod
     def from_dict(cls, d):
-        """From ``{type|kind: ..., start_s: ..., duration_s: ...}`` (or ``end_s``)."""
-        if not isinstance(d, dict):
-            raise ValueError(f'a gps event must be a mapping, got {d!r}')
-        known = {'type', 'kind', 'start_s', 'duration_s', 'end_s', 'dx_m', 'dy_m'}
-        unknown = set(d) - known
-        if unknown:
-            raise ValueError(f'gps event {d!r}: unknown key(s) {sorted(unknown)}; '
-                             f'known: {sorted(known)}')
-        kind = d.get('kind', d.get('type'))
-        if 'start_s' not in d:
-            raise ValueError(f'gps event {d!r}: start_s is missing')
-        start = float(d['start_s'])
-        if 'duration_s' in d:
-            duration = float(d['duration_s'])
-        elif 'end_s' in d:
-            duration = float(d['end_s']) - start
-        else:
-            raise ValueError(f'gps event {d!r}: give duration_s or end_s')
-        return cls(str(kind), start, duration, float(d.get('dx_m', 0.0)),
-                   float(d.get('dy_m', 0.0)))
+        """From ``{type|kind: ..., start_s: ..., duration_s: ...}`` (or ``end_s``), and
+        ``dx_m``/``dy_m`` for a jump."""
+        kind, start, duration, extra = _window_from_dict(d, 'gps event', ('dx_m', 'dy_m'))
+        return cls(kind, start, duration, **extra)
+
+
+def _window_from_dict(d, what, extra_keys):
+    """(kind, start_s, duration_s, {extra key: float}) of a fault window given as
+    ``{type|kind, start_s, duration_s|end_s, extra...}``; ValueError naming what is wrong."""
+    if not isinstance(d, dict):
+        raise ValueError(f'a {what} must be a mapping, got {d!r}')
+    known = {'type', 'kind', 'start_s', 'duration_s', 'end_s'} | set(extra_keys)
+    unknown = set(d) - known
+    if unknown:
+        raise ValueError(f'{what} {d!r}: unknown key(s) {sorted(unknown)}; '
+                         f'known: {sorted(known)}')
+    if 'start_s' not in d:
+        raise ValueError(f'{what} {d!r}: start_s is missing')
+    start = float(d['start_s'])
+    if 'duration_s' in d:
+        duration = float(d['duration_s'])
+    elif 'end_s' in d:
+        duration = float(d['end_s']) - start
+    else:
+        raise ValueError(f'{what} {d!r}: give duration_s or end_s')
+    extra = {k: float(d[k]) for k in extra_keys if k in d}
+    return str(d.get('kind', d.get('type'))), start, duration, extra
 
 
 @dataclass(frozen=True)
@@ -529,24 +536,8 @@ class ImuFault:
     @classmethod
     def from_dict(cls, d):
         """From ``{type|kind, start_s, duration_s|end_s[, scale]}``."""
-        if not isinstance(d, dict):
-            raise ValueError(f'an imu fault must be a mapping, got {d!r}')
-        known = {'type', 'kind', 'start_s', 'duration_s', 'end_s', 'scale'}
-        unknown = set(d) - known
-        if unknown:
-            raise ValueError(f'imu fault {d!r}: unknown key(s) {sorted(unknown)}; '
-                             f'known: {sorted(known)}')
-        if 'start_s' not in d:
-            raise ValueError(f'imu fault {d!r}: start_s is missing')
-        start = float(d['start_s'])
-        if 'duration_s' in d:
-            duration = float(d['duration_s'])
-        elif 'end_s' in d:
-            duration = float(d['end_s']) - start
-        else:
-            raise ValueError(f'imu fault {d!r}: give duration_s or end_s')
-        return cls(str(d.get('kind', d.get('type'))), start, duration,
-                   float(d.get('scale', 1.5)))
+        kind, start, duration, extra = _window_from_dict(d, 'imu fault', ('scale',))
+        return cls(kind, start, duration, **extra)
 
 
 def yaw_to_quaternion(yaw_rad):
