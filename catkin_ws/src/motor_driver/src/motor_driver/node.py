@@ -114,7 +114,25 @@ class MotorDriverNode:
     def _on_steering(self, msg):
         self._latest = (msg, rospy.get_rostime().to_sec())
 
-    def _on_timer(self, _event):
+    def _on_timer(self, event):
+        # rospy.Timer ends its thread on an exception, and with it the watchdog, while the
+        # node lives on and the DAC holds its last value. So a bug here must not pass
+        # silently: write the safe state and shut down (roslaunch respawns the node; the
+        # shutdown hook writes the safe state once more).
+        try:
+            self._tick(event)
+        except Exception as exc:  # noqa: BLE001 -- any error at all: stop, then exit
+            rospy.logfatal('motor_driver: unexpected error in the watchdog timer (%s: %s); '
+                           'safe state, shutting down', type(exc).__name__, exc)
+            try:
+                with self._lock:
+                    self._try_stop()
+            except Exception as stop_exc:  # noqa: BLE001 -- still shut down below
+                rospy.logfatal('motor_driver: cannot write the safe state: %s', stop_exc)
+            finally:
+                rospy.signal_shutdown(f'motor_driver: watchdog error: {exc}')
+
+    def _tick(self, _event):
         latest = self._latest
         now_s = rospy.get_rostime().to_sec()      # after reading latest: never older than it
         with self._lock:
