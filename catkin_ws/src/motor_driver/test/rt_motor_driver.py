@@ -39,7 +39,11 @@ class Rig:
 
     def __init__(self, steering_topic, output_topic, rate_hz):
         self.lock = threading.Lock()
-        self.outputs = []                 # (receipt monotonic time, MotorOutput)
+        # (write time, MotorOutput): the write time is the output's header.stamp, the ROS
+        # time at which motor_driver wrote it, so the latencies below end when the DAC was
+        # written, not when this test happened to receive the report of it. Publish times
+        # are ROS time too (wall time here: the test runs without /use_sim_time).
+        self.outputs = []
         self.data = None                  # list to keep publishing, or None
         self.last_pub = None
         self.period_s = 1.0 / rate_hz
@@ -56,7 +60,7 @@ class Rig:
         self.pub.unregister()
 
     def _on_output(self, msg):
-        t = time.monotonic()
+        t = msg.header.stamp.to_sec()
         with self.lock:
             self.outputs.append((t, msg))
 
@@ -64,7 +68,7 @@ class Rig:
         while self._running and not rospy.is_shutdown():
             with self.lock:
                 if self.data is not None:
-                    self.last_pub = time.monotonic()
+                    self.last_pub = rospy.get_rostime().to_sec()
                     self.pub.publish(Int16MultiArray(data=self.data))
             time.sleep(self.period_s)
 
@@ -74,7 +78,7 @@ class Rig:
         with self.lock:
             self.data = list(data) if (data is not None and repeat) else None
             if data is not None:
-                self.last_pub = time.monotonic()
+                self.last_pub = rospy.get_rostime().to_sec()
                 self.pub.publish(Int16MultiArray(data=list(data)))
             return self.last_pub
 
@@ -235,7 +239,7 @@ class MotorDriverTest(unittest.TestCase):
                            and rig.sub.get_num_connections() > 0, 'second motor_driver',
                            wait_s=30.0)
             self._drive(rig, self.p['command'], 'second motor_driver: command')
-            t_int = time.monotonic()
+            t_int = rospy.get_rostime().to_sec()
             proc.send_signal(signal.SIGINT)          # rosrun passes it on to the node
             t_safe, m = self._first(rig, t_int, is_safe, 'safe state at shutdown')
             self.results['SIGINT -> safe (not bounded)'] = [t_safe - t_int]
