@@ -66,6 +66,10 @@
   <arg name="sim_config" default="$(find p2p_nav)/config/sim.yaml" doc="parameters of fake_robot"/>
 
   <param name="/use_sim_time" value="$(arg use_sim_time)"/>
+  <!-- as robot.launch: while unset, every rospy log call asks the master for it (tens of
+       ms under load, measured in imu_driver's stop latency; and a hang with a master that
+       accepts connections and never answers) -->
+  <param name="/rosout_disable_topics_generation" type="bool" value="false"/>
 
   <group ns="$(arg ns)">
     <rosparam command="load" file="$(arg robot_config)"/>
