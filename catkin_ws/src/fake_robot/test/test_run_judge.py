@@ -38,6 +38,12 @@ def test_complete_run_with_a_constant_offset():
     assert c['rms_error_m'] == pytest.approx(0.05, abs=1e-6)
     assert c['p95_abs_error_m'] == pytest.approx(0.05, abs=1e-6)
     assert s['time_s'] == pytest.approx(21.0 - 1.1)         # from the first motion
+    # the scored window: first moving sample (t 1.1) to track_complete (t 21.0), both
+    # ends included; the count is of the fed stamps in it (1.1 + 19.9 rounds to just above
+    # 21.0 in floating point, so the last one is not)
+    assert (s['scored_from_s'], s['scored_to_s']) == (pytest.approx(1.1), 21.0)
+    fed = [1.1 + i * 0.1 for i in range(200)]
+    assert c['n_samples'] == sum(s['scored_from_s'] <= t <= 21.0 for t in fed) == 199
     assert s['track_length_m'] == 10.0
     assert s['distance_driven_m'] == pytest.approx(10.0, abs=0.01)   # 0 -> 10 m
     assert any('finished: yes' in line for line in format_summary(s))

@@ -79,7 +79,9 @@ class SimMonitor:
         self.pub_fix_point = rospy.Publisher('fix_point', PointStamped, queue_size=20)
         self.pub_odom_path = rospy.Publisher('odom_path', Path, queue_size=1, latch=True)
         self.pub_truth_path = rospy.Publisher('ground_truth_path', Path, queue_size=1, latch=True)
-        rospy.Subscriber('ground_truth', Odometry, self._on_truth, queue_size=50)
+        # ground_truth is what the run is judged on: a queue of 20 s at its 50 Hz, so that a
+        # busy machine delays this callback instead of dropping samples
+        rospy.Subscriber('ground_truth', Odometry, self._on_truth, queue_size=1000)
         rospy.Subscriber('reference_path', Path, self._on_path, queue_size=1)
         rospy.Subscriber('track_complete', Bool, self._on_complete, queue_size=5)
         rospy.Subscriber('cmd_vel', Twist, self._on_cmd, queue_size=50)

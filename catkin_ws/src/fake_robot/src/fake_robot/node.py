@@ -135,7 +135,11 @@ class FakeRobot:
         self.pub_clock = (rospy.Publisher('/clock', Clock, queue_size=10)
                           if self.use_sim_time else None)
         self.pub_imu = rospy.Publisher('imu', Imu, queue_size=10)
-        self.pub_truth = rospy.Publisher('ground_truth', Odometry, queue_size=10)
+        # ground_truth is what runs are judged and recorded on: its outgoing queue holds
+        # 2 s of wall time (at the speedup), so that a busy subscriber is late, not lossy
+        self.pub_truth = rospy.Publisher(
+            'ground_truth', Odometry,
+            queue_size=max(10, int(math.ceil(2.0 * cfg.ground_truth_rate_hz * cfg.speedup))))
         self.pub_event = rospy.Publisher('sim_gps_event', Header, queue_size=10, latch=True)
         self.pub_fault = rospy.Publisher('sim_fault_event', Header, queue_size=20)
         rospy.Subscriber('sim_fault', String, self._on_fault, queue_size=10)

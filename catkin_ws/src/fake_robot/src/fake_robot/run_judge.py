@@ -191,6 +191,10 @@ class RunJudge:
             'track_length_m': r(self.line.length_m) if self.line is not None else None,
             'time_s': (r(self.t_complete - self.t_motion)
                        if self.t_complete is not None and self.t_motion is not None else None),
+            # the scored window in ground_truth header stamps (sim time, unrounded), so
+            # that a recording of the run can be scored on exactly the same samples
+            'scored_from_s': self.t_motion,
+            'scored_to_s': self.t_complete,
             'sim_duration_s': (r(self.t_end - self.t_start)
                                if self.t_end is not None and self.t_start is not None else None),
             'distance_driven_m': r(driven),
