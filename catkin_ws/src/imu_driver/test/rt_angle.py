@@ -1,16 +1,23 @@
 #!/usr/bin/env python3
 """rostest: imu_driver's Angle returns the yaw of a published quaternion and fails when
-the IMU is missing, stale, has a zero quaternion, or its stamps stop increasing; and,
-worst of 20 trials, that it fails within ~timeout_s (0.2 s) of the last VALID message
-whatever replaces it: silence, an all-zero or non-unit quaternion, orientation_covariance[0]
-= -1, or a stamp that does not increase."""
+the IMU is missing, stale, has a zero quaternion, or its stamps stop increasing; and, over 20
+trials, that it fails between ~timeout_s (0.2 s) and ~timeout_s + one step of ROS time after
+the last VALID message, whatever replaces it: silence, an all-zero or non-unit quaternion,
+orientation_covariance[0] = -1, or a stamp that does not increase.
+
+The test owns the ROS clock (/use_sim_time true, this test publishes /clock): it runs at
+real rate for the sequence test and is held and stepped for the timing test, so that the
+timeout is checked in the node's own time, exactly, whatever the load of the machine. How
+late that is in wall time is the fault_report benchmark's and the graph test's business."""
 import math
+import re
 import threading
 import time
 import unittest
 
 import rospy
 import rostest
+from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu
 
 from imu_driver.srv import Angle
@@ -19,10 +26,56 @@ POLL_S = 0.05
 WAIT_S = 10.0
 
 
+class TestClock:
+    """/clock from this test: at real rate from ``start_s``, or held at a set value. It never
+    goes back, so rospy's sleeps and timers in the sequence test behave as in wall time."""
+
+    PERIOD_S = 0.005
+
+    def __init__(self, start_s):
+        self._pub = rospy.Publisher('/clock', Clock, queue_size=10)
+        self._lock = threading.Lock()
+        self._held_ns = None                        # None: running
+        self._base_ns = int(start_s * 1e9)
+        self._wall0 = time.monotonic()
+        self._thread = threading.Thread(target=self._run, daemon=True)
+        self._thread.start()
+
+    def now_ns(self):
+        with self._lock:
+            if self._held_ns is not None:
+                return self._held_ns
+            return self._base_ns + int((time.monotonic() - self._wall0) * 1e9)
+
+    def hold(self, t_ns=None):
+        """Hold the clock at ``t_ns`` (default: now; never earlier than now)."""
+        now = self.now_ns()
+        with self._lock:
+            self._held_ns = now if t_ns is None else max(now, int(t_ns))
+        self._publish()
+        return self._held_ns
+
+    def run(self):
+        """Run at real rate again from where it is."""
+        now = self.now_ns()
+        with self._lock:
+            self._held_ns = None
+            self._base_ns, self._wall0 = now, time.monotonic()
+
+    def _publish(self):
+        self._pub.publish(Clock(clock=rospy.Time(nsecs=self.now_ns())))
+
+    def _run(self):
+        while not rospy.is_shutdown():
+            self._publish()
+            time.sleep(self.PERIOD_S)
+
+
 class AngleTest(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
         rospy.init_node('rt_angle')
+        cls.clock = TestClock(1000.0)
         cls.q = rospy.get_param('~quaternion_wxyz')
         cls.ovar = rospy.get_param('~orientation_variances')
         cls.av = rospy.get_param('~angular_velocity')
@@ -35,8 +88,6 @@ class AngleTest(unittest.TestCase):
         cls.template = None         # message to publish at 20 Hz (None = silent)
         cls.fixed_stamp = None      # publish with this stamp instead of "now"
         cls.last_stamp = None
-        cls.last_valid_wall = None  # wall time of the last publication of a valid message
-        cls.template_valid = False
         cls.timer = rospy.Timer(rospy.Duration(0.05), cls._tick)
         rospy.wait_for_service('Angle', timeout=30.0)
         cls.angle = rospy.ServiceProxy('Angle', Angle)
@@ -53,8 +104,6 @@ class AngleTest(unittest.TestCase):
             msg.header.stamp = fixed if fixed is not None else rospy.get_rostime()
             cls.last_stamp = msg.header.stamp
             cls.pub.publish(msg)
-            if cls.template_valid:
-                cls.last_valid_wall = time.monotonic()
 
     def make(self, q):
         m = Imu()
@@ -67,11 +116,10 @@ class AngleTest(unittest.TestCase):
         m.linear_acceleration_covariance = [-1.0] + [0.0] * 8
         return m
 
-    def publish(self, msg, fixed_stamp=None, valid=False):
+    def publish(self, msg, fixed_stamp=None):
         cls = type(self)            # the timer reads the class attributes
         with cls.lock:
             cls.template, cls.fixed_stamp = msg, fixed_stamp
-            cls.template_valid = valid
 
     def call(self):
         """(response, None) or (None, error message)."""
@@ -146,63 +194,130 @@ class AngleTest(unittest.TestCase):
         self.assertIsNone(r)
         self.assertIn('stale', err)
 
-    def test_stop_latency_worst_of_20(self):
-        """Angle fails within the bound after the last valid message, 20 trials over five
-        kinds of fault (four each); the faulty message never reaches the answer."""
+    def test_stop_in_ros_time_worst_of_20(self):
+        """With the clock held, Angle answers ~timeout_s - step after the receipt of the last
+        valid message and fails at ~timeout_s + step, 20 trials over five kinds of fault
+        (four each); the faulty message never reaches the answer, before or after."""
         trials = int(rospy.get_param('~stop_trials', 20))
-        bound_s = float(rospy.get_param('~max_stop_latency_s'))
+        step_ns = int(round(float(rospy.get_param('~step_s')) * 1e9))
+        timeout_ns = int(round(self.timeout_s * 1e9))
+        hold_s = float(rospy.get_param('~hold_wall_s', 0.1))
         poll_s = 0.005
         proxy = rospy.ServiceProxy('Angle', Angle, persistent=True)
+        self.addCleanup(proxy.close)
+        self.addCleanup(self.clock.run)
+        self.publish(None)                          # the 20 Hz timer stays silent
+        stamp_ns = [self.clock.hold()]              # header stamps: strictly increasing
+
+        def call():
+            try:
+                return proxy(), None
+            except rospy.ServiceException as e:
+                return None, str(e)
+
+        def valid():
+            stamp_ns[0] += 1000
+            m = self.make(self.q)
+            m.header.stamp = rospy.Time(nsecs=stamp_ns[0])
+            return m
 
         def fault(kind):
             if kind == 'silence':
-                return None, None
+                return None
             if kind == 'zero_quaternion':
-                return self.make((0.0, 0.0, 0.0, 0.0)), None
-            if kind == 'non_unit_quaternion':
-                return self.make(tuple(1.5 * c for c in self.q)), None
-            if kind == 'orientation_not_provided':
+                m = self.make((0.0, 0.0, 0.0, 0.0))
+            elif kind == 'non_unit_quaternion':
+                m = self.make(tuple(1.5 * c for c in self.q))
+            elif kind == 'orientation_not_provided':
                 m = self.make(self.q)
                 m.orientation_covariance[0] = -1.0
-                return m, None
-            with self.lock:                         # stamp_not_increasing
-                stamp = self.last_stamp
-            return self.make((math.cos(math.pi / 4), 0.0, 0.0, math.sin(math.pi / 4))), stamp
+            else:                                   # stamp_not_increasing: a 90 deg yaw
+                m = self.make((math.cos(math.pi / 4), 0.0, 0.0, math.sin(math.pi / 4)))
+                m.header.stamp = rospy.Time(nsecs=stamp_ns[0])
+                return m
+            stamp_ns[0] += 1000
+            m.header.stamp = rospy.Time(nsecs=stamp_ns[0])
+            return m
+
+        def until(pred, what, msg_fn=None, wait_s=5.0):
+            """Poll Angle (publishing msg_fn() before each call) until pred(r, err)."""
+            deadline = time.monotonic() + wait_s
+            while time.monotonic() < deadline:
+                m = msg_fn() if msg_fn else None
+                if m is not None:
+                    self.pub.publish(m)
+                r, err = call()
+                if r is not None:
+                    self.assertAlmostEqual(r.angle, self.exp[0], delta=self.tol,
+                                           msg=f'{what}: a faulty message was used')
+                if pred(r, err):
+                    return r, err
+                time.sleep(poll_s)
+            self.fail(f'{what}: timed out (last answer {r}, error {err})')
+
+        def age_of(err):
+            m = re.search(r'last valid message ([0-9.]+) s ago', err or '')
+            return float(m.group(1)) if m else None
+
+        # Prime: a receipt at a clock the node is known to have. Hold t_r, publish valid
+        # messages until Angle answers, then hold t_r + 10 s in silence: the node's error
+        # reports 10.000 s only once its clock is t_r + 10 and the receipt was at t_r (its
+        # clock never passes the one published, so a later clock or an earlier receipt
+        # would both show more).
+        for attempt in range(5):
+            t_r = self.clock.hold(self.clock.now_ns() + step_ns)
+            until(self.ok, 'prime: answers', valid)
+            self.clock.hold(t_r + 10 * 10**9)
+            r, err = until(lambda r, e: age_of(e) is not None and age_of(e) >= 10.0,
+                           'prime: stale')
+            if abs(age_of(err) - 10.0) < 5e-4:
+                break
+        else:
+            self.fail(f'prime: the node\'s receipt time never matched the clock ({err})')
+        t_ns = self.clock.now_ns()                  # the node's clock, and it fails there
 
         kinds = ('silence', 'zero_quaternion', 'non_unit_quaternion',
                  'orientation_not_provided', 'stamp_not_increasing')
-        latencies = {}
+        ages = {}
         for i in range(trials):
             kind = kinds[i % len(kinds)]
-            self.publish(self.make(self.q), valid=True)
-            r, err = self.poll(self.ok)
-            self.assert_expected(r, err)
-            rospy.sleep(0.15)
-            msg, stamp = fault(kind)
-            self.publish(msg, fixed_stamp=stamp)
-            deadline = time.monotonic() + 5.0
-            while time.monotonic() < deadline:
-                try:
-                    r = proxy()
-                except rospy.ServiceException:
-                    break
+            # receipt at t (the node's clock is t: it has just failed there)
+            until(self.ok, f'trial {i} {kind}: answers a valid message', valid)
+            t0 = t_ns
+            # the fault from now on; just inside the timeout Angle still answers
+            self.clock.hold(t0 + timeout_ns - step_ns)
+            end = time.monotonic() + hold_s
+            while time.monotonic() < end:
+                m = fault(kind)
+                if m is not None:
+                    self.pub.publish(m)
+                r, err = call()
+                self.assertIsNotNone(r, f'trial {i} {kind}: Angle failed '
+                                        f'{(timeout_ns - step_ns) / 1e9:.3f} s after the last '
+                                        f'valid message, inside ~timeout_s: {err}')
                 self.assertAlmostEqual(r.angle, self.exp[0], delta=self.tol,
                                        msg=f'{kind}: the faulty message was used')
                 time.sleep(poll_s)
-            failed_at = time.monotonic()
-            with self.lock:
-                last_valid = self.last_valid_wall
-            latencies.setdefault(kind, []).append(failed_at - last_valid)
-        proxy.close()
-        worst = {k: max(v) for k, v in latencies.items()}
-        rospy.loginfo('rt_angle: worst stop latency of %d trials: %s', trials,
-                      {k: round(v, 3) for k, v in worst.items()})
-        print(f'IMU stop latency, worst of {trials}: ' + ', '.join(
-            f'{k} {v:.3f} s' for k, v in worst.items()))
-        for kind, w in worst.items():
-            self.assertLessEqual(w, bound_s, f'{kind}: Angle still answered {w:.3f} s after '
-                                             f'the last valid IMU message')
-
+            # just past it, Angle fails, and keeps failing while the fault goes on
+            t_ns = self.clock.hold(t0 + timeout_ns + step_ns)
+            r, err = until(lambda r, e: e is not None, f'trial {i} {kind}: fails',
+                           lambda: fault(kind))
+            ages.setdefault(kind, []).append(age_of(err))
+            self.assertAlmostEqual(age_of(err), (timeout_ns + step_ns) / 1e9, delta=5e-4,
+                                   msg=f'trial {i} {kind}: {err}')
+            end = time.monotonic() + hold_s
+            while time.monotonic() < end:
+                m = fault(kind)
+                if m is not None:
+                    self.pub.publish(m)
+                r, err = call()
+                self.assertIsNone(r, f'trial {i} {kind}: Angle answered again during the '
+                                     'fault')
+                time.sleep(poll_s)
+        print(f'IMU stop in ROS time over {trials} trials: answers at '
+              f'{(timeout_ns - step_ns) / 1e9:.3f} s, fails at {(timeout_ns + step_ns) / 1e9:.3f} s '
+              'after the last valid message, reported ages ' + ', '.join(
+                  f'{k} {max(v):.3f} s' for k, v in ages.items()), flush=True)
 
 if __name__ == '__main__':
     rostest.rosrun('imu_driver', 'angle', AngleTest)
