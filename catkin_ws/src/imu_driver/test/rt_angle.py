@@ -21,61 +21,20 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu
 
 from imu_driver.srv import Angle
+from p2p_nav_core.sim_clock import SimClock
 
 POLL_S = 0.05
 WAIT_S = 10.0
-
-
-class TestClock:
-    """/clock from this test: at real rate from ``start_s``, or held at a set value. It never
-    goes back, so rospy's sleeps and timers in the sequence test behave as in wall time."""
-
-    PERIOD_S = 0.005
-
-    def __init__(self, start_s):
-        self._pub = rospy.Publisher('/clock', Clock, queue_size=10)
-        self._lock = threading.Lock()
-        self._held_ns = None                        # None: running
-        self._base_ns = int(start_s * 1e9)
-        self._wall0 = time.monotonic()
-        self._thread = threading.Thread(target=self._run, daemon=True)
-        self._thread.start()
-
-    def now_ns(self):
-        with self._lock:
-            if self._held_ns is not None:
-                return self._held_ns
-            return self._base_ns + int((time.monotonic() - self._wall0) * 1e9)
-
-    def hold(self, t_ns=None):
-        """Hold the clock at ``t_ns`` (default: now; never earlier than now)."""
-        now = self.now_ns()
-        with self._lock:
-            self._held_ns = now if t_ns is None else max(now, int(t_ns))
-        self._publish()
-        return self._held_ns
-
-    def run(self):
-        """Run at real rate again from where it is."""
-        now = self.now_ns()
-        with self._lock:
-            self._held_ns = None
-            self._base_ns, self._wall0 = now, time.monotonic()
-
-    def _publish(self):
-        self._pub.publish(Clock(clock=rospy.Time(nsecs=self.now_ns())))
-
-    def _run(self):
-        while not rospy.is_shutdown():
-            self._publish()
-            time.sleep(self.PERIOD_S)
 
 
 class AngleTest(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
         rospy.init_node('rt_angle')
-        cls.clock = TestClock(1000.0)
+        clock_pub = rospy.Publisher('/clock', Clock, queue_size=10)
+        cls.clock = SimClock(1000.0, publish_ns=lambda ns: clock_pub.publish(
+            Clock(clock=rospy.Time(nsecs=ns))))
+        cls.clock.start()
         cls.q = rospy.get_param('~quaternion_wxyz')
         cls.ovar = rospy.get_param('~orientation_variances')
         cls.av = rospy.get_param('~angular_velocity')
@@ -239,8 +198,11 @@ class AngleTest(unittest.TestCase):
             m.header.stamp = rospy.Time(nsecs=stamp_ns[0])
             return m
 
-        def until(pred, what, msg_fn=None, wait_s=5.0):
-            """Poll Angle (publishing msg_fn() before each call) until pred(r, err)."""
+        def until(pred, what, msg_fn=None, wait_s=5.0, once=None):
+            """Poll Angle until pred(r, err): publishing msg_fn() before each call, and
+            ``once`` before the first only."""
+            if once is not None:
+                self.pub.publish(once)
             deadline = time.monotonic() + wait_s
             while time.monotonic() < deadline:
                 m = msg_fn() if msg_fn else None
@@ -266,7 +228,7 @@ class AngleTest(unittest.TestCase):
         # would both show more).
         for attempt in range(5):
             t_r = self.clock.hold(self.clock.now_ns() + step_ns)
-            until(self.ok, 'prime: answers', valid)
+            until(self.ok, 'prime: answers', once=valid())
             self.clock.hold(t_r + 10 * 10**9)
             r, err = until(lambda r, e: age_of(e) is not None and age_of(e) >= 10.0,
                            'prime: stale')
@@ -281,8 +243,10 @@ class AngleTest(unittest.TestCase):
         ages = {}
         for i in range(trials):
             kind = kinds[i % len(kinds)]
-            # receipt at t (the node's clock is t: it has just failed there)
-            until(self.ok, f'trial {i} {kind}: answers a valid message', valid)
+            # receipt at t (the node's clock is t: it has just failed there). ONE valid
+            # message: once Angle answers it has been used, and no other is in flight to
+            # arrive later and revive the answer during the fault.
+            until(self.ok, f'trial {i} {kind}: answers a valid message', once=valid())
             t0 = t_ns
             # the fault from now on; just inside the timeout Angle still answers
             self.clock.hold(t0 + timeout_ns - step_ns)

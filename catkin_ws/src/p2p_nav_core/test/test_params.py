@@ -61,3 +61,14 @@ def test_string_lower_before_choices():
     assert _params(axis=' Y ').string('axis', 'z', choices=('x', 'y', 'z'), lower=True) == 'y'
     with pytest.raises(ParamError, match="one of"):
         _params(axis='Y').string('axis', 'z', choices=('x', 'y', 'z'))     # case kept
+
+
+def test_timeout_must_be_longer_than_one_period():
+    p = Params(lambda n, d: d)
+    assert p.timeout_longer_than_period('cmd_timeout_s', 0.5, 'rate_hz', 0.05) == 0.5
+    # equal to one period: stale at every tick (age + period > timeout), never drives
+    with pytest.raises(ParamError, match=r'~cmd_timeout_s \(0\.05 s\) must be longer than one '
+                                         r'control period 1/~rate_hz \(0\.05 s\)'):
+        p.timeout_longer_than_period('cmd_timeout_s', 0.05, 'rate_hz', 0.05)
+    with pytest.raises(ParamError, match='one watchdog period'):
+        p.timeout_longer_than_period('timeout_s', 0.01, 'rate_hz', 0.02, what='watchdog period')

@@ -69,6 +69,16 @@ class Params:
             raise ParamError(f'{self._name(name)} must be a finite number{cond}, got {value!r}')
         return float(value)
 
+    def timeout_longer_than_period(self, name, timeout_s, rate_name, period_s,
+                                   what='control period'):
+        """Refuse a timeout that is not longer than one period of the node's loop: a node
+        that goes stale at the last tick before the deadline (age + period > timeout) would
+        then never drive. Returns ``timeout_s``."""
+        if not timeout_s > period_s:
+            raise ParamError(f'{self._name(name)} ({timeout_s:g} s) must be longer than one '
+                             f'{what} 1/{self._name(rate_name)} ({period_s:g} s)')
+        return timeout_s
+
     def integer(self, name, default, lo=None, hi=None):
         """An int (not a bool) within [lo, hi]."""
         value = self.raw(name, default)
