@@ -1,9 +1,14 @@
 #!/usr/bin/env python3
 """rostest: drive_controller cmd_vel -> DAC pair, and its three stop paths timed as the worst
-of N trials (wall time from this test's publish of the last / bad / stop message to the
+of N trials (ROS time from this test's publish of the last / bad / stop message to the
 receipt of the first [0, 0] on steering_topic): cmd_vel silent, non-finite cmd_vel,
 stop_topic latch (stays zero while commands keep coming, resumes on false). Then invalid
-parameters: the real node started with each must exit non-zero naming the parameter."""
+parameters: the real node started with each must exit non-zero naming the parameter.
+
+The test owns the ROS clock (/use_sim_time true) and runs it at ~clock_rate of real time
+(a quarter), so the bounds are the node's rule in ROS time while the transport and
+scheduling delays of a loaded machine shrink four times against them. Times are read on
+this test's clock, which is ahead of the node's, so a delay only ever counts against it."""
 import statistics
 import subprocess
 import sys
@@ -14,7 +19,10 @@ import unittest
 import rospy
 import rostest
 from geometry_msgs.msg import Twist
+from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Bool, Int16MultiArray
+
+from p2p_nav_core.sim_clock import SimClock
 
 ZERO = (0, 0)
 
@@ -27,7 +35,10 @@ class DriveControllerTest(unittest.TestCase):
             'cmd_v', 'cmd_omega', 'expected_left', 'expected_right', 'cap_v',
             'expected_cap', 'wait_s', 'trials', 'cmd_rate_hz', 'node_rate_hz',
             'timeout_bound_s', 'timeout_min_s', 'nonfinite_bound_s', 'stop_bound_s',
-            'stop_hold_s', 'stop_long_hold_s', 'zero_hold_s', 'bad_params')}
+            'stop_hold_s', 'stop_long_hold_s', 'zero_hold_s', 'bad_params', 'clock_rate')}
+        clock_pub = rospy.Publisher('/clock', Clock, queue_size=10)
+        cls.clock = SimClock(1000.0, rate=cls.p['clock_rate'], publish_ns=lambda ns: (
+            clock_pub.publish(Clock(clock=rospy.Time(nsecs=ns))))).start()
         cls.results = {}
 
     @classmethod
@@ -40,9 +51,9 @@ class DriveControllerTest(unittest.TestCase):
 
     def setUp(self):
         self.lock = threading.Lock()
-        self.msgs = []                    # (receipt monotonic time, (left, right))
+        self.msgs = []                    # (receipt time on self.clock, (left, right))
         self.cmd = None                   # Twist to keep publishing, or None
-        self.last_pub = None              # monotonic time of the last cmd_vel publish
+        self.last_pub = None              # self.clock time of the last cmd_vel publish
         self.cmd_pub = rospy.Publisher('cmd_vel', Twist, queue_size=1)
         self.stop_pub = rospy.Publisher('stop_topic', Bool, queue_size=1, latch=True)
         self.sub = rospy.Subscriber('steering_topic', Int16MultiArray, self._on_steer)
@@ -61,7 +72,7 @@ class DriveControllerTest(unittest.TestCase):
 
     # -- plumbing ---------------------------------------------------------------------------
     def _on_steer(self, msg):
-        t = time.monotonic()
+        t = self.clock.now_s()
         with self.lock:
             self.msgs.append((t, tuple(msg.data)))
 
@@ -70,9 +81,9 @@ class DriveControllerTest(unittest.TestCase):
         while self._running and not rospy.is_shutdown():
             with self.lock:
                 if self.cmd is not None:
-                    self.last_pub = time.monotonic()
+                    self.last_pub = self.clock.now_s()
                     self.cmd_pub.publish(self.cmd)
-            time.sleep(period)
+            time.sleep(self.clock.wall_for(period))
 
     def _set_cmd(self, twist):
         """Publish ``twist`` now and keep publishing it; None: stop publishing. Returns the
@@ -80,13 +91,13 @@ class DriveControllerTest(unittest.TestCase):
         with self.lock:
             self.cmd = twist
             if twist is not None:
-                self.last_pub = time.monotonic()
+                self.last_pub = self.clock.now_s()
                 self.cmd_pub.publish(twist)
             return self.last_pub
 
     def _stop(self, value):
         with self.lock:
-            t = time.monotonic()
+            t = self.clock.now_s()
             self.stop_pub.publish(Bool(value))
             return t
 
@@ -159,7 +170,7 @@ class DriveControllerTest(unittest.TestCase):
             # a gap in cmd_vel shorter than the timeout must not zero the output
             self.assertGreater(lat[-1], p['timeout_min_s'],
                                f'trial {k}: zeroed {lat[-1]:.3f} s after the last cmd_vel')
-            time.sleep(p['zero_hold_s'])
+            self.clock.sleep_at_rate(p['zero_hold_s'], 1.0)
             self.assertEqual(set(self._since(t_zero)), {ZERO},
                              f'trial {k}: not zero after the timeout')
         self._record('cmd_vel silent', lat)
@@ -176,7 +187,7 @@ class DriveControllerTest(unittest.TestCase):
             t_bad = self._set_cmd(bad)            # and keep sending it
             t_zero = self._first(t_bad, ZERO, f'trial {k}: zero on a non-finite cmd_vel')
             lat.append(t_zero - t_bad)
-            time.sleep(p['zero_hold_s'])
+            self.clock.sleep_at_rate(p['zero_hold_s'], 1.0)
             self.assertEqual(set(self._since(t_zero)), {ZERO},
                              f'trial {k}: output while non-finite commands arrive')
         self._set_cmd(None)
@@ -194,7 +205,7 @@ class DriveControllerTest(unittest.TestCase):
             lat.append(t_zero - t_stop)
             # longer than cmd_timeout_s once, so the latch is not mistaken for the timeout
             hold = p['stop_long_hold_s'] if k == 0 else p['stop_hold_s']
-            time.sleep(hold)                      # non-zero cmd_vel keeps arriving
+            self.clock.sleep_at_rate(hold, 1.0)   # non-zero cmd_vel keeps arriving
             t_rel = self._stop(False)
             held = self._since(t_zero, t_rel)
             self.assertGreaterEqual(len(held), int(0.5 * hold * p['node_rate_hz']),

@@ -2,11 +2,15 @@
 """rostest: motor_driver (dry run) seen through its latched ~output (motor_driver/MotorOutput).
 
 steering_topic [left, right] -> those DAC codes, not safe; steering_topic silent -> safe
-(both codes 0, all four stop lines asserted) before the bound, worst of N trials, wall time
-from this test's last publish to the receipt of the first safe output; a message without
-exactly two values -> safe at once; out-of-range values clamped to the DAC's full scale
-with the sign as direction; the safe state written at shutdown (SIGINT); invalid parameters
-refused naming the parameter."""
+(both codes 0, all four stop lines asserted) before the bound, worst of N trials, ROS time
+from this test's last publish to the write of the first safe output (its header.stamp); a
+message without exactly two values -> safe at once; out-of-range values clamped to the
+DAC's full scale with the sign as direction; the safe state written at shutdown (SIGINT);
+invalid parameters refused naming the parameter.
+
+The test owns the ROS clock (/use_sim_time true) and runs it at ~clock_rate of real time
+(a quarter), so the bounds are the node's rule in ROS time while the transport and
+scheduling delays of a loaded machine shrink four times against them."""
 import signal
 import statistics
 import subprocess
@@ -17,9 +21,11 @@ import unittest
 
 import rospy
 import rostest
+from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Int16MultiArray
 
 from motor_driver.msg import MotorOutput
+from p2p_nav_core.sim_clock import SimClock
 
 STOPS = ('stop_front_left', 'stop_front_right', 'stop_rear_left', 'stop_rear_right')
 ROLES = sorted(('enable', 'dir_front_left', 'dir_front_right', 'dir_rear_left',
@@ -37,12 +43,13 @@ def is_safe(msg):
 class Rig:
     """A steering_topic publisher (repeating at a rate) and an ~output recorder."""
 
-    def __init__(self, steering_topic, output_topic, rate_hz):
+    def __init__(self, steering_topic, output_topic, rate_hz, clock):
         self.lock = threading.Lock()
+        self.clock = clock
         # (write time, MotorOutput): the write time is the output's header.stamp, the ROS
         # time at which motor_driver wrote it, so the latencies below end when the DAC was
         # written, not when this test happened to receive the report of it. Publish times
-        # are ROS time too (wall time here: the test runs without /use_sim_time).
+        # are ROS time too, read on the test's clock.
         self.outputs = []
         self.data = None                  # list to keep publishing, or None
         self.last_pub = None
@@ -68,9 +75,9 @@ class Rig:
         while self._running and not rospy.is_shutdown():
             with self.lock:
                 if self.data is not None:
-                    self.last_pub = rospy.get_rostime().to_sec()
+                    self.last_pub = self.clock.now_s()
                     self.pub.publish(Int16MultiArray(data=self.data))
-            time.sleep(self.period_s)
+            time.sleep(self.clock.wall_for(self.period_s))
 
     def send(self, data, repeat=True):
         """Publish ``data`` now (and keep publishing it if ``repeat``); None: stop. Returns
@@ -78,7 +85,7 @@ class Rig:
         with self.lock:
             self.data = list(data) if (data is not None and repeat) else None
             if data is not None:
-                self.last_pub = rospy.get_rostime().to_sec()
+                self.last_pub = self.clock.now_s()
                 self.pub.publish(Int16MultiArray(data=list(data)))
             return self.last_pub
 
@@ -98,7 +105,10 @@ class MotorDriverTest(unittest.TestCase):
         cls.p = {k: rospy.get_param('~' + k) for k in (
             'output_topic', 'command', 'rate_hz', 'trials', 'timeout_bound_s',
             'timeout_min_s', 'bad_input_bound_s', 'zero_hold_s', 'wait_s', 'out_of_range',
-            'bad_params')}
+            'bad_params', 'clock_rate')}
+        clock_pub = rospy.Publisher('/clock', Clock, queue_size=10)
+        cls.clock = SimClock(1000.0, rate=cls.p['clock_rate'], publish_ns=lambda ns: (
+            clock_pub.publish(Clock(clock=rospy.Time(nsecs=ns))))).start()
         cls.results = {}
 
     @classmethod
@@ -110,7 +120,7 @@ class MotorDriverTest(unittest.TestCase):
             rospy.loginfo(line)
 
     def setUp(self):
-        self.rig = Rig('steering_topic', self.p['output_topic'], self.p['rate_hz'])
+        self.rig = Rig('steering_topic', self.p['output_topic'], self.p['rate_hz'], self.clock)
         self._wait_for(lambda: self.rig.pub.get_num_connections() > 0
                        and self.rig.sub.get_num_connections() > 0, 'connections')
 
@@ -158,9 +168,10 @@ class MotorDriverTest(unittest.TestCase):
         self.assertEqual(list(first.pin_roles), ROLES)
         self.assertEqual({levels(first)[r] for r in STOPS}, {1})
         self.assertEqual(levels(first)['enable'], 1)
-        self.assertGreater(first.header.stamp.to_sec(), 0.0)
         left, right = self.p['command']
         _, m = self._drive(self.rig, [left, right], 'the command on ~output')
+        # stamped in ROS time: the test's clock started at 1000 s
+        self.assertGreaterEqual(m.header.stamp.to_sec(), 1000.0)
         lv = levels(m)
         self.assertEqual({lv[r] for r in STOPS}, {0}, lv)
         self.assertEqual((lv['dir_front_left'], lv['dir_rear_left']), (1, 1))    # forward
@@ -195,7 +206,7 @@ class MotorDriverTest(unittest.TestCase):
             t_bad = self.rig.send(bad)               # and keep sending it
             t_safe, _ = self._first(self.rig, t_bad, is_safe, f'trial {k}: safe on {bad}')
             lat.append(t_safe - t_bad)
-            time.sleep(p['zero_hold_s'])
+            self.clock.sleep_at_rate(p['zero_hold_s'], 1.0)
             after = [m for _, m in self.rig.since(t_safe)]
             self.assertTrue(all(is_safe(m) for m in after),
                             f'trial {k}: driven again while {bad} arrives')
@@ -233,15 +244,16 @@ class MotorDriverTest(unittest.TestCase):
         proc = subprocess.Popen(['rosrun', 'motor_driver', 'motor_driver', f'__name:={name}',
                                  '_dry_run:=true', f'steering_topic:={name}_steering'],
                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        rig = Rig(f'{name}_steering', f'{name}/output', self.p['rate_hz'])
+        rig = Rig(f'{name}_steering', f'{name}/output', self.p['rate_hz'], self.clock)
         try:
             self._wait_for(lambda: rig.pub.get_num_connections() > 0
                            and rig.sub.get_num_connections() > 0, 'second motor_driver',
                            wait_s=30.0)
-            self._drive(rig, self.p['command'], 'second motor_driver: command')
+            t_cmd, _ = self._drive(rig, self.p['command'], 'second motor_driver: command')
+            # the node stamps with its own view of the clock, a little behind this test's
             t_int = rospy.get_rostime().to_sec()
             proc.send_signal(signal.SIGINT)          # rosrun passes it on to the node
-            t_safe, m = self._first(rig, t_int, is_safe, 'safe state at shutdown')
+            t_safe, m = self._first(rig, t_cmd, is_safe, 'safe state at shutdown')
             self.results['SIGINT -> safe (not bounded)'] = [t_safe - t_int]
             self.assertEqual(proc.wait(timeout=15), 0)
         finally:

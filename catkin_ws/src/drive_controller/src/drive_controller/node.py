@@ -36,9 +36,8 @@ class DriveControllerNode:
         self.cmd_timeout_s = params.number('cmd_timeout_s', 0.5, positive=True)
         self.rate_hz = params.number('rate_hz', 20.0, positive=True)
         self.period_s = 1.0 / self.rate_hz
-        if not self.cmd_timeout_s > self.period_s:
-            raise ParamError(f'~cmd_timeout_s ({self.cmd_timeout_s:g} s) must be longer than '
-                             f'one control period 1/~rate_hz ({self.period_s:g} s)')
+        params.timeout_longer_than_period('cmd_timeout_s', self.cmd_timeout_s, 'rate_hz',
+                                          self.period_s)
 
         self._lock = threading.Lock()
         self._cmd = None            # latest (v, omega)

@@ -61,9 +61,8 @@ class MotorDriverNode:
         self.timeout_s = params.number('timeout_s', 0.5, positive=True)
         self.rate_hz = params.number('rate_hz', 50.0, positive=True)
         self.period_s = 1.0 / self.rate_hz
-        if not self.timeout_s > self.period_s:
-            raise ParamError(f'~timeout_s ({self.timeout_s:g} s) must be longer than one '
-                             f'watchdog period 1/~rate_hz ({self.period_s:g} s)')
+        params.timeout_longer_than_period('timeout_s', self.timeout_s, 'rate_hz',
+                                          self.period_s, what='watchdog period')
         self.dry_run = params.boolean('dry_run', False)
 
         if self.dry_run:

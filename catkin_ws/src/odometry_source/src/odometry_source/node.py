@@ -116,7 +116,9 @@ class OdometrySourceNode:
     def __init__(self):
         params = Params(lambda n, d: rospy.get_param('~' + n, d))
         self.rate_hz = params.number('rate_hz', 20.0, positive=True)
-        self.fix_timeout_s = params.number('fix_timeout_s', 0.5, positive=True)
+        self.fix_timeout_s = params.timeout_longer_than_period(
+            'fix_timeout_s', params.number('fix_timeout_s', 0.5, positive=True), 'rate_hz',
+            1.0 / self.rate_hz)
         self.service_timeout_s = params.number('service_timeout_s', 0.2, positive=True)
         self.map_frame = params.string('map_frame', 'map')
         self.base_frame = params.string('base_frame', 'base_link')
