@@ -29,6 +29,10 @@ def test_defaults():
     assert c.input == 'steering' and c.gps.events == ()
     assert c.sync_topics == ('steering_topic', 'cmd_vel', 'fix') and c.sync_max_lag_s == 0.12
     assert cfg(sync_max_lag_s=0).sync_max_lag_s == 0.0          # 0 = no pacing
+    assert c.wait_for_subscribers == () and c.wait_for_subscribers_s == 10.0
+    w = cfg(wait_for_subscribers=[' sim_monitor', 'record_run'], wait_for_subscribers_s=2)
+    assert w.wait_for_subscribers == ('sim_monitor', 'record_run')
+    assert w.wait_for_subscribers_s == 2.0
 
 
 def test_params_reach_the_models():
@@ -67,6 +71,9 @@ def test_params_reach_the_models():
     ({'sync_max_lag_s': 0.015}, '~sync_max_lag_s'),      # less than 2 steps of 0.01 s
     ({'sync_max_wait_s': 0.0}, '~sync_max_wait_s'),
     ({'sync_topics': 'cmd_vel'}, '~sync_topics'),
+    ({'wait_for_subscribers': 'record_run'}, '~wait_for_subscribers'),
+    ({'wait_for_subscribers': ['sim_monitor', '']}, '~wait_for_subscribers'),
+    ({'wait_for_subscribers_s': 0}, '~wait_for_subscribers_s'),
 ])
 def test_invalid_params_are_refused_by_name(params, name):
     with pytest.raises(ConfigError, match=re.escape(name)):

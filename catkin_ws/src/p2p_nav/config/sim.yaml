@@ -129,3 +129,11 @@ imu_frame: imu_link         # frame_id of imu
 sync_topics: [steering_topic, cmd_vel, fix]
 sync_max_lag_s: 0.12
 sync_max_wait_s: 1.0
+
+# ---------------------------------------------------------------- start
+# The clock stays at the start until every node named here is connected to ground_truth,
+# so that sim_monitor and a recorder see the run from its first motion; after
+# wait_for_subscribers_s (s, WALL time) fake_robot warns and starts anyway. sim.launch sets
+# the list (sim_monitor, plus record_run_rosbag with record:=true, record with bag:=...).
+wait_for_subscribers: []    # node names, relative to the robot namespace ([])
+wait_for_subscribers_s: 10.0

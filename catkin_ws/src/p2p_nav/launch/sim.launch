@@ -51,6 +51,9 @@
   <arg name="record" default="false"
        doc="true: record the run with launch/record.launch (the named topics + ground_truth, split bags, parameters) into bag_dir"/>
   <arg name="bag_dir" default="$(optenv HOME /tmp)/.ros/p2p_runs" doc="where record:=true puts the bags"/>
+  <arg name="wait_for_subscribers"
+       default="$(eval '[sim_monitor' + (', record_run_rosbag' if arg('record') else '') + (', record' if arg('bag') != '' else '') + ']')"
+       doc="fake_robot holds the clock at the start until these nodes are connected to ground_truth (sim_monitor and this launch file's recorders; add yours)"/>
   <arg name="ns" default="/" doc="robot namespace"/>
   <arg name="timeout_s" default="600" doc="sim_monitor ends the run after this much sim time [s]"/>
   <arg name="stuck_timeout_s" default="30" doc="... or after this long without progress [s]"/>
@@ -85,6 +88,7 @@
       <param name="input" type="str" value="$(arg input)"/>
       <rosparam param="gps_events" subst_value="true">$(arg gps_events)</rosparam>
       <rosparam param="imu_events" subst_value="true">$(arg imu_events)</rosparam>
+      <rosparam param="wait_for_subscribers" subst_value="true">$(arg wait_for_subscribers)</rosparam>
       <param unless="$(arg pace_on_graph)" name="sync_max_lag_s" type="double" value="0.0"/>
     </node>
 

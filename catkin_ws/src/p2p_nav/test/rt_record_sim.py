@@ -55,6 +55,8 @@ class RecordSim(unittest.TestCase):
         self.assertEqual(raw.topic, rospy.resolve_name('ground_truth'))
         self.assertIsNotNone(raw.track_latlon, 'no reference_path in the bag')
         t0, t1 = summary['scored_from_s'], summary['scored_to_s']
+        # fake_robot held the clock until the recorder was connected: it saw the standstill
+        self.assertLess(raw.stamps_s[0], t0, 'the bag begins after the first motion')
         keep = (raw.stamps_s >= t0) & (raw.stamps_s <= t1)
         window = make_run('scored window', raw.latlon[keep], raw.stamps_s[keep], raw.source,
                           raw.topic, raw.track_latlon)

@@ -58,6 +58,8 @@ NODE_DEFAULTS = {
     'imu_frame': 'imu_link',
     'sync_topics': ['steering_topic', 'cmd_vel', 'fix'],
     'sync_max_lag_s': 0.12,
+    'wait_for_subscribers': [],
+    'wait_for_subscribers_s': 10.0,
     'sync_max_wait_s': 1.0,
 }
 
@@ -116,6 +118,8 @@ class SimConfig:
     sync_max_lag_s: float
     sync_max_wait_s: float
     imu_events: tuple = ()
+    wait_for_subscribers: tuple = ()
+    wait_for_subscribers_s: float = 10.0
 
     def period_steps(self, rate_hz):
         """Steps of the plant between two outputs at ``rate_hz``."""
@@ -206,4 +210,13 @@ def read_config(get):
                           f'got {d["sync_max_lag_s"]}')
     d['sync_max_wait_s'] = p.number('sync_max_wait_s', dflt['sync_max_wait_s'], positive=True)
     d['imu_events'] = parse_imu_events(p.raw('imu_events', []))
+    nodes = p.raw('wait_for_subscribers', dflt['wait_for_subscribers'])
+    if nodes is None or nodes == '':
+        nodes = []
+    if not isinstance(nodes, (list, tuple)) or not all(isinstance(n, str) and n.strip()
+                                                       for n in nodes):
+        raise ConfigError(f'~wait_for_subscribers must be a list of node names, got {nodes!r}')
+    d['wait_for_subscribers'] = tuple(n.strip() for n in nodes)
+    d['wait_for_subscribers_s'] = p.number('wait_for_subscribers_s',
+                                           dflt['wait_for_subscribers_s'], positive=True)
     return SimConfig(plant=plant, gps=gps, imu=imu, **d)

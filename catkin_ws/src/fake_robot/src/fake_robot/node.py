@@ -34,6 +34,8 @@ by wall time, and the callbacks only store the latest command.
 
 Pacing on the graph (``~sync_topics``, ``~sync_max_lag_s``, ``~sync_max_wait_s``): sim time
 waits while a node whose output fake_robot sees lags behind it; see ``_wait_for_graph``.
+Start (``~wait_for_subscribers``, ``~wait_for_subscribers_s``): the clock stays at the start
+until the named nodes (sim_monitor, a recorder) are connected to ``ground_truth``.
 
 Faults (issue 7): ``~gps_events`` also take ``jump`` (a fix displaced by dx_m/dy_m),
 ``empty`` (sentences with every field empty) and ``disconnect`` (the NMEA server is gone:
@@ -427,8 +429,31 @@ class FakeRobot:
         m.twist.twist.angular.z = state.omega_radps
         self.pub_truth.publish(m)
 
+    def _wait_for_subscribers(self):
+        """Hold the clock at the start until every node of ~wait_for_subscribers (a recorder,
+        sim_monitor) is connected to ground_truth, so that none misses the first motion;
+        after ~wait_for_subscribers_s (wall time) warn and start anyway."""
+        wanted = {rospy.resolve_name(n) for n in self.cfg.wait_for_subscribers}
+        if not wanted:
+            return
+        deadline = time.monotonic() + self.cfg.wait_for_subscribers_s
+        while not rospy.is_shutdown():
+            connected = {row[1] for row in self.pub_truth.impl.get_stats_info()}
+            missing = sorted(wanted - connected)
+            if not missing:
+                rospy.loginfo('fake_robot: %s connected to ground_truth; starting',
+                              ', '.join(sorted(wanted)))
+                return
+            if time.monotonic() > deadline:
+                rospy.logwarn('fake_robot: %s not connected to ground_truth after %g s '
+                              '(~wait_for_subscribers_s); starting without them',
+                              ', '.join(missing), self.cfg.wait_for_subscribers_s)
+                return
+            time.sleep(0.01)
+
     def spin(self):
         """Step at the fixed rate, paced at ~speedup x wall time, until shutdown."""
+        self._wait_for_subscribers()
         dt_wall = self.cfg.plant.step_s / self.speedup
         base_wall = time.monotonic()
         base_k = self.k
