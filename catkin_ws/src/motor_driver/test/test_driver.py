@@ -300,3 +300,19 @@ def test_spidev_port_mode_speed_and_bytes(monkeypatch):
     assert dev.opened == (0, 1) and dev.mode == 0 and dev.max_speed_hz == 2_000_000
     port.transfer(bytes([0x92, 0x2C]))
     assert dev.written == [[0x92, 0x2C]]
+
+
+def test_dac_max_caps_every_command_and_bad_caps_are_refused():
+    bus = Bus()
+    seen = []
+    drv = MotorDriver(FakeSpi(bus), FakePins(bus), timeout_s=0.5, period_s=0.02,
+                      on_output=seen.append, dac_max=300)
+    drv.start()
+    drv.command(1023, -450, stamp_s=1.0)     # a rogue publisher: written at the cap
+    drv.command(299, 300, stamp_s=1.01)      # at or below the cap: as given
+    assert [(o.dac_a, o.dac_b) for o in seen[1:]] == [(300, 300), (299, 300)]
+    assert seen[1].pins['dir_front_right'] == HIGH       # the sign still picks reverse
+    for bad in (0, 1024):
+        with pytest.raises(ValueError, match='value_max'):
+            MotorDriver(FakeSpi(bus), FakePins(bus), timeout_s=0.5, period_s=0.02,
+                        dac_max=bad)

@@ -86,6 +86,7 @@ motor_driver:
   stop_rear_right_pin: 5     # stop rear-right, HIGH = stopped (5) [wPi 21]
   timeout_s: 0.5             # steering_topic silent this long -> DAC 0 and stop pins HIGH [s] (0.5)
   rate_hz: 50.0              # apply/watchdog timer rate [Hz] (50)
+  dac_max: 300               # largest DAC code written, whoever publishes steering_topic; the same cap as drive_controller's [counts, 1..1023] (1023)
   dry_run: false             # log frames and pin levels instead of using SPI/GPIO [-] (false); arg dry_run
 
 measure_gps_pos:

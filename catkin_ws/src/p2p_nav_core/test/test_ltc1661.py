@@ -87,4 +87,12 @@ def test_safe_output():
 def test_over_range_command_clamped():
     out = wheel_output(5000, -5000)
     assert (out.dac_a, out.dac_b) == (1023, 1023)
+    # a cap below the full scale (motor_driver ~dac_max): magnitude capped, sign kept
+    capped = wheel_output(400, -301, value_max=300)
+    assert (capped.dac_a, capped.dac_b) == (300, 300)
+    assert capped.pins['dir_front_right'] == HIGH            # right still reverse
+    assert wheel_output(299, 0, value_max=300).dac_a == 299
+    for bad in (0, 1024, 300.0, True):
+        with pytest.raises(ValueError, match='value_max'):
+            wheel_output(1, 1, value_max=bad)
     assert out.pins['dir_front_right'] == HIGH               # right reverse

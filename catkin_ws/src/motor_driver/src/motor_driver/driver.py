@@ -21,14 +21,18 @@ class MotorDriver:
     """``timeout_s``: silence after which the safe state is written; ``period_s``: the
     interval between two :meth:`tick` calls; ``on_output``: called with every
     :class:`p2p_nav_core.ltc1661.MotorOutput` completely written (start, command, stop,
-    watchdog, shutdown), or None."""
+    watchdog, shutdown), or None; ``dac_max``: the largest DAC code a command may write
+    (|value| above it is written as ``dac_max``; 1023 = the full scale)."""
 
-    def __init__(self, spi, pins, timeout_s, period_s, on_output=None):
+    def __init__(self, spi, pins, timeout_s, period_s, on_output=None,
+                 dac_max=ltc1661.VALUE_MAX):
         if not timeout_s > 0:
             raise ValueError(f'timeout_s must be > 0, got {timeout_s}')
         if not 0 <= period_s < timeout_s:
             raise ValueError(f'the watchdog period ({period_s} s) must be >= 0 and shorter '
                              f'than timeout_s ({timeout_s} s)')
+        ltc1661.wheel_output(0, 0, dac_max)          # refuses a bad dac_max, naming it
+        self.dac_max = dac_max
         self._spi = spi
         self._pins = pins
         self._timeout_s = float(timeout_s)
@@ -59,7 +63,7 @@ class MotorDriver:
         if self._closed:
             return
         self._last_command_s = float(stamp_s)
-        self._apply(ltc1661.wheel_output(left, right))
+        self._apply(ltc1661.wheel_output(left, right, self.dac_max))
         self._safe = False
 
     def stop(self):

@@ -6,7 +6,9 @@ Parameters (docs/interfaces.md): ~spi_bus (0), ~spi_device (0), ~spi_speed_hz (1
 ~dir_rear_left_pin 6 [22], ~dir_rear_right_pin 13 [23], ~stop_front_left_pin 17 [0],
 ~stop_front_right_pin 27 [2], ~stop_rear_left_pin 22 [3], ~stop_rear_right_pin 5 [21];
 ~timeout_s (0.5, s of silence on steering_topic before the safe state), ~dry_run (false: log the
-frames and pin levels instead of touching hardware), ~rate_hz (50, watchdog/apply timer).
+frames and pin levels instead of touching hardware), ~rate_hz (50, watchdog/apply timer),
+~dac_max (1023 = the DAC's full scale; robot.yaml sets drive_controller's 300: a command above
+it, from any publisher on steering_topic, is written as dac_max with a warning).
 
 Publishes motor_driver/MotorOutput, latched, on ~output at every write (start, command, stop,
 watchdog, shutdown): the DAC codes, the GPIO levels, and whether it is the safe state.
@@ -20,6 +22,7 @@ import rosgraph
 import rospy
 from std_msgs.msg import Int16MultiArray
 
+from p2p_nav_core.ltc1661 import VALUE_MAX as DAC_FULL_SCALE
 from p2p_nav_core.master_watch import watch_node
 from p2p_nav_core.params import ParamError, Params
 
@@ -64,6 +67,7 @@ class MotorDriverNode:
         params.timeout_longer_than_period('timeout_s', self.timeout_s, 'rate_hz',
                                           self.period_s, what='watchdog period')
         self.dry_run = params.boolean('dry_run', False)
+        self.dac_max = params.integer('dac_max', DAC_FULL_SCALE, 1, DAC_FULL_SCALE)
 
         if self.dry_run:
             spi = DryRunSpi(self._report)
@@ -85,7 +89,7 @@ class MotorDriverNode:
         self._applied = None          # the msg last written
         self.output_pub = rospy.Publisher('~output', MotorOutput, queue_size=10, latch=True)
         self.driver = MotorDriver(spi, pins, self.timeout_s, self.period_s,
-                                  on_output=self._publish_output)
+                                  on_output=self._publish_output, dac_max=self.dac_max)
         self.driver.start()
         rospy.on_shutdown(self._on_shutdown)
         self.sub = rospy.Subscriber('steering_topic', Int16MultiArray, self._on_steering,
@@ -147,6 +151,10 @@ class MotorDriverNode:
                                  '%d values; stopping', len(data))
                         self.driver.stop()
                     else:
+                        if max(abs(data[0]), abs(data[1])) > self.dac_max:
+                            rospy.logwarn_throttle(
+                                5.0, 'motor_driver: steering_topic %s above ~dac_max %d: '
+                                     'written as %d', data, self.dac_max, self.dac_max)
                         self.driver.command(data[0], data[1], latest[1])
                 if self.driver.tick(now_s) and latest is not None:
                     rospy.logwarn_throttle(

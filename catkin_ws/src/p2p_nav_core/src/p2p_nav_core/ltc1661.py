@@ -42,10 +42,11 @@ RUNNING_LEVEL = LOW
 ENABLE_LEVEL = HIGH        # the authors drive the enable line HIGH at start and never lower it
 
 
-def clamp_value(value):
-    """Clamp a DAC value to 0..1023 (the authors' ``constrain``); non-integers are rounded."""
+def clamp_value(value, value_max=VALUE_MAX):
+    """Clamp a DAC value to 0..``value_max`` (1023: the authors' ``constrain``); non-integers
+    are rounded."""
     v = int(round(value))
-    return min(max(v, 0), VALUE_MAX)
+    return min(max(v, 0), value_max)
 
 
 def frame(code, value=0):
@@ -93,24 +94,28 @@ class MotorOutput:
         return [load_update_a(self.dac_a), load_update_b(self.dac_b)]
 
 
-def _side(value, forward_level):
+def _side(value, forward_level, value_max):
     """(dac magnitude, direction level, stop level) of one side.
 
     Value 0 -> stop asserted and direction left at the forward level (a defined state)."""
-    magnitude = clamp_value(abs(value))
+    magnitude = clamp_value(abs(value), value_max)
     if magnitude == 0:
         return 0, forward_level, STOPPED_LEVEL
     direction = forward_level if value > 0 else 1 - forward_level
     return magnitude, direction, RUNNING_LEVEL
 
 
-def wheel_output(left, right):
+def wheel_output(left, right, value_max=VALUE_MAX):
     """[left, right] signed DAC command (negative = reverse) -> :class:`MotorOutput`.
 
-    |value| is clamped to 1023; a side whose clamped value is 0 gets its stop pins HIGH.
+    |value| is clamped to ``value_max`` (1..1023, the full scale by default); a side whose
+    clamped value is 0 gets its stop pins HIGH.
     """
-    a, dir_l, stop_l = _side(left, LEFT_FORWARD_LEVEL)
-    b, dir_r, stop_r = _side(right, RIGHT_FORWARD_LEVEL)
+    if isinstance(value_max, bool) or not isinstance(value_max, int) \
+            or not 1 <= value_max <= VALUE_MAX:
+        raise ValueError(f'value_max must be an integer in 1..{VALUE_MAX}, got {value_max!r}')
+    a, dir_l, stop_l = _side(left, LEFT_FORWARD_LEVEL, value_max)
+    b, dir_r, stop_r = _side(right, RIGHT_FORWARD_LEVEL, value_max)
     pins = {ENABLE_ROLE: ENABLE_LEVEL}
     pins.update({r: dir_l for r in LEFT_DIR_ROLES})
     pins.update({r: dir_r for r in RIGHT_DIR_ROLES})
