@@ -173,7 +173,9 @@ class SimMonitor:
         try:
             self.pub_fix_point.publish(pt)
         except rospy.ROSException:
-            if not rospy.is_shutdown():     # closed under a callback during shutdown: fine
+            # closed under a callback during shutdown: fine. is_shutdown() is still false
+            # while the shutdown hooks close the topics; is_shutdown_requested() is not.
+            if not rospy.core.is_shutdown_requested():
                 raise
 
     # -- the timer ---------------------------------------------------------------------
