@@ -217,6 +217,17 @@ class AngleTest(unittest.TestCase):
                 time.sleep(poll_s)
             self.fail(f'{what}: timed out (last answer {r}, error {err})')
 
+        def during(kind):
+            """(response, error) of Angle calls for hold_s of wall time, the fault published
+            before each."""
+            end = time.monotonic() + hold_s
+            while time.monotonic() < end:
+                m = fault(kind)
+                if m is not None:
+                    self.pub.publish(m)
+                yield call()
+                time.sleep(poll_s)
+
         def age_of(err):
             m = re.search(r'last valid message ([0-9.]+) s ago', err or '')
             return float(m.group(1)) if m else None
@@ -250,18 +261,12 @@ class AngleTest(unittest.TestCase):
             t0 = t_ns
             # the fault from now on; just inside the timeout Angle still answers
             self.clock.hold(t0 + timeout_ns - step_ns)
-            end = time.monotonic() + hold_s
-            while time.monotonic() < end:
-                m = fault(kind)
-                if m is not None:
-                    self.pub.publish(m)
-                r, err = call()
+            for r, err in during(kind):
                 self.assertIsNotNone(r, f'trial {i} {kind}: Angle failed '
                                         f'{(timeout_ns - step_ns) / 1e9:.3f} s after the last '
                                         f'valid message, inside ~timeout_s: {err}')
                 self.assertAlmostEqual(r.angle, self.exp[0], delta=self.tol,
                                        msg=f'{kind}: the faulty message was used')
-                time.sleep(poll_s)
             # just past it, Angle fails, and keeps failing while the fault goes on
             t_ns = self.clock.hold(t0 + timeout_ns + step_ns)
             r, err = until(lambda r, e: e is not None, f'trial {i} {kind}: fails',
@@ -269,15 +274,9 @@ class AngleTest(unittest.TestCase):
             ages.setdefault(kind, []).append(age_of(err))
             self.assertAlmostEqual(age_of(err), (timeout_ns + step_ns) / 1e9, delta=5e-4,
                                    msg=f'trial {i} {kind}: {err}')
-            end = time.monotonic() + hold_s
-            while time.monotonic() < end:
-                m = fault(kind)
-                if m is not None:
-                    self.pub.publish(m)
-                r, err = call()
+            for r, err in during(kind):
                 self.assertIsNone(r, f'trial {i} {kind}: Angle answered again during the '
                                      'fault')
-                time.sleep(poll_s)
         print(f'IMU stop in ROS time over {trials} trials: answers at '
               f'{(timeout_ns - step_ns) / 1e9:.3f} s, fails at {(timeout_ns + step_ns) / 1e9:.3f} s '
               'after the last valid message, reported ages ' + ', '.join(
