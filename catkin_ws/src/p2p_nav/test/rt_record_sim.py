@@ -84,5 +84,6 @@ class RecordSim(unittest.TestCase):
         self.assertAlmostEqual(s.track_length_m, sim['track_length_m'], delta=tol)
         self.assertAlmostEqual(ev.duration_s, summary['time_s'], delta=0.5)
 
+
 if __name__ == '__main__':
     rostest.rosrun(PKG, 'record_sim', RecordSim)

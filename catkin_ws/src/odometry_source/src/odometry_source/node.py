@@ -116,9 +116,10 @@ class OdometrySourceNode:
     def __init__(self):
         params = Params(lambda n, d: rospy.get_param('~' + n, d))
         self.rate_hz = params.number('rate_hz', 20.0, positive=True)
+        self.period_s = 1.0 / self.rate_hz
         self.fix_timeout_s = params.timeout_longer_than_period(
             'fix_timeout_s', params.number('fix_timeout_s', 0.5, positive=True), 'rate_hz',
-            1.0 / self.rate_hz)
+            self.period_s)
         self.service_timeout_s = params.number('service_timeout_s', 0.2, positive=True)
         self.map_frame = params.string('map_frame', 'map')
         self.base_frame = params.string('base_frame', 'base_link')
@@ -133,7 +134,6 @@ class OdometrySourceNode:
             raise ParamError(f'~{e}') from None
         self.gate = FixGate(*gate_args)
         self.kalman = PoseKalman(model, q=q)
-        self.period_s = 1.0 / self.rate_hz
         self._last_accepted = None  # ROS time of the last fix the gate accepted
         name = params.string('controller', 'smc')
         try:
