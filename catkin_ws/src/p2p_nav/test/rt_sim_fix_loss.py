@@ -44,18 +44,24 @@ class SimFixLoss(unittest.TestCase):
 
     def test_1_cmd_vel_zero_at_once_and_while_lost(self):
         self.assertIsNotNone(self.t_loss)
+        # in the order received: the clock has 10 ms steps, so the last command before the
+        # zero can carry the zero's receipt time (a CI run counted one as "while lost")
         c = self.rec.cmd_array()
         after = c[c[:, 0] >= self.t_loss]
         zero = (np.abs(after[:, 1]) < 1e-9) & (np.abs(after[:, 2]) < 1e-9)
         self.assertTrue(zero.any(), 'cmd_vel never became zero after the fix loss')
-        t_zero = after[np.argmax(zero), 0]
+        first = int(np.argmax(zero))
+        t_zero = after[first, 0]
         delay = t_zero - self.t_loss
         print(f'MEASURED cmd_vel zero {delay:.3f} s (sim) after the fix loss', flush=True)
         self.assertLessEqual(delay, float(param('max_zero_delay_s', 0.5)))
-        lost = c[(c[:, 0] >= t_zero) & (c[:, 0] < self.t_back)]
+        lost = after[first:]
+        lost = lost[lost[:, 0] < self.t_back]
         self.assertGreater(len(lost), 0)
         bad = lost[(np.abs(lost[:, 1]) >= 1e-9) | (np.abs(lost[:, 2]) >= 1e-9)]
-        self.assertEqual(len(bad), 0, f'non-zero cmd_vel while the fix was lost: {bad[:3]}')
+        where = [(round(t - self.t_loss, 3), v, w) for t, v, w in bad[:3]]
+        self.assertEqual(len(bad), 0, f'{len(bad)} non-zero cmd_vel of {len(lost)} while the '
+                         f'fix was lost, first (s after the loss, v, omega): {where}')
 
     def test_2_robot_stops(self):
         self.assertIsNotNone(self.t_loss)
