@@ -257,9 +257,12 @@ def test_any_single_character_change_is_rejected_or_identical(pos, ch):
        quality=st.sampled_from([1, 2, 4, 5, 9]), hdop=st.floats(0.1, 20.0),
        stamp=st.floats(0.0, 4.0e9))
 def test_gga_round_trip(lat, lon, quality, hdop, stamp):
-    r = parse_sentence(nmea.format_gga(stamp, lat, lon, quality=quality, hdop=hdop))
-    if abs(lat) < 1e-9 and abs(lon) < 1e-9:      # written as 0000.00000000 / 00000.00000000
-        assert isinstance(r, Rejected) and '(0, 0)' in r.reason, r
+    line = nmea.format_gga(stamp, lat, lon, quality=quality, hdop=hdop)
+    r = parse_sentence(line)
+    fields = line.split(',')
+    if float(fields[2]) == 0.0 and float(fields[4]) == 0.0:   # written as (0, 0): |lat|,
+        # |lon| under 5e-9 minutes (8 decimals); a receiver's "no position"
+        assert isinstance(r, Rejected) and '(0, 0)' in r.reason, (line, r)
         return
     assert isinstance(r, GgaFix), r
     assert r.lat_deg == pytest.approx(lat, abs=1e-9)

@@ -72,6 +72,27 @@ def test_every_change_is_published_and_the_thread_publishes_forward():
     assert values[-1] > 6 * 10**9
 
 
+def test_holds_from_another_thread_never_publish_a_clock_that_goes_back():
+    # a slow publisher (rospy's publish takes time): the thread's value, read before a
+    # hold() that publishes a later one, must not be published after it
+    seen = []
+
+    def publish(ns):
+        time.sleep(0.0005)
+        seen.append(ns)
+
+    c = SimClock(0.0, rate=1.0, publish_ns=publish, period_s=0.0005).start()
+    try:
+        for _ in range(200):
+            c.hold(c.now_ns() + 1_000_000)
+            c.run()
+            time.sleep(0.0002)
+    finally:
+        c.stop()
+    back = [(a, b) for a, b in zip(seen, seen[1:]) if b < a]
+    assert len(seen) >= 400 and back == []          # 400 from hold() and run() alone
+
+
 def test_sleep_waits_for_the_clock_and_refuses_a_held_one():
     c = SimClock(0.0, rate=4.0, period_s=0.001)
     t0 = time.monotonic()

@@ -30,6 +30,7 @@ class SimClock:
         self._publish_ns = publish_ns
         self.period_s = float(period_s)
         self._lock = threading.Lock()
+        self._publish_lock = threading.Lock()   # taken before _lock, never after
         self._held_ns = None                    # None: running
         self._base_ns = int(round(start_s * 1e9))
         self._wall0 = wall()
@@ -113,8 +114,12 @@ class SimClock:
 
     # -- publishing ------------------------------------------------------------------------
     def _publish(self):
+        # read and publish under one lock: the thread's value, read before a hold() that
+        # published a later one, must not follow it (a clock that goes back, even by a
+        # step, raises ROSTimeMovedBackwardsException in the nodes' timers)
         if self._publish_ns is not None:
-            self._publish_ns(self.now_ns())
+            with self._publish_lock:
+                self._publish_ns(self.now_ns())
 
     def start(self):
         """Publish from a daemon thread every ``period_s`` until :meth:`stop`."""
