@@ -452,11 +452,20 @@ class FakeRobot:
             time.sleep(0.01)
 
     def spin(self):
-        """Step at the fixed rate, paced at ~speedup x wall time, until shutdown."""
+        """Step at the fixed rate, paced at ~speedup x wall time, until shutdown.
+
+        With /use_sim_time it never bursts to catch up: when a step is late by more than
+        two steps of wall time (this process was not scheduled), the pace restarts from
+        now, so sim time pauses with the stall instead of jumping ahead after it (a jump
+        would make every node's timer fire late in sim time, and their stop deadlines with
+        it). On wall time the plant catches up for up to 0.25 s, as a real robot keeps
+        moving while a node stalls."""
         self._wait_for_subscribers()
         dt_wall = self.cfg.plant.step_s / self.speedup
+        max_behind_s = 2.0 * dt_wall if self.use_sim_time else 0.25
         base_wall = time.monotonic()
         base_k = self.k
+        lost_wall_s = 0.0
         while not rospy.is_shutdown():
             if self._wait_for_graph():
                 base_wall, base_k = time.monotonic(), self.k
@@ -465,12 +474,14 @@ class FakeRobot:
             now = time.monotonic()
             if target > now:
                 time.sleep(target - now)
-            elif now - target > 0.25:
-                # Cannot keep up: do not burst to catch up (the other nodes would fall
-                # behind sim time); just run slower than ~speedup from here.
-                rospy.logwarn_throttle(30.0, 'fake_robot: cannot keep up with ~speedup %.3g '
-                                             '(CPU?); running slower', self.speedup)
+            elif now - target > max_behind_s:
+                lost_wall_s += now - target
                 base_wall, base_k = now, self.k
+                if lost_wall_s > 0.25:
+                    rospy.logwarn_throttle(30.0, 'fake_robot: cannot keep up with ~speedup '
+                                                 '%.3g (CPU?); running slower',
+                                           self.speedup)
+                    lost_wall_s = 0.0
 
 
 class Heartbeat:
