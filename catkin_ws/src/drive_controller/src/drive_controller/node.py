@@ -46,8 +46,9 @@ class DriveControllerNode:
         self._last_reason = None
 
         self.pub = rospy.Publisher('steering_topic', Int16MultiArray, queue_size=1)
-        rospy.Subscriber('cmd_vel', Twist, self._on_cmd, queue_size=1)
-        rospy.Subscriber('stop_topic', Bool, self._on_stop, queue_size=10)
+        # tcp_nodelay: a command is not held back by Nagle's algorithm (the stop path)
+        rospy.Subscriber('cmd_vel', Twist, self._on_cmd, queue_size=1, tcp_nodelay=True)
+        rospy.Subscriber('stop_topic', Bool, self._on_stop, queue_size=10, tcp_nodelay=True)
         rospy.on_shutdown(self._on_shutdown)
         self._publish(ZERO)
         self.timer = rospy.Timer(rospy.Duration(self.period_s), self._on_timer)

@@ -146,9 +146,10 @@ class FakeRobot:
         self.pub_fault = rospy.Publisher('sim_fault_event', Header, queue_size=20)
         rospy.Subscriber('sim_fault', String, self._on_fault, queue_size=10)
         if cfg.input == 'cmd_vel':
-            rospy.Subscriber('cmd_vel', Twist, self._on_twist, queue_size=1)
+            rospy.Subscriber('cmd_vel', Twist, self._on_twist, queue_size=1, tcp_nodelay=True)
         else:
-            rospy.Subscriber('steering_topic', Int16MultiArray, self._on_steering, queue_size=1)
+            rospy.Subscriber('steering_topic', Int16MultiArray, self._on_steering, queue_size=1,
+                             tcp_nodelay=True)
         # Pacing on the graph (sim time only): see _wait_for_graph.
         self.sync_max_lag_steps = (int(round(cfg.sync_max_lag_s / cfg.plant.step_s))
                                    if self.use_sim_time and cfg.sync_max_lag_s > 0 else 0)

@@ -50,7 +50,8 @@ class ImuDriver:
         self._last_stamp = None     # header stamp of the last message used
         self._invalid = 0
         self._last_problem = None
-        self._sub = rospy.Subscriber('imu', Imu, self._on_imu, queue_size=10)
+        # tcp_nodelay: readings are not held back by Nagle's algorithm (their age counts)
+        self._sub = rospy.Subscriber('imu', Imu, self._on_imu, queue_size=10, tcp_nodelay=True)
         self._srv = rospy.Service('Angle', Angle, self._handle_angle)
         rospy.loginfo('imu_driver: yaw offset %g rad, omega about %s, timeout %g s',
                       self.config.yaw_offset_rad, self.config.omega_axis, self.timeout_s)

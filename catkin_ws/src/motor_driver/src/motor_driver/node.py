@@ -92,8 +92,9 @@ class MotorDriverNode:
                                   on_output=self._publish_output, dac_max=self.dac_max)
         self.driver.start()
         rospy.on_shutdown(self._on_shutdown)
+        # tcp_nodelay: a command is not held back by Nagle's algorithm (the stop path)
         self.sub = rospy.Subscriber('steering_topic', Int16MultiArray, self._on_steering,
-                                    queue_size=1)
+                                    queue_size=1, tcp_nodelay=True)
         self.timer = rospy.Timer(rospy.Duration(self.period_s), self._on_timer)
 
     def _publish_output(self, out):

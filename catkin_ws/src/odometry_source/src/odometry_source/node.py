@@ -164,8 +164,9 @@ class OdometrySourceNode:
         self.tf_pub = tf2_ros.TransformBroadcaster() if self.publish_tf else None
         self.angle_srv = TimedService('Angle', Angle, self.service_timeout_s)
         self.point_srv = TimedService('point', GetPoint, self.service_timeout_s)
-        rospy.Subscriber('fix', NavSatFix, self._on_fix, queue_size=5)
-        rospy.Subscriber('vel', TwistStamped, self._on_vel, queue_size=5)
+        # tcp_nodelay: a fix (or its loss) is not held back by Nagle's algorithm
+        rospy.Subscriber('fix', NavSatFix, self._on_fix, queue_size=5, tcp_nodelay=True)
+        rospy.Subscriber('vel', TwistStamped, self._on_vel, queue_size=5, tcp_nodelay=True)
         rospy.Subscriber('map_datum', NavSatFix, self._on_datum, queue_size=1)
         rospy.Subscriber('track_complete', Bool, self._on_complete, queue_size=1)
         rospy.on_shutdown(self._on_shutdown)
@@ -367,6 +368,8 @@ class OdometrySourceNode:
         try:
             err = self.point_srv.call(GetPointRequest(x=x, y=y, theta=theta))
         except ServiceFailed as e:
+            if 'track complete' in str(e):     # point_creator's answer at the last point,
+                return zero, 'track complete (point service)'   # before track_complete
             return zero, f'point service failed: {e}'
         state = self.kalman.x
         with self._lock:
