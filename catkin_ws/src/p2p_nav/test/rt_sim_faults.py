@@ -89,7 +89,7 @@ class SimFaults(unittest.TestCase):
             f'{k} {lo:g}..{hi:g}' for k, (lo, hi) in sorted(extras.items())))
         if 'gps_jump_short' in res:
             for d in res['gps_jump_short']['details']:
-                # a 1 m jump for 0.25 s: rejected, the robot keeps driving on the prediction
+                # a 1 m jump for 0.15 s: rejected, the robot keeps driving on the prediction
                 self.assertEqual(d['zero_commands'], 0, f'short jump stopped the robot: {d}')
                 self.assertLess(d['max_estimate_error_m'],
                                 float(rospy.get_param('~jump_error_m')), d)
