@@ -99,11 +99,14 @@ class FakeRobotTest(unittest.TestCase):
         data = b''
         deadline = time.monotonic() + 20.0
         while data.count(b'\r\n') < 20 and time.monotonic() < deadline:
+            # sim time read before the read that ends the loop: a stall of this test
+            # after it cannot count as a lag of the sentences
+            t_read = rospy.get_rostime().to_sec()
             data += sock.recv(4096)
+        t_after = rospy.get_rostime().to_sec()
         sock.close()
         lines = data.split(b'\r\n')[1:-1]          # drop a possibly partial first line
         self.assertGreaterEqual(len(lines), 10)
-        now = rospy.get_rostime().to_sec()
         ggas, vels = [], []
         for raw in lines:
             line = raw.decode('ascii')
@@ -123,9 +126,12 @@ class FakeRobotTest(unittest.TestCase):
             x, y = self.frame.to_local(g.lat_deg, g.lon_deg)
             # standing at the start: RTK noise 0.015 m per axis, 5 sigma
             self.assertLess(math.hypot(x - x0, y - y0), 5 * 0.015 * math.sqrt(2))
-        # GGA UTC time of day follows sim time (start 10:00:00 UTC, < 1 min of sim)
+        # GGA UTC time of day follows sim time (start 10:00:00 UTC, < 1 min of sim): the
+        # last epoch is not after the last read (0.01 s: the UTC digits) and lags the sim
+        # time before that read by at most max_utc_lag_s
         utc = ggas[-1].utc_s
-        self.assertAlmostEqual(utc, now % 86400.0, delta=p('max_utc_lag_s'))
+        self.assertLessEqual(utc, t_after % 86400.0 + 0.01)
+        self.assertGreaterEqual(utc, t_read % 86400.0 - p('max_utc_lag_s'))
         deltas = [b.utc_s - a.utc_s for a, b in zip(ggas, ggas[1:])]
         for d in deltas:
             self.assertAlmostEqual(d, 0.1, delta=1e-6)   # 10 Hz epochs

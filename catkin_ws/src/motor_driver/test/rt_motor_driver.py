@@ -93,6 +93,15 @@ class Rig:
         with self.lock:
             return [(t, m) for t, m in self.outputs if t >= t0]
 
+    def mark(self):
+        """The number of outputs received so far, for :meth:`arrived_after`."""
+        with self.lock:
+            return len(self.outputs)
+
+    def arrived_after(self, mark):
+        with self.lock:
+            return list(self.outputs[mark:])
+
     def latest(self):
         with self.lock:
             return self.outputs[-1][1] if self.outputs else None
@@ -136,13 +145,13 @@ class MotorDriverTest(unittest.TestCase):
             time.sleep(0.005)
         self.fail(f'timed out waiting for {what() if callable(what) else what}')
 
-    def _first(self, rig, t0, pred, what):
-        """(receipt time, msg) of the first output received at or after ``t0`` with
-        ``pred(msg)`` (waits for it)."""
+    def _first(self, rig, t0, pred, what, mark=None):
+        """(stamp, msg) of the first output stamped at or after ``t0`` (or, with ``mark``,
+        received after Rig.mark() gave it) with ``pred(msg)`` (waits for it)."""
         found = []
 
         def seen():
-            for t, m in rig.since(t0):
+            for t, m in (rig.since(t0) if mark is None else rig.arrived_after(mark)):
                 if pred(m):
                     found.append((t, m))
                     return True
@@ -203,9 +212,14 @@ class MotorDriverTest(unittest.TestCase):
         for k in range(p['trials']):
             self._drive(self.rig, p['command'], f'trial {k}: command')
             bad = bad_inputs[k % len(bad_inputs)]
+            # the first safe output received after the send (the robot was driving): its
+            # stamp is the node's clock, which follows this test's by up to a /clock
+            # period, so it can be a little before t_bad
+            mark = self.rig.mark()
             t_bad = self.rig.send(bad)               # and keep sending it
-            t_safe, _ = self._first(self.rig, t_bad, is_safe, f'trial {k}: safe on {bad}')
-            lat.append(t_safe - t_bad)
+            t_safe, _ = self._first(self.rig, None, is_safe, f'trial {k}: safe on {bad}',
+                                    mark=mark)
+            lat.append(max(0.0, t_safe - t_bad))
             self.clock.sleep_at_rate(p['zero_hold_s'], 1.0)
             after = [m for _, m in self.rig.since(t_safe)]
             self.assertTrue(all(is_safe(m) for m in after),

@@ -1,8 +1,9 @@
 #!/usr/bin/env python3
 """rviz with rviz/p2p_nav.rviz during a sim run, headless: starts Xvfb (on a display it
 picks itself, -displayfd) and rviz with LIBGL_ALWAYS_SOFTWARE=1, waits until the robot has
-driven min_progress_m, saves a screenshot (ImageMagick `import -window root`) and checks
-that it shows the run: many colours, and in the 3D view the colours of the reference path
+driven min_progress_m and rviz has had min_render_wall_s, saves a screenshot (ImageMagick
+`import -window root`, again every 2 s until it shows the run or wall_timeout_s is up) and
+checks that it shows the run: many colours, and in the 3D view the colours of the reference path
 (green), the ground truth (red) and the raw GPS fixes (magenta) of the config.
 
 The PNG is written to docs/rviz_sim.png of the repository when the environment variable
@@ -61,6 +62,13 @@ def unique_colours(png):
                                        text=True).strip())
 
 
+def shows_the_run(png):
+    """The criteria of the tests below, all at once."""
+    return unique_colours(png) >= int(param('min_colours')) and all(
+        count_colour(png, rgb, crop=VIEW) >= int(param('min_pixels'))
+        for rgb in COLOURS.values())
+
+
 class SimRviz(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
@@ -108,11 +116,22 @@ class SimRviz(unittest.TestCase):
         rest = float(param('min_render_wall_s')) - (time.monotonic() - t_start)
         if rest > 0:
             time.sleep(rest)
-        if cls.rviz.poll() is not None:
-            cls.error = f'rviz exited with {cls.rviz.returncode}; log in {log.name}'
-            return
-        subprocess.run(['import', '-window', 'root', cls.png], env=env, check=True,
-                       timeout=60)
+        # software rendering on a busy machine may not have drawn everything yet: take a
+        # screenshot every 2 s until it shows the run or the time is up (the tests check
+        # the last one)
+        cls.shots = 0
+        while True:
+            if cls.rviz.poll() is not None:
+                cls.error = f'rviz exited with {cls.rviz.returncode}; log in {log.name}'
+                return
+            subprocess.run(['import', '-window', 'root', cls.png], env=env, check=True,
+                           timeout=60)
+            cls.shots += 1
+            if shows_the_run(cls.png) or time.monotonic() - t_start > timeout:
+                break
+            time.sleep(2.0)
+        print(f'MEASURED screenshot {cls.shots} taken '
+              f'{time.monotonic() - t_start:.1f} s after rviz started', flush=True)
         target = os.environ.get('P2P_RVIZ_SCREENSHOT', '')
         if target:
             if target == '1':

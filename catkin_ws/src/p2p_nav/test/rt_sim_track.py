@@ -8,11 +8,13 @@ max_error_m, max_rms_m (after settle_distance_m along the track, default 0),
 min_covered_fraction (0.9), max_time_s (sim s from the first motion to track_complete;
 0 = no check), stop_hold_s (sim s to watch after track_complete; 0 = only the monitor's
 check), stop_settle_s (sim s allowed to come to rest, 1.5), stopped_speed_mps (0.01),
-max_drift_m (0.02).
+max_drift_m (0.02), max_zero_delay_s (sim s from track_complete to the first zero cmd_vel,
+0.5).
 """
 import sys
 import unittest
 
+import numpy as np
 import rospy
 import rostest
 
@@ -83,11 +85,23 @@ class SimTrack(unittest.TestCase):
               f'{self.hold - settle:.1f} s', flush=True)
         self.assertLess(v, float(param('stopped_speed_mps', 0.01)))
         self.assertLess(drift, float(param('max_drift_m', 0.02)))
+        # in the order received: from the first zero received after track_complete on,
+        # every command is zero (cmd_vel and track_complete come on two connections, so
+        # the receipt times of the last commands before the zero can pass tc)
         c = r.cmd_array()
-        late = c[c[:, 0] >= tc + 0.2]
-        self.assertGreater(len(late), 0, 'no cmd_vel after the end (zero commands expected)')
-        self.assertTrue((abs(late[:, 1]) < 1e-9).all() and (abs(late[:, 2]) < 1e-9).all(),
-                        f'non-zero cmd_vel after the end: {late[abs(late[:, 1]) >= 1e-9][:3]}')
+        zero = (abs(c[:, 1]) < 1e-9) & (abs(c[:, 2]) < 1e-9)
+        first = np.nonzero(zero & (c[:, 0] >= tc))[0]
+        self.assertGreater(len(first), 0, 'no zero cmd_vel after the end')
+        t_zero = c[first[0], 0] - tc
+        print(f'MEASURED first zero cmd_vel {t_zero:.3f} s (sim) after track_complete',
+              flush=True)
+        self.assertLessEqual(t_zero, float(param('max_zero_delay_s', 0.5)))
+        late = c[first[0]:]
+        self.assertGreater(len(late), 10, 'cmd_vel not kept up after the end (zero expected)')
+        bad = late[~zero[first[0]:]]
+        self.assertEqual(len(bad), 0, f'{len(bad)} non-zero cmd_vel after the end, first '
+                                      f'(s after the end, v, omega): '
+                                      f'{[(round(t - tc, 3), v, w) for t, v, w in bad[:3]]}')
 
 
 if __name__ == '__main__':

@@ -30,9 +30,12 @@ class SimRecorder:
         self.complete_t = None
         self.path_xy = None
         self.summary = None
-        rospy.Subscriber('ground_truth', Odometry, self._on_truth, queue_size=200)
-        rospy.Subscriber('cmd_vel', Twist, self._on_cmd, queue_size=200)
-        rospy.Subscriber('track_complete', Bool, self._on_complete, queue_size=5)
+        # tcp_nodelay: receipt times are what is checked
+        rospy.Subscriber('ground_truth', Odometry, self._on_truth, queue_size=200,
+                         tcp_nodelay=True)
+        rospy.Subscriber('cmd_vel', Twist, self._on_cmd, queue_size=200, tcp_nodelay=True)
+        rospy.Subscriber('track_complete', Bool, self._on_complete, queue_size=5,
+                         tcp_nodelay=True)
         rospy.Subscriber('sim_gps_event', Header, self._on_event, queue_size=20)
         rospy.Subscriber('reference_path', Path, self._on_path, queue_size=1)
         rospy.Subscriber('sim_summary', String, self._on_summary, queue_size=1)

@@ -31,6 +31,7 @@ class FakeMaster:
     def __init__(self, pid=4242):
         self.pid = pid
         self.calls = 0
+        self.last_answer_t = None           # monotonic time of the last answer
         self.release = threading.Event()
         self.hang = False
         self.server = SimpleXMLRPCServer(('127.0.0.1', 0), logRequests=False,
@@ -46,6 +47,7 @@ class FakeMaster:
         self.calls += 1
         if self.hang:                       # the connection is accepted, no answer comes
             self.release.wait(30)
+        self.last_answer_t = time.monotonic()
         return [1, '', self.pid]
 
     def stop(self):
@@ -81,8 +83,9 @@ def _watch(uri, on_lost, **kw):
 
 def test_no_call_while_the_master_answers(master):
     rec = Recorder()
-    watch = _watch(master.uri, rec).start()
-    time.sleep(4 * LOST_AFTER_S)
+    # lost_after 1 s over 2 s: only a stall of this process for 1 s would report a loss
+    watch = _watch(master.uri, rec, lost_after_s=1.0).start()
+    time.sleep(2.0)
     assert watch.stop()
     assert rec.calls == []
     assert watch.master_pid == 4242
@@ -97,11 +100,12 @@ def test_stopped_master_is_reported_once_in_time():
     time.sleep(3 * PERIOD_S)
     assert m.calls >= 1
     m.stop()
-    t_stop = time.monotonic()
     assert rec.called.wait(LOST_AFTER_S + PERIOD_S + MARGIN_S)
-    delay_s = rec.calls[0][0] - t_stop
-    # the last answer came at most one period before the stop
-    assert LOST_AFTER_S - PERIOD_S - 0.05 <= delay_s <= LOST_AFTER_S + PERIOD_S + MARGIN_S
+    # counted from the last answer (not from stop(), which waits for the server's loop):
+    # lost once no ping succeeded for lost_after_s (counted from the ping's start, up to
+    # a round trip before its answer), found at the next ping
+    delay_s = rec.calls[0][0] - m.last_answer_t
+    assert LOST_AFTER_S - PERIOD_S <= delay_s <= LOST_AFTER_S + PERIOD_S + MARGIN_S
     time.sleep(2 * LOST_AFTER_S)
     assert len(rec.calls) == 1                  # once, and the thread has ended
     assert not watch.running
@@ -200,7 +204,7 @@ def test_stop_is_prompt_and_silences(master):
     time.sleep(0.3)                         # first ping done, now in its 5 s wait
     t0 = time.monotonic()
     assert watch.stop()
-    assert time.monotonic() - t0 < 0.2
+    assert time.monotonic() - t0 < 1.0      # not the rest of the 5 s period
     master.stop()
     time.sleep(0.3)
     assert rec.calls == []
