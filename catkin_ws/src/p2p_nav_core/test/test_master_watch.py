@@ -31,6 +31,7 @@ class FakeMaster:
     def __init__(self, pid=4242):
         self.pid = pid
         self.calls = 0
+        self.delay_s = 0.0                  # answer this late (a loaded machine)
         self.last_answer_t = None           # monotonic time of the last answer
         self.release = threading.Event()
         self.hang = False
@@ -47,6 +48,8 @@ class FakeMaster:
         self.calls += 1
         if self.hang:                       # the connection is accepted, no answer comes
             self.release.wait(30)
+        if self.delay_s:
+            time.sleep(self.delay_s)
         self.last_answer_t = time.monotonic()
         return [1, '', self.pid]
 
@@ -93,6 +96,18 @@ def test_no_call_while_the_master_answers(master):
     assert master.calls >= 10
 
 
+def test_slow_master_is_not_lost(master):
+    # every answer takes 3 periods (a loaded machine), well inside lost_after_s: a ping
+    # waits for it instead of timing out after one period
+    master.delay_s = 3 * PERIOD_S
+    rec = Recorder()
+    watch = _watch(master.uri, rec).start()
+    time.sleep(4 * LOST_AFTER_S)
+    assert watch.stop(timeout_s=2.0)
+    assert rec.calls == []
+    assert master.calls >= 4
+
+
 def test_stopped_master_is_reported_once_in_time():
     m = FakeMaster()
     rec = Recorder()
@@ -102,10 +117,9 @@ def test_stopped_master_is_reported_once_in_time():
     m.stop()
     assert rec.called.wait(LOST_AFTER_S + PERIOD_S + MARGIN_S)
     # counted from the last answer (not from stop(), which waits for the server's loop):
-    # lost once no ping succeeded for lost_after_s (counted from the ping's start, up to
-    # a round trip before its answer), found at the next ping
+    # lost once no answer came for lost_after_s, found at the next ping
     delay_s = rec.calls[0][0] - m.last_answer_t
-    assert LOST_AFTER_S - PERIOD_S <= delay_s <= LOST_AFTER_S + PERIOD_S + MARGIN_S
+    assert LOST_AFTER_S <= delay_s <= LOST_AFTER_S + PERIOD_S + MARGIN_S
     time.sleep(2 * LOST_AFTER_S)
     assert len(rec.calls) == 1                  # once, and the thread has ended
     assert not watch.running

@@ -66,9 +66,11 @@ def _positive_finite(name, value):
 class MasterWatch:
     """Pings ``master_uri`` every ``period_s``; ``on_lost(reason)`` once when it is gone.
 
-    ``timeout_s`` (default ``period_s``) bounds one ping, so a master that accepts the
-    connection and never answers is noticed as late as one that refuses it, within about
-    ``lost_after_s + period_s`` (+ ``timeout_s`` when it hangs) of its last answer.
+    A ping waits for its answer until ``lost_after_s`` after the last answer (at least
+    ``timeout_s``, default ``period_s``): a master that is only slow, on a loaded machine,
+    is not lost as long as it answers within ``lost_after_s``, and one that accepts the
+    connection and never answers is noticed about as late as one that refuses it, within
+    ``lost_after_s + period_s`` (+ ``timeout_s``) of its last answer.
     ``on_lost`` runs in the watch thread, which ends after it.
     """
 
@@ -113,8 +115,10 @@ class MasterWatch:
     def running(self):
         return self._thread.is_alive()
 
-    def ping(self):
-        """One getPid call: the master's PID, or raises one of :data:`PING_ERRORS`."""
+    def ping(self, timeout_s=None):
+        """One getPid call (waiting ``timeout_s``, default the watch's ``timeout_s``): the
+        master's PID, or raises one of :data:`PING_ERRORS`."""
+        self._transport.timeout_s = self.timeout_s if timeout_s is None else timeout_s
         try:
             answer = self._proxy.getPid(self.caller_id)
         except PING_ERRORS:
@@ -132,7 +136,8 @@ class MasterWatch:
             while not self._stop.is_set():
                 started = time.monotonic()
                 try:
-                    pid = self.ping()
+                    pid = self.ping(max(self.timeout_s,
+                                        last_ok + self.lost_after_s - started))
                 except PING_ERRORS as exc:
                     last_error = f'{type(exc).__name__}: {exc}'
                 else:
@@ -142,7 +147,7 @@ class MasterWatch:
                         self._lost(f'ROS master at {self.master_uri} was restarted (pid '
                                    f'{self.master_pid} -> {pid}): registrations are gone')
                         return
-                    last_ok = started
+                    last_ok = time.monotonic()      # the answer: alive until then
                 now = time.monotonic()
                 if now - last_ok >= self.lost_after_s:
                     self._lost(f'ROS master at {self.master_uri} lost: no answer for '
