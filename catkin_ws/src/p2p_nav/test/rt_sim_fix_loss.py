@@ -44,18 +44,13 @@ class SimFixLoss(unittest.TestCase):
 
     def test_1_cmd_vel_zero_at_once_and_while_lost(self):
         self.assertIsNotNone(self.t_loss)
-        # in the order received: the clock has 10 ms steps, so the last command before the
-        # zero can carry the zero's receipt time (a CI run counted one as "while lost")
-        c = self.rec.cmd_array()
-        after = c[c[:, 0] >= self.t_loss]
-        zero = (np.abs(after[:, 1]) < 1e-9) & (np.abs(after[:, 2]) < 1e-9)
-        self.assertTrue(zero.any(), 'cmd_vel never became zero after the fix loss')
-        first = int(np.argmax(zero))
-        t_zero = after[first, 0]
-        delay = t_zero - self.t_loss
+        # in the order received (a CI run counted the command before the zero, which had
+        # the zero's receipt time, as "while lost")
+        lost = self.rec.cmds_from_first_zero(self.t_loss)
+        self.assertGreater(len(lost), 0, 'cmd_vel never became zero after the fix loss')
+        delay = lost[0, 0] - self.t_loss
         print(f'MEASURED cmd_vel zero {delay:.3f} s (sim) after the fix loss', flush=True)
         self.assertLessEqual(delay, float(param('max_zero_delay_s', 0.5)))
-        lost = after[first:]
         lost = lost[lost[:, 0] < self.t_back]
         self.assertGreater(len(lost), 0)
         bad = lost[(np.abs(lost[:, 1]) >= 1e-9) | (np.abs(lost[:, 2]) >= 1e-9)]

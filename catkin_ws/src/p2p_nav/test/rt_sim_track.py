@@ -14,7 +14,6 @@ max_drift_m (0.02), max_zero_delay_s (sim s from track_complete to the first zer
 import sys
 import unittest
 
-import numpy as np
 import rospy
 import rostest
 
@@ -88,17 +87,14 @@ class SimTrack(unittest.TestCase):
         # in the order received: from the first zero received after track_complete on,
         # every command is zero (cmd_vel and track_complete come on two connections, so
         # the receipt times of the last commands before the zero can pass tc)
-        c = r.cmd_array()
-        zero = (abs(c[:, 1]) < 1e-9) & (abs(c[:, 2]) < 1e-9)
-        first = np.nonzero(zero & (c[:, 0] >= tc))[0]
-        self.assertGreater(len(first), 0, 'no zero cmd_vel after the end')
-        t_zero = c[first[0], 0] - tc
+        late = r.cmds_from_first_zero(tc)
+        self.assertGreater(len(late), 0, 'no zero cmd_vel after the end')
+        t_zero = late[0, 0] - tc
         print(f'MEASURED first zero cmd_vel {t_zero:.3f} s (sim) after track_complete',
               flush=True)
         self.assertLessEqual(t_zero, float(param('max_zero_delay_s', 0.5)))
-        late = c[first[0]:]
         self.assertGreater(len(late), 10, 'cmd_vel not kept up after the end (zero expected)')
-        bad = late[~zero[first[0]:]]
+        bad = late[(abs(late[:, 1]) >= 1e-9) | (abs(late[:, 2]) >= 1e-9)]
         self.assertEqual(len(bad), 0, f'{len(bad)} non-zero cmd_vel after the end, first '
                                       f'(s after the end, v, omega): '
                                       f'{[(round(t - tc, 3), v, w) for t, v, w in bad[:3]]}')

@@ -98,6 +98,16 @@ class SimRecorder:
         with self._lock:
             return np.array(self.cmds, dtype=float).reshape(-1, 3)
 
+    def cmds_from_first_zero(self, t0):
+        """cmd_vel (t, v, omega) in the order received, from the first zero command
+        received at or after ``t0`` on (empty if none). By arrival, not by time alone: the
+        sim clock steps by 10 ms, so the last command before the zero can carry the zero's
+        receipt time."""
+        c = self.cmd_array()
+        first = np.nonzero((c[:, 0] >= t0) & (np.abs(c[:, 1]) < 1e-9)
+                           & (np.abs(c[:, 2]) < 1e-9))[0]
+        return c[first[0]:] if len(first) else c[:0]
+
     def first_motion_t(self, speed_mps=0.01):
         a = self.truth_array()
         moving = np.nonzero(np.abs(a[:, 3]) > speed_mps)[0]
