@@ -13,6 +13,7 @@
   <exec_depend>rospy</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>p2p_nav_core</exec_depend>
+  <exec_depend>p2p_nav_runtime</exec_depend>
   <test_depend>rostest</test_depend>
   <test_depend>python3-pytest</test_depend>
 </package>

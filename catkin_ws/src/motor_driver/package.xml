@@ -18,8 +18,10 @@
   <exec_depend>rospy</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>p2p_nav_core</exec_depend>
+  <exec_depend>p2p_nav_runtime</exec_depend>
   <exec_depend>python3-spidev</exec_depend>
   <exec_depend>python3-gpiozero</exec_depend>
   <test_depend>rostest</test_depend>
+  <test_depend>p2p_nav_testing</test_depend>
   <test_depend>python3-pytest</test_depend>
 </package>

@@ -19,6 +19,7 @@
   <exec_depend>imu_driver</exec_depend>
   <exec_depend>point_creator</exec_depend>
   <exec_depend>p2p_nav_core</exec_depend>
+  <exec_depend>p2p_nav_runtime</exec_depend>
   <test_depend>rostest</test_depend>
   <test_depend>python3-pytest</test_depend>
 </package>

@@ -12,6 +12,7 @@
   <build_depend>roslaunch</build_depend>
 
   <exec_depend>p2p_nav_core</exec_depend>
+  <exec_depend>p2p_nav_runtime</exec_depend>
   <exec_depend>reach_rs_driver</exec_depend>
   <exec_depend>imu_driver</exec_depend>
   <exec_depend>point_creator</exec_depend>
@@ -31,5 +32,6 @@
   <exec_depend>rviz</exec_depend>
 
   <test_depend>rostest</test_depend>
+  <test_depend>p2p_nav_testing</test_depend>
   <test_depend>python3-pytest</test_depend>
 </package>

@@ -9,45 +9,27 @@ The test owns the ROS clock (/use_sim_time true) and runs it at ~clock_rate of r
 (a quarter), so the bounds are the node's rule in ROS time while the transport and
 scheduling delays of a loaded machine shrink four times against them. Times are read on
 this test's clock, which is ahead of the node's, so a delay only ever counts against it."""
-import statistics
 import subprocess
-import sys
 import threading
 import time
-import unittest
 
 import rospy
 import rostest
 from geometry_msgs.msg import Twist
-from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Bool, Int16MultiArray
 
-from p2p_nav_core.sim_clock import SimClock
+from p2p_nav_testing.harness import ClockedNodeTest
 
 ZERO = (0, 0)
 
 
-class DriveControllerTest(unittest.TestCase):
-    @classmethod
-    def setUpClass(cls):
-        rospy.init_node('rt_drive_controller')
-        cls.p = {k: rospy.get_param('~' + k) for k in (
-            'cmd_v', 'cmd_omega', 'expected_left', 'expected_right', 'cap_v',
-            'expected_cap', 'wait_s', 'trials', 'cmd_rate_hz', 'node_rate_hz',
-            'timeout_bound_s', 'timeout_min_s', 'nonfinite_bound_s', 'stop_bound_s',
-            'stop_hold_s', 'stop_long_hold_s', 'zero_hold_s', 'bad_params', 'clock_rate')}
-        clock_pub = rospy.Publisher('/clock', Clock, queue_size=10)
-        cls.clock = SimClock(1000.0, rate=cls.p['clock_rate'], publish_ns=lambda ns: (
-            clock_pub.publish(Clock(clock=rospy.Time(nsecs=ns))))).start()
-        cls.results = {}
-
-    @classmethod
-    def tearDownClass(cls):
-        for path, lat in cls.results.items():
-            line = (f'[timing] drive_controller {path}: worst {max(lat):.4f} s, median '
-                    f'{statistics.median(lat):.4f} s, best {min(lat):.4f} s over {len(lat)}')
-            print(line, file=sys.stderr)
-            rospy.loginfo(line)
+class DriveControllerTest(ClockedNodeTest):
+    TEST_NODE = 'rt_drive_controller'
+    SUBJECT = 'drive_controller'
+    PARAMS = ('cmd_v', 'cmd_omega', 'expected_left', 'expected_right', 'cap_v', 'expected_cap',
+              'wait_s', 'trials', 'cmd_rate_hz', 'node_rate_hz', 'timeout_bound_s',
+              'timeout_min_s', 'nonfinite_bound_s', 'stop_bound_s', 'stop_hold_s',
+              'stop_long_hold_s', 'zero_hold_s', 'bad_params', 'clock_rate')
 
     def setUp(self):
         self.lock = threading.Lock()
@@ -60,7 +42,7 @@ class DriveControllerTest(unittest.TestCase):
         self._running = True
         self.thread = threading.Thread(target=self._publish_loop, daemon=True)
         self.thread.start()
-        self._wait_for(lambda: self.sub.get_num_connections() > 0
+        self.wait_for(lambda: self.sub.get_num_connections() > 0
                        and self.cmd_pub.get_num_connections() > 0
                        and self.stop_pub.get_num_connections() > 0, 'connections')
         self.stop_pub.publish(Bool(False))
@@ -101,14 +83,6 @@ class DriveControllerTest(unittest.TestCase):
             self.stop_pub.publish(Bool(value))
             return t
 
-    def _wait_for(self, cond, what, wait_s=None):
-        deadline = time.monotonic() + (wait_s or self.p['wait_s'])
-        while time.monotonic() < deadline and not rospy.is_shutdown():
-            if cond():
-                return
-            time.sleep(0.005)
-        self.fail(f'timed out waiting for {what() if callable(what) else what}')
-
     def _latest(self):
         with self.lock:
             return self.msgs[-1][1] if self.msgs else None
@@ -128,7 +102,7 @@ class DriveControllerTest(unittest.TestCase):
                         found.append(t)
                         return True
             return False
-        self._wait_for(seen, lambda: f'{what}: {pair} (last {self._latest()})')
+        self.wait_for(seen, lambda: f'{what}: {pair} (last {self._latest()})')
         return found[0]
 
     @staticmethod
@@ -146,13 +120,10 @@ class DriveControllerTest(unittest.TestCase):
         t = self._set_cmd(self._twist(self.p['cmd_v'], self.p['cmd_omega']))
         return self._first(t, self._expected(), what)
 
-    def _record(self, path, latencies):
-        type(self).results[path] = latencies
-
     # -- tests ------------------------------------------------------------------------------
     def test_1_mapping_and_cap(self):
         p = self.p
-        self._wait_for(lambda: self._latest() == ZERO, 'zero before any cmd_vel')
+        self.wait_for(lambda: self._latest() == ZERO, 'zero before any cmd_vel')
         self._drive('DAC pair of the command')
         t = self._set_cmd(self._twist(p['cap_v'], 0.0))
         self._first(t, (p['expected_cap'], p['expected_cap']), 'capped DAC pair')
@@ -173,7 +144,7 @@ class DriveControllerTest(unittest.TestCase):
             self.clock.sleep_at_rate(p['zero_hold_s'], 1.0)
             self.assertEqual(set(self._since(t_zero)), {ZERO},
                              f'trial {k}: not zero after the timeout')
-        self._record('cmd_vel silent', lat)
+        self.record_latencies('cmd_vel silent', lat)
         self.assertLess(max(lat), p['timeout_bound_s'],
                         f'silence -> zero: worst {max(lat):.3f} s of {lat}')
 
@@ -191,7 +162,7 @@ class DriveControllerTest(unittest.TestCase):
             self.assertEqual(set(self._since(t_zero)), {ZERO},
                              f'trial {k}: output while non-finite commands arrive')
         self._set_cmd(None)
-        self._record('non-finite cmd_vel', lat)
+        self.record_latencies('non-finite cmd_vel', lat)
         self.assertLess(max(lat), p['nonfinite_bound_s'],
                         f'non-finite -> zero: worst {max(lat):.4f} s of {lat}')
 
@@ -216,8 +187,8 @@ class DriveControllerTest(unittest.TestCase):
                                    f'trial {k}: DAC pair after releasing stop')
             release.append(t_resume - t_rel)
         self._set_cmd(None)
-        self._record('stop_topic true', lat)
-        self._record('stop_topic false -> resumed (not bounded)', release)
+        self.record_latencies('stop_topic true', lat)
+        self.record_latencies('stop_topic false -> resumed (not bounded)', release)
         self.assertLess(max(lat), p['stop_bound_s'],
                         f'stop -> zero: worst {max(lat):.4f} s of {lat}')
 

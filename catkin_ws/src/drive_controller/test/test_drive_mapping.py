@@ -4,7 +4,7 @@ import math
 import pytest
 from hypothesis import assume, given, strategies as st
 
-from p2p_nav_core.kinematics import DacFit, wheel_speeds, wheel_speeds_paper
+from p2p_nav_core.control.kinematics import DacFit, wheel_speeds, wheel_speeds_paper
 
 from drive_controller.mapping import dac_pair, select_command
 

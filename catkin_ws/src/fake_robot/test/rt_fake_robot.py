@@ -18,10 +18,10 @@ from nav_msgs.msg import Odometry
 from sensor_msgs.msg import Imu
 from std_msgs.msg import Int16MultiArray
 
-from p2p_nav_core.geodesy import LocalFrame
-from p2p_nav_core.nmea_parse import GgaFix, GroundVelocity, parse_sentence
-from p2p_nav_core.plant import start_pose
-from p2p_nav_core.waypoints import load_waypoints
+from p2p_nav_core.geo.geodesy import LocalFrame
+from p2p_nav_core.geo.waypoints import load_waypoints
+from p2p_nav_core.nmea.parse import GgaFix, GroundVelocity, parse_sentence
+from p2p_nav_core.sim.plant import start_pose
 
 PKG = 'fake_robot'
 

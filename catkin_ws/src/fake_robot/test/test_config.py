@@ -8,7 +8,7 @@ import yaml
 
 from fake_robot.config import (GPS_PARAMS, IMU_PARAMS, NODE_DEFAULTS, PLANT_PARAMS,
                                ConfigError, parse_fault, read_config)
-from p2p_nav_core.plant import GpsEvent, ImuFault
+from p2p_nav_core.sim.plant import GpsEvent, ImuFault
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 SIM_YAML = os.path.normpath(os.path.join(HERE, '..', '..', '..', '..', 'config', 'sim.yaml'))

@@ -13,28 +13,25 @@ import math
 import re
 import threading
 import time
-import unittest
 
 import rospy
 import rostest
-from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu
 
 from imu_driver.srv import Angle
-from p2p_nav_core.sim_clock import SimClock
+from p2p_nav_testing.harness import ClockedNodeTest
 
 POLL_S = 0.05
 WAIT_S = 10.0
 
 
-class AngleTest(unittest.TestCase):
+class AngleTest(ClockedNodeTest):
+    TEST_NODE = 'rt_angle'
+    SUBJECT = 'imu_driver'
+
     @classmethod
     def setUpClass(cls):
-        rospy.init_node('rt_angle')
-        clock_pub = rospy.Publisher('/clock', Clock, queue_size=10)
-        cls.clock = SimClock(1000.0, publish_ns=lambda ns: clock_pub.publish(
-            Clock(clock=rospy.Time(nsecs=ns))))
-        cls.clock.start()
+        super().setUpClass()
         cls.q = rospy.get_param('~quaternion_wxyz')
         cls.ovar = rospy.get_param('~orientation_variances')
         cls.av = rospy.get_param('~angular_velocity')

@@ -16,7 +16,7 @@ import rospy
 import rostest
 from sensor_msgs.msg import NavSatFix, NavSatStatus
 
-from p2p_nav_core.waypoints import load_waypoints
+from p2p_nav_core.geo.waypoints import load_waypoints
 
 PKG = 'measure_gps_pos'
 

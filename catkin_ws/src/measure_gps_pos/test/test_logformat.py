@@ -1,12 +1,12 @@
 """Unit tests (no ROS master) of the measure_gps_pos log format: the written file reads the
-same as the authors' field logs and loads back with p2p_nav_core.waypoints.load_waypoints."""
+same as the authors' field logs and loads back with p2p_nav_core.geo.waypoints.load_waypoints."""
 import math
 import pathlib
 
 import numpy as np
 import pytest
 
-from p2p_nav_core.waypoints import load_waypoints
+from p2p_nav_core.geo.waypoints import load_waypoints
 from measure_gps_pos.logformat import FixLog, format_fix_line, loggable
 
 REPO = pathlib.Path(__file__).resolve().parents[4]

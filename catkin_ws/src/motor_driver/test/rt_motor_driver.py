@@ -12,20 +12,16 @@ The test owns the ROS clock (/use_sim_time true) and runs it at ~clock_rate of r
 (a quarter), so the bounds are the node's rule in ROS time while the transport and
 scheduling delays of a loaded machine shrink four times against them."""
 import signal
-import statistics
 import subprocess
-import sys
 import threading
 import time
-import unittest
 
 import rospy
 import rostest
-from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Int16MultiArray
 
 from motor_driver.msg import MotorOutput
-from p2p_nav_core.sim_clock import SimClock
+from p2p_nav_testing.harness import ClockedNodeTest
 
 STOPS = ('stop_front_left', 'stop_front_right', 'stop_rear_left', 'stop_rear_right')
 ROLES = sorted(('enable', 'dir_front_left', 'dir_front_right', 'dir_rear_left',
@@ -107,43 +103,21 @@ class Rig:
             return self.outputs[-1][1] if self.outputs else None
 
 
-class MotorDriverTest(unittest.TestCase):
-    @classmethod
-    def setUpClass(cls):
-        rospy.init_node('rt_motor_driver')
-        cls.p = {k: rospy.get_param('~' + k) for k in (
-            'output_topic', 'command', 'rate_hz', 'trials', 'timeout_bound_s',
-            'timeout_min_s', 'bad_input_bound_s', 'zero_hold_s', 'wait_s', 'out_of_range',
-            'bad_params', 'clock_rate')}
-        clock_pub = rospy.Publisher('/clock', Clock, queue_size=10)
-        cls.clock = SimClock(1000.0, rate=cls.p['clock_rate'], publish_ns=lambda ns: (
-            clock_pub.publish(Clock(clock=rospy.Time(nsecs=ns))))).start()
-        cls.results = {}
-
-    @classmethod
-    def tearDownClass(cls):
-        for path, lat in cls.results.items():
-            line = (f'[timing] motor_driver {path}: worst {max(lat):.4f} s, median '
-                    f'{statistics.median(lat):.4f} s, best {min(lat):.4f} s over {len(lat)}')
-            print(line, file=sys.stderr)
-            rospy.loginfo(line)
+class MotorDriverTest(ClockedNodeTest):
+    TEST_NODE = 'rt_motor_driver'
+    SUBJECT = 'motor_driver'
+    PARAMS = ('output_topic', 'command', 'rate_hz', 'trials', 'timeout_bound_s', 'timeout_min_s',
+              'bad_input_bound_s', 'zero_hold_s', 'wait_s', 'out_of_range', 'bad_params',
+              'clock_rate')
 
     def setUp(self):
         self.rig = Rig('steering_topic', self.p['output_topic'], self.p['rate_hz'], self.clock)
-        self._wait_for(lambda: self.rig.pub.get_num_connections() > 0
+        self.wait_for(lambda: self.rig.pub.get_num_connections() > 0
                        and self.rig.sub.get_num_connections() > 0, 'connections')
 
     def tearDown(self):
         self.rig.send(None)
         self.rig.close()
-
-    def _wait_for(self, cond, what, wait_s=None):
-        deadline = time.monotonic() + (wait_s or self.p['wait_s'])
-        while time.monotonic() < deadline and not rospy.is_shutdown():
-            if cond():
-                return
-            time.sleep(0.005)
-        self.fail(f'timed out waiting for {what() if callable(what) else what}')
 
     def _first(self, rig, t0, pred, what, mark=None):
         """(stamp, msg) of the first output stamped at or after ``t0`` (or, with ``mark``,
@@ -160,7 +134,7 @@ class MotorDriverTest(unittest.TestCase):
             last = rig.latest()
             shown = None if last is None else (last.dac_left, last.dac_right, last.safe)
             return f'{what} (last output: {shown})'
-        self._wait_for(seen, describe)
+        self.wait_for(seen, describe)
         return found[0]
 
     def _drive(self, rig, data, what):
@@ -171,7 +145,7 @@ class MotorDriverTest(unittest.TestCase):
     # -- tests ------------------------------------------------------------------------------
     def test_1_starts_safe_and_drives(self):
         # latched: the write at start (or the latest one) is there on subscription
-        self._wait_for(lambda: self.rig.latest() is not None, 'latched ~output')
+        self.wait_for(lambda: self.rig.latest() is not None, 'latched ~output')
         first = self.rig.since(0.0)[0][1]
         self.assertTrue(is_safe(first), first)
         self.assertEqual(list(first.pin_roles), ROLES)
@@ -201,7 +175,7 @@ class MotorDriverTest(unittest.TestCase):
             before = [m for t, m in self.rig.since(t_last) if t < t_safe]
             self.assertTrue(all((m.dac_left, m.dac_right) == tuple(p['command'])
                                 for m in before), before)
-        self.results['steering_topic silent'] = lat
+        self.record_latencies('steering_topic silent', lat)
         self.assertLess(max(lat), p['timeout_bound_s'],
                         f'silence -> safe: worst {max(lat):.3f} s of {lat}')
 
@@ -224,7 +198,7 @@ class MotorDriverTest(unittest.TestCase):
             after = [m for _, m in self.rig.since(t_safe)]
             self.assertTrue(all(is_safe(m) for m in after),
                             f'trial {k}: driven again while {bad} arrives')
-        self.results['steering_topic with 3/1/0 values'] = lat
+        self.record_latencies('steering_topic with 3/1/0 values', lat)
         self.assertLess(max(lat), p['bad_input_bound_s'],
                         f'wrong length -> safe: worst {max(lat):.4f} s of {lat}')
 
@@ -260,7 +234,7 @@ class MotorDriverTest(unittest.TestCase):
                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         rig = Rig(f'{name}_steering', f'{name}/output', self.p['rate_hz'], self.clock)
         try:
-            self._wait_for(lambda: rig.pub.get_num_connections() > 0
+            self.wait_for(lambda: rig.pub.get_num_connections() > 0
                            and rig.sub.get_num_connections() > 0, 'second motor_driver',
                            wait_s=30.0)
             t_cmd, _ = self._drive(rig, self.p['command'], 'second motor_driver: command')
@@ -268,7 +242,7 @@ class MotorDriverTest(unittest.TestCase):
             t_int = rospy.get_rostime().to_sec()
             proc.send_signal(signal.SIGINT)          # rosrun passes it on to the node
             t_safe, m = self._first(rig, t_cmd, is_safe, 'safe state at shutdown')
-            self.results['SIGINT -> safe (not bounded)'] = [t_safe - t_int]
+            self.record_latencies('SIGINT -> safe (not bounded)', [t_safe - t_int])
             self.assertEqual(proc.wait(timeout=15), 0)
         finally:
             rig.close()

@@ -227,7 +227,7 @@ def test_every_write_is_reported_once():
 
 
 def test_is_safe_output():
-    from p2p_nav_core.ltc1661 import MotorOutput, safe_output, wheel_output
+    from p2p_nav_core.hw.ltc1661 import MotorOutput, safe_output, wheel_output
     assert is_safe_output(safe_output())
     assert is_safe_output(wheel_output(0, 0))
     assert not is_safe_output(wheel_output(0, 1))          # right side runs

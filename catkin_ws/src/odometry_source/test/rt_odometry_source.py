@@ -16,7 +16,7 @@ from std_msgs.msg import Bool
 
 from imu_driver.srv import Angle, AngleResponse
 from point_creator.srv import GetPoint, GetPointResponse
-from p2p_nav_core.geodesy import LocalFrame
+from p2p_nav_core.geo.geodesy import LocalFrame
 
 
 class OdometrySourceTest(unittest.TestCase):

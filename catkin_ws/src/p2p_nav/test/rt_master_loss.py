@@ -43,7 +43,7 @@ import rostest
 
 PKG = 'p2p_nav'
 HERE = os.path.dirname(os.path.abspath(__file__))
-EXIT_CODE_MASTER_LOST = 3          # p2p_nav_core.master_watch
+EXIT_CODE_MASTER_LOST = 3          # p2p_nav_runtime.master_watch
 NODES = [
     # name, package, node type, extra arguments
     ('drive_controller', 'drive_controller', 'drive_controller', []),

@@ -12,8 +12,8 @@ import rostest
 import yaml
 from std_msgs.msg import String
 
-from p2p_nav_core.bagio import read_bag_run
-from p2p_nav_core.runs import evaluate_run, make_run
+from p2p_nav_core.runs.bagio import read_bag_run
+from p2p_nav_core.runs.run import evaluate_run, make_run
 
 PKG = 'p2p_nav'
 

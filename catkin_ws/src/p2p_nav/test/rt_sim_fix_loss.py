@@ -18,7 +18,7 @@ import numpy as np
 import rospy
 import rostest
 
-from sim_check import SimRecorder, param
+from p2p_nav_testing.sim_check import SimRecorder, param
 
 PKG = 'p2p_nav'
 

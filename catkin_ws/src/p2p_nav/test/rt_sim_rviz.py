@@ -25,7 +25,7 @@ import rospkg
 import rospy
 import rostest
 
-from sim_check import SimRecorder, param
+from p2p_nav_testing.sim_check import SimRecorder, param
 
 PKG = 'p2p_nav'
 # Colours of rviz/p2p_nav.rviz (RGB) and the 3D view of its 1280x800 window (x, y, w, h).

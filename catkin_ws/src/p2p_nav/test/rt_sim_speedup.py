@@ -25,7 +25,7 @@ import rospy
 import rostest
 import yaml
 
-from sim_check import param
+from p2p_nav_testing.sim_check import param
 
 PKG = 'p2p_nav'
 

@@ -3,7 +3,8 @@ import math
 
 import pytest
 
-from p2p_nav_core.control import Command, Controller, make_controller, register, wrap_angle
+from p2p_nav_core.control import Command, Controller, make_controller, register
+from p2p_nav_core.geo.angles import wrap_angle
 
 
 @pytest.mark.parametrize('a, w', [(0.0, 0.0), (math.pi, math.pi), (-math.pi, math.pi),

@@ -3,9 +3,8 @@ import numpy as np
 import pytest
 import yaml
 
-from p2p_nav_core.evaluation import (EvaluationError, error_stats, evaluate_latlon,
-                                     evaluate_xy)
-from p2p_nav_core.waypoints import load_waypoints
+from p2p_nav_core.geo.waypoints import load_waypoints
+from p2p_nav_core.runs.evaluation import EvaluationError, error_stats, evaluate_latlon, evaluate_xy
 
 # The figures published with the data (README.upstream.md), measured as: cross-track
 # distance of each logged fix to the track polyline, fixes beyond the track ends dropped.

@@ -5,9 +5,10 @@ import math
 import numpy as np
 import pytest
 
-from p2p_nav_core.fuzzy import FisError, builtin_fis_path, load_fis, parse_fis, trapmf, trimf
-from p2p_nav_core.fuzzy_pid import FuzzyPidController, PidController
 from p2p_nav_core.control import ControlInput, make_controller
+from p2p_nav_core.control.fuzzy import (FisError, builtin_fis_path, load_fis, parse_fis, trapmf,
+                                        trimf)
+from p2p_nav_core.control.fuzzy_pid import FuzzyPidController, PidController
 
 
 @pytest.fixture(scope='module')

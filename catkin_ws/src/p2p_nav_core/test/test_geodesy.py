@@ -4,8 +4,8 @@ import math
 import numpy as np
 import pytest
 
-from p2p_nav_core.geodesy import (GeodesyError, LocalFrame, UtmZone, from_utm, haversine_m,
-                                  to_utm, utm_zone)
+from p2p_nav_core.geo.geodesy import (GeodesyError, LocalFrame, UtmZone, from_utm, haversine_m,
+                                      to_utm, utm_zone)
 
 # WGS84
 A = 6378137.0

@@ -1,10 +1,11 @@
-"""Yaw, covariances and turn rate of the imu_driver (p2p_nav_core.imu), hand-worked values."""
+"""Yaw, covariances and turn rate of imu_driver (p2p_nav_core.estimation.imu), hand-worked."""
 import math
 
 import pytest
 
-from p2p_nav_core.imu import (Heading, ImuConfig, ImuInvalid, heading_from_imu, omega_about,
-                              quaternion_problem, yaw_from_quaternion, yaw_std_dev)
+from p2p_nav_core.estimation.imu import (Heading, ImuConfig, ImuInvalid, heading_from_imu,
+                                         omega_about, quaternion_problem, yaw_from_quaternion,
+                                         yaw_std_dev)
 
 C45 = math.cos(math.pi / 4)      # = sin(pi/4) = 0.70710678
 ZERO9 = [0.0] * 9

@@ -5,9 +5,9 @@ import math
 import numpy as np
 import pytest
 
-from p2p_nav_core.control import wrap_angle
-from p2p_nav_core.kalman import (DEFAULT_MODEL, SCENARIO_STD, PoseKalman, control_matrix,
-                                 kalman_scenario, scenario_truth, transition_matrix)
+from p2p_nav_core.estimation.kalman import (DEFAULT_MODEL, SCENARIO_STD, PoseKalman, control_matrix,
+                                            kalman_scenario, scenario_truth, transition_matrix)
+from p2p_nav_core.geo.angles import wrap_angle
 
 
 def test_eq7_matrices_paper():

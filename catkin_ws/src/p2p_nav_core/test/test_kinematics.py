@@ -4,7 +4,7 @@ import math
 import pytest
 from hypothesis import given, strategies as st
 
-from p2p_nav_core.kinematics import (DacFit, body_twist, wheel_speeds, wheel_speeds_paper)
+from p2p_nav_core.control.kinematics import DacFit, body_twist, wheel_speeds, wheel_speeds_paper
 
 
 def test_wheel_speeds_hand_worked():

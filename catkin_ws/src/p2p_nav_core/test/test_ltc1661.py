@@ -2,9 +2,9 @@
 import pytest
 from hypothesis import given, strategies as st
 
-from p2p_nav_core import ltc1661
-from p2p_nav_core.ltc1661 import (HIGH, LOW, frame, load_update_a, load_update_b, safe_output,
-                                  sleep_frame, wake_frame, wheel_output)
+from p2p_nav_core.hw import ltc1661
+from p2p_nav_core.hw.ltc1661 import (HIGH, LOW, frame, load_update_a, load_update_b, safe_output,
+                                     sleep_frame, wake_frame, wheel_output)
 
 
 def test_frames_hand_worked():

@@ -20,10 +20,10 @@ import time
 
 from hypothesis import given, settings, strategies as st
 
-from p2p_nav_core import nmea
-from p2p_nav_core.nmea_parse import (
-    MAX_LINE_CHARS, MAX_SPEED_MPS, STATUS_FIX, STATUS_NO_FIX, GgaFix, GroundVelocity, Ignored,
-    LineAssembler, Rejected, navsat_from_gga, parse_sentence)
+from p2p_nav_core.nmea import write as nmea
+from p2p_nav_core.nmea.parse import (MAX_LINE_CHARS, MAX_SPEED_MPS, STATUS_FIX, STATUS_NO_FIX,
+                                     GgaFix, GroundVelocity, Ignored, LineAssembler, Rejected,
+                                     navsat_from_gga, parse_sentence)
 
 FUZZ_CASES = int(os.environ.get('P2P_FUZZ_CASES', '100000'))
 FUZZ_SEED = int(os.environ.get('P2P_FUZZ_SEED', '20180814'))

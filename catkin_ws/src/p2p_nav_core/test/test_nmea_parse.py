@@ -1,16 +1,16 @@
-"""Unit tests of p2p_nav_core.nmea_parse (strict NMEA parsing, line assembly, NavSatFix
+"""Unit tests of p2p_nav_core.nmea.parse (strict NMEA parsing, line assembly, NavSatFix
 mapping) with hand-checked sentences and round trips through the writers in nmea.py."""
 import math
 
 from hypothesis import given, settings, strategies as st
 import pytest
 
-from p2p_nav_core import nmea
-from p2p_nav_core.nmea_parse import (
-    COVARIANCE_TYPE_APPROXIMATED, COVARIANCE_TYPE_UNKNOWN, DEFAULT_EPE_BY_QUALITY,
-    STATUS_FIX, STATUS_GBAS_FIX, STATUS_NO_FIX, STATUS_SBAS_FIX, SERVICE_GPS,
-    GgaFix, GroundVelocity, Ignored, LineAssembler, Rejected, gga_unix_time,
-    navsat_from_gga, parse_sentence)
+from p2p_nav_core.nmea import write as nmea
+from p2p_nav_core.nmea.parse import (COVARIANCE_TYPE_APPROXIMATED, COVARIANCE_TYPE_UNKNOWN,
+                                     DEFAULT_EPE_BY_QUALITY, STATUS_FIX, STATUS_GBAS_FIX,
+                                     STATUS_NO_FIX, STATUS_SBAS_FIX, SERVICE_GPS, GgaFix,
+                                     GroundVelocity, Ignored, LineAssembler, Rejected,
+                                     gga_unix_time, navsat_from_gga, parse_sentence)
 
 # Reach-style sentences (Emlid Reach streams $GN... talkers). Checksums written here as
 # literals; parse_sentence accepting them checks them against the XOR of the body.

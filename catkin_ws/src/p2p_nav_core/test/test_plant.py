@@ -1,4 +1,4 @@
-"""Unit tests of p2p_nav_core.plant: the simulated robot and its sensor models.
+"""Unit tests of p2p_nav_core.sim.plant: the simulated robot and its sensor models.
 
 Expected values are worked out by hand from the authors' fit DAC = 421.3 v - 71.43
 (so v = (DAC + 71.43) / 421.3) and a wheel track of 0.46 m.
@@ -8,11 +8,11 @@ import math
 import numpy as np
 import pytest
 
-from p2p_nav_core.nmea import QUALITY_INVALID, QUALITY_RTK_FIXED, QUALITY_RTK_FLOAT
-from p2p_nav_core.plant import (DiffDrivePlant, GpsEvent, GpsModel, GpsParams, ImuFault,
-                                ImuModel, ImuParams, PlantParams, PlantState, SimRandom,
-                                StateHistory,
-                                start_pose, track_start_heading, yaw_to_quaternion)
+from p2p_nav_core.geo.angles import yaw_to_quaternion
+from p2p_nav_core.nmea.write import QUALITY_INVALID, QUALITY_RTK_FIXED, QUALITY_RTK_FLOAT
+from p2p_nav_core.sim.plant import (DiffDrivePlant, GpsEvent, GpsModel, GpsParams, ImuFault,
+                                    ImuModel, ImuParams, PlantParams, PlantState, SimRandom,
+                                    StateHistory, start_pose, track_start_heading)
 
 V100 = (100 + 71.43) / 421.3      # 0.406907 m/s: wheel speed at DAC 100
 V300 = (300 + 71.43) / 421.3      # 0.881628 m/s: the cap (DAC 300)

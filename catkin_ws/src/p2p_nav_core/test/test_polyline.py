@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from p2p_nav_core.polyline import Polyline, drop_repeats, resample
+from p2p_nav_core.geo.polyline import Polyline, drop_repeats, resample
 
 
 def test_resample_straight_line_spacing_and_ends():

@@ -1,4 +1,4 @@
-"""Run evaluation (p2p_nav_core.runs, .bagio and scripts/evaluate_run), on the authors'
+"""Run evaluation (p2p_nav_core.runs.run, .bagio and scripts/evaluate_run), on the authors'
 field logs and on small bags written here with rosbag's Python API (no master needed)."""
 import json
 import math
@@ -11,11 +11,11 @@ import numpy as np
 import pytest
 import yaml
 
-from p2p_nav_core.evaluation import EvaluationError, evaluate_latlon
-from p2p_nav_core.geodesy import LocalFrame
-from p2p_nav_core.polyline import resample
-from p2p_nav_core.runs import JSON_KEYS, RunError, evaluate_run, load_log, markdown_table
-from p2p_nav_core.waypoints import load_waypoints
+from p2p_nav_core.geo.geodesy import LocalFrame
+from p2p_nav_core.geo.polyline import resample
+from p2p_nav_core.geo.waypoints import load_waypoints
+from p2p_nav_core.runs.evaluation import EvaluationError, evaluate_latlon
+from p2p_nav_core.runs.run import JSON_KEYS, RunError, evaluate_run, load_log, markdown_table
 
 REPO = pathlib.Path(__file__).resolve().parents[4]
 EVALUATE = REPO / 'scripts' / 'evaluate_run'
@@ -128,7 +128,7 @@ def test_plot_is_a_real_two_panel_figure(field_data, tmp_path):
 
 
 def test_plot_overlays_runs_with_a_legend(field_data, tmp_path):
-    from p2p_nav_core.runs import plot_evaluations
+    from p2p_nav_core.runs.run import plot_evaluations
     track = load_waypoints(field_data / 'tracks/track_18mm_line.csv').latlon
     evs = [evaluate_run(track, load_log(field_data / 'logs' / f'{r}.log'))
            for r in ('line1.1', 'line1.8')]
@@ -207,7 +207,7 @@ def test_usage_errors_exit_2(field_data):
 # ----------------------------------------------------------------------------- recording
 
 def test_record_topic_list():
-    from p2p_nav_core.runs import record_topics
+    from p2p_nav_core.runs.run import record_topics
     robot = record_topics(sim=False)
     for t in ('fix', 'vel', 'imu', 'cmd_vel', 'steering_topic', 'odom', 'reference_path',
               'target_point', 'map_datum', 'track_complete', '/tf', '/diagnostics'):
@@ -222,7 +222,7 @@ def test_record_topic_list():
 
 def test_bag_names_carry_date_time_and_track():
     import datetime
-    from p2p_nav_core.runs import bag_prefix, safe_name
+    from p2p_nav_core.runs.run import bag_prefix, safe_name
     when = datetime.datetime(2019, 8, 23, 11, 12, 5)
     p = bag_prefix('/data/runs', '/srv/field/tracks/track 18mm_line.csv', when)
     assert p == '/data/runs/2019-08-23-11-12-05_track_18mm_line'
@@ -372,7 +372,7 @@ def test_bag_ground_truth_is_preferred(sim_bag):
 
 @needs_ros
 def test_bag_fix_topic_by_choice(sim_bag):
-    from p2p_nav_core.bagio import read_bag_run
+    from p2p_nav_core.runs.bagio import read_bag_run
     track, bag, _, _, counts = sim_bag
     run = read_bag_run(str(bag), topic='fix')
     assert run.topic == '/fix'
@@ -394,7 +394,7 @@ def test_bag_without_track_uses_its_reference_path(sim_bag):
 
 @needs_ros
 def test_bag_positions_after_track_complete_left_out(tmp_path):
-    from p2p_nav_core.bagio import read_bag_run
+    from p2p_nav_core.runs.bagio import read_bag_run
     track, frame, xy = _straight_track(tmp_path)
     bag = tmp_path / 'done.bag'
     counts = write_bag(bag, frame, xy, complete_at=10.0, after_complete_offset=1.0)
@@ -409,7 +409,7 @@ def test_bag_positions_after_track_complete_left_out(tmp_path):
 
 @needs_ros
 def test_bag_standstill_before_the_first_motion_left_out(tmp_path):
-    from p2p_nav_core.bagio import read_bag_run
+    from p2p_nav_core.runs.bagio import read_bag_run
     track, frame, xy = _straight_track(tmp_path)
     pts = _left_offset_points(xy, 0.1)
     bag = tmp_path / 'start.bag'
@@ -434,7 +434,7 @@ def test_bag_standstill_before_the_first_motion_left_out(tmp_path):
 
 @needs_ros
 def test_bag_in_a_namespace_and_several_robots(tmp_path):
-    from p2p_nav_core.bagio import read_bag_run
+    from p2p_nav_core.runs.bagio import read_bag_run
     track, frame, xy = _straight_track(tmp_path)
     bag = tmp_path / 'ns.bag'
     write_bag(bag, frame, xy, ns='/robot1')
@@ -452,7 +452,7 @@ def test_bag_in_a_namespace_and_several_robots(tmp_path):
 
 @needs_ros
 def test_split_set_is_read_as_one_run(tmp_path):
-    from p2p_nav_core.bagio import expand_bag_paths, read_bag_run
+    from p2p_nav_core.runs.bagio import expand_bag_paths, read_bag_run
     track, frame, xy = _straight_track(tmp_path)
     first = np.array([xy[0], xy[0] + 0.5 * (xy[1] - xy[0])])
     second = np.array([first[1], xy[1]])
@@ -500,7 +500,7 @@ def test_empty_bag_is_reported(tmp_path):
 
 @needs_ros
 def test_ground_truth_without_datum_is_refused_unless_given(tmp_path):
-    from p2p_nav_core.bagio import read_bag_run
+    from p2p_nav_core.runs.bagio import read_bag_run
     track, frame, xy = _straight_track(tmp_path)
     bag = tmp_path / 'nodatum.bag'
     write_bag(bag, frame, xy, with_datum=False, with_fix=False)
@@ -513,7 +513,7 @@ def test_ground_truth_without_datum_is_refused_unless_given(tmp_path):
 
 @needs_ros
 def test_ground_truth_in_another_frame_is_refused(tmp_path):
-    from p2p_nav_core.bagio import read_bag_run
+    from p2p_nav_core.runs.bagio import read_bag_run
     _, frame, _ = _straight_track(tmp_path)
     bag = tmp_path / 'odomframe.bag'
     with rosbag.Bag(str(bag), 'w') as b:
@@ -526,7 +526,7 @@ def test_ground_truth_in_another_frame_is_refused(tmp_path):
 
 @needs_ros
 def test_unclosed_and_missing_bags_are_reported(tmp_path):
-    from p2p_nav_core.bagio import read_bag_run
+    from p2p_nav_core.runs.bagio import read_bag_run
     active = tmp_path / 'x.bag.active'
     active.write_bytes(b'#ROSBAG V2.0\n')
     with pytest.raises(RunError, match='reindex'):

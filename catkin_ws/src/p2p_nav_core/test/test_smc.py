@@ -5,7 +5,7 @@ import pytest
 from hypothesis import given, strategies as st
 
 from p2p_nav_core.control import ControlInput, make_controller
-from p2p_nav_core.smc import SlidingModeController, sat, smc_command
+from p2p_nav_core.control.smc import SlidingModeController, sat, smc_command
 
 GAINS = dict(k1=0.2, k2=0.12, k3=0.0, vr=0.3)
 

@@ -10,9 +10,9 @@ import math
 import numpy as np
 import pytest
 
-from p2p_nav_core import kalman
-from p2p_nav_core.fuzzy_pid import FuzzyPidController
-from p2p_nav_core.study import paper_scenarios, simulate
+from p2p_nav_core.control.fuzzy_pid import FuzzyPidController
+from p2p_nav_core.estimation import kalman
+from p2p_nav_core.sim.study import paper_scenarios, simulate
 
 
 def _scenario(name, **changes):

@@ -1,4 +1,4 @@
-"""Track making (p2p_nav_core.tracks and scripts/make_track), ROS-free."""
+"""Track making (p2p_nav_core.geo.tracks and scripts/make_track), ROS-free."""
 import json
 import math
 import pathlib
@@ -8,14 +8,14 @@ import sys
 import numpy as np
 import pytest
 
-from p2p_nav_core.geodesy import LocalFrame
-from p2p_nav_core.polyline import Polyline
-from p2p_nav_core.runs import evaluate_run, load_log
-from p2p_nav_core.tracks import (TrackError, ab_line, build_lines, check_line_xy,
-                                 format_track, geojson_text, offset_xy, parse_csv,
-                                 parse_geojson, parse_kml, read_track, save_track,
-                                 segments_cross, teach_line, trim_local_loops)
-from p2p_nav_core.waypoints import load_waypoints
+from p2p_nav_core.geo.geodesy import LocalFrame
+from p2p_nav_core.geo.polyline import Polyline
+from p2p_nav_core.geo.tracks import (TrackError, ab_line, build_lines, check_line_xy, format_track,
+                                     geojson_text, offset_xy, parse_csv, parse_geojson, parse_kml,
+                                     read_track, save_track, segments_cross, teach_line,
+                                     trim_local_loops)
+from p2p_nav_core.geo.waypoints import load_waypoints
+from p2p_nav_core.runs.run import evaluate_run, load_log
 
 REPO = pathlib.Path(__file__).resolve().parents[4]
 MAKE = REPO / 'scripts' / 'make_track'

@@ -1,10 +1,10 @@
-"""The authors' point_creator algorithm (p2p_nav_core.trajectory), hand-worked values."""
+"""The authors' point_creator algorithm (p2p_nav_core.control.trajectory), hand-worked values."""
 import math
 
 import numpy as np
 import pytest
 
-from p2p_nav_core.trajectory import PointTracker, TrackComplete, tracking_errors
+from p2p_nav_core.control.trajectory import PointTracker, TrackComplete, tracking_errors
 
 LINE = [(float(i), 0.0) for i in range(5)]        # (0,0), (1,0), ..., (4,0)
 

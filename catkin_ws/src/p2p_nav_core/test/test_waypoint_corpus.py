@@ -16,7 +16,7 @@ import time
 
 import pytest
 
-from p2p_nav_core.waypoints import WaypointError, load_waypoints
+from p2p_nav_core.geo.waypoints import WaypointError, load_waypoints
 
 SEED = 7
 N_FILES = 1200

@@ -2,8 +2,8 @@
 import numpy as np
 import pytest
 
-from p2p_nav_core.waypoints import (WaypointError, format_waypoints, load_waypoints,
-                                    parse_waypoints, save_waypoints)
+from p2p_nav_core.geo.waypoints import (WaypointError, format_waypoints, load_waypoints,
+                                        parse_waypoints, save_waypoints)
 
 GOOD = ['waypoints/current.waypoint', 'waypoints/line1.csv', 'waypoints/slinger7.waypoint',
         'waypoints/slinger8.waypoint', 'tracks/slinger7.csv', 'tracks/slinger7_new.csv',

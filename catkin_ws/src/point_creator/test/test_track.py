@@ -4,8 +4,8 @@ import math
 import numpy as np
 import pytest
 
-from p2p_nav_core.geodesy import LocalFrame
-from p2p_nav_core.waypoints import WaypointError, save_waypoints
+from p2p_nav_core.geo.geodesy import LocalFrame
+from p2p_nav_core.geo.waypoints import WaypointError, save_waypoints
 from point_creator.track import load_map_track, path_yaws
 
 DATUM = (51.0, 3.7)

@@ -33,7 +33,7 @@ from geometry_msgs.msg import TwistStamped
 from rosgraph_msgs.msg import Log
 from sensor_msgs.msg import NavSatFix, NavSatStatus, TimeReference
 
-from p2p_nav_core import nmea, nmea_parse
+from p2p_nav_core.nmea import navsat, write as nmea
 
 PKG = 'reach_rs_driver'
 DRIVER_NAME = 'reach_rs_driver_under_test'
@@ -286,13 +286,13 @@ class TestNmeaStream(unittest.TestCase):
 
     # ------------------------------------------------------------------------------ tests
     def test_0_constants_match_messages(self):
-        self.assertEqual(nmea_parse.STATUS_NO_FIX, NavSatStatus.STATUS_NO_FIX)
-        self.assertEqual(nmea_parse.STATUS_FIX, NavSatStatus.STATUS_FIX)
-        self.assertEqual(nmea_parse.STATUS_SBAS_FIX, NavSatStatus.STATUS_SBAS_FIX)
-        self.assertEqual(nmea_parse.STATUS_GBAS_FIX, NavSatStatus.STATUS_GBAS_FIX)
-        self.assertEqual(nmea_parse.SERVICE_GPS, NavSatStatus.SERVICE_GPS)
-        self.assertEqual(nmea_parse.COVARIANCE_TYPE_UNKNOWN, NavSatFix.COVARIANCE_TYPE_UNKNOWN)
-        self.assertEqual(nmea_parse.COVARIANCE_TYPE_APPROXIMATED,
+        self.assertEqual(navsat.STATUS_NO_FIX, NavSatStatus.STATUS_NO_FIX)
+        self.assertEqual(navsat.STATUS_FIX, NavSatStatus.STATUS_FIX)
+        self.assertEqual(navsat.STATUS_SBAS_FIX, NavSatStatus.STATUS_SBAS_FIX)
+        self.assertEqual(navsat.STATUS_GBAS_FIX, NavSatStatus.STATUS_GBAS_FIX)
+        self.assertEqual(navsat.SERVICE_GPS, NavSatStatus.SERVICE_GPS)
+        self.assertEqual(navsat.COVARIANCE_TYPE_UNKNOWN, NavSatFix.COVARIANCE_TYPE_UNKNOWN)
+        self.assertEqual(navsat.COVARIANCE_TYPE_APPROXIMATED,
                          NavSatFix.COVARIANCE_TYPE_APPROXIMATED)
 
     def test_0_invalid_parameter_exits_nonzero(self):

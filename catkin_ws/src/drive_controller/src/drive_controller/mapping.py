@@ -2,7 +2,7 @@
 safety selection (stop latch, command timeout, non-finite commands)."""
 import math
 
-from p2p_nav_core.kinematics import wheel_speeds
+from p2p_nav_core.control.kinematics import wheel_speeds
 
 ZERO = (0, 0)
 
@@ -10,8 +10,8 @@ ZERO = (0, 0)
 def dac_pair(v_mps, omega_radps, fit, wheel_track_m, allow_reverse=False):
     """(v, omega) -> (left, right) DAC values; negative = reverse (only with allow_reverse).
 
-    Wheel speeds by v -/+ a*omega (a = wheel_track_m / 2; p2p_nav_core.kinematics), each
-    through the DAC fit (``fit``: a :class:`p2p_nav_core.kinematics.DacFit`): capped at
+    Wheel speeds by v -/+ a*omega (a = wheel_track_m / 2; p2p_nav_core.control.kinematics), each
+    through the DAC fit (``fit``: a :class:`p2p_nav_core.control.kinematics.DacFit`): capped at
     dac_max, 0 for a speed <= 0 unless allow_reverse.
     """
     if not (math.isfinite(v_mps) and math.isfinite(omega_radps)):

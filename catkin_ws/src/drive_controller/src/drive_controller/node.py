@@ -17,9 +17,9 @@ import rospy
 from geometry_msgs.msg import Twist
 from std_msgs.msg import Bool, Int16MultiArray
 
-from p2p_nav_core.kinematics import DAC_FULL_SCALE, DacFit
-from p2p_nav_core.master_watch import watch_node
-from p2p_nav_core.params import ParamError, Params
+from p2p_nav_core.control.kinematics import DAC_FULL_SCALE, DacFit
+from p2p_nav_runtime.master_watch import watch_node
+from p2p_nav_runtime.params import ParamError, Params
 
 from drive_controller.mapping import ZERO, dac_pair, select_command
 

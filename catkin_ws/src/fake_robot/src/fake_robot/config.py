@@ -4,13 +4,13 @@ Every parameter is a private ``~name`` of the node; ``config/sim.yaml`` document
 with its unit. :func:`read_config` takes a ``get(name, default)`` function (``rospy.get_param``
 with the ``~`` prefix in the node, a dict lookup in the tests) and returns a
 :class:`SimConfig`, or raises :class:`ConfigError` naming the offending parameter. The
-values are read and checked with :class:`p2p_nav_core.params.Params`, as in every node.
+values are read and checked with :class:`p2p_nav_runtime.params.Params`, as in every node.
 """
 from dataclasses import dataclass, fields
 
-from p2p_nav_core.params import REQUIRED, ParamError, Params
-from p2p_nav_core.plant import (GPS_EVENT_KINDS, IMU_FAULT_KINDS, GpsEvent, GpsParams,
-                                ImuFault, ImuParams, PlantParams)
+from p2p_nav_core.sim.plant import (GPS_EVENT_KINDS, IMU_FAULT_KINDS, GpsEvent, GpsParams, ImuFault,
+                                    ImuParams, PlantParams)
+from p2p_nav_runtime.params import REQUIRED, ParamError, Params
 
 INPUTS = ('steering', 'cmd_vel')
 

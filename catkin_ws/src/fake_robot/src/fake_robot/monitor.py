@@ -32,9 +32,9 @@ from nav_msgs.msg import Odometry, Path
 from sensor_msgs.msg import NavSatFix, NavSatStatus
 from std_msgs.msg import Bool, String
 
-from p2p_nav_core.geodesy import GeodesyError, LocalFrame
-from p2p_nav_core.params import ParamError, Params
-from p2p_nav_core.waypoints import WaypointError, load_waypoints
+from p2p_nav_core.geo.geodesy import GeodesyError, LocalFrame
+from p2p_nav_core.geo.waypoints import WaypointError, load_waypoints
+from p2p_nav_runtime.params import ParamError, Params
 
 from fake_robot.run_judge import RunJudge, format_summary
 

@@ -5,7 +5,7 @@ runs unchanged (docs/interfaces.md):
 
 * reads ``steering_topic`` (std_msgs/Int16MultiArray ``[left, right]`` DAC values), or
   ``cmd_vel`` directly with ``~input: cmd_vel``, and integrates the plant of
-  :mod:`p2p_nav_core.plant` at a fixed step ``~step_s`` (0.01 s);
+  :mod:`p2p_nav_core.sim.plant` at a fixed step ``~step_s`` (0.01 s);
 * serves Reach-like NMEA (GGA + RMC, GN talker, CRLF) at ``~gps_rate_hz`` on a TCP server
   at ``~gps_host:~gps_port`` to every connected client (reach_rs_driver connects to it);
 * publishes ``imu`` (sensor_msgs/Imu, ``~imu_rate_hz``; yaw in ENU, so imu_driver reads it
@@ -65,13 +65,14 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu
 from std_msgs.msg import Header, Int16MultiArray, String
 
-from p2p_nav_core.geodesy import GeodesyError, LocalFrame
-from p2p_nav_core.master_watch import watch_node
-from p2p_nav_core.nmea import format_gga, format_rmc, with_checksum
-from p2p_nav_core.params import ParamError
-from p2p_nav_core.plant import (DiffDrivePlant, GpsEvent, GpsModel, ImuModel, SimRandom,
-                                StateHistory, start_pose, yaw_to_quaternion)
-from p2p_nav_core.waypoints import WaypointError, load_waypoints
+from p2p_nav_core.geo.angles import yaw_to_quaternion
+from p2p_nav_core.geo.geodesy import GeodesyError, LocalFrame
+from p2p_nav_core.geo.waypoints import WaypointError, load_waypoints
+from p2p_nav_core.nmea.write import format_gga, format_rmc, with_checksum
+from p2p_nav_core.sim.plant import (DiffDrivePlant, GpsEvent, GpsModel, ImuModel, SimRandom,
+                                    StateHistory, start_pose)
+from p2p_nav_runtime.master_watch import watch_node
+from p2p_nav_runtime.params import ParamError
 
 from fake_robot.config import parse_fault, read_config
 from fake_robot.nmea_server import NmeaServer

@@ -10,7 +10,7 @@ A run ends when
   ``stuck_progress_m`` for ``stuck_timeout_s``.
 
 The cross-track errors are those of the ground-truth positions of the turning centre
-against the reference track (:mod:`p2p_nav_core.evaluation`: signed, left positive,
+against the reference track (:mod:`p2p_nav_core.runs.evaluation`: signed, left positive,
 positions projecting before the start or beyond the end dropped), from the first motion
 to the end of the track (or of the run).
 """
@@ -18,8 +18,8 @@ import math
 
 import numpy as np
 
-from p2p_nav_core.evaluation import EvaluationError, cross_track_errors, error_stats
-from p2p_nav_core.polyline import Polyline
+from p2p_nav_core.geo.polyline import Polyline
+from p2p_nav_core.runs.evaluation import EvaluationError, cross_track_errors, error_stats
 
 CHUNK = 400          # positions per projection batch (memory: CHUNK x segments)
 MOVING_MPS = 0.01    # a speed above this counts as motion

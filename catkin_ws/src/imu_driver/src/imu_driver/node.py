@@ -1,7 +1,7 @@
 """imu_driver: heading service ``Angle`` from the sensor_msgs/Imu on ``imu``.
 
 The subscriber keeps the latest VALID reading and its receipt time (ROS time): each
-message is checked on receipt with :func:`p2p_nav_core.imu.heading_from_imu` (a few
+message is checked on receipt with :func:`p2p_nav_core.estimation.imu.heading_from_imu` (a few
 arithmetic operations), and one is dropped, with a throttled warning, when its header stamp
 does not increase or the reading is invalid (zero / non-finite / non-unit quaternion,
 orientation or angular velocity marked "not provided" by covariance[0] = -1). The
@@ -18,11 +18,11 @@ import rospy
 from sensor_msgs.msg import Imu
 
 from imu_driver.srv import Angle, AngleResponse
-from p2p_nav_core.imu import (DEFAULT_MAX_QUATERNION_NORM_ERROR, DEFAULT_STD_DEV_ANG_RAD,
-                              DEFAULT_STD_DEV_OMEGA_RADPS, ImuConfig, ImuInvalid,
-                              heading_from_imu)
-from p2p_nav_core.master_watch import watch_node
-from p2p_nav_core.params import ParamError, Params
+from p2p_nav_core.estimation.imu import (DEFAULT_MAX_QUATERNION_NORM_ERROR, DEFAULT_STD_DEV_ANG_RAD,
+                                         DEFAULT_STD_DEV_OMEGA_RADPS, ImuConfig, ImuInvalid,
+                                         heading_from_imu)
+from p2p_nav_runtime.master_watch import watch_node
+from p2p_nav_runtime.params import ParamError, Params
 
 
 class ImuDriver:
@@ -45,7 +45,7 @@ class ImuDriver:
         self.timeout_s = params.number('timeout_s', 0.2, positive=True)
 
         self._lock = threading.Lock()
-        self._heading = None        # the last valid reading (p2p_nav_core.imu heading)
+        self._heading = None        # the last valid reading (p2p_nav_core.estimation.imu heading)
         self._receipt = None        # its receipt time
         self._last_stamp = None     # header stamp of the last message used
         self._invalid = 0

@@ -17,8 +17,8 @@ import rosgraph
 import rospy
 from geometry_msgs.msg import Twist
 
-from p2p_nav_core.master_watch import watch_node
-from p2p_nav_core.params import ParamError, Params
+from p2p_nav_runtime.master_watch import watch_node
+from p2p_nav_runtime.params import ParamError, Params
 
 from keyboard_steering.keys import KeyDecoder, Teleop
 

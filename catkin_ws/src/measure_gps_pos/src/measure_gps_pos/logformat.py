@@ -1,14 +1,14 @@
 """The authors' GPS log format, without ROS: one line per fix, ``lat,lon`` in WGS84 decimal
 degrees (their field logs, e.g. ``50.982449595,3.77793531333``), optionally a third column
 with the fix's stamp in seconds (``lat,lon,stamp_s``). The files load back with
-``p2p_nav_core.waypoints.load_waypoints(path, extra_columns=1)``.
+``p2p_nav_core.geo.waypoints.load_waypoints(path, extra_columns=1)``.
 
 Fixes without a position (NavSatStatus.STATUS_NO_FIX = -1 or below, NaN / out-of-range
 coordinates) are not written as positions.
 """
 import math
 
-STATUS_NO_FIX = -1   # sensor_msgs/NavSatStatus.STATUS_NO_FIX
+from p2p_nav_core.nmea.navsat import STATUS_NO_FIX
 
 
 def _degrees(x):

@@ -13,8 +13,8 @@ import rosgraph
 import rospy
 from sensor_msgs.msg import NavSatFix
 
-from p2p_nav_core.master_watch import watch_node
-from p2p_nav_core.params import REQUIRED, ParamError, Params
+from p2p_nav_runtime.master_watch import watch_node
+from p2p_nav_runtime.params import REQUIRED, ParamError, Params
 
 from measure_gps_pos.logformat import FixLog
 

@@ -12,7 +12,7 @@ Write order for every output: stop pins that become HIGH, direction pins, the tw
 wheel is never released before its direction and speed are set, and is stopped before its
 speed changes.
 """
-from p2p_nav_core import ltc1661
+from p2p_nav_core.hw import ltc1661
 
 CS_ROLE = 'cs'
 
@@ -20,7 +20,7 @@ CS_ROLE = 'cs'
 class MotorDriver:
     """``timeout_s``: silence after which the safe state is written; ``period_s``: the
     interval between two :meth:`tick` calls; ``on_output``: called with every
-    :class:`p2p_nav_core.ltc1661.MotorOutput` completely written (start, command, stop,
+    :class:`p2p_nav_core.hw.ltc1661.MotorOutput` completely written (start, command, stop,
     watchdog, shutdown), or None; ``dac_max``: the largest DAC code a command may write
     (|value| above it is written as ``dac_max``; 1023 = the full scale)."""
 

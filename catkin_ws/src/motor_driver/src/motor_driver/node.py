@@ -22,9 +22,9 @@ import rosgraph
 import rospy
 from std_msgs.msg import Int16MultiArray
 
-from p2p_nav_core.ltc1661 import VALUE_MAX as DAC_FULL_SCALE
-from p2p_nav_core.master_watch import watch_node
-from p2p_nav_core.params import ParamError, Params
+from p2p_nav_core.hw.ltc1661 import VALUE_MAX as DAC_FULL_SCALE
+from p2p_nav_runtime.master_watch import watch_node
+from p2p_nav_runtime.params import ParamError, Params
 
 from motor_driver.msg import MotorOutput
 

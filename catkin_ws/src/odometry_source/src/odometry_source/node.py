@@ -16,8 +16,9 @@ the next fix + Angle.
 
 Parameters (docs/interfaces.md): ~rate_hz (20), ~controller (smc), the controller's gains
 (smc: ~k1 0.2, ~k2 0.12, ~k3 0.0, ~vr 0.3; re-read every second, so they can be changed
-live with rosparam set), ~kalman_model (cv or paper; default p2p_nav_core.kalman.
-DEFAULT_MODEL), ~process_noise (6 per-cycle variances, logic.DEFAULT_PROCESS_NOISE),
+live with rosparam set), ~kalman_model (cv or paper; default p2p_nav_core.estimation.kalman.
+DEFAULT_MODEL), ~process_noise (6 per-cycle variances,
+p2p_nav_core.estimation.measurements.DEFAULT_PROCESS_NOISE),
 ~fix_timeout_s (0.5), ~service_timeout_s (0.2), ~gate_chi2 (18.42; 0 = no gate),
 ~max_rejected_s (1.0), ~consistent_fixes (3), ~map_frame (map), ~base_frame (base_link),
 ~publish_tf (true).
@@ -49,15 +50,16 @@ from std_msgs.msg import Bool
 from imu_driver.srv import Angle, AngleRequest
 from point_creator.srv import GetPoint, GetPointRequest
 from p2p_nav_core.control import ControlInput, make_controller
-from p2p_nav_core.geodesy import GeodesyError, LocalFrame
-from p2p_nav_core.kalman import DEFAULT_MODEL, MODELS, PoseKalman
-from p2p_nav_core.master_watch import watch_node
-from p2p_nav_core.params import ParamError, Params
+from p2p_nav_core.estimation.kalman import DEFAULT_MODEL, MODELS, PoseKalman
+from p2p_nav_core.geo.geodesy import GeodesyError, LocalFrame
+from p2p_nav_runtime.master_watch import watch_node
+from p2p_nav_runtime.params import ParamError, Params
 
-from odometry_source.logic import (DEFAULT_GATE_CHI2, DEFAULT_PROCESS_NOISE,
-                                   DEFAULT_VEL_VARIANCE_M2PS2, FixGate, angle_variances,
-                                   body_velocity, fix_covariance, fix_problem,
-                                   odom_covariances, process_noise, yaw_quaternion)
+from p2p_nav_core.estimation.fix_gate import DEFAULT_GATE_CHI2, FixGate
+from p2p_nav_core.estimation.measurements import (DEFAULT_PROCESS_NOISE, DEFAULT_VEL_VARIANCE_M2PS2,
+                                                  angle_variances, body_velocity, fix_covariance,
+                                                  fix_problem, odom_covariances, process_noise)
+from p2p_nav_core.geo.angles import yaw_to_quaternion
 
 MAX_PREDICT_DT_S = 1.0          # a longer gap (stalled timer) is predicted as this
 PARAM_REREAD_S = 1.0
@@ -401,7 +403,7 @@ class OdometrySourceNode:
     def _publish_estimate(self, now):
         s = self.kalman.x
         theta = float(s[4])
-        q = yaw_quaternion(theta)
+        q = yaw_to_quaternion(theta)
         odom = Odometry()
         odom.header.stamp = now
         odom.header.frame_id = self.map_frame

@@ -5,7 +5,7 @@ Loads ``~waypoint_file`` (required), converts it to the ``map`` frame (datum
 ``~d_traject`` metres, and publishes, latched, the whole track on ``reference_path``
 (nav_msgs/Path), the datum on ``map_datum`` (sensor_msgs/NavSatFix) and ``track_complete``
 (std_msgs/Bool, false at start). The ``point`` service (point_creator/GetPoint) runs the
-authors' window algorithm (:class:`p2p_nav_core.trajectory.PointTracker`) for the request
+authors' window algorithm (:class:`p2p_nav_core.control.trajectory.PointTracker`) for the request
 pose, publishes the target on ``target_point`` and returns x_e, y_e (paper eq. 1) and
 theta_e. At the end of the track the service fails and ``track_complete`` becomes true.
 """
@@ -20,12 +20,13 @@ from nav_msgs.msg import Path
 from sensor_msgs.msg import NavSatFix, NavSatStatus
 from std_msgs.msg import Bool
 
-from p2p_nav_core.geodesy import GeodesyError
-from p2p_nav_core.master_watch import watch_node
-from p2p_nav_core.params import REQUIRED, ParamError, Params
-from p2p_nav_core.trajectory import (DEFAULT_ARRLENGTH, DEFAULT_D_E_SWITCH, DEFAULT_D_SWITCH_M,
-                                     PointTracker, TrackComplete)
-from p2p_nav_core.waypoints import DEFAULT_MAX_GAP_M, WaypointError
+from p2p_nav_core.control.trajectory import (DEFAULT_ARRLENGTH, DEFAULT_D_E_SWITCH,
+                                             DEFAULT_D_SWITCH_M, PointTracker, TrackComplete)
+from p2p_nav_core.geo.angles import yaw_to_quaternion
+from p2p_nav_core.geo.geodesy import GeodesyError
+from p2p_nav_core.geo.waypoints import DEFAULT_MAX_GAP_M, WaypointError
+from p2p_nav_runtime.master_watch import watch_node
+from p2p_nav_runtime.params import REQUIRED, ParamError, Params
 from point_creator.srv import GetPoint, GetPointResponse
 from point_creator.track import load_map_track, path_yaws
 
@@ -83,8 +84,8 @@ class PointCreator:
             pose.header = msg.header
             pose.pose.position.x = float(x)
             pose.pose.position.y = float(y)
-            pose.pose.orientation.z = math.sin(yaw / 2.0)
-            pose.pose.orientation.w = math.cos(yaw / 2.0)
+            o = pose.pose.orientation
+            o.x, o.y, o.z, o.w = yaw_to_quaternion(yaw)
             msg.poses.append(pose)
         return msg
 

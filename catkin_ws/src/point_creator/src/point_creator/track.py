@@ -4,9 +4,9 @@ import math
 
 import numpy as np
 
-from p2p_nav_core.geodesy import LocalFrame
-from p2p_nav_core.polyline import resample
-from p2p_nav_core.waypoints import DEFAULT_MAX_GAP_M, load_waypoints
+from p2p_nav_core.geo.geodesy import LocalFrame
+from p2p_nav_core.geo.polyline import resample
+from p2p_nav_core.geo.waypoints import DEFAULT_MAX_GAP_M, load_waypoints
 
 
 @dataclass(frozen=True)

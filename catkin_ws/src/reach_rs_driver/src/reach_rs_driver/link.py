@@ -5,7 +5,7 @@ A transport has ``open()``, ``read()`` and ``close()``. ``read()`` returns a non
 ``bytes`` chunk, or raises :class:`LinkSilent` when no byte arrived for the read timeout,
 or :class:`LinkClosed` when the peer closed / the device went away. The
 :class:`LinkReader` thread opens the transport, reassembles lines with
-:class:`p2p_nav_core.nmea_parse.LineAssembler`, hands every chunk's complete lines to a
+:class:`p2p_nav_core.nmea.parse.LineAssembler`, hands every chunk's complete lines to a
 callback, and on any link error closes and re-opens it with exponential back-off (capped),
 waiting on an Event, so it never busy-loops and shutdown interrupts the wait at once.
 
@@ -21,7 +21,7 @@ import socket
 import struct
 import threading
 
-from p2p_nav_core.nmea_parse import LineAssembler
+from p2p_nav_core.nmea.parse import LineAssembler
 
 READ_CHUNK_BYTES = 4096
 DEFAULT_READ_TIMEOUT_S = 1.0            # no byte this long: the link is silent, re-open it

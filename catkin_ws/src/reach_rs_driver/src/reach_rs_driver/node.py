@@ -27,10 +27,10 @@ import rospy
 from geometry_msgs.msg import TwistStamped
 from sensor_msgs.msg import NavSatFix, TimeReference
 
-from p2p_nav_core.master_watch import watch_node
-from p2p_nav_core.nmea_parse import (DEFAULT_EPE_BY_QUALITY, GgaFix, GroundVelocity, Ignored,
+from p2p_nav_core.nmea.parse import (DEFAULT_EPE_BY_QUALITY, GgaFix, GroundVelocity, Ignored,
                                      Rejected, gga_unix_time, navsat_from_gga, parse_sentence)
-from p2p_nav_core.params import ParamError, Params
+from p2p_nav_runtime.master_watch import watch_node
+from p2p_nav_runtime.params import ParamError, Params
 from reach_rs_driver.link import (DEFAULT_READ_TIMEOUT_S, DEFAULT_RECONNECT_MAX_BACKOFF_S,
                                   LinkReader, SerialTransport, TcpTransport)
 

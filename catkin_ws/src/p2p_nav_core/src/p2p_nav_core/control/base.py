@@ -1,0 +1,105 @@
+"""The one interface every path-tracking controller implements.
+
+A controller gets the tracking errors and the measured state, and returns the body twist
+to command. The simulation study, odometry_source and later controllers all use it, so a
+controller is chosen by name (``~controller``) and its gains are plain keyword parameters
+that can be changed live with :meth:`Controller.set_params`.
+
+Frames: errors as in the paper's eq. 1, in the robot frame: ``x_e`` ahead, ``y_e`` left of
+the robot (m), ``theta_e`` the heading error (rad, wrapped to (-pi, pi]).
+"""
+from dataclasses import dataclass
+import math
+
+
+@dataclass(frozen=True)
+class ControlInput:
+    """What a controller sees each cycle."""
+
+    x_e: float                 # error to the target, ahead of the robot (m)
+    y_e: float                 # error to the target, left of the robot (m)
+    theta_e: float             # heading error (rad)
+    omega: float = 0.0         # measured turn rate (rad/s)
+    v: float = 0.0             # measured/estimated forward speed (m/s)
+    dt: float = 0.05           # time since the previous cycle (s)
+    cross_track_m: float = float('nan')   # signed distance to the path, when known
+
+
+@dataclass(frozen=True)
+class Command:
+    """Body twist to command: forward speed (m/s) and turn rate (rad/s, CCW positive)."""
+
+    v: float
+    omega: float
+
+
+class Controller:
+    """Base class. Subclasses set ``name`` and ``PARAMS`` (name -> default) and implement
+    :meth:`compute`. Unknown or invalid parameters raise ``ValueError``."""
+
+    name = 'base'
+    PARAMS = {}
+
+    def __init__(self, **params):
+        self.params = dict(self.PARAMS)
+        self.set_params(**params)
+        self.reset()
+
+    def set_params(self, **params):
+        unknown = set(params) - set(self.PARAMS)
+        if unknown:
+            raise ValueError(f'{self.name}: unknown parameter(s) {sorted(unknown)}; '
+                             f'known: {sorted(self.PARAMS)}')
+        new = dict(self.params)
+        for k, v in params.items():
+            v = float(v)
+            if not math.isfinite(v):
+                raise ValueError(f'{self.name}: parameter {k} must be finite, got {v}')
+            new[k] = v
+        self.validate(new)
+        self.params = new
+
+    def validate(self, params):
+        """Raise ValueError for an invalid parameter set (override)."""
+
+    def reset(self):
+        """Forget internal state (integrators, filters) after a stop or a fix loss."""
+
+    def compute(self, inp):
+        """ControlInput -> Command."""
+        raise NotImplementedError
+
+
+_REGISTRY = {}
+
+
+def register(cls):
+    """Class decorator: make a controller available to :func:`make_controller`."""
+    _REGISTRY[cls.name] = cls
+    return cls
+
+
+def available_controllers():
+    _load_builtin()
+    return sorted(_REGISTRY)
+
+
+def make_controller(name, **params):
+    """A controller by name (``smc``, ...) with its parameters."""
+    _load_builtin()
+    try:
+        cls = _REGISTRY[name]
+    except KeyError:
+        raise ValueError(f'unknown controller {name!r}; available: {sorted(_REGISTRY)}') from None
+    return cls(**params)
+
+
+def _load_builtin():
+    # Importing the modules registers their controllers.
+    import importlib
+    for mod in ('p2p_nav_core.control.smc', 'p2p_nav_core.control.fuzzy_pid'):
+        try:
+            importlib.import_module(mod)
+        except ModuleNotFoundError as e:
+            if e.name != mod:
+                raise

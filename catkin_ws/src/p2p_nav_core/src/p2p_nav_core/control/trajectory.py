@@ -1,0 +1,180 @@
+"""Trajectory points for the controller: the authors' point_creator algorithm.
+
+:class:`PointTracker` keeps a window of the next ``arrlength`` points of a track (map
+frame, metres). Each :meth:`PointTracker.update` with the robot pose (x, y, theta):
+
+1. Distance d to the *target* = the FIRST point of the window.
+2. The window advances (its first point is dropped and the next track point appended):
+
+   * while the robot is within ``d_switch`` of the target (d < d_switch). All points
+     inside the circle are skipped in the same call, so after a call the target is at
+     least ``d_switch`` away (the authors dropped one point per call, which lets the
+     target fall inside the circle on dense tracks);
+   * once, when the distance has "not changed" for ``d_e_switch`` consecutive calls: a call
+     counts as unchanged when |d - d_previous| <= ``d_e_tol_m`` (1 mm by default: the
+     robot is stuck or not moving). The first call on a target (also the call that advanced
+     to it) gives the reference distance; the ``d_e_switch``-th consecutive unchanged call
+     after it advances, and the count restarts. Stagnation never drops the LAST point of the
+     track: only reaching it completes the track.
+
+3. The errors of paper eq. 1, the world offset to the target rotated into the robot frame::
+
+       x_e =  cos(theta) (X_r - X) + sin(theta) (Y_r - Y)     (ahead)
+       y_e = -sin(theta) (X_r - X) + cos(theta) (Y_r - Y)     (left)
+
+   and ``theta_e`` = bearing from the robot to the window's LAST point (the look-ahead
+   point; near the end of the track the window shrinks, so that is the track's last point)
+   minus theta, wrapped to (-pi, pi]. Bearings are ENU (0 = east, CCW positive).
+
+End of the track: when the robot comes within ``d_switch`` of the track's last point,
+the tracker is complete (:attr:`PointTracker.complete`) and :meth:`update` raises
+:class:`TrackComplete` from then on (also on the call that completes it), until
+:meth:`reset`.
+"""
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from p2p_nav_core.geo.angles import wrap_angle
+
+DEFAULT_ARRLENGTH = 30
+DEFAULT_D_SWITCH_M = 0.5
+DEFAULT_D_E_SWITCH = 100
+DEFAULT_D_E_TOL_M = 0.001
+
+
+class TrackComplete(Exception):
+    """The last point of the track has been reached: there is no target any more."""
+
+
+class TrackingErrors(NamedTuple):
+    """Errors of paper eq. 1 in the robot frame (m, m, rad)."""
+
+    x_e: float
+    y_e: float
+    theta_e: float
+
+
+def tracking_errors(x, y, theta, target_xy, lookahead_xy):
+    """Paper eq. 1 for the target, and the heading error to the look-ahead point."""
+    dx = target_xy[0] - x
+    dy = target_xy[1] - y
+    c, s = math.cos(theta), math.sin(theta)
+    x_e = c * dx + s * dy
+    y_e = -s * dx + c * dy
+    bearing = math.atan2(lookahead_xy[1] - y, lookahead_xy[0] - x)
+    return TrackingErrors(x_e, y_e, wrap_angle(bearing - theta))
+
+
+class PointTracker:
+    """A window of the next ``arrlength`` track points (see the module doc)."""
+
+    def __init__(self, points_xy, arrlength=DEFAULT_ARRLENGTH, d_switch=DEFAULT_D_SWITCH_M,
+                 d_e_switch=DEFAULT_D_E_SWITCH, d_e_tol_m=DEFAULT_D_E_TOL_M):
+        pts = np.asarray(points_xy, dtype=float)
+        if pts.ndim != 2 or pts.shape[1] != 2 or len(pts) < 1:
+            raise ValueError(f'points_xy must be an (N >= 1, 2) array, got shape {pts.shape}')
+        if not np.all(np.isfinite(pts)):
+            raise ValueError('points_xy must be finite')
+        if isinstance(arrlength, bool) or int(arrlength) != arrlength or arrlength < 1:
+            raise ValueError(f'arrlength must be an integer >= 1, got {arrlength!r}')
+        if not (math.isfinite(d_switch) and d_switch > 0.0):
+            raise ValueError(f'd_switch must be a finite number > 0 (m), got {d_switch!r}')
+        if isinstance(d_e_switch, bool) or int(d_e_switch) != d_e_switch or d_e_switch < 1:
+            raise ValueError(f'd_e_switch must be an integer >= 1 (calls), got {d_e_switch!r}')
+        if not (math.isfinite(d_e_tol_m) and d_e_tol_m >= 0.0):
+            raise ValueError(f'd_e_tol_m must be a finite number >= 0 (m), got {d_e_tol_m!r}')
+        self.points = pts
+        self.arrlength = int(arrlength)
+        self.d_switch = float(d_switch)
+        self.d_e_switch = int(d_e_switch)
+        self.d_e_tol_m = float(d_e_tol_m)
+        self.reset()
+
+    def reset(self):
+        """Back to the first point of the track."""
+        self._index = 0
+        self._complete = False
+        self._same = 0
+        self._d_prev = None
+
+    # --- state -----------------------------------------------------------------------
+    @property
+    def complete(self):
+        """True once the last point has been reached."""
+        return self._complete
+
+    @property
+    def index(self):
+        """Index in ``points`` of the current target (the window's first point)."""
+        return self._index
+
+    @property
+    def target(self):
+        """(x, y) of the current target; after completion the track's last point."""
+        return tuple(float(c) for c in self.points[self._index])
+
+    @property
+    def lookahead_index(self):
+        """Index of the window's last point."""
+        return min(self._index + self.arrlength, len(self.points)) - 1
+
+    @property
+    def lookahead(self):
+        """(x, y) of the window's last point (the heading reference)."""
+        return tuple(float(c) for c in self.points[self.lookahead_index])
+
+    @property
+    def window(self):
+        """The points of the current window, an (M, 2) array (M <= arrlength)."""
+        return self.points[self._index:self.lookahead_index + 1]
+
+    @property
+    def stagnant_calls(self):
+        """Consecutive calls so far whose distance to the target did not change."""
+        return self._same
+
+    # --- update ----------------------------------------------------------------------
+    def _distance(self, x, y):
+        tx, ty = self.points[self._index]
+        return math.hypot(tx - x, ty - y)
+
+    def _advance(self):
+        self._index += 1
+        self._same = 0
+        self._d_prev = None
+
+    def _is_last(self):
+        return self._index == len(self.points) - 1
+
+    def update(self, x, y, theta):
+        """Advance the window for the pose and return :class:`TrackingErrors`.
+
+        Raises :class:`TrackComplete` when the last point is (or was) reached, and
+        ``ValueError`` for a non-finite pose (the state is then left unchanged).
+        """
+        if not all(math.isfinite(v) for v in (x, y, theta)):
+            raise ValueError(f'pose must be finite, got x={x}, y={y}, theta={theta}')
+        if self._complete:
+            raise TrackComplete('the last point of the track was already reached')
+        d = self._distance(x, y)
+        if d >= self.d_switch and not self._is_last():
+            if self._d_prev is not None and abs(d - self._d_prev) <= self.d_e_tol_m:
+                self._same += 1
+            else:
+                self._same = 0
+            self._d_prev = d
+            if self._same >= self.d_e_switch:
+                self._advance()
+                d = self._distance(x, y)
+        while d < self.d_switch:
+            if self._is_last():
+                self._complete = True
+                raise TrackComplete('reached the last point of the track '
+                                    f'({d:.3f} m < d_switch {self.d_switch:g} m)')
+            self._advance()
+            d = self._distance(x, y)
+        if self._d_prev is None:
+            self._d_prev = d
+        return tracking_errors(x, y, theta, self.points[self._index], self.lookahead)

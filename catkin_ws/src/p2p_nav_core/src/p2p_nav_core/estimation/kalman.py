@@ -1,0 +1,302 @@
+"""Kalman filter of the paper's eqs. 6-9 (filterpy), and the paper's Kalman scenario.
+
+State x = [X, vX, Y, vY, theta, omega] in the ``map`` frame (m, m/s, m, m/s, rad ENU,
+rad/s); input u = [v, omega] of the last command; observation H = I (eq. 9), applied *by
+parts*: a GPS fix updates (X, Y), a GPS velocity (vX, vY), the IMU ``Angle`` (theta, omega),
+each only when it actually arrived and with its own covariance. (The authors' C++ filled
+the observation vector with the previous estimate when nothing arrived, which pulls the
+filter towards itself with a fake confidence; that is not done here.) The heading residual
+is wrapped to (-pi, pi] and theta is kept wrapped.
+
+Two process models:
+
+``paper`` -- eq. 7 exactly as printed::
+
+    F = [[1, Ts, 0, 0,  0, 0 ],       B(theta) = [[cos(theta)*Ts, 0 ],
+         [0, 1,  0, 0,  0, 0 ],                   [cos(theta),    0 ],
+         [0, 0,  1, Ts, 0, 0 ],                   [sin(theta)*Ts, 0 ],
+         [0, 0,  0, 1,  0, 0 ],                   [sin(theta),    0 ],
+         [0, 0,  0, 0,  1, Ts],                   [0,             Ts],
+         [0, 0,  0, 0,  0, 1 ]]                   [0,             1 ]]
+
+  so every step *adds* cos(theta)*v to vX (and sin(theta)*v to vY, omega_cmd to omega):
+  the predicted velocity grows without bound between measurements, and the position
+  counts the motion twice (Ts*vX plus Ts*cos(theta)*v).
+
+``cv`` -- the consistent variant (default, see :data:`DEFAULT_MODEL`): constant-velocity
+  kinematics in which the command *sets* the velocities instead of adding to them::
+
+    X_k     = X_{k-1} + Ts*vX_{k-1}          vX_k    = v*cos(theta_{k-1})
+    Y_k     = Y_{k-1} + Ts*vY_{k-1}          vY_k    = v*sin(theta_{k-1})
+    theta_k = theta_{k-1} + Ts*omega_{k-1}   omega_k = omega_cmd
+
+  i.e. eq. 7's F without the velocity self-transitions and only the velocity rows of
+  eq. 7's B. Why this form: it is the Euler step of the unicycle model the controller
+  assumes (x' = v cos(theta), y' = v sin(theta), theta' = omega), each motion is counted
+  once, the velocities stay bounded by the commanded speed, and it stays linear (theta in
+  B is the prior estimate, as in eq. 7), so filterpy's linear filter applies. The command
+  is only a prior for the velocities: the process noise Q on vX, vY, omega lets the GPS
+  velocity and the IMU turn rate correct it (the real robot does not drive exactly at the
+  commanded speed -- the DAC fit has a dead band below 0.17 m/s).
+
+The measured comparison of the two on the paper's scenario is in ``docs/kalman.md``
+(:func:`kalman_scenario` reproduces it).
+"""
+from dataclasses import dataclass
+import math
+
+import numpy as np
+from filterpy.kalman import KalmanFilter
+from filterpy.kalman import update as kf_update
+
+from p2p_nav_core.control.kinematics import unicycle_arc
+from p2p_nav_core.geo.angles import wrap_angle
+
+MODELS = ('paper', 'cv')
+DEFAULT_MODEL = 'cv'
+IX, IVX, IY, IVY, ITH, IOM = range(6)
+DIM_X = 6
+
+
+def transition_matrix(ts, model='paper'):
+    """F of the process model (eq. 7 for ``paper``) for a step of ``ts`` seconds."""
+    _check_model(model)
+    f = np.eye(DIM_X)
+    f[IX, IVX] = ts
+    f[IY, IVY] = ts
+    f[ITH, IOM] = ts
+    if model == 'cv':
+        f[IVX, IVX] = f[IVY, IVY] = f[IOM, IOM] = 0.0
+    return f
+
+
+def control_matrix(theta, ts, model='paper'):
+    """B(theta) of the process model (eq. 7 for ``paper``); u = [v, omega]."""
+    _check_model(model)
+    c, s = math.cos(theta), math.sin(theta)
+    b = np.zeros((DIM_X, 2))
+    b[IVX, 0] = c
+    b[IVY, 0] = s
+    b[IOM, 1] = 1.0
+    if model == 'paper':
+        b[IX, 0] = c * ts
+        b[IY, 0] = s * ts
+        b[ITH, 1] = ts
+    return b
+
+
+def _check_model(model):
+    if model not in MODELS:
+        raise ValueError(f'unknown Kalman model {model!r}; available: {list(MODELS)}')
+
+
+def _as_cov(cov, n, what):
+    """A scalar variance, a length-n list of variances or an n x n matrix -> n x n matrix."""
+    c = np.asarray(cov, dtype=float)
+    if c.ndim == 0:
+        c = np.eye(n) * float(c)
+    elif c.ndim == 1:
+        if c.shape != (n,):
+            raise ValueError(f'{what}: expected {n} variances, got shape {c.shape}')
+        c = np.diag(c)
+    elif c.shape != (n, n):
+        raise ValueError(f'{what}: expected a {n}x{n} covariance, got shape {c.shape}')
+    if not np.all(np.isfinite(c)):
+        raise ValueError(f'{what}: covariance must be finite')
+    if np.any(np.diag(c) < 0.0):
+        raise ValueError(f'{what}: variances must be >= 0')
+    return c
+
+
+class PoseKalman:
+    """The eqs. 6-9 filter. Call :meth:`initialize` first (from the first fix + heading),
+    then per cycle :meth:`predict` with the last command and the ``update_*`` methods for
+    whatever measurements arrived."""
+
+    def __init__(self, model=DEFAULT_MODEL, q=1.0):
+        _check_model(model)
+        self.model = model
+        self.q = _as_cov(q, DIM_X, 'process noise Q')
+        self._kf = None
+
+    @property
+    def initialized(self):
+        return self._kf is not None
+
+    def reset(self):
+        """Forget the state (after a fix loss); :meth:`initialize` must be called again."""
+        self._kf = None
+
+    def initialize(self, x0, p0=1.0):
+        """Start from state ``x0`` (6 values) with covariance ``p0`` (paper: P0 = I)."""
+        x0 = np.asarray(x0, dtype=float).reshape(DIM_X)
+        if not np.all(np.isfinite(x0)):
+            raise ValueError('initial state must be finite')
+        kf = KalmanFilter(dim_x=DIM_X, dim_z=DIM_X, dim_u=2)
+        kf.x = x0.copy()
+        kf.x[ITH] = wrap_angle(kf.x[ITH])
+        kf.P = _as_cov(p0, DIM_X, 'initial covariance P0')
+        kf.Q = self.q.copy()
+        kf.H = np.eye(DIM_X)
+        self._kf = kf
+
+    def _require(self):
+        if self._kf is None:
+            raise RuntimeError('PoseKalman used before initialize()')
+        return self._kf
+
+    def predict(self, ts, u):
+        """Eq. 6 over ``ts`` seconds with the last command u = (v m/s, omega rad/s)."""
+        kf = self._require()
+        if not (ts >= 0.0 and math.isfinite(ts)):
+            raise ValueError(f'prediction step must be finite and >= 0 s, got {ts}')
+        u = np.asarray(u, dtype=float).reshape(2)
+        if not np.all(np.isfinite(u)):
+            raise ValueError('command u must be finite')
+        theta = kf.x[ITH]
+        kf.predict(u=u, B=control_matrix(theta, ts, self.model),
+                   F=transition_matrix(ts, self.model))
+        kf.x[ITH] = wrap_angle(kf.x[ITH])
+
+    def _update(self, idx, z, cov, what):
+        kf = self._require()
+        z = np.asarray(z, dtype=float).reshape(len(idx))
+        if not np.all(np.isfinite(z)):
+            raise ValueError(f'{what}: measurement must be finite')
+        r = _as_cov(cov, len(idx), what)
+        h = np.zeros((len(idx), DIM_X))
+        for row, i in enumerate(idx):
+            h[row, i] = 1.0
+            if i == ITH:
+                # Wrapped heading residual: move z next to the estimate so that
+                # z - H x = wrap(z - theta) inside filterpy's update.
+                z[row] = kf.x[ITH] + wrap_angle(z[row] - kf.x[ITH])
+        kf.x, kf.P = kf_update(kf.x, kf.P, z, r, h)
+        kf.x[ITH] = wrap_angle(kf.x[ITH])
+
+    def update_position(self, x, y, cov):
+        """GPS fix in the map frame (m) with its 2x2 (or 2 variances) covariance."""
+        self._update((IX, IY), (x, y), cov, 'position')
+
+    def position_nis(self, x, y, cov):
+        """Normalised innovation squared of a fix, without using it: d^2 = r' S^-1 r with
+        r = (x, y) - (X, Y) and S = P_xy + R, the squared Mahalanobis distance of the fix
+        from the prediction. Chi-square with 2 degrees of freedom when the filter is
+        consistent (mean 2; P(d^2 > 18.4) = 1e-4), so it gates outliers."""
+        kf = self._require()
+        z = np.asarray((x, y), dtype=float)
+        if not np.all(np.isfinite(z)):
+            raise ValueError('position: measurement must be finite')
+        r = z - kf.x[[IX, IY]]
+        s = kf.P[np.ix_([IX, IY], [IX, IY])] + _as_cov(cov, 2, 'position')
+        return float(r @ np.linalg.solve(s, r))
+
+    def update_velocity(self, vx, vy, cov):
+        """GPS velocity east/north (m/s) with its covariance."""
+        self._update((IVX, IVY), (vx, vy), cov, 'velocity')
+
+    def update_heading(self, theta, var_theta, omega=None, var_omega=None):
+        """IMU heading (rad ENU) and, when given, turn rate (rad/s) with their variances."""
+        if omega is None:
+            self._update((ITH,), (theta,), [var_theta], 'heading')
+        else:
+            self._update((ITH, IOM), (theta, omega), [var_theta, var_omega], 'heading')
+
+    @property
+    def x(self):
+        """A copy of the state [X, vX, Y, vY, theta, omega]."""
+        return self._require().x.copy()
+
+    @property
+    def P(self):
+        return self._require().P.copy()
+
+    @property
+    def pose(self):
+        """(X, Y, theta) of the estimate."""
+        x = self._require().x
+        return float(x[IX]), float(x[IY]), float(x[ITH])
+
+
+# --- the paper's Kalman scenario (Figs. 5-6; data/field-data/README.upstream.md) ---------
+
+SCENARIO_TS_S = 0.1
+SCENARIO_DURATION_S = 10.0
+SCENARIO_START = (2.0, -1.0, math.pi)        # true (x, y, theta) at t = 0
+SCENARIO_SPEED_MPS = 1.0                     # vx0 = -1 at theta = pi
+SCENARIO_OMEGA_RADPS = -0.8727
+SCENARIO_X0 = (2.0, -1.0, -1.0, 0.0, math.pi, -0.8727)
+SCENARIO_STD = (0.02, 0.1, 0.02, 0.1, math.radians(10.0), math.radians(4.0))
+
+
+@dataclass
+class ScenarioResult:
+    t: np.ndarray          # (N,) s, the measurement instants k*Ts, k = 1..N
+    truth: np.ndarray      # (N, 6) true state
+    meas: np.ndarray       # (N, 6) noisy observations (GPS ones used every gps_every steps)
+    est: np.ndarray        # (N, 6) filter estimates after each update
+    held: np.ndarray       # (N, 6) latest observations held (= meas when gps_every = 1)
+    rms_est_x: float       # RMS of est - truth in X (m)
+    rms_est_y: float
+    rms_raw_x: float       # RMS of the (last held) GPS position - truth in X (m)
+    rms_raw_y: float
+
+
+def scenario_truth(t, start=SCENARIO_START, v=SCENARIO_SPEED_MPS, omega=SCENARIO_OMEGA_RADPS):
+    """Exact unicycle motion with constant v and omega: (len(t), 6) states."""
+    t = np.asarray(t, dtype=float)
+    x, y, th = unicycle_arc(*start, v, omega, t)
+    om = np.full_like(t, omega)
+    return np.column_stack([x, v * np.cos(th), y, v * np.sin(th),
+                            [wrap_angle(a) for a in th], om])
+
+
+def kalman_scenario(model=DEFAULT_MODEL, seed=0, noise_scale=1.0, q=1.0,
+                    ts=SCENARIO_TS_S, duration_s=SCENARIO_DURATION_S, gps_every=1,
+                    x0=SCENARIO_X0):
+    """Run the paper's Kalman scenario (Figs. 5-6) and return a :class:`ScenarioResult`.
+
+    Every Ts the filter predicts with the true command (v = 1 m/s, omega = -0.8727 rad/s)
+    and updates with all six observations (truth + Gaussian noise of the README's standard
+    deviations times ``noise_scale``; the filter's R uses the same deviations). ``x0``
+    (README: [2, -1, -1, 0, pi, -0.8727]), P0 = I
+    and Q = ``q`` (paper: I) as in the README.
+
+    ``gps_every`` > 1 feeds the GPS observations (position and velocity) only every
+    ``gps_every``-th step, as on the robot (10 Hz GPS, 20 Hz filter); the IMU observations
+    still arrive every step. The RMS figures cover every step, measured or not; "raw" is
+    then the last GPS position held (what a controller without the filter would use).
+    """
+    if int(gps_every) < 1:
+        raise ValueError(f'gps_every must be >= 1, got {gps_every}')
+    std = np.asarray(SCENARIO_STD) * float(noise_scale)
+    n = int(round(duration_s / ts))
+    t = ts * np.arange(1, n + 1)
+    truth = scenario_truth(t)
+    rng = np.random.default_rng(seed)
+    meas = truth + rng.standard_normal(truth.shape) * std
+    meas[:, ITH] = [wrap_angle(a) for a in meas[:, ITH]]
+    var = std ** 2
+    kf = PoseKalman(model, q=q)
+    kf.initialize(x0, 1.0)
+    u = (SCENARIO_SPEED_MPS, SCENARIO_OMEGA_RADPS)
+    est = np.empty_like(truth)
+    held = np.empty_like(truth)      # the observations a filter-less controller would hold
+    last = np.asarray(x0, dtype=float)
+    for k in range(n):
+        kf.predict(ts, u)
+        z = meas[k]
+        if (k + 1) % int(gps_every) == 0:
+            kf.update_position(z[IX], z[IY], [var[IX], var[IY]])
+            kf.update_velocity(z[IVX], z[IVY], [var[IVX], var[IVY]])
+            last = z
+        kf.update_heading(z[ITH], var[ITH], z[IOM], var[IOM])
+        est[k] = kf.x
+        held[k] = last
+
+    def rms(a):
+        return float(np.sqrt(np.mean(np.square(a))))
+
+    return ScenarioResult(t, truth, meas, est, held,
+                          rms(est[:, IX] - truth[:, IX]), rms(est[:, IY] - truth[:, IY]),
+                          rms(held[:, IX] - truth[:, IX]), rms(held[:, IY] - truth[:, IY]))

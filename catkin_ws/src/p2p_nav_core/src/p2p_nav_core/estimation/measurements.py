@@ -1,0 +1,108 @@
+"""Checks and conversions of the measurements odometry_source fuses: GPS fix, GPS velocity,
+the Angle service; the filter's process noise and its odometry covariances.
+
+Plain numbers in, plain numbers out, so they are unit-tested without a master.
+"""
+import math
+
+import numpy as np
+
+from p2p_nav_core.estimation.imu import DEFAULT_STD_DEV_ANG_RAD, DEFAULT_STD_DEV_OMEGA_RADPS
+from p2p_nav_core.nmea.navsat import COVARIANCE_TYPE_UNKNOWN, STATUS_NO_FIX
+
+# Used when a fix carries no usable covariance: conservative (1 m), so such a fix cannot
+# pull the estimate harder than a metre-level receiver deserves.
+DEFAULT_FIX_VARIANCE_M2 = 1.0
+# The GPS velocity (RMC/VTG) carries no covariance; the authors used a variance of 0.05.
+DEFAULT_VEL_VARIANCE_M2PS2 = 0.05
+MIN_VARIANCE = 1e-6                 # floor: a zero variance would make the update singular
+UNKNOWN_VARIANCE = 1e6              # odom covariance of what is not estimated (z, roll, pitch)
+
+
+def fix_problem(status, lat, lon, age_s, timeout_s):
+    """Why a fix must not be used (a string), or None when it is good."""
+    if status <= STATUS_NO_FIX:
+        return f'no GPS fix (status {status})'
+    if not (math.isfinite(lat) and math.isfinite(lon)):
+        return 'GPS fix without a finite latitude/longitude'
+    if abs(lat) > 90.0 or abs(lon) > 180.0:
+        return f'GPS fix out of range ({lat}, {lon})'
+    if not age_s <= timeout_s:
+        return f'GPS fix older than {timeout_s:g} s'
+    return None
+
+
+def fix_covariance(cov9, cov_type):
+    """2x2 east/north covariance of a NavSatFix (row-major 3x3 ENU position_covariance),
+    and whether the default had to be used (unknown type, non-finite or negative)."""
+    c = np.asarray(cov9, dtype=float).reshape(3, 3)[:2, :2]
+    if cov_type == COVARIANCE_TYPE_UNKNOWN or not np.all(np.isfinite(c)) \
+            or c[0, 0] < 0.0 or c[1, 1] < 0.0:
+        return np.eye(2) * DEFAULT_FIX_VARIANCE_M2, True
+    c = 0.5 * (c + c.T)
+    c[0, 0] = max(c[0, 0], MIN_VARIANCE)
+    c[1, 1] = max(c[1, 1], MIN_VARIANCE)
+    if np.linalg.det(c) <= 0.0:          # not positive definite: keep the variances only
+        c = np.diag(np.diag(c))
+    return c, False
+
+
+def angle_variances(std_dev_ang, std_dev_omega):
+    """Variances of the Angle service's heading and turn rate; the imu_driver defaults
+    (1 deg, 4 deg/s) replace a missing (<= 0) or non-finite standard deviation."""
+    s_a = std_dev_ang if math.isfinite(std_dev_ang) and std_dev_ang > 0 \
+        else DEFAULT_STD_DEV_ANG_RAD
+    s_w = std_dev_omega if math.isfinite(std_dev_omega) and std_dev_omega > 0 \
+        else DEFAULT_STD_DEV_OMEGA_RADPS
+    return max(s_a * s_a, MIN_VARIANCE), max(s_w * s_w, MIN_VARIANCE)
+
+
+def body_velocity(vx, vy, theta):
+    """Map-frame velocity (east, north) -> base_link (forward, left)."""
+    c, s = math.cos(theta), math.sin(theta)
+    return c * vx + s * vy, -s * vx + c * vy
+
+
+def odom_covariances(p, theta):
+    """Row-major 6x6 pose and twist covariances of nav_msgs/Odometry from the filter's P
+    (state [X, vX, Y, vY, theta, omega]); the twist is in base_link (rotated by theta)."""
+    p = np.asarray(p, dtype=float)
+    pose = np.diag([0.0, 0.0, UNKNOWN_VARIANCE, UNKNOWN_VARIANCE, UNKNOWN_VARIANCE, 0.0])
+    idx = {0: 0, 1: 2, 5: 4}            # odom (x, y, yaw) <- state (X, Y, theta)
+    for i, si in idx.items():
+        for j, sj in idx.items():
+            pose[i, j] = p[si, sj]
+    c, s = math.cos(theta), math.sin(theta)
+    rot = np.array([[c, s], [-s, c]])
+    vel = rot @ p[np.ix_([1, 3], [1, 3])] @ rot.T
+    twist = np.diag([0.0, 0.0, UNKNOWN_VARIANCE, UNKNOWN_VARIANCE, UNKNOWN_VARIANCE,
+                     p[5, 5]])
+    twist[:2, :2] = vel
+    return pose.ravel().tolist(), twist.ravel().tolist()
+
+
+# Per-cycle process noise Q of the filter, [X, vX, Y, vY, theta, omega]: position
+# (0.01 m)^2 per 0.05 s cycle (a random walk of 0.045 m/sqrt(s): wheel slip, terrain); the
+# velocity prior from the command may be wrong by the whole command, ~0.5 m/s: the robot
+# does not move as commanded under drive_controller's stop latch, in the DAC dead band
+# (< 0.17 m/s), with a negative v and no reverse, or during the motor lag; heading and turn
+# rate keep the paper's 1 (the IMU is trusted each cycle, as before). The paper's Q = I
+# made P ~ 1 m^2, which lets any fix through a gate; (0.1 m/s)^2 on the velocity made a
+# standing robot whose command was not executed reject its own good fixes.
+DEFAULT_PROCESS_NOISE = (1.0e-4, 0.25, 1.0e-4, 0.25, 1.0, 1.0)
+
+
+def process_noise(values):
+    """Validate ``~process_noise`` (6 per-cycle variances, or one for all); a tuple of 6."""
+    if isinstance(values, (int, float)) and not isinstance(values, bool):
+        values = [values] * 6
+    if not isinstance(values, (list, tuple)) or len(values) != 6:
+        raise ValueError(f'process_noise: expected 6 variances [X, vX, Y, vY, theta, omega] '
+                         f'or one number, got {values!r}')
+    out = []
+    for i, v in enumerate(values):
+        if isinstance(v, bool) or not isinstance(v, (int, float)) \
+                or not math.isfinite(v) or v <= 0.0:
+            raise ValueError(f'process_noise[{i}]: must be a finite variance > 0, got {v!r}')
+        out.append(float(v))
+    return tuple(out)

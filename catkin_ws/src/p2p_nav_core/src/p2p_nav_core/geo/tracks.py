@@ -1,0 +1,495 @@
+"""Making tracks: AB lines, GeoJSON / KML / CSV lines, taught runs; resampling; parallel
+guidance lines in serpentine order; and the checks that refuse a bad line.
+
+Everything metric happens in a :class:`p2p_nav_core.geo.geodesy.LocalFrame` (east/north
+metres) at the first point of the base line, the frame point_creator uses as ``map``.
+Lines are (N, 2) arrays of WGS84 lat/lon degrees, latitude first (GeoJSON and KML store
+longitude first; they are swapped on reading and writing).
+
+The output file is the authors' waypoint format, ``lat lon`` per line; with several
+parallel lines each line is introduced by a ``# line K`` comment (the loader skips
+comments, point_creator follows the whole file as one serpentine track).
+"""
+import csv
+import io
+import json
+import math
+import os
+import xml.etree.ElementTree as ET
+
+import numpy as np
+
+from p2p_nav_core.geo.geodesy import GeodesyError, LocalFrame, check_latlon
+from p2p_nav_core.geo.polyline import drop_repeats, resample
+from p2p_nav_core.geo.waypoints import (WaypointError, format_waypoints, load_waypoints,
+                                        parse_waypoints)
+
+DEFAULT_SPACING_M = 0.02          # the spacing of the authors' tracks (d_traject)
+DEFAULT_TEACH_STEP_M = 0.2        # thinning of a taught run before resampling
+MIN_LENGTH_M = 0.01               # shorter than this is a "zero-length" line
+
+
+class TrackError(ValueError):
+    """A line that cannot become a track; ``str()`` says which input and why."""
+
+
+# ----------------------------------------------------------------------------- checks
+
+def check_points(latlon, what='line'):
+    """(N, 2) float array of valid lat/lon, or :class:`TrackError` naming the bad point."""
+    try:
+        pts = np.asarray(latlon, dtype=float)
+    except (TypeError, ValueError):
+        raise TrackError(f'{what}: coordinates must be numbers') from None
+    if pts.ndim != 2 or pts.shape[1] != 2:
+        raise TrackError(f'{what}: expected a list of (lat, lon) points, got shape {pts.shape}')
+    if len(pts) < 2:
+        raise TrackError(f'{what}: {len(pts)} point(s); a line needs at least two')
+    for i, (lat, lon) in enumerate(pts):
+        try:
+            check_latlon(lat, lon, f'{what}: point {i + 1} ({lat}, {lon})')
+        except GeodesyError as e:
+            raise TrackError(str(e)) from None
+        if lat == 0.0 and lon == 0.0:
+            raise TrackError(f'{what}: point {i + 1} is (0, 0), not a real position')
+    if abs(pts[0, 0]) > 89.0:
+        raise TrackError(f'{what}: too close to a pole for a local east/north frame')
+    return pts
+
+
+def segments_cross(xy, tol_m=1e-9):
+    """Index pair (i, j) of the first two segments of a polyline that cross or overlap,
+    or None. Adjacent segments only count when the line turns straight back on itself."""
+    p = np.asarray(xy, dtype=float)
+    n = len(p) - 1
+    if n < 2:
+        return None
+    a, b = p[:-1], p[1:]
+    d = b - a
+    # adjacent segments folding back onto each other (a 180 degree turn)
+    cr = d[:-1, 0] * d[1:, 1] - d[:-1, 1] * d[1:, 0]
+    dot = np.einsum('ij,ij->i', d[:-1], d[1:])
+    lens = np.hypot(d[:, 0], d[:, 1])
+    fold = (dot < 0) & (np.abs(cr) <= 1e-9 * lens[:-1] * lens[1:] + tol_m ** 2)
+    if fold.any():
+        i = int(np.argmax(fold))
+        return i, i + 1
+
+    def orient(p0, p1, q):
+        return ((p1[..., 0] - p0[..., 0]) * (q[..., 1] - p0[..., 1])
+                - (p1[..., 1] - p0[..., 1]) * (q[..., 0] - p0[..., 0]))
+
+    def on_seg(p0, p1, q):
+        return ((np.minimum(p0[..., 0], p1[..., 0]) - tol_m <= q[..., 0])
+                & (q[..., 0] <= np.maximum(p0[..., 0], p1[..., 0]) + tol_m)
+                & (np.minimum(p0[..., 1], p1[..., 1]) - tol_m <= q[..., 1])
+                & (q[..., 1] <= np.maximum(p0[..., 1], p1[..., 1]) + tol_m))
+
+    lo = np.minimum(a, b)
+    hi = np.maximum(a, b)
+    chunk = max(1, 200000 // max(n, 1))
+    for i0 in range(0, n - 2, chunk):
+        i = np.arange(i0, min(i0 + chunk, n - 2))
+        j = np.arange(n)
+        ii, jj = np.meshgrid(i, j, indexing='ij')
+        cand = jj >= ii + 2
+        # bounding boxes first (cheap), then the orientation tests on the candidates
+        cand &= ((lo[ii, 0] <= hi[jj, 0] + tol_m) & (lo[jj, 0] <= hi[ii, 0] + tol_m)
+                 & (lo[ii, 1] <= hi[jj, 1] + tol_m) & (lo[jj, 1] <= hi[ii, 1] + tol_m))
+        if not cand.any():
+            continue
+        si, sj = ii[cand], jj[cand]
+        p1, p2, q1, q2 = a[si], b[si], a[sj], b[sj]
+        o1, o2 = orient(p1, p2, q1), orient(p1, p2, q2)
+        o3, o4 = orient(q1, q2, p1), orient(q1, q2, p2)
+        eps = tol_m * np.maximum(lens[si], lens[sj])
+        proper = (((o1 > eps) & (o2 < -eps)) | ((o1 < -eps) & (o2 > eps))) & \
+                 (((o3 > eps) & (o4 < -eps)) | ((o3 < -eps) & (o4 > eps)))
+        touch = ((np.abs(o1) <= eps) & on_seg(p1, p2, q1)) | \
+                ((np.abs(o2) <= eps) & on_seg(p1, p2, q2)) | \
+                ((np.abs(o3) <= eps) & on_seg(q1, q2, p1)) | \
+                ((np.abs(o4) <= eps) & on_seg(q1, q2, p2))
+        # a closed loop (last point on the first) is a crossing too: the robot would not
+        # know where the track ends
+        hit = proper | touch
+        if hit.any():
+            k = int(np.argmax(hit))
+            return int(si[k]), int(sj[k])
+    return None
+
+
+def check_line_xy(xy, what='line'):
+    """Refuse a metric polyline that is zero-length or crosses itself; returns it without
+    repeated points."""
+    pts = drop_repeats(xy, tol_m=1e-6)
+    if len(pts) < 2:
+        raise TrackError(f'{what}: zero-length line (all points are the same position)')
+    length = float(np.sum(np.hypot(*np.diff(pts, axis=0).T)))
+    if length < MIN_LENGTH_M:
+        raise TrackError(f'{what}: zero-length line ({length * 1000:.1f} mm long)')
+    hit = segments_cross(pts)
+    if hit is not None:
+        i, j = hit
+        raise TrackError(f'{what}: the line crosses itself (segment {i + 1} and segment '
+                         f'{j + 1}, near x={pts[j, 0]:.2f} m, y={pts[j, 1]:.2f} m east/north '
+                         'of its first point); a track must not cross or retrace itself')
+    return pts
+
+
+# ----------------------------------------------------------------------------- sources
+
+def ab_line(lat_a, lon_a, lat_b, lon_b, extend_m=0.0):
+    """The straight line from A to B (in the local frame at A), extended ``extend_m``
+    metres past B. Returns the two end points as lat/lon."""
+    pts = check_points([[lat_a, lon_a], [lat_b, lon_b]], 'AB line')
+    if not math.isfinite(extend_m) or extend_m < 0:
+        raise TrackError(f'AB line: the extension past B must be >= 0 m, got {extend_m}')
+    frame = LocalFrame(lat_a, lon_a)
+    bx, by = frame.to_local(pts[1, 0], pts[1, 1])
+    length = math.hypot(bx, by)
+    if length < MIN_LENGTH_M:
+        raise TrackError(f'AB line: A and B are the same point ({length * 1000:.1f} mm apart)')
+    f = (length + extend_m) / length
+    lat, lon = frame.to_geodetic(bx * f, by * f)
+    return np.array([[pts[0, 0], pts[0, 1]], [lat, lon]])
+
+
+def _lines_from_geometry(geom, where):
+    if not isinstance(geom, dict) or 'type' not in geom:
+        raise TrackError(f'{where}: not a GeoJSON geometry')
+    t = geom['type']
+    if t == 'LineString':
+        return [geom.get('coordinates')]
+    if t == 'MultiLineString':
+        return list(geom.get('coordinates') or [])
+    if t == 'GeometryCollection':
+        out = []
+        for g in geom.get('geometries') or []:
+            out += _lines_from_geometry(g, where)
+        return out
+    return []
+
+
+def _lonlat_to_latlon(coords, where):
+    try:
+        a = np.asarray([[float(c[0]), float(c[1])] for c in coords], dtype=float)
+    except (TypeError, ValueError, IndexError):
+        raise TrackError(f'{where}: coordinates must be [lon, lat] number pairs') from None
+    if len(a) == 0:
+        return np.zeros((0, 2))
+    return a[:, ::-1]
+
+
+def _pick(lines, where, index, kind):
+    if not lines:
+        raise TrackError(f'{where}: no {kind} in the file')
+    if index is None:
+        if len(lines) > 1:
+            raise TrackError(f'{where}: {len(lines)} {kind}s in the file; choose one with '
+                             f'--feature 1..{len(lines)}')
+        index = 1
+    if not 1 <= index <= len(lines):
+        raise TrackError(f'{where}: --feature {index} but the file has {len(lines)} {kind}s')
+    return lines[index - 1]
+
+
+def parse_geojson(text, where='<geojson>', index=None):
+    """The lat/lon line of a GeoJSON LineString, MultiLineString, Feature or
+    FeatureCollection (``index``: which line, 1-based, when there are several)."""
+    try:
+        obj = json.loads(text)
+    except json.JSONDecodeError as e:
+        raise TrackError(f'{where}: not valid JSON ({e.msg}, line {e.lineno})') from None
+    geoms = []
+    if isinstance(obj, dict) and obj.get('type') == 'FeatureCollection':
+        geoms = [f.get('geometry') for f in obj.get('features') or [] if isinstance(f, dict)]
+    elif isinstance(obj, dict) and obj.get('type') == 'Feature':
+        geoms = [obj.get('geometry')]
+    elif isinstance(obj, dict):
+        geoms = [obj]
+    else:
+        raise TrackError(f'{where}: not a GeoJSON object')
+    lines = []
+    for g in geoms:
+        if g is not None:
+            lines += _lines_from_geometry(g, where)
+    coords = _pick(lines, where, index, 'LineString')
+    return check_points(_lonlat_to_latlon(coords or [], where), where)
+
+
+def read_geojson(path, index=None):
+    return parse_geojson(_read_text(path), os.fspath(path), index)
+
+
+def geojson_text(lines, properties=None):
+    """GeoJSON of lat/lon lines: one line -> a Feature, several -> a FeatureCollection
+    (property ``line`` = K, 1-based, in serpentine order)."""
+    feats = []
+    for k, line in enumerate(lines, start=1):
+        props = dict(properties or {})
+        if len(lines) > 1:
+            props['line'] = k
+        coords = [[float(lon), float(lat)] for lat, lon in np.asarray(line, dtype=float)]
+        feats.append({'type': 'Feature', 'properties': props,
+                      'geometry': {'type': 'LineString', 'coordinates': coords}})
+    obj = feats[0] if len(feats) == 1 else {'type': 'FeatureCollection', 'features': feats}
+    return json.dumps(obj, indent=1) + '\n'
+
+
+def parse_kml(text, where='<kml>', index=None):
+    """The lat/lon line of a KML ``<LineString>`` (``index`` as in :func:`parse_geojson`)."""
+    try:
+        root = ET.fromstring(text)
+    except ET.ParseError as e:
+        raise TrackError(f'{where}: not valid KML/XML ({e})') from None
+    lines = []
+    for el in root.iter():
+        if el.tag.rsplit('}', 1)[-1] != 'LineString':
+            continue
+        coords = [c for c in el.iter() if c.tag.rsplit('}', 1)[-1] == 'coordinates']
+        if not coords or not (coords[0].text or '').strip():
+            raise TrackError(f'{where}: a LineString without coordinates')
+        tuples = [t.split(',') for t in coords[0].text.split()]
+        lines.append(tuples)
+    coords = _pick(lines, where, index, 'LineString')
+    return check_points(_lonlat_to_latlon(coords, where), where)
+
+
+def read_kml(path, index=None):
+    return parse_kml(_read_text(path), os.fspath(path), index)
+
+
+_LAT_NAMES = ('lat', 'latitude', 'y_lat')
+_LON_NAMES = ('lon', 'lng', 'long', 'longitude', 'x_lon')
+
+
+def parse_csv(text, where='<csv>'):
+    """A CSV line: ``lat,lon`` rows (any format the waypoint loader reads), or a CSV with a
+    header naming the columns (lat/latitude and lon/lng/long/longitude, any order)."""
+    rows = [r for r in text.splitlines() if r.split('#', 1)[0].strip()]
+    if not rows:
+        raise TrackError(f'{where}: empty file: no points')
+    first = rows[0].lstrip('\ufeff')
+    try:
+        [float(x) for x in first.replace(';', ',').replace('\t', ',').replace(' ', ',')
+         .split(',') if x]
+        header = False
+    except ValueError:
+        header = True
+    if not header:
+        try:
+            return check_points(parse_waypoints(text, where, max_gap_m=None).latlon, where)
+        except WaypointError as e:
+            raise TrackError(str(e)) from None
+    dialect = csv.Sniffer().sniff(first, delimiters=',;\t ') if first else csv.excel
+    reader = csv.reader(io.StringIO('\n'.join([first] + rows[1:])), dialect)
+    names = [h.strip().lower() for h in next(reader)]
+    try:
+        ilat = next(i for i, h in enumerate(names) if h in _LAT_NAMES)
+        ilon = next(i for i, h in enumerate(names) if h in _LON_NAMES)
+    except StopIteration:
+        raise TrackError(f'{where}: the header {names} names no lat/latitude and '
+                         'lon/longitude column') from None
+    pts = []
+    for lineno, row in enumerate(reader, start=2):
+        try:
+            pts.append((float(row[ilat]), float(row[ilon])))
+        except (ValueError, IndexError):
+            raise TrackError(f'{where}: row {lineno}: no number in the lat/lon columns: '
+                             f'{row}') from None
+    return check_points(np.array(pts, dtype=float).reshape(-1, 2), where)
+
+
+def _read_text(path):
+    try:
+        with open(path, 'rb') as f:
+            data = f.read()
+    except OSError as e:
+        raise TrackError(f'{path}: cannot read: {e.strerror}') from None
+    try:
+        return data.decode('utf-8-sig')
+    except UnicodeDecodeError:
+        raise TrackError(f'{path}: not UTF-8 text (a binary file?)') from None
+
+
+def read_track(path, index=None):
+    """A lat/lon line from a file: GeoJSON (``.geojson``, ``.json``), KML (``.kml``), or a
+    CSV / waypoint file (anything else). Multi-line waypoint files (``# line K``) are read
+    as one polyline, as point_creator reads them."""
+    path = os.fspath(path)
+    ext = os.path.splitext(path)[1].lower()
+    if ext in ('.geojson', '.json'):
+        return read_geojson(path, index)
+    if ext == '.kml':
+        return read_kml(path, index)
+    if ext == '.kmz':
+        raise TrackError(f'{path}: KMZ is zipped KML; unzip it and give the doc.kml')
+    if ext in ('.csv', '.txt'):
+        return parse_csv(_read_text(path), path)
+    try:
+        return check_points(load_waypoints(path).latlon, path)
+    except WaypointError as e:
+        raise TrackError(str(e)) from None
+
+
+def teach_line(latlon, min_step_m=DEFAULT_TEACH_STEP_M, what='taught run'):
+    """Thin a driven run to a line: keep a position only when it is ``min_step_m`` from
+    the last kept one (GPS noise while standing still would otherwise zig-zag), and always
+    the last position."""
+    pts = check_points(latlon, what)
+    if not min_step_m > 0:
+        raise TrackError(f'{what}: the teach step must be > 0 m, got {min_step_m}')
+    frame = LocalFrame.from_points(pts)
+    xy = frame.points_to_local(pts)
+    keep = [0]
+    for i in range(1, len(xy)):
+        if math.hypot(*(xy[i] - xy[keep[-1]])) >= min_step_m:
+            keep.append(i)
+    # the end: where the robot stopped, unless that is GPS noise around the last kept point
+    if keep[-1] != len(xy) - 1 and math.hypot(*(xy[-1] - xy[keep[-1]])) >= 0.5 * min_step_m:
+        keep.append(len(xy) - 1)
+    if len(keep) < 2:
+        raise TrackError(f'{what}: the robot moved less than {min_step_m} m: zero-length line')
+    return pts[keep]
+
+
+# ----------------------------------------------------------------------------- building
+
+def offset_xy(xy, distance_m):
+    """The polyline offset ``distance_m`` to its LEFT (negative: right), with mitred
+    vertices, so every offset segment is parallel to its segment at exactly that distance."""
+    p = drop_repeats(xy, tol_m=1e-6)
+    d = np.diff(p, axis=0)
+    u = d / np.hypot(d[:, 0], d[:, 1])[:, None]
+    nrm = np.column_stack([-u[:, 1], u[:, 0]])            # left normals per segment
+    out = np.empty_like(p)
+    out[0] = p[0] + distance_m * nrm[0]
+    out[-1] = p[-1] + distance_m * nrm[-1]
+    for k in range(1, len(p) - 1):
+        m = nrm[k - 1] + nrm[k]
+        mn = math.hypot(*m)
+        cos_half = mn / 2.0                               # = m_unit . n
+        if cos_half < 0.2:                                # turn sharper than ~157 degrees
+            raise TrackError(f'turn at point {k + 1} too sharp to offset the line')
+        out[k] = p[k] + distance_m * (m / mn) / cos_half
+    return out
+
+
+def _seg_intersection(p1, p2, q1, q2):
+    """Intersection points of segment pairs (arrays (K, 2)) and whether they cross."""
+    r = p2 - p1
+    s = q2 - q1
+    den = r[:, 0] * s[:, 1] - r[:, 1] * s[:, 0]
+    w = q1 - p1
+    with np.errstate(divide='ignore', invalid='ignore'):
+        t = (w[:, 0] * s[:, 1] - w[:, 1] * s[:, 0]) / den
+        u = (w[:, 0] * r[:, 1] - w[:, 1] * r[:, 0]) / den
+    hit = (np.abs(den) > 1e-15) & (t >= 0) & (t <= 1) & (u >= 0) & (u <= 1)
+    return p1 + np.nan_to_num(t)[:, None] * r, hit
+
+
+def trim_local_loops(xy, window_m):
+    """Cut the small loops an offset makes on the inside of a bend tighter than the
+    offset: where segment i crosses a later segment j that starts less than ``window_m``
+    further along the line, the part between is replaced by the crossing point (the usual
+    offset-curve clean-up; the trimmed line stays at least the offset from the base line).
+    Crossings further apart are left for :func:`check_line_xy` to refuse."""
+    p = drop_repeats(xy, tol_m=1e-9)
+    i = 0
+    while i < len(p) - 3:
+        seg = np.hypot(*np.diff(p[i:], axis=0).T)
+        s = np.cumsum(seg)                       # s[m] = arc length from p[i] to p[i+m+1]
+        # candidate segments j = i+2 .. whose start lies within window_m of p[i+1]
+        last = int(np.searchsorted(s, s[0] + window_m, side='right'))
+        j = np.arange(i + 2, min(i + 2 + last, len(p) - 1))
+        if len(j):
+            pt, hit = _seg_intersection(np.repeat(p[i:i + 1], len(j), 0),
+                                        np.repeat(p[i + 1:i + 2], len(j), 0), p[j], p[j + 1])
+            if hit.any():
+                k = int(np.nonzero(hit)[0][-1])  # the widest loop (nested ones inside it)
+                p = drop_repeats(np.vstack([p[:i + 1], pt[k:k + 1], p[j[k] + 1:]]), 1e-9)
+                continue                         # segment i changed: look again
+        i += 1
+    return p
+
+
+def build_lines(latlon, spacing_m=DEFAULT_SPACING_M, parallel=1, width_m=None,
+                side='right', what='line'):
+    """The output lines (lat/lon arrays, in the order to drive them).
+
+    ``spacing_m``: resample each line to this spacing (0: keep the points as given).
+    ``parallel`` > 1: that many lines ``width_m`` apart, offset to ``side`` (right/left of
+    the base line's direction), every second one reversed (serpentine order).
+    """
+    pts = check_points(latlon, what)
+    if not (isinstance(spacing_m, (int, float)) and math.isfinite(spacing_m)
+            and spacing_m >= 0):
+        raise TrackError(f'--spacing must be a number >= 0 m, got {spacing_m}')
+    if int(parallel) != parallel or parallel < 1:
+        raise TrackError(f'--parallel must be a whole number >= 1, got {parallel}')
+    parallel = int(parallel)
+    if parallel > 1:
+        if width_m is None or not math.isfinite(width_m) or width_m <= 0:
+            raise TrackError(f'--parallel {parallel} needs --width > 0 m (got {width_m})')
+    if side not in ('left', 'right'):
+        raise TrackError(f'--side must be left or right, got {side!r}')
+    frame = LocalFrame.from_points(pts)
+    local = frame.points_to_local(pts)
+    base = check_line_xy(local, what)
+    # the given points themselves (not through the frame and back) when nothing changes
+    step = np.concatenate([[np.inf], np.hypot(*np.diff(local, axis=0).T)])
+    given = pts[step > 1e-6]
+    sign = 1.0 if side == 'left' else -1.0
+    lines = []
+    for k in range(parallel):
+        xy = base
+        if k:
+            xy = trim_local_loops(offset_xy(base, sign * k * width_m),
+                                  2.0 * math.pi * k * width_m)
+            check_line_xy(xy, f'{what}, parallel line {k + 1}')
+        if k == 0 and spacing_m == 0:
+            lines.append(given)
+            continue
+        if spacing_m > 0:
+            xy = resample(xy, spacing_m)
+            # a length a rounding error over a whole number of spacings leaves a last
+            # interval of nanometres: drop the point before it, keep the exact end
+            if len(xy) > 2 and math.hypot(*(xy[-1] - xy[-2])) < 1e-6:
+                xy = np.delete(xy, -2, axis=0)
+        if k % 2 == 1:
+            xy = xy[::-1]
+        lat, lon = frame.to_geodetic(xy[:, 0], xy[:, 1])
+        lines.append(np.column_stack([lat, lon]))
+    return lines
+
+
+def format_track(lines):
+    """Waypoint-file text: ``lat lon`` per line; ``# line K`` before each of several lines."""
+    if len(lines) == 1:
+        return format_waypoints(lines[0])
+    return ''.join(f'# line {k}\n' + format_waypoints(line)
+                   for k, line in enumerate(lines, start=1))
+
+
+def save_track(path, lines, fmt='auto'):
+    """Write lines as a waypoint file or, for ``.geojson``/``.json`` (or ``fmt='geojson'``),
+    GeoJSON. A waypoint file is read back with the loader point_creator uses first, so a
+    file it would refuse (e.g. points further apart than its gap limit) is never written."""
+    path = os.fspath(path)
+    if fmt == 'auto':
+        fmt = 'geojson' if os.path.splitext(path)[1].lower() in ('.geojson', '.json') \
+            else 'waypoints'
+    if fmt == 'geojson':
+        text = geojson_text(lines)
+    elif fmt == 'waypoints':
+        text = format_track(lines)
+        try:
+            parse_waypoints(text, path)
+        except WaypointError as e:
+            raise TrackError(f'the track would not load in point_creator: {e.reason} '
+                             '(use a smaller --spacing)') from None
+    else:
+        raise TrackError(f'unknown output format {fmt!r} (waypoints or geojson)')
+    with open(path, 'w', encoding='ascii') as f:
+        f.write(text)
+    return text

@@ -1,0 +1,449 @@
+"""NMEA 0183 parsing for the Reach driver: ROS-free, strict, never raises.
+
+* :func:`parse_sentence` takes one line (``str`` or ``bytes``) and returns exactly one of
+  :class:`GgaFix`, :class:`GroundVelocity`, :class:`Ignored` (a valid sentence of a type
+  we do not use, e.g. GSV) or :class:`Rejected` (with a human-readable ``reason``). It
+  never raises, whatever the input. A well-formed RMC/VTG that says "no valid fix" (RMC
+  status V, FAA mode N), as a receiver sends while it has no fix, is Rejected with
+  ``no_fix=True``: nothing to use, but not a defect of the line.
+* Checksums are enforced: a sentence without ``*HH`` or with a wrong one is rejected
+  (upper- and lower-case hex are both accepted). pynmea2 (Debian ``python3-nmea2``) does
+  the sentence framing / typing with ``check=True``; because pynmea2 has holes (an empty
+  latitude reads as 0.0, ``$`` is optional, ``float()`` accepts ``nan``/``inf``/``1_0``),
+  every field we use is validated here from the raw text with strict patterns; a
+  position of exactly (0, 0) is refused.
+* :class:`LineAssembler` turns arbitrary byte chunks into complete lines, with a bounded
+  buffer (a stream of junk without newlines cannot grow memory).
+* :func:`navsat_from_gga` maps a GGA record to the content of a ``sensor_msgs/NavSatFix``
+  with the status mapping and covariance convention of nmea_navsat_driver (noetic):
+  per-quality default EPE (``~epe_qualityN``), covariance diagonal
+  ``[(hdop*epe)^2, (hdop*epe)^2, (2*hdop*alt_std)^2]`` with ``alt_std = 2*epe`` (so the
+  altitude variance is ``(4*hdop*epe)^2``, exactly what that driver computes).
+"""
+from dataclasses import dataclass
+import math
+import re
+
+import pynmea2
+
+from p2p_nav_core.nmea.navsat import (COVARIANCE_TYPE_APPROXIMATED, COVARIANCE_TYPE_UNKNOWN,
+                                      SERVICE_GPS, STATUS_FIX, STATUS_GBAS_FIX, STATUS_NO_FIX,
+                                      STATUS_SBAS_FIX)
+from p2p_nav_core.nmea.write import KNOTS_PER_MPS
+
+# Limits. NMEA 0183 allows 82 characters per sentence; receivers (and proprietary
+# sentences) exceed that, so the line limit is generous but bounded.
+MAX_LINE_CHARS = 256
+MAX_FIELD_CHARS = 24
+MAX_HDOP = 100.0
+MIN_ALT_M = -1000.0
+MAX_ALT_M = 100000.0
+MAX_SPEED_MPS = 500.0
+KMPH_PER_MPS = 3.6
+
+
+# nmea_navsat_driver's defaults of ~epe_quality0/1/2/4/5/9 (metres).
+DEFAULT_EPE_BY_QUALITY = {0: 1000000.0, 1: 4.0, 2: 0.1, 4: 0.02, 5: 4.0, 9: 3.0}
+# GGA quality -> NavSatStatus, as nmea_navsat_driver. RTK fixed (4) and RTK float (5)
+# share STATUS_GBAS_FIX there; they differ in covariance (epe 0.02 m vs 4 m).
+_STATUS_BY_QUALITY = {0: STATUS_NO_FIX, 1: STATUS_FIX, 2: STATUS_SBAS_FIX,
+                      4: STATUS_GBAS_FIX, 5: STATUS_GBAS_FIX, 9: STATUS_GBAS_FIX}
+
+_NAN = float('nan')
+_ADDRESS = re.compile(r'^\$(?P<addr>[A-Z0-9]{2,10}),')
+_CHECKSUM = re.compile(r'^\$(?P<body>[^$*]*)\*(?P<cs>[0-9A-Fa-f]{2})$')
+_NUMBER = re.compile(r'^[+-]?(\d+\.?\d*|\.\d+)$')
+_UNSIGNED_INT = re.compile(r'^\d{1,4}$')
+_TIME = re.compile(r'^(\d{2})(\d{2})(\d{2}(?:\.\d{1,6})?)$')
+_DATE = re.compile(r'^(\d{2})(\d{2})(\d{2})$')
+_LAT = re.compile(r'^(\d{1,2})(\d{2}(?:\.\d{1,12})?)$')
+_LON = re.compile(r'^(\d{1,3})(\d{2}(?:\.\d{1,12})?)$')
+
+
+@dataclass(frozen=True)
+class GgaFix:
+    """One GGA sentence. ``lat_deg``/``lon_deg`` are NaN when ``quality`` is not a fix
+    (0 or a quality nmea_navsat_driver maps to NO_FIX). ``alt_msl_m`` is the antenna
+    altitude above mean sea level, ``geoid_sep_m`` the geoid separation (NaN if empty);
+    ``utc_s`` the UTC time of day in seconds (None if the field is empty)."""
+
+    talker: str
+    utc_s: object
+    lat_deg: float
+    lon_deg: float
+    quality: int
+    num_sats: object
+    hdop: float
+    alt_msl_m: float
+    geoid_sep_m: float
+
+    @property
+    def has_fix(self):
+        return _STATUS_BY_QUALITY.get(self.quality, STATUS_NO_FIX) != STATUS_NO_FIX
+
+    @property
+    def alt_ellipsoid_m(self):
+        """Height above the WGS84 ellipsoid (NavSatFix.altitude), as nmea_navsat_driver:
+        MSL altitude + geoid separation; NaN if either is unknown."""
+        return self.alt_msl_m + self.geoid_sep_m
+
+
+@dataclass(frozen=True)
+class GroundVelocity:
+    """Velocity over ground from RMC or VTG. ``course_deg``: degrees true, clockwise from
+    north; ``east_mps = speed*sin(course)``, ``north_mps = speed*cos(course)``."""
+
+    talker: str
+    sentence: str
+    speed_mps: float
+    course_deg: float
+    east_mps: float
+    north_mps: float
+    utc_s: object = None
+    date: object = None      # (year, month, day) of an RMC, else None
+
+
+@dataclass(frozen=True)
+class Ignored:
+    """A well-formed sentence (valid checksum) of a type the driver does not use."""
+
+    sentence_type: str
+
+
+@dataclass(frozen=True)
+class Rejected:
+    """A line that must not be used; ``reason`` says why. ``no_fix``: the line is
+    well-formed and only reports that the receiver has no valid fix (RMC status V, RMC or
+    VTG mode N), which is normal, not a defect."""
+
+    reason: str
+    no_fix: bool = False
+
+    def __bool__(self):
+        return False
+
+
+@dataclass(frozen=True)
+class NavSatContent:
+    """The fields of a sensor_msgs/NavSatFix, without ROS."""
+
+    status: int
+    service: int
+    latitude: float
+    longitude: float
+    altitude: float
+    position_covariance: tuple
+    position_covariance_type: int
+
+
+# ----------------------------------------------------------------------------- helpers
+
+class _Bad(Exception):
+    """Internal: a field failed validation (never leaves this module)."""
+
+
+class _NoFix(_Bad):
+    """Internal: a well-formed sentence that reports no valid fix."""
+
+
+def _number(text, what):
+    if not _NUMBER.match(text):
+        raise _Bad(f'{what} {text!r} is not a number')
+    return float(text)
+
+
+def _optional_number(text, what):
+    return _NAN if text == '' else _number(text, what)
+
+
+def _utc_seconds(text):
+    """hhmmss[.ss] -> seconds of the day, or None for an empty field."""
+    if text == '':
+        return None
+    m = _TIME.match(text)
+    if not m:
+        raise _Bad(f'UTC time {text!r} is not hhmmss.ss')
+    h, mi, s = int(m.group(1)), int(m.group(2)), float(m.group(3))
+    if h > 23 or mi > 59 or s >= 61.0:
+        raise _Bad(f'UTC time {text!r} out of range')
+    return h * 3600.0 + mi * 60.0 + s
+
+
+def _date(text):
+    if text == '':
+        return None
+    m = _DATE.match(text)
+    if not m:
+        raise _Bad(f'date {text!r} is not ddmmyy')
+    d, mo, y = int(m.group(1)), int(m.group(2)), int(m.group(3))
+    if not (1 <= d <= 31 and 1 <= mo <= 12):
+        raise _Bad(f'date {text!r} out of range')
+    return (2000 + y, mo, d)
+
+
+def _angle(value_text, hemi_text, pattern, max_deg, what, pos, neg):
+    if value_text == '' or hemi_text == '':
+        raise _Bad(f'empty {what}')
+    m = pattern.match(value_text)
+    if not m:
+        raise _Bad(f'{what} {value_text!r} is not in degrees-minutes format')
+    deg, minutes = int(m.group(1)), float(m.group(2))
+    if minutes >= 60.0:
+        raise _Bad(f'{what} {value_text!r}: minutes {minutes} >= 60')
+    value = deg + minutes / 60.0
+    if value > max_deg:
+        raise _Bad(f'{what} {value_text!r} out of range (> {max_deg} degrees)')
+    if hemi_text == pos:
+        return value
+    if hemi_text == neg:
+        return -value
+    raise _Bad(f'{what} hemisphere {hemi_text!r} is not {pos} or {neg}')
+
+
+def _not_null_island(lat, lon):
+    # A receiver (or a parser like pynmea2 reading empty fields) writing zeros for an
+    # unknown position: (0, 0) is never a real fix of this robot.
+    if lat == 0.0 and lon == 0.0:
+        raise _Bad('position (0, 0) is not a real fix (zeroed position fields?)')
+
+
+def _velocity(talker, sentence, speed_mps, course_text, utc_s=None, date=None):
+    if not 0.0 <= speed_mps <= MAX_SPEED_MPS:
+        raise _Bad(f'speed {speed_mps:g} m/s out of range [0, {MAX_SPEED_MPS:g}]')
+    if course_text == '':
+        if speed_mps != 0.0:
+            raise _Bad('empty course with non-zero speed')
+        course = 0.0
+    else:
+        course = _number(course_text, 'course')
+        if not 0.0 <= course <= 360.0:
+            raise _Bad(f'course {course:g} out of range [0, 360]')
+    c = math.radians(course)
+    return GroundVelocity(talker, sentence, speed_mps, course,
+                          speed_mps * math.sin(c), speed_mps * math.cos(c), utc_s, date)
+
+
+def _fields(data, n, sentence):
+    if len(data) < n:
+        raise _Bad(f'truncated {sentence}: {len(data)} fields, need {n}')
+    return data
+
+
+# ------------------------------------------------------------------------ sentence parsers
+
+def _parse_gga(talker, f):
+    f = _fields(f, 14, 'GGA')
+    utc = _utc_seconds(f[0])
+    if not _UNSIGNED_INT.match(f[5]):
+        raise _Bad(f'fix quality {f[5]!r} is not an integer')
+    quality = int(f[5])
+    num_sats = int(f[6]) if _UNSIGNED_INT.match(f[6]) else None
+    if f[6] != '' and num_sats is None:
+        raise _Bad(f'satellite count {f[6]!r} is not an integer')
+    hdop = _optional_number(f[7], 'HDOP')
+    alt = _optional_number(f[8], 'altitude')
+    sep = _optional_number(f[10], 'geoid separation')
+    if _STATUS_BY_QUALITY.get(quality, STATUS_NO_FIX) == STATUS_NO_FIX:
+        # No fix: whatever the position fields hold, they are not a position.
+        return GgaFix(talker, utc, _NAN, _NAN, quality, num_sats, hdop, _NAN, _NAN)
+    lat = _angle(f[1], f[2], _LAT, 90.0, 'latitude', 'N', 'S')
+    lon = _angle(f[3], f[4], _LON, 180.0, 'longitude', 'E', 'W')
+    _not_null_island(lat, lon)
+    if not (math.isfinite(hdop) and 0.0 < hdop <= MAX_HDOP):
+        raise _Bad(f'HDOP {f[7]!r} missing or out of range (0, {MAX_HDOP:g}]')
+    if math.isfinite(alt) and not MIN_ALT_M <= alt <= MAX_ALT_M:
+        raise _Bad(f'altitude {alt:g} m out of range')
+    if math.isfinite(sep) and abs(sep) > 1000.0:
+        raise _Bad(f'geoid separation {sep:g} m out of range')
+    return GgaFix(talker, utc, lat, lon, quality, num_sats, hdop, alt, sep)
+
+
+def _parse_rmc(talker, f):
+    f = _fields(f, 11, 'RMC')
+    utc = _utc_seconds(f[0])
+    if f[1] != 'A':
+        raise _NoFix(f'RMC status {f[1]!r} is not A (valid)')
+    if len(f) > 11 and f[11] == 'N':
+        raise _NoFix('RMC mode N (not valid)')
+    # The position must be sane too, or the whole sentence is suspect.
+    _not_null_island(_angle(f[2], f[3], _LAT, 90.0, 'latitude', 'N', 'S'),
+                     _angle(f[4], f[5], _LON, 180.0, 'longitude', 'E', 'W'))
+    if f[6] == '':
+        raise _Bad('empty speed over ground')
+    knots = _number(f[6], 'speed')
+    return _velocity(talker, 'RMC', knots / KNOTS_PER_MPS, f[7], utc, _date(f[8]))
+
+
+def _parse_vtg(talker, f):
+    f = _fields(f, 8, 'VTG')
+    if len(f) > 8 and f[8] == 'N':
+        raise _NoFix('VTG mode N (not valid)')
+    if f[4] != '':
+        speed = _number(f[4], 'speed (knots)') / KNOTS_PER_MPS
+    elif f[6] != '':
+        speed = _number(f[6], 'speed (km/h)') / KMPH_PER_MPS
+    else:
+        raise _Bad('empty speed over ground')
+    return _velocity(talker, 'VTG', speed, f[0])
+
+
+_PARSERS = {'GGA': _parse_gga, 'RMC': _parse_rmc, 'VTG': _parse_vtg}
+
+
+def _clip(line):
+    return line if len(line) <= 60 else line[:57] + '...'
+
+
+def parse_sentence(line):
+    """Parse one NMEA line (``str`` or ``bytes``, with or without CR/LF).
+
+    Returns :class:`GgaFix`, :class:`GroundVelocity`, :class:`Ignored` or
+    :class:`Rejected`; never raises."""
+    try:
+        return _parse(line)
+    except Exception as e:  # noqa: BLE001 - the contract is "never raises"
+        return Rejected(f'unexpected parse failure {type(e).__name__}: {e}')
+
+
+def _parse(line):
+    if isinstance(line, (bytes, bytearray)):
+        if len(line) > MAX_LINE_CHARS + 2:
+            return Rejected(f'line of {len(line)} bytes is longer than {MAX_LINE_CHARS}')
+        try:
+            line = bytes(line).decode('ascii')
+        except UnicodeDecodeError:
+            return Rejected('non-ASCII bytes')
+    elif not isinstance(line, str):
+        return Rejected(f'not text: {type(line).__name__}')
+    line = line.strip('\r\n\t ')
+    if not line:
+        return Rejected('empty line')
+    if len(line) > MAX_LINE_CHARS:
+        return Rejected(f'line of {len(line)} characters is longer than {MAX_LINE_CHARS}')
+    if not all(' ' <= c <= '~' for c in line):
+        return Rejected(f'non-printable or non-ASCII characters in {_clip(line)!r}')
+    if not line.startswith('$'):
+        return Rejected(f'does not start with $: {_clip(line)!r}')
+    m = _CHECKSUM.match(line)
+    if not m:
+        if '*' not in line:
+            return Rejected(f'missing checksum: {_clip(line)!r}')
+        return Rejected(f'malformed sentence or checksum field: {_clip(line)!r}')
+    body, cs = m.group('body'), m.group('cs')
+    want = pynmea2.NMEASentence.checksum(body)
+    if int(cs, 16) != want:
+        return Rejected(f'bad checksum {cs.upper()} (computed {want:02X}): {_clip(line)!r}')
+    a = _ADDRESS.match(line)
+    if not a:
+        return Rejected(f'bad address field: {_clip(line)!r}')
+    fields = body.split(',')[1:]
+    if any(len(f) > MAX_FIELD_CHARS for f in fields):
+        return Rejected(f'field longer than {MAX_FIELD_CHARS} characters: {_clip(line)!r}')
+    addr = a.group('addr')
+    parser = _PARSERS.get(addr[2:]) if len(addr) == 5 else None
+    if parser is None:
+        return Ignored(addr)
+    try:
+        msg = pynmea2.parse(line, check=True)
+    except (pynmea2.ParseError, ValueError) as e:
+        return Rejected(f'pynmea2 could not parse it ({e}): {_clip(line)!r}')
+    if getattr(msg, 'sentence_type', None) != addr[2:]:
+        return Rejected(f'pynmea2 read {addr} as {getattr(msg, "sentence_type", None)!r}')
+    try:
+        return parser(msg.talker, list(msg.data))
+    except _NoFix as e:
+        return Rejected(f'{addr}: {e}', no_fix=True)
+    except _Bad as e:
+        return Rejected(f'{addr}: {e}')
+
+
+# ------------------------------------------------------------------------ line assembly
+
+class LineAssembler:
+    """Byte chunks in, complete lines (``bytes``, terminators removed) out.
+
+    Lines end at CR, LF or CRLF; empty lines are dropped. A line longer than
+    ``max_line_bytes`` is dropped whole (counted in ``overflows``) and the buffer never
+    holds more than ``max_line_bytes``: a newline-free stream cannot grow memory. The
+    output does not depend on how the input was cut into chunks."""
+
+    _TERMINATOR = re.compile(rb'[\r\n]')
+
+    def __init__(self, max_line_bytes=MAX_LINE_CHARS + 2):
+        if max_line_bytes < 1:
+            raise ValueError('max_line_bytes must be >= 1')
+        self.max_line_bytes = int(max_line_bytes)
+        self.overflows = 0
+        self._buf = b''
+        self._discarding = False
+
+    def reset(self):
+        """Forget a partial line (call when the link is re-opened)."""
+        self._buf = b''
+        self._discarding = False
+
+    def feed(self, chunk):
+        out = []
+        parts = self._TERMINATOR.split(bytes(chunk))
+        for seg in parts[:-1]:
+            if self._discarding:
+                self._discarding = False
+            else:
+                line = self._buf + seg
+                if len(line) > self.max_line_bytes:
+                    self.overflows += 1
+                elif line:
+                    out.append(line)
+            self._buf = b''
+        rest = parts[-1]
+        if not self._discarding and rest:
+            self._buf += rest
+            if len(self._buf) > self.max_line_bytes:
+                self.overflows += 1
+                self._discarding = True
+                self._buf = b''
+        return out
+
+
+# ------------------------------------------------------------------- NavSatFix content
+
+def navsat_from_gga(fix, epe_by_quality=None):
+    """NavSatFix content of a :class:`GgaFix`, as nmea_navsat_driver maps it.
+
+    ``epe_by_quality``: default estimated position error (m) per GGA quality
+    (``DEFAULT_EPE_BY_QUALITY`` for missing keys). Qualities without a fix (0, and any
+    quality nmea_navsat_driver does not know) give STATUS_NO_FIX with NaN position and
+    COVARIANCE_TYPE_UNKNOWN."""
+    epe_table = dict(DEFAULT_EPE_BY_QUALITY)
+    if epe_by_quality:
+        epe_table.update(epe_by_quality)
+    status = _STATUS_BY_QUALITY.get(fix.quality, STATUS_NO_FIX)
+    if status == STATUS_NO_FIX:
+        epe = epe_table[0]
+        cov_type = COVARIANCE_TYPE_UNKNOWN
+        lat = lon = alt = _NAN
+    else:
+        epe = epe_table.get(fix.quality, epe_table[0])
+        cov_type = COVARIANCE_TYPE_APPROXIMATED
+        lat, lon, alt = fix.lat_deg, fix.lon_deg, fix.alt_ellipsoid_m
+    h = fix.hdop
+    horizontal = (h * epe) ** 2
+    vertical = (2.0 * h * (2.0 * epe)) ** 2
+    cov = (horizontal, 0.0, 0.0, 0.0, horizontal, 0.0, 0.0, 0.0, vertical)
+    return NavSatContent(status, SERVICE_GPS, lat, lon, alt, cov, cov_type)
+
+
+def gga_unix_time(utc_s, reference_unix_s):
+    """Absolute UNIX time of a GGA time of day ``utc_s``: the instant with that UTC time
+    of day nearest to ``reference_unix_s`` (the receive time), so a fix just before
+    midnight received just after it maps to the previous day."""
+    if utc_s is None or not math.isfinite(reference_unix_s):
+        return None
+    day = 86400.0
+    midnight = math.floor(reference_unix_s / day) * day
+    t = midnight + utc_s
+    if t - reference_unix_s > day / 2:
+        t -= day
+    elif reference_unix_s - t > day / 2:
+        t += day
+    return t

@@ -1,0 +1,104 @@
+"""NMEA 0183: checksums and the GGA / RMC sentences a Reach receiver streams.
+
+This module holds the sentence *writers* (used by fake_robot and by tests to produce a
+Reach-like stream) and the checksum; the parsing side lives in :mod:`p2p_nav_core.nmea.parse`.
+"""
+import datetime
+from functools import reduce
+
+KNOTS_PER_MPS = 3600.0 / 1852.0
+
+# GGA fix quality indicator values.
+QUALITY_INVALID = 0
+QUALITY_GPS = 1
+QUALITY_DGPS = 2
+QUALITY_PPS = 3
+QUALITY_RTK_FIXED = 4
+QUALITY_RTK_FLOAT = 5
+QUALITY_ESTIMATED = 6
+
+
+def checksum(body):
+    """XOR of the characters between '$' and '*', as two upper-case hex digits."""
+    return '%02X' % reduce(lambda acc, c: acc ^ ord(c), body, 0)
+
+
+def with_checksum(body):
+    """'$' + body + '*' + checksum + CRLF."""
+    return f'${body}*{checksum(body)}\r\n'
+
+
+def _utc(stamp_s):
+    return datetime.datetime.fromtimestamp(stamp_s, tz=datetime.timezone.utc)
+
+
+def _hhmmss(stamp_s):
+    t = _utc(stamp_s)
+    return f'{t.hour:02d}{t.minute:02d}{t.second:02d}.{t.microsecond // 10000:02d}'
+
+
+_MINUTE_DECIMALS = 8
+
+
+def _deg_min(a):
+    """Degrees and minutes of ``a >= 0`` with the minutes rounded to 8 decimals first, so
+    the minutes never print as 60.00000000 (59.999999996 would)."""
+    scale = 10 ** _MINUTE_DECIMALS
+    total = round(a * 60.0 * scale)
+    deg, rem = divmod(total, 60 * scale)
+    return int(deg), rem / scale
+
+
+def _lat_field(lat):
+    hemi = 'N' if lat >= 0 else 'S'
+    deg, minutes = _deg_min(abs(lat))
+    return f'{deg:02d}{minutes:011.8f}', hemi
+
+
+def _lon_field(lon):
+    hemi = 'E' if lon >= 0 else 'W'
+    deg, minutes = _deg_min(abs(lon))
+    return f'{deg:03d}{minutes:011.8f}', hemi
+
+
+def format_gga(stamp_s, lat, lon, quality=QUALITY_RTK_FIXED, num_sats=18, hdop=0.6,
+               alt_m=12.0, geoid_sep_m=46.0, age_s=1.0, station_id=0, talker='GN'):
+    """A GGA sentence (with CRLF). ``stamp_s`` is UNIX time (UTC). With quality 0 the
+    position fields are left empty, as receivers do without a fix."""
+    t = _hhmmss(stamp_s)
+    if quality == QUALITY_INVALID or lat is None or lon is None:
+        body = f'{talker}GGA,{t},,,,,0,{num_sats:02d},,,M,,M,,'
+    else:
+        la, ns = _lat_field(lat)
+        lo, ew = _lon_field(lon)
+        age = f'{age_s:.1f}' if quality in (QUALITY_DGPS, QUALITY_RTK_FIXED, QUALITY_RTK_FLOAT) else ''
+        sid = f'{station_id:04d}' if age else ''
+        body = (f'{talker}GGA,{t},{la},{ns},{lo},{ew},{int(quality)},{num_sats:02d},'
+                f'{hdop:.1f},{alt_m:.3f},M,{geoid_sep_m:.3f},M,{age},{sid}')
+    return with_checksum(body)
+
+
+def format_rmc(stamp_s, lat, lon, speed_mps, course_deg, valid=True, mode='R', talker='GN'):
+    """An RMC sentence (with CRLF). ``course_deg`` is the track over ground, degrees true
+    (clockwise from north); ``mode`` the FAA mode (R = RTK fixed, F = float, A = autonomous)."""
+    t = _utc(stamp_s)
+    hms = _hhmmss(stamp_s)
+    date = f'{t.day:02d}{t.month:02d}{t.year % 100:02d}'
+    if not valid or lat is None or lon is None:
+        body = f'{talker}RMC,{hms},V,,,,,,,{date},,,N'
+    else:
+        la, ns = _lat_field(lat)
+        lo, ew = _lon_field(lon)
+        knots = max(0.0, speed_mps) * KNOTS_PER_MPS
+        body = (f'{talker}RMC,{hms},A,{la},{ns},{lo},{ew},{knots:.3f},{course_deg % 360.0:.2f},'
+                f'{date},,,{mode}')
+    return with_checksum(body)
+
+
+def format_vtg(speed_mps, course_deg, mode='R', talker='GN'):
+    """A VTG sentence (with CRLF): course over ground (degrees true, clockwise from north)
+    and speed in knots and km/h; ``mode`` the FAA mode (N = not valid)."""
+    s = max(0.0, speed_mps)
+    body = (f'{talker}VTG,{course_deg % 360.0:.2f},T,,M,{s * KNOTS_PER_MPS:.3f},N,'
+            f'{s * 3.6:.3f},K,{mode}')
+    return with_checksum(body)

@@ -1,0 +1,1 @@
+"""Runs: field logs and bags read as runs, and their cross-track evaluation against a track."""

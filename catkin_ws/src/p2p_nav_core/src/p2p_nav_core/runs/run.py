@@ -1,0 +1,289 @@
+"""Runs: where the robot actually drove, and how well that followed a track.
+
+A :class:`Run` is a sequence of WGS84 positions, with stamps when the source has them.
+It comes from
+
+* a log in the authors' format (``lat,lon`` or ``lat,lon,stamp`` per line, as
+  measure_gps_pos writes it): :func:`load_log`;
+* a rosbag: :func:`p2p_nav_core.runs.bagio.read_bag_run` (``ground_truth`` when present,
+  else ``fix``; ROS is only needed for that one).
+
+:func:`evaluate_run` scores a run against a track: the signed distance of each position to
+the track polyline (left of travel positive), positions projecting before the start or
+beyond the end left out (:mod:`p2p_nav_core.runs.evaluation`), plus the duration when stamps
+exist. :func:`plot_evaluations` draws the paper's Figs. 10-12 for one or several runs.
+"""
+from dataclasses import dataclass
+import os
+
+import numpy as np
+
+from p2p_nav_core.geo.geodesy import GeodesyError, LocalFrame, UtmProjection, check_latlon, utm_zone
+from p2p_nav_core.geo.polyline import Polyline
+from p2p_nav_core.geo.waypoints import WaypointError, load_waypoints
+from p2p_nav_core.runs.evaluation import EvaluationError, evaluate_projected, project_positions
+
+#: A run whose median distance to the track is larger than this is refused as "not near
+#: the track" (another track, another zone) instead of being reported as a huge error.
+DEFAULT_MAX_PLAUSIBLE_ERROR_M = 5.0
+
+#: The keys of :meth:`RunEvaluation.as_json_dict`, in order (the ``--json`` contract).
+JSON_KEYS = ('max_abs_error_m', 'rms_error_m', 'mean_abs_error_m', 'p95_abs_error_m',
+             'n_samples', 'track_length_m', 'covered_fraction', 'duration_s')
+
+
+class RunError(EvaluationError):
+    """A run that cannot be read or evaluated; ``str()`` names the file and the reason."""
+
+
+@dataclass(frozen=True)
+class Run:
+    """Positions of one run.
+
+    ``latlon``: (N, 2) degrees; ``stamps_s``: (N,) seconds or None; ``track_latlon``:
+    the reference path recorded with the run (a bag's ``reference_path``), or None.
+    """
+
+    name: str
+    latlon: np.ndarray
+    stamps_s: object = None
+    source: str = '<memory>'
+    topic: object = None
+    track_latlon: object = None
+
+    def __len__(self):
+        return len(self.latlon)
+
+
+def run_name(path):
+    """A run's display name from its file: ``logs/line1.1.log`` -> ``line1.1``."""
+    base = os.path.basename(os.fspath(path).rstrip('/'))
+    for ext in ('.log', '.bag', '.csv', '.txt'):
+        if base.endswith(ext):
+            return base[:-len(ext)]
+    return base
+
+
+def make_run(name, latlon, stamps_s=None, source='<memory>', topic=None, track_latlon=None):
+    """A validated :class:`Run` (finite, in-range positions; stamps that never go back)."""
+    latlon = np.asarray(latlon, dtype=float).reshape(-1, 2)
+    if len(latlon) == 0:
+        raise RunError(f'{source}: no positions')
+    try:
+        check_latlon(latlon[:, 0], latlon[:, 1], f'{source}')
+    except GeodesyError as e:
+        raise RunError(str(e)) from None
+    if stamps_s is not None:
+        stamps_s = np.asarray(stamps_s, dtype=float).reshape(-1)
+        if stamps_s.shape != (len(latlon),):
+            raise RunError(f'{source}: {len(stamps_s)} stamps for {len(latlon)} positions')
+        if not np.all(np.isfinite(stamps_s)):
+            raise RunError(f'{source}: stamps must be finite numbers')
+        back = np.nonzero(np.diff(stamps_s) < 0.0)[0]
+        if back.size:
+            raise RunError(f'{source}: stamps go back in time at position {back[0] + 2}')
+    return Run(str(name), latlon, stamps_s, str(source), topic, track_latlon)
+
+
+def load_log(path, name=None):
+    """Read a log in the authors' format, ``lat,lon`` or ``lat,lon,stamp`` per line.
+
+    The stamp (seconds) is used for the duration when EVERY line has one; a log where only
+    some lines have a stamp is refused. Consecutive positions are not gap-checked (a GPS
+    outage is part of the run, not an error in the file).
+    """
+    path = os.fspath(path)
+    try:
+        track = load_waypoints(path, max_gap_m=None, extra_columns=1)
+    except WaypointError as e:
+        raise RunError(f'log {e}') from None
+    # load_waypoints checked every field; read the optional third column back by line.
+    with open(path, 'rb') as f:
+        text = f.read().decode('utf-8')
+    if text.startswith('\ufeff'):
+        text = text[1:]
+    lines = text.splitlines()
+    stamps = []
+    for lineno in track.line_numbers:
+        fields = [f for f in
+                  lines[lineno - 1].split('#', 1)[0].replace(',', ' ').replace('\t', ' ')
+                  .replace(';', ' ').split() if f]
+        stamps.append(float(fields[2]) if len(fields) == 3 else None)
+    have = [s is not None for s in stamps]
+    if all(have):
+        stamps_s = np.array(stamps, dtype=float)
+    elif not any(have):
+        stamps_s = None
+    else:
+        first = track.line_numbers[have.index(not have[0])]
+        raise RunError(f'log {path}:{first}: some lines have a stamp (third column) and '
+                       'others not')
+    return make_run(name or run_name(path), track.latlon, stamps_s, path)
+
+
+@dataclass(frozen=True)
+class RunEvaluation:
+    """A run scored against a track; the arrays are for plots."""
+
+    run: Run
+    track_latlon: np.ndarray
+    stats: object                 # evaluation.ErrorStats
+    duration_s: object            # float, or None without stamps
+    errors_m: np.ndarray          # signed errors of the kept positions (left positive)
+    along_m: np.ndarray           # their stations along the track
+    on_track: np.ndarray          # (N,) bool over all positions of the run
+
+    @property
+    def name(self):
+        return self.run.name
+
+    def as_json_dict(self):
+        """Exactly the keys of :data:`JSON_KEYS`."""
+        d = self.stats.as_dict()
+        d['duration_s'] = self.duration_s
+        return {k: d[k] for k in JSON_KEYS}
+
+
+def evaluate_run(track_latlon, run, max_plausible_error_m=DEFAULT_MAX_PLAUSIBLE_ERROR_M):
+    """Score a :class:`Run` against a lat/lon track (both in a local frame at the track's
+    first point, like :func:`p2p_nav_core.runs.evaluation.evaluate_latlon`).
+
+    ``duration_s`` is the time between the first and the last kept position (those that
+    project onto the track), None when the run has no stamps.
+    Raises :class:`RunError` naming the run when nothing projects onto the track or the run
+    does not lie near it.
+    """
+    track_latlon = np.asarray(track_latlon, dtype=float)
+    try:
+        frame = LocalFrame.from_points(track_latlon)
+        line = Polyline(frame.points_to_local(track_latlon))
+        err, along, on = project_positions(line, frame.points_to_local(run.latlon))
+        stats = evaluate_projected(line.length_m, err[on], along[on], max_plausible_error_m)
+    except (EvaluationError, GeodesyError, ValueError) as e:
+        raise RunError(f'{run.name} ({run.source}): {e}') from None
+    duration = None
+    if run.stamps_s is not None:
+        kept = run.stamps_s[on]
+        duration = float(kept.max() - kept.min())
+    return RunEvaluation(run, track_latlon, stats, duration, err[on], along[on], on)
+
+
+def markdown_table(evaluations):
+    """A Markdown table, one row per :class:`RunEvaluation`."""
+    head = ('| run | max abs (m) | RMS (m) | mean abs (m) | p95 abs (m) | samples | '
+            'track (m) | covered | duration (s) |')
+    rows = [head, '|' + '---|' * 9]
+    for ev in evaluations:
+        s = ev.stats
+        dur = '-' if ev.duration_s is None else f'{ev.duration_s:.1f}'
+        rows.append(f'| {ev.name} | {s.max_abs_error_m:.3f} | {s.rms_error_m:.3f} | '
+                    f'{s.mean_abs_error_m:.3f} | {s.p95_abs_error_m:.3f} | {s.n_samples} | '
+                    f'{s.track_length_m:.2f} | {100.0 * s.covered_fraction:.0f}% | {dur} |')
+    return '\n'.join(rows) + '\n'
+
+
+def plot_evaluations(evaluations, path, title=None, dpi=100):
+    """The paper's Figs. 10-12 as one PNG: (a) the trajectories and the track in UTM
+    coordinates (zone computed from the track), each start a red star; (b) the signed
+    error (left positive) against the distance along the track. Several runs are overlaid
+    with a legend. Needs matplotlib (imported here, Agg backend).
+    """
+    if not evaluations:
+        raise RunError('nothing to plot')
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    from matplotlib.ticker import ScalarFormatter
+
+    track = evaluations[0].track_latlon
+    zone = utm_zone(float(track[0, 0]), float(track[0, 1]))
+    utm = UtmProjection(zone)
+    fig, (ax_a, ax_b) = plt.subplots(1, 2, figsize=(13, 5.5))
+    te, tn = utm.forward(track[:, 0], track[:, 1])
+    ax_a.plot(te, tn, color='0.3', lw=2.5, alpha=0.6, label='track', zorder=1)
+    colors = plt.rcParams['axes.prop_cycle'].by_key()['color']
+    for i, ev in enumerate(evaluations):
+        c = colors[i % len(colors)]
+        if ev.track_latlon is not track and not np.array_equal(ev.track_latlon, track):
+            oe, on_ = utm.forward(ev.track_latlon[:, 0], ev.track_latlon[:, 1])
+            ax_a.plot(oe, on_, color=c, lw=1.5, ls=':', alpha=0.7, zorder=1)
+        e, n = utm.forward(ev.run.latlon[:, 0], ev.run.latlon[:, 1])
+        label = f'{ev.name} (max {ev.stats.max_abs_error_m:.3f} m, ' \
+                f'RMS {ev.stats.rms_error_m:.3f} m)'
+        ax_a.plot(e, n, '.-', color=c, ms=2.5, lw=0.8, label=ev.name, zorder=2)
+        ax_a.plot(e[0], n[0], marker='*', color='red', ms=16, mec='darkred', ls='none',
+                  zorder=3, label='start' if i == 0 else None)
+        # in the order driven (a log's lines and a bag's messages are in time order)
+        ax_b.plot(ev.along_m, ev.errors_m, '.-', color=c, ms=2.5, lw=0.8, label=label)
+    ax_a.set_aspect('equal', adjustable='datalim')
+    for axis in (ax_a.xaxis, ax_a.yaxis):
+        fmt = ScalarFormatter(useOffset=False)
+        fmt.set_scientific(False)
+        axis.set_major_formatter(fmt)
+    ax_a.tick_params(axis='x', labelrotation=30)
+    ax_a.set_xlabel(f'easting (m), UTM zone {zone}')
+    ax_a.set_ylabel('northing (m)')
+    ax_a.set_title('(a) trajectory in UTM coordinates, red star: start')
+    ax_a.grid(True, alpha=0.3)
+    ax_a.legend(loc='best', fontsize=8)
+    ax_b.axhline(0.0, color='0.3', lw=1)
+    ax_b.set_xlabel('distance along the track (m)')
+    ax_b.set_ylabel('error with respect to the track (m), left +')
+    ax_b.set_title('(b) signed cross-track error')
+    ax_b.grid(True, alpha=0.3)
+    ax_b.legend(loc='best', fontsize=8)
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(os.fspath(path), dpi=dpi)
+    plt.close(fig)
+
+
+# ----------------------------------------------------------------------------- recording
+
+#: Topics of a run, relative to the robot's namespace (docs/interfaces.md).
+RECORD_TOPICS = ('fix', 'vel', 'imu', 'cmd_vel', 'steering_topic', 'odom', 'reference_path',
+                 'target_point', 'map_datum', 'track_complete', 'stop_topic', 'diagnostics')
+#: Recorded in the sim only: the truth the navigation never sees.
+SIM_TOPICS = ('ground_truth',)
+#: Global by ROS convention (tf2 and diagnostic_updater publish these absolute names).
+GLOBAL_TOPICS = ('/tf', '/tf_static', '/diagnostics')
+
+
+def record_topics(sim=False, extra=()):
+    """The topic list of a recording (relative names stay relative; the recorder resolves
+    them in its namespace). Never "everything" (``-a``): camera streams and the like would
+    fill the card. Duplicates are dropped, order kept."""
+    if isinstance(extra, str):
+        extra = extra.split()
+    names = list(RECORD_TOPICS) + (list(SIM_TOPICS) if sim else []) + list(GLOBAL_TOPICS) \
+        + list(extra)
+    out = []
+    for n in names:
+        n = n.strip()
+        if not n or n.startswith('~') or any(c.isspace() for c in n):
+            raise ValueError(f'not a topic name: {n!r}')
+        if n not in out:
+            out.append(n)
+    return out
+
+
+def safe_name(text, default='run'):
+    """A file-name-safe run label from a track name or path: its base name without a
+    track file's extension, anything but letters, digits, '.', '-' and '_' replaced by '_'."""
+    import re
+    base = os.path.basename(os.fspath(text).rstrip('/'))
+    stem, ext = os.path.splitext(base)
+    if stem and ext.lower() in ('.csv', '.waypoint', '.waypoints', '.txt', '.geojson',
+                                '.json', '.kml', '.log', '.bag', '.yaml'):
+        base = stem
+    base = re.sub(r'[^A-Za-z0-9._-]+', '_', base).strip('._')
+    return base or default
+
+
+def bag_prefix(bag_dir, track, when):
+    """``<bag_dir>/<YYYY-MM-DD-HH-MM-SS>_<track>``: the recording's name (rosbag adds
+    ``.bag``, or ``_0.bag``, ``_1.bag``, ... when splitting; the parameters go to
+    ``<prefix>_params.yaml``). ``when``: a datetime."""
+    return os.path.join(os.path.expanduser(os.fspath(bag_dir)),
+                        f'{when:%Y-%m-%d-%H-%M-%S}_{safe_name(track)}')

@@ -1,0 +1,1 @@
+"""The ROS runtime of the p2p_nav nodes (rospy): parameters, master watch, timed service, node runner."""

@@ -1,0 +1,14 @@
+<?xml version="1.0"?>
+<package format="3">
+  <name>p2p_nav_testing</name>
+  <version>0.1.0</version>
+  <description>Test-only code of p2p_nav: a ROS clock owned by a test (sim_clock), the rostest harness the node tests share, the sim checkers of the graph tests and the fault campaign.</description>
+  <maintainer email="p2p-nav@example.org">p2p_nav developers</maintainer>
+  <license>MIT</license>
+
+  <buildtool_depend>catkin</buildtool_depend>
+  <buildtool_depend condition="$ROS_PYTHON_VERSION == 3">python3-setuptools</buildtool_depend>
+  <exec_depend>rospy</exec_depend>
+  <exec_depend>p2p_nav_core</exec_depend>
+  <test_depend>python3-pytest</test_depend>
+</package>
