@@ -1,0 +1,202 @@
+"""The one node runner of p2p_nav: init, construct, spin, safe output, documented exit codes.
+
+Every node's script is two lines that name the node and its class::
+
+    from p2p_nav_runtime.node import main
+    main('odometry_source', 'odometry_source.node:OdometrySourceNode')
+
+:func:`main`
+
+1. limits numpy's BLAS to one thread (:func:`p2p_nav_core.blas.limit_blas_threads`)
+   *before* the node's module is imported, which is why the script names the class instead
+   of importing it: OpenBLAS reads ``OPENBLAS_NUM_THREADS`` once, when numpy loads, and
+   otherwise starts a worker per core that spins in ``sched_yield`` between the filter's
+   small matrix operations (one node burnt a whole core of the two here);
+2. ``init_node``; constructs the class with a :class:`Runtime` (its parameters, guarded
+   timers); a bad parameter or input file (:class:`~p2p_nav_runtime.params.ParamError`, or
+   an exception type the class lists in ``BAD_INPUT``) is logged as fatal and the process
+   exits with :data:`EXIT_BAD_PARAMETER`; missing hardware (``HARDWARE_ERRORS``) with
+   :data:`EXIT_HARDWARE`; anything else with :data:`EXIT_INTERNAL_ERROR`;
+3. starts the master watch (:mod:`p2p_nav_runtime.master_watch`, exit
+   :data:`EXIT_MASTER_LOST`);
+4. spins: ``node.run()`` when the class has one (fake_robot is the clock; keyboard_steering
+   reads the terminal), else ``rospy.spin()``;
+5. on shutdown, calls ``node.safe_output()`` (zero motion) and then ``node.close()``;
+6. an unexpected exception in a guarded callback (every :meth:`Runtime.timer`, and
+   ``node.run``) writes the safe output at once, logs the traceback as fatal and ends the
+   process with :data:`EXIT_INTERNAL_ERROR`, so that roslaunch's ``respawn`` brings the node
+   back. rospy's own ``Timer`` has no try/except: an exception would end the timer's thread
+   and leave the node alive and silent, which roslaunch never respawns.
+
+Exit codes, the same for every node (docs/interfaces.md): 0 normal end, 1 internal error
+(a bug: respawn helps), 2 bad parameter or input file (fix the configuration: respawn does
+not help), 3 ROS master lost, 4 hardware unavailable (SPI/GPIO).
+
+The node protocol, all optional but ``__init__``: ``__init__(self, runtime)``,
+``safe_output(self)`` (must be idempotent: it runs on a failure and again at shutdown),
+``close(self)``, ``run(self)``, and the class attributes ``BAD_INPUT`` and
+``HARDWARE_ERRORS`` (tuples of exception types).
+
+``ros`` is the rospy module, duck-typed, so the unit tests drive the runner with a fake.
+"""
+import importlib
+import os
+import sys
+import threading
+import traceback
+
+from p2p_nav_core.blas import limit_blas_threads
+from p2p_nav_runtime.master_watch import EXIT_CODE_MASTER_LOST, watch_node
+from p2p_nav_runtime.params import ParamError, Params
+
+EXIT_OK = 0
+EXIT_INTERNAL_ERROR = 1
+EXIT_BAD_PARAMETER = 2
+EXIT_MASTER_LOST = EXIT_CODE_MASTER_LOST
+EXIT_HARDWARE = 4
+
+#: After a failure, the process ends this long later even if the shutdown hangs (s, wall).
+HARD_EXIT_AFTER_S = 2.0
+
+def _hard_exit(code):
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):
+            pass
+    os._exit(code)
+
+
+class Runtime:
+    """What a node gets from the runner: its name, parameters, guarded timers, the failure
+    path. ``ros`` is rospy (or a test's fake)."""
+
+    def __init__(self, name, ros):
+        self.name = name
+        self.ros = ros
+        self.params = Params(lambda n, d: ros.get_param('~' + n, d))
+        self.exit_code = EXIT_OK
+        self.failure = None             # the exception that ended the node, if any
+        self._node = None
+        self._lock = threading.Lock()
+        self._on_failure = []
+
+    def bind(self, node):
+        """The node whose ``safe_output`` a failure writes (the runner calls this)."""
+        self._node = node
+
+    def on_failure(self, callback):
+        """Run ``callback()`` after a failure's safe output, before the shutdown."""
+        self._on_failure.append(callback)
+
+    def guard(self, fn, where=None):
+        """``fn`` wrapped so that an exception ends the node through :meth:`fail`."""
+        label = where or getattr(fn, '__qualname__', repr(fn))
+
+        def guarded(*args, **kwargs):
+            try:
+                return fn(*args, **kwargs)
+            except Exception as exc:  # noqa: BLE001 -- any error: safe output, then exit
+                self.fail(exc, label)
+                return None
+        return guarded
+
+    def timer(self, period_s, callback, oneshot=False):
+        """A ``rospy.Timer`` (ROS time) whose callback is guarded."""
+        return self.ros.Timer(self.ros.Duration(period_s), self.guard(callback),
+                              oneshot=oneshot)
+
+    def fail(self, exc, where):
+        """An unexpected exception: safe output now, fatal log with the traceback, exit
+        with :data:`EXIT_INTERNAL_ERROR` (once; later failures are only logged)."""
+        with self._lock:
+            first = self.failure is None
+            if first:
+                self.failure = exc
+                self.exit_code = EXIT_INTERNAL_ERROR
+        text = ''.join(traceback.format_exception(type(exc), exc, exc.__traceback__))
+        if not first:
+            self.ros.logerr(f'{self.name}: another error in {where} while stopping: '
+                            f'{type(exc).__name__}: {exc}')
+            return
+        self.write_safe_output()
+        self.ros.logfatal(f'{self.name}: unexpected error in {where}: {type(exc).__name__}: '
+                          f'{exc}; safe output written, exiting with code '
+                          f'{EXIT_INTERNAL_ERROR}\n{text}')
+        for callback in self._on_failure:
+            callback()
+        self.ros.signal_shutdown(f'internal error in {where}: {type(exc).__name__}: {exc}')
+
+    def write_safe_output(self):
+        """The node's ``safe_output()``, if it has one; an error there is logged."""
+        safe = getattr(self._node, 'safe_output', None)
+        if safe is None:
+            return
+        try:
+            safe()
+        except Exception as exc:  # noqa: BLE001 -- the shutdown must go on
+            self.ros.logerr(f'{self.name}: safe output failed: {type(exc).__name__}: {exc}')
+
+
+def load_class(spec):
+    """``'package.module:Class'`` -> the class (imported now)."""
+    module, sep, name = spec.partition(':')
+    if not sep or not module or not name:
+        raise ValueError(f'node class must be given as "package.module:Class", got {spec!r}')
+    return getattr(importlib.import_module(module), name)
+
+
+def main(name, node_class, ros=None, master_uri=None, exit=sys.exit):
+    """Run a node to its end and exit with its code (see the module docstring).
+
+    ``node_class`` is the class or its ``'package.module:Class'`` name (imported after the
+    BLAS threads are limited). ``ros`` defaults to rospy, ``master_uri`` to
+    ``rosgraph.get_master_uri()``; ``exit`` is called with the code (tests pass their own).
+    """
+    limit_blas_threads()
+    if ros is None:
+        import rospy as ros  # noqa: N813 -- the duck-typed ``ros`` of this module
+    ros.init_node(name)
+    runtime = Runtime(name, ros)
+    try:
+        cls = load_class(node_class) if isinstance(node_class, str) else node_class
+        bad_input = (ParamError,) + tuple(getattr(cls, 'BAD_INPUT', ()))
+        hardware = tuple(getattr(cls, 'HARDWARE_ERRORS', ()))
+        node = cls(runtime)
+    except bad_input as exc:
+        ros.logfatal(f'{name}: {exc}')
+        return exit(EXIT_BAD_PARAMETER)
+    except hardware as exc:
+        ros.logfatal(f'{name}: hardware unavailable: {exc}')
+        return exit(EXIT_HARDWARE)
+    except Exception as exc:  # noqa: BLE001 -- a bug at start: say so, exit 1
+        text = ''.join(traceback.format_exception(type(exc), exc, exc.__traceback__))
+        ros.logfatal(f'{name}: unexpected error at start: {type(exc).__name__}: {exc}\n{text}')
+        return exit(EXIT_INTERNAL_ERROR)
+    runtime.bind(node)
+    hard_exit = threading.Timer(HARD_EXIT_AFTER_S, _hard_exit, (EXIT_INTERNAL_ERROR,))
+    hard_exit.daemon = True
+    runtime.on_failure(hard_exit.start)
+
+    def on_shutdown():
+        runtime.write_safe_output()
+        close = getattr(node, 'close', None)
+        if close is not None:
+            try:
+                close()
+            except Exception as exc:  # noqa: BLE001 -- the other hooks must still run
+                ros.logerr(f'{name}: close failed: {type(exc).__name__}: {exc}')
+
+    ros.on_shutdown(on_shutdown)
+    if master_uri is None:
+        import rosgraph
+        master_uri = rosgraph.get_master_uri()
+    watch_node(ros, master_uri)
+    spin = getattr(node, 'run', None)
+    if spin is not None:
+        runtime.guard(spin, f'{name}.run')()
+        if not ros.is_shutdown():
+            ros.signal_shutdown(f'{name}: run() returned')
+    else:
+        ros.spin()
+    return exit(runtime.exit_code)

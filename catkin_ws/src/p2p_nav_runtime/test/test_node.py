@@ -1,0 +1,280 @@
+"""The node runner and its guarded timer, driven with a fake ``ros`` (no master needed)."""
+import os
+import sys
+import textwrap
+
+import pytest
+
+from p2p_nav_runtime import node as runner
+from p2p_nav_core.blas import limit_blas_threads
+from p2p_nav_runtime.node import (EXIT_BAD_PARAMETER, EXIT_HARDWARE, EXIT_INTERNAL_ERROR,
+                                  EXIT_OK, Runtime, load_class, main)
+from p2p_nav_runtime.params import ParamError
+
+
+class FakeTimer:
+    def __init__(self, duration, callback, oneshot=False):
+        self.period_s, self.callback, self.oneshot = duration, callback, oneshot
+
+
+class FakeRos:
+    """What the runner uses of rospy; ``spin`` fires every timer once, ``script`` first."""
+
+    def __init__(self, params=None, script=None):
+        self.params = {'~master_lost_after_s': 0.0}     # no master watch
+        self.params.update(params or {})
+        self.events = []
+        self.timers = []
+        self.hooks = []
+        self.shutdown_reason = None
+        self.script = script
+
+    def init_node(self, name):
+        self.events.append(('init', name))
+
+    def get_name(self):
+        return '/test_node'
+
+    def get_param(self, name, default):
+        return self.params.get(name, default)
+
+    def Duration(self, s):  # noqa: N802 -- rospy's name
+        return s
+
+    def Timer(self, duration, callback, oneshot=False):  # noqa: N802 -- rospy's name
+        t = FakeTimer(duration, callback, oneshot)
+        self.timers.append(t)
+        return t
+
+    def on_shutdown(self, hook):
+        self.hooks.append(hook)
+
+    def is_shutdown(self):
+        return self.shutdown_reason is not None
+
+    def signal_shutdown(self, reason):
+        if self.shutdown_reason is None:
+            self.shutdown_reason = reason
+            for hook in self.hooks:
+                hook()
+
+    def spin(self):
+        self.events.append(('spin',))
+        if self.script:
+            self.script(self)
+        for t in list(self.timers):
+            t.callback(None)
+        self.signal_shutdown('spin ended')
+
+    def logfatal(self, text):
+        self.events.append(('fatal', text))
+
+    def logerr(self, text):
+        self.events.append(('error', text))
+
+    def texts(self, kind):
+        return [e[1] for e in self.events if e[0] == kind]
+
+
+class Driving:
+    """A node that drives until it is told otherwise, and records its outputs."""
+
+    def __init__(self, runtime):
+        self.runtime = runtime
+        self.outputs = []
+        self.timer = runtime.timer(0.05, self._cycle)
+        self.fail_with = runtime.params.raw('fail_with', None)
+        self.outputs.append('driving')
+
+    def _cycle(self, _event):
+        if self.fail_with:
+            raise RuntimeError(self.fail_with)
+        self.outputs.append('cycle')
+
+    def safe_output(self):
+        self.outputs.append('zero')
+
+    def close(self):
+        self.outputs.append('closed')
+
+
+def run(cls, ros):
+    codes = []
+    main('test_node', cls, ros=ros, master_uri='http://127.0.0.1:1/', exit=codes.append)
+    assert len(codes) == 1
+    return codes[0]
+
+
+def test_normal_run_ends_with_the_safe_output_then_close():
+    ros = FakeRos()
+    made = []
+
+    def factory(runtime):
+        made.append(Driving(runtime))
+        return made[0]
+
+    assert run(factory, ros) == EXIT_OK
+    assert made[0].outputs == ['driving', 'cycle', 'zero', 'closed']
+    assert ros.timers[0].period_s == 0.05
+    assert ros.texts('fatal') == []
+
+
+def test_an_exception_in_a_timer_writes_the_safe_output_logs_and_exits_1(monkeypatch):
+    started = []
+    monkeypatch.setattr(runner.threading, 'Timer', lambda *a: type(
+        'T', (), {'daemon': True, 'start': lambda self: started.append(a)})())
+    ros = FakeRos({'~fail_with': 'injected bug'})
+    made = []
+
+    def factory(runtime):
+        made.append(Driving(runtime))
+        return made[0]
+
+    assert run(factory, ros) == EXIT_INTERNAL_ERROR
+    # zero at once on the failure, and again (idempotent) by the shutdown hook
+    assert made[0].outputs == ['driving', 'zero', 'zero', 'closed']
+    fatal = ros.texts('fatal')
+    assert len(fatal) == 1
+    assert 'RuntimeError: injected bug' in fatal[0] and 'Traceback' in fatal[0]
+    assert '_cycle' in fatal[0]                       # where it happened
+    assert ros.shutdown_reason.startswith('internal error in ')
+    # the hard exit is armed with the same code, in case the shutdown hangs
+    assert started and started[0][2] == (EXIT_INTERNAL_ERROR,)
+
+
+class BadParameter:
+    def __init__(self, runtime):
+        runtime.params.number('rate_hz', 0.0, positive=True)
+
+
+class BadFile(Exception):
+    pass
+
+
+class BadInput:
+    BAD_INPUT = (BadFile,)
+
+    def __init__(self, runtime):
+        raise BadFile('track.csv line 3: not a latitude')
+
+
+class NoSpi(Exception):
+    pass
+
+
+class NoHardware:
+    HARDWARE_ERRORS = (NoSpi,)
+
+    def __init__(self, runtime):
+        raise NoSpi('/dev/spidev0.0: no such device')
+
+
+class Bug:
+    def __init__(self, runtime):
+        return {}['missing']
+
+
+@pytest.mark.parametrize('cls, code, text', [
+    (BadParameter, EXIT_BAD_PARAMETER, '~rate_hz must be a finite number > 0, got 0.0'),
+    (BadInput, EXIT_BAD_PARAMETER, 'track.csv line 3'),
+    (NoHardware, EXIT_HARDWARE, 'hardware unavailable: /dev/spidev0.0'),
+    (Bug, EXIT_INTERNAL_ERROR, "KeyError: 'missing'"),
+])
+def test_start_up_errors_exit_with_their_documented_code(cls, code, text):
+    ros = FakeRos()
+    assert run(cls, ros) == code
+    fatal = ros.texts('fatal')
+    assert len(fatal) == 1 and text in fatal[0], fatal
+    assert ('spin',) not in ros.events              # nothing ran
+    assert ros.hooks == []
+
+
+class Looping:
+    """A node with its own loop (fake_robot is the clock)."""
+
+    def __init__(self, runtime):
+        self.runtime = runtime
+        self.outputs = []
+
+    def run(self):
+        self.outputs.append('looped')
+        if self.runtime.params.raw('fail', False):
+            raise ValueError('loop bug')
+
+    def safe_output(self):
+        self.outputs.append('zero')
+
+
+@pytest.mark.parametrize('fail, code, outputs', [
+    (False, EXIT_OK, ['looped', 'zero']),
+    (True, EXIT_INTERNAL_ERROR, ['looped', 'zero', 'zero']),
+])
+def test_run_replaces_spin_and_is_guarded(monkeypatch, fail, code, outputs):
+    monkeypatch.setattr(runner, 'HARD_EXIT_AFTER_S', 3600.0)
+    ros = FakeRos({'~fail': fail})
+    made = []
+
+    def factory(runtime):
+        made.append(Looping(runtime))
+        return made[0]
+
+    assert run(factory, ros) == code
+    assert ('spin',) not in ros.events
+    assert made[0].outputs == outputs
+    assert ros.is_shutdown()
+
+
+def test_a_failing_safe_output_is_logged_and_the_shutdown_goes_on():
+    ros = FakeRos()
+    rt = Runtime('n', ros)
+
+    class Broken:
+        def safe_output(self):
+            raise OSError('SPI gone')
+
+    rt.bind(Broken())
+    rt.fail(ValueError('first'), 'cycle')
+    rt.fail(ValueError('second'), 'cycle')          # only logged
+    assert rt.exit_code == EXIT_INTERNAL_ERROR and str(rt.failure) == 'first'
+    errors = ros.texts('error')
+    assert any('safe output failed: OSError: SPI gone' in e for e in errors)
+    assert any('another error in cycle' in e and 'second' in e for e in errors)
+    assert len(ros.texts('fatal')) == 1
+
+
+def test_guard_passes_results_and_arguments_through():
+    rt = Runtime('n', FakeRos())
+    assert rt.guard(lambda a, b=0: a + b)(2, b=3) == 5
+    assert rt.failure is None
+
+
+def test_limit_blas_threads_keeps_what_the_user_set():
+    env = {'OMP_NUM_THREADS': '4'}
+    assert limit_blas_threads(env) == ['OPENBLAS_NUM_THREADS', 'MKL_NUM_THREADS']
+    assert env == {'OMP_NUM_THREADS': '4', 'OPENBLAS_NUM_THREADS': '1', 'MKL_NUM_THREADS': '1'}
+
+
+def test_the_class_is_imported_after_the_blas_threads_are_limited(tmp_path, monkeypatch):
+    (tmp_path / 'blas_probe_node.py').write_text(textwrap.dedent('''
+        import os
+        SEEN = os.environ.get('OPENBLAS_NUM_THREADS')
+
+        class Node:
+            def __init__(self, runtime):
+                self.seen = SEEN
+    '''))
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.delenv('OPENBLAS_NUM_THREADS', raising=False)
+    monkeypatch.setattr(os, 'environ', dict(os.environ))   # restored after the test
+    assert run('blas_probe_node:Node', FakeRos()) == EXIT_OK
+    assert sys.modules['blas_probe_node'].SEEN == '1'
+
+
+@pytest.mark.parametrize('spec', ['no_colon', ':Cls', 'mod:', ''])
+def test_load_class_names_the_expected_form(spec):
+    with pytest.raises(ValueError, match='package.module:Class'):
+        load_class(spec)
+
+
+def test_param_error_is_the_bad_parameter_path():
+    assert issubclass(ParamError, ValueError)
