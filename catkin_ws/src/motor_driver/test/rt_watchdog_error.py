@@ -8,13 +8,16 @@ import rospy
 import rostest
 
 from motor_driver.node import MotorDriverNode
+from p2p_nav_runtime.node import Runtime
 
 
 class WatchdogErrorTest(unittest.TestCase):
     def test_error_in_the_timer_stops_the_motors_and_the_node(self):
         rospy.init_node('rt_motor_driver_watchdog_error')
         bound_s = float(rospy.get_param('~max_shutdown_s'))
-        node = MotorDriverNode()                 # reads ~dry_run true from the .test
+        runtime = Runtime('rt_motor_driver_watchdog_error', rospy)
+        node = MotorDriverNode(runtime)          # reads ~dry_run true from the .test
+        runtime.bind(node)
         writes = []
         report = node.driver._on_output
 

@@ -1,43 +1,29 @@
 """drive_controller node: cmd_vel (geometry_msgs/Twist) -> std_msgs/Int16MultiArray
 [left, right] DAC values on steering_topic, at ~rate_hz.
 
-Parameters (docs/interfaces.md): ~wheel_track_m (0.46), ~dac_gain_per_mps (421.3),
-~dac_offset (-71.43), ~dac_max (300), ~allow_reverse (false), ~cmd_timeout_s (0.5),
-~rate_hz (20). Safety: stop_topic true latches zero until false (published at once);
+Parameters: :mod:`drive_controller.config` (wheel track, DAC fit and cap, reverse, command
+timeout, rate; defaults = config/robot.yaml, docs/interfaces.md). Safety: stop_topic true latches zero until false (published at once);
 a non-finite command gives zero at once; no cmd_vel gives zero at the last tick before
 the command is ~cmd_timeout_s old (stale when age + 1/~rate_hz > ~cmd_timeout_s, since a
 published value is held until the next tick).
 """
 import math
-import sys
 import threading
 
-import rosgraph
 import rospy
 from geometry_msgs.msg import Twist
 from std_msgs.msg import Bool, Int16MultiArray
 
-from p2p_nav_core.control.kinematics import DAC_FULL_SCALE, DacFit
-from p2p_nav_runtime.master_watch import watch_node
-from p2p_nav_runtime.params import ParamError, Params
-
+from drive_controller.config import read_config
 from drive_controller.mapping import ZERO, dac_pair, select_command
 
 
 class DriveControllerNode:
-    def __init__(self):
-        params = Params(lambda n, d: rospy.get_param('~' + n, d))
-        self.wheel_track_m = params.number('wheel_track_m', 0.46, positive=True)
-        gain = params.number('dac_gain_per_mps', 421.3, positive=True)
-        offset = params.number('dac_offset', -71.43)
-        dac_max = params.integer('dac_max', 300, 1, DAC_FULL_SCALE)
-        self.fit = DacFit(gain, offset, dac_max)
-        self.allow_reverse = params.boolean('allow_reverse', False)
-        self.cmd_timeout_s = params.number('cmd_timeout_s', 0.5, positive=True)
-        self.rate_hz = params.number('rate_hz', 20.0, positive=True)
-        self.period_s = 1.0 / self.rate_hz
-        params.timeout_longer_than_period('cmd_timeout_s', self.cmd_timeout_s, 'rate_hz',
-                                          self.period_s)
+    """cmd_vel in, [left, right] DAC values out at ~rate_hz; zero when unsure."""
+
+    def __init__(self, runtime):
+        self.cfg = cfg = read_config(runtime.params)
+        self.period_s = cfg.period_s
 
         self._lock = threading.Lock()
         self._cmd = None            # latest (v, omega)
@@ -49,13 +35,14 @@ class DriveControllerNode:
         # tcp_nodelay: a command is not held back by Nagle's algorithm (the stop path)
         rospy.Subscriber('cmd_vel', Twist, self._on_cmd, queue_size=1, tcp_nodelay=True)
         rospy.Subscriber('stop_topic', Bool, self._on_stop, queue_size=10, tcp_nodelay=True)
-        rospy.on_shutdown(self._on_shutdown)
         self._publish(ZERO)
-        self.timer = rospy.Timer(rospy.Duration(self.period_s), self._on_timer)
+        self.timer = runtime.timer(self.period_s, self._on_timer)
+        fit = cfg.fit
         rospy.loginfo('drive_controller: track %.3f m, DAC = %.4g*v %+.4g capped at %d, '
-                      'reverse %s, cmd timeout %.2f s, %.1f Hz', self.wheel_track_m, gain,
-                      offset, dac_max, 'allowed' if self.allow_reverse else 'off',
-                      self.cmd_timeout_s, self.rate_hz)
+                      'reverse %s, cmd timeout %.2f s, %.1f Hz', cfg.wheel_track_m,
+                      fit.gain_per_mps, fit.offset, fit.dac_max,
+                      'allowed' if cfg.allow_reverse else 'off', cfg.cmd_timeout_s,
+                      cfg.rate_hz)
 
     # Every publication happens under the lock, so a stop or a bad command can never be
     # overtaken by a timer tick computed just before it.
@@ -87,13 +74,13 @@ class DriveControllerNode:
         with self._lock:
             stamp = self._cmd_stamp
             age = (now - stamp).to_sec() if stamp is not None else float('inf')
-            cmd, reason = select_command(self._cmd, age, self.cmd_timeout_s, self._stopped,
-                                         self.period_s)
+            cmd, reason = select_command(self._cmd, age, self.cfg.cmd_timeout_s,
+                                         self._stopped, self.period_s)
             if cmd is None:
                 self._publish(ZERO)
             else:
-                self._publish(dac_pair(cmd[0], cmd[1], self.fit, self.wheel_track_m,
-                                       self.allow_reverse))
+                self._publish(dac_pair(cmd[0], cmd[1], self.cfg.fit, self.cfg.wheel_track_m,
+                                       self.cfg.allow_reverse))
         if reason != self._last_reason and reason:
             rospy.loginfo('drive_controller: zero output: %s', reason)
         self._last_reason = reason
@@ -101,21 +88,12 @@ class DriveControllerNode:
     def _publish(self, pair):
         self.pub.publish(Int16MultiArray(data=[int(pair[0]), int(pair[1])]))
 
-    def _on_shutdown(self):
+    def safe_output(self):
+        """Zero on steering_topic, latched until the process ends (the runner calls it on
+        shutdown and on an unexpected error)."""
         with self._lock:
             self._stopped = True
             try:
                 self._publish(ZERO)
-            except rospy.ROSException:
+            except rospy.ROSException:      # publisher already closed by the shutdown
                 pass
-
-
-def main():
-    rospy.init_node('drive_controller')
-    try:
-        DriveControllerNode()
-        watch_node(rospy, rosgraph.get_master_uri())
-    except (ParamError, ValueError) as e:
-        rospy.logfatal(f'drive_controller: {e}')
-        sys.exit(1)
-    rospy.spin()

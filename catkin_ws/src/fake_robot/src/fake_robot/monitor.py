@@ -22,7 +22,6 @@ used only if ``reference_path`` never arrives; datum = its first point or
 import json
 import math
 import os
-import sys
 import threading
 
 import rospy
@@ -34,14 +33,17 @@ from std_msgs.msg import Bool, String
 
 from p2p_nav_core.geo.geodesy import GeodesyError, LocalFrame
 from p2p_nav_core.geo.waypoints import WaypointError, load_waypoints
-from p2p_nav_runtime.params import ParamError, Params
 
 from fake_robot.run_judge import RunJudge, format_summary
 
 
 class SimMonitor:
-    def __init__(self):
-        params = Params(lambda n, d: rospy.get_param('~' + n, d))
+    """Watches a sim run, ends it (complete, timeout, stuck) and writes the summary."""
+
+    BAD_INPUT = (ValueError,)       # the track file, the datum (WaypointError is one)
+
+    def __init__(self, runtime):
+        params = runtime.params
         stop_check_s = params.number('stop_check_s', 3.0, positive=True)
         self.judge = RunJudge(
             timeout_s=params.number('timeout_s', 600.0, positive=True),
@@ -88,7 +90,7 @@ class SimMonitor:
         rospy.Subscriber('fix', NavSatFix, self._on_fix, queue_size=20)
         rospy.Subscriber('map_datum', NavSatFix, self._on_datum, queue_size=1)
         rospy.Subscriber('odom', Odometry, self._on_odom, queue_size=20)
-        self.timer = rospy.Timer(rospy.Duration(1.0 / self.rate_hz), self._on_timer)
+        self.timer = runtime.timer(1.0 / self.rate_hz, self._on_timer)
 
     # -- callbacks store -------------------------------------------------------------
 
@@ -268,12 +270,3 @@ class SimMonitor:
         if self.shutdown_on_end:
             rospy.signal_shutdown(f'sim run ended ({s["reason"]})')
 
-
-def main():
-    rospy.init_node('sim_monitor')
-    try:
-        SimMonitor()
-    except (ParamError, ValueError) as e:
-        rospy.logfatal('sim_monitor: %s', e)
-        sys.exit(2)
-    rospy.spin()

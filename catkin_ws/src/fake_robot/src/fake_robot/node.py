@@ -52,11 +52,9 @@ and the private param ``~gps_port_bound`` (the NMEA port actually bound; useful 
 ``~gps_port: 0``).
 """
 import math
-import sys
 import threading
 import time
 
-import rosgraph
 import rospy
 import yaml
 from geometry_msgs.msg import Twist
@@ -71,7 +69,6 @@ from p2p_nav_core.geo.waypoints import WaypointError, load_waypoints
 from p2p_nav_core.nmea.write import format_gga, format_rmc, with_checksum
 from p2p_nav_core.sim.plant import (DiffDrivePlant, GpsEvent, GpsModel, ImuModel, SimRandom,
                                     StateHistory, start_pose)
-from p2p_nav_runtime.master_watch import watch_node
 from p2p_nav_runtime.params import ParamError
 
 from fake_robot.config import parse_fault, read_config
@@ -85,7 +82,11 @@ ACCEL_VAR_MPS2_2 = 0.04
 
 
 class FakeRobot:
-    def __init__(self):
+    """The plant, its sensors and the clock, stepped in :meth:`run`."""
+
+    BAD_INPUT = (WaypointError, GeodesyError, ValueError)   # the track file, the datum
+
+    def __init__(self, runtime):
         self.cfg = read_config(lambda n, d: rospy.get_param('~' + n, d))
         cfg = self.cfg
         track = load_waypoints(cfg.track_file)
@@ -163,8 +164,8 @@ class FakeRobot:
                 if topic != self._input_topic:     # that one beats in its own callback
                     rospy.Subscriber(topic, rospy.AnyMsg, self._on_beat, callback_args=topic,
                                      queue_size=1)
-        # The server is closed after spin() returns, not in an on_shutdown hook: rospy runs
-        # hooks from the signal handler, which may interrupt broadcast() holding its lock.
+        # The server is closed when run() returns, not in a shutdown hook: rospy runs hooks
+        # from the signal handler, which may interrupt broadcast() holding its lock.
         if self.pub_clock is not None:
             self.pub_clock.publish(Clock(clock=self._stamp()))
         rospy.loginfo('fake_robot: start (%.3f, %.3f) m, heading %.1f deg in map (datum %.8f, '
@@ -486,6 +487,14 @@ class FakeRobot:
                     lost_wall_s = 0.0
 
 
+    def run(self):
+        """The runner's spin: step until shutdown, then close the NMEA server."""
+        try:
+            self.spin()
+        finally:
+            self.server.close()
+
+
 class Heartbeat:
     """The step at which a paced topic last published, and whether it is waited for."""
 
@@ -494,16 +503,3 @@ class Heartbeat:
         self.last_k = 0
         self.active = False
 
-
-def main():
-    rospy.init_node('fake_robot')
-    try:
-        node = FakeRobot()
-        watch_node(rospy, rosgraph.get_master_uri())
-    except (ParamError, WaypointError, GeodesyError, ValueError) as e:
-        rospy.logfatal('fake_robot: %s', e)
-        sys.exit(2)
-    try:
-        node.spin()
-    finally:
-        node.server.close()

@@ -10,39 +10,23 @@ client, so odometry_source commands zero) when there is none or it is older than
 ``~timeout_s`` (0.2 s: ten periods of the Razor's 50 Hz). So an invalid message is a
 missing one, and no valid message for 0.2 s stops the robot.
 """
-import sys
 import threading
 
-import rosgraph
 import rospy
 from sensor_msgs.msg import Imu
 
+from imu_driver.config import read_config
 from imu_driver.srv import Angle, AngleResponse
-from p2p_nav_core.estimation.imu import (DEFAULT_MAX_QUATERNION_NORM_ERROR, DEFAULT_STD_DEV_ANG_RAD,
-                                         DEFAULT_STD_DEV_OMEGA_RADPS, ImuConfig, ImuInvalid,
-                                         heading_from_imu)
-from p2p_nav_runtime.master_watch import watch_node
-from p2p_nav_runtime.params import ParamError, Params
+from p2p_nav_core.estimation.imu import ImuInvalid, heading_from_imu
 
 
 class ImuDriver:
-    def __init__(self):
-        params = Params(lambda n, d: rospy.get_param('~' + n, d))
-        axis = params.string('omega_axis', 'z', choices=('x', 'y', 'z'), lower=True)
-        kwargs = dict(
-            yaw_offset_rad=params.number('yaw_offset_rad', 0.0),
-            omega_axis=axis,
-            default_std_dev_ang_rad=params.number(
-                'default_std_dev_ang_rad', DEFAULT_STD_DEV_ANG_RAD, positive=True),
-            default_std_dev_omega_radps=params.number(
-                'default_std_dev_omega_radps', DEFAULT_STD_DEV_OMEGA_RADPS, positive=True),
-            max_quaternion_norm_error=params.number(
-                'max_quaternion_norm_error', DEFAULT_MAX_QUATERNION_NORM_ERROR, positive=True))
-        try:
-            self.config = ImuConfig(**kwargs)
-        except ValueError as e:      # ImuConfig names the field = the parameter
-            raise ParamError(f'~{e}') from None
-        self.timeout_s = params.number('timeout_s', 0.2, positive=True)
+    """The latest valid IMU reading, served as ``Angle``."""
+
+    def __init__(self, runtime):
+        cfg = read_config(runtime.params)
+        self.config = cfg.heading
+        self.timeout_s = cfg.timeout_s
 
         self._lock = threading.Lock()
         self._heading = None        # the last valid reading (p2p_nav_core.estimation.imu heading)
@@ -99,13 +83,3 @@ class ImuDriver:
         return AngleResponse(angle=h.angle, std_dev_ang=h.std_dev_ang, omega=h.omega,
                              std_dev_omega=h.std_dev_omega)
 
-
-def main():
-    rospy.init_node('imu_driver')
-    try:
-        ImuDriver()
-        watch_node(rospy, rosgraph.get_master_uri())
-    except ParamError as e:
-        rospy.logfatal('imu_driver: %s', e)
-        sys.exit(1)
-    rospy.spin()

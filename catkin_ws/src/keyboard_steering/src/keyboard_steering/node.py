@@ -13,14 +13,11 @@ import threading
 import time
 import tty
 
-import rosgraph
 import rospy
 from geometry_msgs.msg import Twist
 
-from p2p_nav_runtime.master_watch import watch_node
-from p2p_nav_runtime.params import ParamError, Params
-
 from keyboard_steering.keys import KeyDecoder, Teleop
+from p2p_nav_runtime.params import ParamError
 
 INSTRUCTIONS = """Drive the robot (cmd_vel, through drive_controller)
 ---------------------------------------------------
@@ -50,8 +47,13 @@ class Terminal:
 
 
 class KeyboardSteeringNode:
-    def __init__(self, terminal):
-        params = Params(lambda n, d: rospy.get_param('~' + n, d))
+    """Keys from the terminal in, cmd_vel out at ~rate_hz; zero on quit and on shutdown."""
+
+    def __init__(self, runtime):
+        if not sys.stdin.isatty():
+            raise ParamError('stdin is not a terminal (TTY); run it interactively, e.g. '
+                             '`rosrun keyboard_steering keyboard_steering` in a shell')
+        params = runtime.params
         speed_step = params.number('speed_step_mps', 0.1, positive=True)
         max_speed = params.number('max_speed_mps', 0.8, positive=True)
         omega_step = params.number('omega_step_radps', 0.2, positive=True)
@@ -60,13 +62,13 @@ class KeyboardSteeringNode:
             self.teleop = Teleop(speed_step, max_speed, omega_step)
         except ValueError as exc:
             raise ParamError(f'~{exc}') from exc
+        terminal = Terminal(sys.stdin.fileno())
         self.terminal = terminal
         self.decoder = KeyDecoder()
         self._lock = threading.Lock()
         self._closing = False       # set by the shutdown hook: its zero is the last command
         self.pub = rospy.Publisher('cmd_vel', Twist, queue_size=1)
-        rospy.on_shutdown(self._on_shutdown)
-        self.timer = rospy.Timer(rospy.Duration(1.0 / self.rate_hz), self._on_timer)
+        self.timer = runtime.timer(1.0 / self.rate_hz, self._on_timer)
 
     def _publish(self, v, omega):
         msg = Twist()
@@ -83,11 +85,17 @@ class KeyboardSteeringNode:
             v, omega = self.teleop.command()
             self._publish(v, omega)
 
-    def _on_shutdown(self):
-        # Not guaranteed to be delivered this late (rospy), so quit also publishes zero first.
+    def safe_output(self):
+        """Zero, as the last command (the runner calls it on shutdown and on an error). Not
+        guaranteed to be delivered this late (rospy), so quit also publishes zero first."""
         with self._lock:
             self._closing = True
-            self._publish(0.0, 0.0)
+            try:
+                self._publish(0.0, 0.0)
+            except rospy.ROSException:      # publisher already closed by the shutdown
+                pass
+
+    def close(self):
         self.terminal.restore()
 
     def _show(self):
@@ -115,21 +123,3 @@ class KeyboardSteeringNode:
                 time.sleep(0.2)     # wall time: only to let the zero command leave the socket
                 rospy.signal_shutdown('q pressed')
 
-
-def main():
-    if not sys.stdin.isatty():
-        sys.stderr.write('keyboard_steering: stdin is not a terminal (TTY); run it interactively, '
-                         'e.g. `rosrun keyboard_steering keyboard_steering` in a shell\n')
-        sys.exit(1)
-    rospy.init_node('keyboard_steering')
-    terminal = Terminal(sys.stdin.fileno())
-    try:
-        node = KeyboardSteeringNode(terminal)
-        watch_node(rospy, rosgraph.get_master_uri())
-        node.run()
-    except ParamError as exc:
-        terminal.restore()
-        rospy.logfatal('keyboard_steering: invalid parameter: %s', exc)
-        sys.exit(2)
-    finally:
-        terminal.restore()

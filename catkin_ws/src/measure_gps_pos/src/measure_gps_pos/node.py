@@ -5,34 +5,30 @@ Parameters: ~log_file (required, no default; appended to, '~' expanded), ~with_s
 header stamp). Each line is flushed as it is written. Fixes with status NO_FIX or a NaN /
 out-of-range position are not written (a throttled warning counts them).
 """
-import os
-import sys
 import threading
 
-import rosgraph
 import rospy
 from sensor_msgs.msg import NavSatFix
 
-from p2p_nav_runtime.master_watch import watch_node
-from p2p_nav_runtime.params import REQUIRED, ParamError, Params
-
+from measure_gps_pos.config import read_config
 from measure_gps_pos.logformat import FixLog
+from p2p_nav_runtime.params import ParamError
 
 WARN_PERIOD_S = 10.0
 
 
 class MeasureGpsPos:
-    def __init__(self):
-        params = Params(lambda n, d: rospy.get_param('~' + n, d))
-        path = os.path.expanduser(params.string('log_file', REQUIRED))
-        with_stamp = params.boolean('with_stamp', False)
+    """Every fix on ``fix`` as a line of ~log_file."""
+
+    def __init__(self, runtime):
+        cfg = read_config(runtime.params)
+        path, with_stamp = cfg.log_file, cfg.with_stamp
         try:
             self.log = FixLog(path, with_stamp)
         except OSError as e:
             raise ParamError(f'~log_file {path!r} cannot be opened for writing: '
                              f'{e.strerror}') from None
         self._lock = threading.Lock()
-        rospy.on_shutdown(self.shutdown)
         self.sub = rospy.Subscriber('fix', NavSatFix, self.on_fix, queue_size=100)
         rospy.loginfo('measure_gps_pos: logging fixes to %s (%s)', path,
                       'lat,lon,stamp_s' if with_stamp else 'lat,lon')
@@ -51,7 +47,7 @@ class MeasureGpsPos:
                                f'{msg.status.status}, lat {msg.latitude}, lon {msg.longitude}); '
                                f'{skipped} skipped so far')
 
-    def shutdown(self):
+    def close(self):
         with self._lock:
             if self.log is not None:
                 rospy.loginfo('measure_gps_pos: %d fixes written to %s, %d without position '
@@ -59,13 +55,3 @@ class MeasureGpsPos:
                 self.log.close()
                 self.log = None
 
-
-def main():
-    rospy.init_node('measure_gps_pos')
-    try:
-        MeasureGpsPos()
-        watch_node(rospy, rosgraph.get_master_uri())
-    except ParamError as e:
-        rospy.logfatal(f'measure_gps_pos: invalid parameter: {e}')
-        sys.exit(2)
-    rospy.spin()

@@ -56,7 +56,6 @@ class MotorDriver:
         self._pins.write(CS_ROLE, ltc1661.HIGH)
         self._send(ltc1661.wake_frame())
         self._apply(ltc1661.safe_output())
-        self._safe = True
 
     def command(self, left, right, stamp_s):
         """Write a [left, right] command received at ``stamp_s`` (seconds, ROS time)."""
@@ -64,14 +63,12 @@ class MotorDriver:
             return
         self._last_command_s = float(stamp_s)
         self._apply(ltc1661.wheel_output(left, right, self.dac_max))
-        self._safe = False
 
     def stop(self):
         """Write the safe state now (bad input, timeout)."""
         if self._closed:
             return
         self._apply(ltc1661.safe_output())
-        self._safe = True
 
     def tick(self, now_s):
         """Watchdog: True (and the safe state written once) when there never was a command
@@ -92,7 +89,6 @@ class MotorDriver:
         if self._closed:
             return
         self._apply(ltc1661.safe_output())
-        self._safe = True
         self._closed = True
         self._spi.close()
 
@@ -116,6 +112,7 @@ class MotorDriver:
             if out.pins[role] != ltc1661.STOPPED_LEVEL:
                 self._pins.write(role, out.pins[role])
         self.output = out
+        self._safe = is_safe_output(out)        # before the report: it says what is written
         if self._on_output is not None:
             self._on_output(out)
 

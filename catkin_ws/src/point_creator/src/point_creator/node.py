@@ -10,53 +10,44 @@ pose, publishes the target on ``target_point`` and returns x_e, y_e (paper eq. 1
 theta_e. At the end of the track the service fails and ``track_complete`` becomes true.
 """
 import math
-import sys
 import threading
 
-import rosgraph
 import rospy
 from geometry_msgs.msg import PointStamped, PoseStamped
 from nav_msgs.msg import Path
 from sensor_msgs.msg import NavSatFix, NavSatStatus
 from std_msgs.msg import Bool
 
-from p2p_nav_core.control.trajectory import (DEFAULT_ARRLENGTH, DEFAULT_D_E_SWITCH,
-                                             DEFAULT_D_SWITCH_M, PointTracker, TrackComplete)
+from p2p_nav_core.control.trajectory import PointTracker, TrackComplete
 from p2p_nav_core.geo.angles import yaw_to_quaternion
 from p2p_nav_core.geo.geodesy import GeodesyError
-from p2p_nav_core.geo.waypoints import DEFAULT_MAX_GAP_M, WaypointError
-from p2p_nav_runtime.master_watch import watch_node
-from p2p_nav_runtime.params import REQUIRED, ParamError, Params
+from p2p_nav_core.geo.waypoints import WaypointError
+from p2p_nav_runtime.params import ParamError
+from point_creator.config import read_config
 from point_creator.srv import GetPoint, GetPointResponse
 from point_creator.track import load_map_track, path_yaws
 
 
 class PointCreator:
-    def __init__(self):
-        params = Params(lambda n, d: rospy.get_param('~' + n, d))
-        waypoint_file = params.string('waypoint_file', REQUIRED)
-        arrlength = params.integer('arrlength', DEFAULT_ARRLENGTH, lo=1)
-        d_switch = params.number('d_switch', DEFAULT_D_SWITCH_M, positive=True)
-        d_e_switch = params.integer('d_e_switch', DEFAULT_D_E_SWITCH, lo=1)
-        d_traject = params.number('d_traject', 0.0, nonnegative=True)
-        max_gap_m = params.number('max_gap_m', DEFAULT_MAX_GAP_M, positive=True)
-        self.frame_id = params.string('frame_id', 'map')
-        has_lat, has_lon = rospy.has_param('~datum_lat'), rospy.has_param('~datum_lon')
-        if has_lat != has_lon:
-            raise ParamError('~datum_lat and ~datum_lon must be set together (or neither: '
-                             'the first waypoint is the datum)')
-        datum_lat = params.number('datum_lat', REQUIRED) if has_lat else None
-        datum_lon = params.number('datum_lon', REQUIRED) if has_lon else None
+    """The track, and the target point of eq. 1 for each pose asked."""
+
+    BAD_INPUT = (WaypointError,)    # a bad track file: the file and line are named
+
+    def __init__(self, runtime):
+        cfg = read_config(runtime.params)
+        self.frame_id = cfg.frame_id
         try:
-            track = load_map_track(waypoint_file, datum_lat, datum_lon, d_traject, max_gap_m)
+            track = load_map_track(cfg.waypoint_file, cfg.datum_lat, cfg.datum_lon,
+                                   cfg.d_traject, cfg.max_gap_m)
         except GeodesyError as e:
             raise ParamError(f'~datum_lat/~datum_lon: {e}') from None
         except WaypointError:
             raise
         except ValueError as e:      # resampling of a track without length
-            raise ParamError(f'~waypoint_file {waypoint_file}: {e}') from None
+            raise ParamError(f'~waypoint_file {cfg.waypoint_file}: {e}') from None
         self.track = track
-        self.tracker = PointTracker(track.points_xy, arrlength, d_switch, d_e_switch)
+        self.tracker = PointTracker(track.points_xy, cfg.arrlength, cfg.d_switch,
+                                    cfg.d_e_switch)
         self._lock = threading.Lock()
         self._complete_published = False
 
@@ -71,9 +62,9 @@ class PointCreator:
         self.service = rospy.Service('point', GetPoint, self._handle_point)
         rospy.loginfo('point_creator: %d points from %s (%d in the file, d_traject %g m), '
                       'datum %.9f, %.9f; arrlength %d, d_switch %g m, d_e_switch %d',
-                      len(track.points_xy), track.source, track.n_file_points, d_traject,
-                      track.frame.datum_lat, track.frame.datum_lon, arrlength, d_switch,
-                      d_e_switch)
+                      len(track.points_xy), track.source, track.n_file_points, cfg.d_traject,
+                      track.frame.datum_lat, track.frame.datum_lon, cfg.arrlength,
+                      cfg.d_switch, cfg.d_e_switch)
 
     def _path_msg(self, stamp):
         msg = Path()
@@ -129,13 +120,3 @@ class PointCreator:
         self.target_pub.publish(msg)
         return GetPointResponse(x_e=e.x_e, y_e=e.y_e, theta_e=e.theta_e)
 
-
-def main():
-    rospy.init_node('point_creator')
-    try:
-        PointCreator()
-        watch_node(rospy, rosgraph.get_master_uri())
-    except (ParamError, WaypointError) as e:
-        rospy.logfatal('point_creator: %s', e)
-        sys.exit(1)
-    rospy.spin()
