@@ -182,10 +182,13 @@ class OdometrySourceTest(unittest.TestCase):
             abs(c[0] - p['live_expected_v']) < p['cmd_tol']
             and abs(c[1] - p['live_expected_omega']) < p['cmd_tol'] for c in self._since(t0)),
             'command with the live-changed vr')
-        rospy.set_param('/odometry_source/vr', -1.0)        # refused: keeps vr 0.5
-        time.sleep(1.5)
-        v, w = self._since(time.monotonic() - 0.3)[-1]
-        self.assertAlmostEqual(v, p['live_expected_v'], delta=p['cmd_tol'])
+        # refused as at start-up, keeping vr 0.5: a negative gain, and a boolean (true is
+        # not 1.0)
+        for bad in (-1.0, True):
+            rospy.set_param('/odometry_source/vr', bad)
+            time.sleep(1.5)
+            v, w = self._since(time.monotonic() - 0.3)[-1]
+            self.assertAlmostEqual(v, p['live_expected_v'], delta=p['cmd_tol'], msg=bad)
         # 8. track complete -> zero
         self.done_pub.publish(Bool(True))
         self._expect_zero('zero when the track is complete')
@@ -198,7 +201,8 @@ class OdometrySourceTest(unittest.TestCase):
                                    f'__name:=odom_bad_{k}', f'_{name}:={value}'],
                                   capture_output=True, text=True, timeout=30)
             out = proc.stdout + proc.stderr
-            self.assertNotEqual(proc.returncode, 0, f'~{name}:={value} accepted: {out}')
+            self.assertEqual(proc.returncode, 2, f'~{name}:={value}: exit {proc.returncode}: '
+                                                 f'{out}')
             self.assertIn(words, out, f'~{name}:={value}: message does not name it')
 
 

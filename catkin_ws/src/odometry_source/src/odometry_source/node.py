@@ -2,148 +2,95 @@
 
 Subscribes ``fix`` (sensor_msgs/NavSatFix), ``vel`` (geometry_msgs/TwistStamped, east/north),
 ``map_datum`` (latched NavSatFix: origin of the map frame; nothing is controlled before it is
-known) and ``track_complete`` (std_msgs/Bool). Calls ``Angle`` (imu_driver/Angle) and
-``point`` (point_creator/GetPoint) every cycle through persistent proxies with a timeout.
-Publishes ``cmd_vel`` (geometry_msgs/Twist) every cycle, ``odom`` (nav_msgs/Odometry
-map -> base_link) and TF map -> base_link.
+known), ``track_complete`` (std_msgs/Bool, point_creator's end-of-track signal) and
+``stop_topic`` (std_msgs/Bool). Calls ``Angle`` (imu_driver/Angle) and ``point``
+(point_creator/GetPoint) every cycle through persistent proxies with a timeout. Publishes
+``cmd_vel`` (geometry_msgs/Twist) every cycle, ``odom`` (nav_msgs/Odometry map -> base_link)
+and TF map -> base_link.
 
-Each cycle at ~rate_hz: predict with the last command, update with the measurements that
-arrived since the previous cycle (fix, vel) and the Angle response, call point with the
-estimated pose, run the controller, publish. The command is zero while there is no map
-datum, no valid fix (status < 0, NaN, older than ~fix_timeout_s), a service fails or times
-out, or the track is complete; the filter is reset after a fix loss and re-initialised from
-the next fix + Angle.
+Each cycle at ~rate_hz the estimate (:class:`p2p_nav_core.estimation.estimator.
+PoseEstimator`) is brought to now: a new fix and velocity are fused at their header stamps
+(the filter goes back to the cycle before the stamp and replays; see that module), the
+heading from Angle now; then point is called with the estimated pose and the controller runs
+with the interval measured since its previous cycle. The command is zero while there is no
+map datum, no valid fix (status < 0, NaN, older than ~fix_timeout_s), a service fails or
+times out, stop_topic is true, or the track is complete; the filter is reset after a fix
+loss and re-initialised from the next fix + Angle. Every cycle that does not track also
+resets the controller (its integrator and previous error), and so does a change of gains
+or controller: a resume starts from the current error alone.
 
-Parameters (docs/interfaces.md): ~rate_hz (20), ~controller (smc), the controller's gains
-(smc: ~k1 0.2, ~k2 0.12, ~k3 0.0, ~vr 0.3; re-read every second, so they can be changed
-live with rosparam set), ~kalman_model (cv or paper; default p2p_nav_core.estimation.kalman.
-DEFAULT_MODEL), ~process_noise (6 per-cycle variances,
-p2p_nav_core.estimation.measurements.DEFAULT_PROCESS_NOISE),
-~fix_timeout_s (0.5), ~service_timeout_s (0.2), ~gate_chi2 (18.42; 0 = no gate),
-~max_rejected_s (1.0), ~consistent_fixes (3), ~map_frame (map), ~base_frame (base_link),
-~publish_tf (true).
+Parameters: :mod:`odometry_source.config` (defaults = config/robot.yaml, docs/interfaces.md).
+The controller and its gains are re-read every second (one master call) and checked as at
+start-up, so they can be changed live with ``rosparam set``.
 
-Fix gate: a fix whose squared Mahalanobis distance from the prediction exceeds ~gate_chi2
-is dropped (a jump far outside its covariance); the fix timeout counts from the last
-accepted fix, so the robot stops ~fix_timeout_s after the last good one. After
-~max_rejected_s of rejections the filter re-initialises from the next fix, and the
-command stays zero until ~consistent_fixes fixes in a row pass the gate.
+Fix gate: a fix whose squared Mahalanobis distance from the prediction at its stamp exceeds
+~gate_chi2 is dropped; the fix timeout counts from the last accepted fix, so the robot stops
+~fix_timeout_s after the last good one. After ~max_rejected_s of rejections the filter
+re-initialises from the next fix, and the command stays zero until ~consistent_fixes fixes
+in a row pass the gate.
 
 Deadline rule: a command is held by drive_controller until the next cycle, so the node
 stops at the last cycle before a deadline (fix age + one period > ~fix_timeout_s), not at
 the first cycle after it.
+
+End of track: point_creator publishes track_complete true (latched) before it answers the
+last call with a failure; a failed point call is taken as the end when track_complete comes
+within :data:`COMPLETE_GRACE_S`, as a service failure otherwise.
 """
-import concurrent.futures
 import math
-import sys
 import threading
 
 import numpy as np
-import rosgraph
 import rospy
 import tf2_ros
 from geometry_msgs.msg import TransformStamped, Twist, TwistStamped
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import NavSatFix
-from std_msgs.msg import Bool
+from std_msgs.msg import Bool, String
 
 from imu_driver.srv import Angle, AngleRequest
-from point_creator.srv import GetPoint, GetPointRequest
+from odometry_source.config import read_config, read_controller
 from p2p_nav_core.control import ControlInput, make_controller
-from p2p_nav_core.estimation.kalman import DEFAULT_MODEL, MODELS, PoseKalman
-from p2p_nav_core.geo.geodesy import GeodesyError, LocalFrame
-from p2p_nav_runtime.master_watch import watch_node
-from p2p_nav_runtime.params import ParamError, Params
-
-from p2p_nav_core.estimation.fix_gate import DEFAULT_GATE_CHI2, FixGate
-from p2p_nav_core.estimation.measurements import (DEFAULT_PROCESS_NOISE, DEFAULT_VEL_VARIANCE_M2PS2,
-                                                  angle_variances, body_velocity, fix_covariance,
-                                                  fix_problem, odom_covariances, process_noise)
+from p2p_nav_core.estimation.estimator import Fix, Heading, PoseEstimator, Velocity
+from p2p_nav_core.estimation.fix_gate import FixGate
+from p2p_nav_core.estimation.measurements import (angle_variances, body_velocity,
+                                                  fix_covariance, fix_problem,
+                                                  odom_covariances)
 from p2p_nav_core.geo.angles import yaw_to_quaternion
+from p2p_nav_core.geo.geodesy import GeodesyError, LocalFrame
+from p2p_nav_runtime.params import ParamError, Params
+from p2p_nav_runtime.timed_service import ServiceFailed, TimedService
+from point_creator.srv import GetPoint, GetPointRequest
 
-MAX_PREDICT_DT_S = 1.0          # a longer gap (stalled timer) is predicted as this
 PARAM_REREAD_S = 1.0
 REASON_LOG_PERIOD_S = 5.0       # a persisting zero-command reason is repeated this often
 INFO_REASONS = ('waiting for map_datum', 'waiting for a GPS fix', 'track complete',
-                'waiting for ')
+                'waiting for ', 'stop_topic')
+COMPLETE_GRACE_S = 0.02         # wait this long for track_complete after a failed point call
+# The controller gets the interval measured since its previous cycle, within these
+# multiples of the period: shorter would blow a derivative up on jitter, longer is a stall
+# (the fix timeout stops the robot long before 10 periods).
+MIN_DT_PERIODS = 0.2
+MAX_DT_PERIODS = 5.0
+ZERO = (0.0, 0.0)
 
 
-class ServiceFailed(Exception):
-    pass
-
-
-class TimedService:
-    """A persistent service proxy whose calls give up after ``timeout_s``.
-
-    rospy calls cannot time out by themselves; the call runs in a worker thread. After a
-    timeout or an error the connection is closed and re-opened on the next call.
-    """
-
-    def __init__(self, name, srv_type, timeout_s):
-        self.name, self.srv_type, self.timeout_s = name, srv_type, timeout_s
-        self._proxy = None
-        self._pool = concurrent.futures.ThreadPoolExecutor(max_workers=1)
-
-    def call(self, req):
-        if self._proxy is None:
-            self._proxy = rospy.ServiceProxy(self.name, self.srv_type, persistent=True)
-        future = self._pool.submit(self._proxy.call, req)
-        try:
-            return future.result(timeout=self.timeout_s)
-        except concurrent.futures.TimeoutError:
-            self._drop(abandon_worker=True)
-            raise ServiceFailed(f'{self.name}: no answer within {self.timeout_s:g} s') from None
-        except (rospy.ServiceException, rospy.ROSException, OSError) as e:
-            self._drop()
-            raise ServiceFailed(f'{self.name}: {e}') from None
-
-    def _drop(self, abandon_worker=False):
-        proxy, self._proxy = self._proxy, None
-        if abandon_worker:
-            # the stuck call keeps its thread until its socket closes; start a fresh one
-            self._pool.shutdown(wait=False)
-            self._pool = concurrent.futures.ThreadPoolExecutor(max_workers=1)
-        if proxy is not None:
-            try:
-                proxy.close()
-            except (OSError, rospy.ROSException):
-                pass
-
-    def close(self):
-        self._drop()
-        self._pool.shutdown(wait=False)
+class InjectedFault(Exception):
+    """The test hook's error (``~fault_injection``): a bug the runner must catch."""
 
 
 class OdometrySourceNode:
-    def __init__(self):
-        params = Params(lambda n, d: rospy.get_param('~' + n, d))
-        self.rate_hz = params.number('rate_hz', 20.0, positive=True)
-        self.period_s = 1.0 / self.rate_hz
-        self.fix_timeout_s = params.timeout_longer_than_period(
-            'fix_timeout_s', params.number('fix_timeout_s', 0.5, positive=True), 'rate_hz',
-            self.period_s)
-        self.service_timeout_s = params.number('service_timeout_s', 0.2, positive=True)
-        self.map_frame = params.string('map_frame', 'map')
-        self.base_frame = params.string('base_frame', 'base_link')
-        self.publish_tf = params.boolean('publish_tf', True)
-        model = params.string('kalman_model', DEFAULT_MODEL, choices=MODELS)
-        gate_args = (params.number('gate_chi2', DEFAULT_GATE_CHI2, nonnegative=True),
-                     params.number('max_rejected_s', 1.0, positive=True),
-                     params.integer('consistent_fixes', 3, 1, 1000))
-        try:
-            q = process_noise(params.raw('process_noise', list(DEFAULT_PROCESS_NOISE)))
-        except ValueError as e:
-            raise ParamError(f'~{e}') from None
-        self.gate = FixGate(*gate_args)
-        self.kalman = PoseKalman(model, q=q)
-        self._last_accepted = None  # ROS time of the last fix the gate accepted
-        name = params.string('controller', 'smc')
-        try:
-            self.controller = make_controller(name)
-            self.controller.set_params(**self._gain_params())
-        except ValueError as e:
-            raise ParamError(f'~controller {name!r}: {e}') from None
-        self._gains = dict(self.controller.params)
+    """Estimate the pose, ask for the target, command the robot; zero when unsure."""
+
+    def __init__(self, runtime):
+        self.cfg = cfg = read_config(runtime.params)
+        self.period_s = cfg.period_s
+        gate = FixGate(cfg.gate_chi2, cfg.max_rejected_s, cfg.consistent_fixes)
+        self.estimator = PoseEstimator(cfg.kalman_model, cfg.process_noise, gate, self.period_s,
+                                       history_s=max(1.0, cfg.fix_timeout_s + 2 * self.period_s))
+        self.gate = gate
+        self.controller_name, self._gains = cfg.controller, dict(cfg.gains)
+        self.controller = make_controller(cfg.controller, **cfg.gains)
 
         self._lock = threading.Lock()
         self._fix = None            # (msg, receipt time)
@@ -153,8 +100,10 @@ class OdometrySourceNode:
         self._frame = None          # LocalFrame of the map datum
         self._datum = None
         self._complete = False
-        self._last_cmd = (0.0, 0.0)
-        self._last_predict = None
+        self._complete_event = threading.Event()
+        self._stopped = False
+        self._inject = None         # a pending injected fault (test hook)
+        self._last_control_s = None     # ROS time of the controller's previous cycle
         self._reason = 'starting'
         self._reason_logged = rospy.Time(0)
         self._datum_changed = False
@@ -163,49 +112,56 @@ class OdometrySourceNode:
 
         self.cmd_pub = rospy.Publisher('cmd_vel', Twist, queue_size=1)
         self.odom_pub = rospy.Publisher('odom', Odometry, queue_size=5)
-        self.tf_pub = tf2_ros.TransformBroadcaster() if self.publish_tf else None
-        self.angle_srv = TimedService('Angle', Angle, self.service_timeout_s)
-        self.point_srv = TimedService('point', GetPoint, self.service_timeout_s)
+        self.tf_pub = tf2_ros.TransformBroadcaster() if cfg.publish_tf else None
+        self.angle_srv = TimedService('Angle', Angle, cfg.service_timeout_s)
+        self.point_srv = TimedService('point', GetPoint, cfg.service_timeout_s)
         # tcp_nodelay: a fix (or its loss) is not held back by Nagle's algorithm
         rospy.Subscriber('fix', NavSatFix, self._on_fix, queue_size=5, tcp_nodelay=True)
         rospy.Subscriber('vel', TwistStamped, self._on_vel, queue_size=5, tcp_nodelay=True)
         rospy.Subscriber('map_datum', NavSatFix, self._on_datum, queue_size=1)
         rospy.Subscriber('track_complete', Bool, self._on_complete, queue_size=1)
-        rospy.on_shutdown(self._on_shutdown)
-        self.timer = rospy.Timer(rospy.Duration(1.0 / self.rate_hz), self._on_timer)
-        self.param_timer = rospy.Timer(rospy.Duration(PARAM_REREAD_S), self._reread_params)
+        rospy.Subscriber('stop_topic', Bool, self._on_stop, queue_size=10, tcp_nodelay=True)
+        if cfg.fault_injection:
+            rospy.Subscriber('~inject_fault', String, self._on_inject, queue_size=1)
+            rospy.logwarn('odometry_source: ~fault_injection is on: a message on %s makes '
+                          'the next cycle raise (a test hook)', rospy.resolve_name('~inject_fault'))
+        self.timer = runtime.timer(self.period_s, self._on_timer)
+        self.param_timer = runtime.timer(PARAM_REREAD_S, self._reread_params)
         rospy.loginfo('odometry_source: controller %s %s, Kalman model %s, Q %s, %.1f Hz, '
                       'fix timeout %.2f s, service timeout %.2f s, fix gate chi2 %g '
-                      '(re-init after %.2f s of rejections, %d consistent fixes to start)',
-                      name, self._gains, model, list(q), self.rate_hz, self.fix_timeout_s,
-                      self.service_timeout_s, self.gate.chi2, self.gate.max_rejected_s,
-                      self.gate.consistent_fixes)
+                      '(re-init after %.2f s of rejections, %d consistent fixes to start), '
+                      'fixes fused %s', cfg.controller, self._gains, cfg.kalman_model,
+                      list(cfg.process_noise), cfg.rate_hz, cfg.fix_timeout_s,
+                      cfg.service_timeout_s, gate.chi2, gate.max_rejected_s,
+                      gate.consistent_fixes,
+                      'at their stamps' if self.estimator.fuse_at_stamps else 'at the cycle')
 
     # --- parameters -----------------------------------------------------------------
-    def _gain_params(self):
-        out = {}
-        for k in self.controller.PARAMS:
-            if rospy.has_param('~' + k):
-                out[k] = rospy.get_param('~' + k)
-        return out
-
     def _reread_params(self, _event):
+        """~controller and its gains, read as at start-up (one call for the namespace)."""
         try:
-            gains = {k: float(v) for k, v in self._gain_params().items()}
-        except (TypeError, ValueError, rospy.ROSException, OSError) as e:
-            rospy.logwarn_throttle(10.0, f'odometry_source: cannot use the gain parameters: '
-                                         f'{e}; keeping {self._gains}')
-            return
-        if all(self._gains.get(k) == v for k, v in gains.items()):
+            ns = rospy.get_param('~', {})
+        except (rospy.ROSException, OSError) as e:
+            rospy.logwarn_throttle(10.0, f'odometry_source: cannot read the parameters: {e}')
             return
         try:
-            with self._lock:
+            name, gains = read_controller(Params(lambda n, d: ns.get(n, d)))
+        except ParamError as e:
+            rospy.logwarn_throttle(10.0, f'odometry_source: refused the new controller '
+                                         f'parameters: {e}; keeping {self.controller_name} '
+                                         f'{self._gains}')
+            return
+        if name == self.controller_name and gains == self._gains:
+            return
+        with self._lock:
+            if name != self.controller_name:
+                self.controller = make_controller(name, **gains)
+            else:
                 self.controller.set_params(**gains)
-                self._gains = dict(self.controller.params)
-            rospy.loginfo('odometry_source: gains now %s', self._gains)
-        except ValueError as e:
-            rospy.logwarn_throttle(10.0, f'odometry_source: refused new gains {gains}: {e}; '
-                                         f'keeping {self._gains}')
+            self.controller.reset()
+            self._last_control_s = None
+            self.controller_name, self._gains = name, dict(gains)
+        rospy.loginfo('odometry_source: controller now %s %s (state reset)', name, gains)
 
     # --- callbacks: store only ------------------------------------------------------
     def _on_fix(self, msg):
@@ -237,6 +193,18 @@ class OdometrySourceNode:
     def _on_complete(self, msg):
         with self._lock:
             self._complete = bool(msg.data)
+        if msg.data:
+            self._complete_event.set()
+        else:
+            self._complete_event.clear()
+
+    def _on_stop(self, msg):
+        with self._lock:
+            self._stopped = bool(msg.data)
+
+    def _on_inject(self, msg):
+        with self._lock:
+            self._inject = msg.data or 'fault'
 
     # --- the cycle ------------------------------------------------------------------
     def _on_timer(self, _event):
@@ -255,20 +223,22 @@ class OdometrySourceNode:
         with self._lock:
             fix, fix_new, self._fix_new = self._fix, self._fix_new, False
             vel, vel_new, self._vel_new = self._vel, self._vel_new, False
-            frame, complete = self._frame, self._complete
+            frame, complete, stopped = self._frame, self._complete, self._stopped
             datum_changed, self._datum_changed = self._datum_changed, False
+            inject, self._inject = self._inject, None
+        if inject is not None:
+            raise InjectedFault(f'injected by ~inject_fault: {inject}')
         if datum_changed:
-            self._reset_filter()
-        try:
-            cmd, reason = self._cycle(now, frame, fix, fix_new, vel, vel_new, complete)
-        except (ValueError, RuntimeError, np.linalg.LinAlgError) as e:
-            self._reset_filter()
-            cmd, reason = (0.0, 0.0), f'estimation failed ({e}); filter reset'
+            self.estimator.reset()
+        cmd, reason = self._cycle(now, frame, fix, fix_new, vel if vel_new else None,
+                                  complete, stopped)
+        if reason:
+            self._reset_controller()
         with self._cmd_lock:
             if self._shutting_down:
                 return
             self._publish_cmd(cmd)
-        self._last_cmd = cmd
+        self.estimator.set_command(now.to_sec(), cmd)
         if reason != self._reason or (
                 reason and (now - self._reason_logged).to_sec() >= REASON_LOG_PERIOD_S):
             log = rospy.loginfo if not reason or reason.startswith(INFO_REASONS) \
@@ -278,121 +248,114 @@ class OdometrySourceNode:
             self._reason_logged = now
         self._reason = reason
 
-    def _reset_filter(self):
-        self.kalman.reset()
-        self.gate.restart()
-        self._last_predict = None
-        self._last_accepted = None
+    def _reset_controller(self):
+        with self._lock:
+            self.controller.reset()
+            self._last_control_s = None
 
-    def _cycle(self, now, frame, fix, fix_new, vel, vel_new, complete):
+    def _estimate(self, fn, *args):
+        """Run an estimator step; a numerical failure resets the filter (returns the
+        reason, or None)."""
+        try:
+            return fn(*args), None
+        except (ValueError, np.linalg.LinAlgError) as e:
+            self.estimator.reset()
+            return None, f'estimation failed ({e}); filter reset'
+
+    def _cycle(self, now, frame, fix, fix_new, vel, complete, stopped):
         """One cycle; returns the (v, omega) to command and why it is zero ('' if not)."""
-        zero = (0.0, 0.0)
+        now_s = now.to_sec()
         if frame is None:
-            return zero, 'waiting for map_datum'
+            return ZERO, 'waiting for map_datum'
         if fix is None:
-            return zero, 'waiting for a GPS fix'
-        msg, stamp = fix
+            return ZERO, 'waiting for a GPS fix'
+        msg, receipt = fix
+        # fused at its stamp, which cannot be later than its receipt (a clock ahead)
+        stamp_s = min(msg.header.stamp.to_sec(), receipt.to_sec())
         # The command published now is held until the next cycle: stop when the fix will
         # be older than the timeout by then (the last cycle before the deadline).
         problem = fix_problem(msg.status.status, msg.latitude, msg.longitude,
-                              (now - stamp).to_sec() + self.period_s, self.fix_timeout_s)
+                              now_s - stamp_s + self.period_s, self.cfg.fix_timeout_s)
         if problem:
-            if self.kalman.initialized:
-                self._reset_filter()
+            if self.estimator.initialized:
+                self.estimator.reset()
                 problem += '; filter reset'
-            return zero, problem
+            return ZERO, problem
         try:
             pos = frame.to_local(msg.latitude, msg.longitude)
         except GeodesyError as e:
-            return zero, f'GPS fix not convertible: {e}'
+            return ZERO, f'GPS fix not convertible: {e}'
         pos_cov, defaulted = fix_covariance(msg.position_covariance,
                                             msg.position_covariance_type)
         if defaulted and fix_new:
             rospy.logwarn_throttle(10.0, 'odometry_source: fix without a usable covariance; '
                                          'assuming 1 m standard deviation')
-        vel_xy = None
-        if vel is not None and vel_new:
-            vx, vy = vel[0].twist.linear.x, vel[0].twist.linear.y
+        velocity = None
+        if vel is not None:
+            vmsg, vreceipt = vel
+            vx, vy = vmsg.twist.linear.x, vmsg.twist.linear.y
             if math.isfinite(vx) and math.isfinite(vy):
-                vel_xy = (vx, vy)
+                velocity = Velocity(min(vmsg.header.stamp.to_sec(), vreceipt.to_sec()), vx, vy)
             else:
                 rospy.logwarn_throttle(10.0, 'odometry_source: ignoring non-finite vel')
 
         try:
             ang = self.angle_srv.call(AngleRequest())
         except ServiceFailed as e:
-            self._predict_only(now)
-            return zero, f'Angle service failed: {e}'
+            _, failed = self._estimate(self.estimator.predict_to, now_s)
+            return ZERO, failed or f'Angle service failed: {e}'
         if not (math.isfinite(ang.angle) and math.isfinite(ang.omega)):
-            self._predict_only(now)
-            return zero, 'Angle returned a non-finite heading or turn rate'
+            _, failed = self._estimate(self.estimator.predict_to, now_s)
+            return ZERO, failed or 'Angle returned a non-finite heading or turn rate'
         var_ang, var_om = angle_variances(ang.std_dev_ang, ang.std_dev_omega)
 
-        if not self.kalman.initialized:
-            vx, vy = vel_xy if vel_xy is not None else (0.0, 0.0)
-            self.kalman.initialize([pos[0], vx, pos[1], vy, ang.angle, ang.omega], 1.0)
-            self.gate.initialized_from_fix()
-            self._last_predict = now
-            self._last_accepted = stamp
+        result, failed = self._estimate(
+            self.estimator.step, now_s, Fix(stamp_s, pos[0], pos[1], pos_cov), fix_new,
+            velocity, Heading(ang.angle, var_ang, ang.omega, var_om))
+        if failed:
+            return ZERO, failed
+        if result.verdict == 'init':
             rospy.loginfo('odometry_source: filter initialised at x %.3f y %.3f theta %.3f',
                           pos[0], pos[1], ang.angle)
-        else:
-            self._predict_only(now)
-            if fix_new:
-                nis = self.kalman.position_nis(pos[0], pos[1], pos_cov)
-                verdict = self.gate.judge(nis, stamp.to_sec())
-                if verdict == 'accept':
-                    self.kalman.update_position(pos[0], pos[1], pos_cov)
-                    self._last_accepted = stamp
-                elif verdict == 'reinit':
-                    self._reset_filter()
-                    return zero, (f'GPS fixes inconsistent with the estimate for '
-                                  f'{self.gate.max_rejected_s:g} s (last d^2 {nis:.0f}); '
-                                  f'filter reset')
-                else:
-                    rospy.logwarn_throttle(
-                        2.0, f'odometry_source: fix rejected: {math.sqrt(nis):.1f} sigma '
-                             f'from the estimate (gate {math.sqrt(self.gate.chi2):.1f}); '
-                             f'{self.gate.rejected_total} rejected so far')
-            if vel_xy is not None:
-                self.kalman.update_velocity(vel_xy[0], vel_xy[1], DEFAULT_VEL_VARIANCE_M2PS2)
-            self.kalman.update_heading(ang.angle, var_ang, ang.omega, var_om)
+        elif result.verdict == 'reinit':
+            return ZERO, (f'GPS fixes inconsistent with the estimate for '
+                          f'{self.gate.max_rejected_s:g} s (last d^2 {result.nis:.0f}); '
+                          f'filter reset')
+        elif result.verdict == 'reject':
+            rospy.logwarn_throttle(
+                2.0, f'odometry_source: fix rejected: {math.sqrt(result.nis):.1f} sigma '
+                     f'from the estimate (gate {math.sqrt(self.gate.chi2):.1f}); '
+                     f'{self.gate.rejected_total} rejected so far')
         self._publish_estimate(now)
 
-        if (now - self._last_accepted).to_sec() + self.period_s > self.fix_timeout_s:
-            return zero, f'no fix consistent with the estimate for {self.fix_timeout_s:g} s'
-        if not self.gate.trusted:
-            return zero, (f'waiting for {self.gate.consistent_fixes} consistent GPS fixes '
+        if now_s - self.estimator.last_accepted_s + self.period_s > self.cfg.fix_timeout_s:
+            return ZERO, f'no fix consistent with the estimate for {self.cfg.fix_timeout_s:g} s'
+        if not self.estimator.trusted:
+            return ZERO, (f'waiting for {self.gate.consistent_fixes} consistent GPS fixes '
                           f'in a row')
+        if stopped:
+            return ZERO, 'stop_topic is true'
         if complete:
-            return zero, 'track complete'
-        x, y, theta = self.kalman.pose
+            return ZERO, 'track complete'
+        x, y, theta = self.estimator.pose
         try:
             err = self.point_srv.call(GetPointRequest(x=x, y=y, theta=theta))
         except ServiceFailed as e:
-            if 'track complete' in str(e):     # point_creator's answer at the last point,
-                return zero, 'track complete (point service)'   # before track_complete
-            return zero, f'point service failed: {e}'
-        state = self.kalman.x
+            if self._complete_event.wait(COMPLETE_GRACE_S):
+                return ZERO, 'track complete'
+            return ZERO, f'point service failed: {e}'
+        state = self.estimator.x
         with self._lock:
+            dt = (self.period_s if self._last_control_s is None else
+                  min(max(now_s - self._last_control_s, MIN_DT_PERIODS * self.period_s),
+                      MAX_DT_PERIODS * self.period_s))
             out = self.controller.compute(ControlInput(
                 x_e=err.x_e, y_e=err.y_e, theta_e=err.theta_e, omega=ang.omega,
-                v=math.hypot(state[1], state[3]), dt=1.0 / self.rate_hz))
+                v=math.hypot(state[1], state[3]), dt=dt))
+            self._last_control_s = now_s
         if not (math.isfinite(out.v) and math.isfinite(out.omega)):
-            return zero, f'controller gave a non-finite command {out}'
+            return ZERO, f'controller gave a non-finite command {out}'
         return (out.v, out.omega), ''
-
-    def _predict_only(self, now):
-        if not self.kalman.initialized:
-            return
-        if self._last_predict is None:
-            self._last_predict = now
-            return
-        dt = (now - self._last_predict).to_sec()
-        if dt <= 0.0:
-            return                  # the clock did not advance (or jumped back)
-        self.kalman.predict(min(dt, MAX_PREDICT_DT_S), self._last_cmd)
-        self._last_predict = now
 
     # --- output ---------------------------------------------------------------------
     def _publish_cmd(self, cmd):
@@ -401,36 +364,39 @@ class OdometrySourceNode:
         self.cmd_pub.publish(t)
 
     def _publish_estimate(self, now):
-        s = self.kalman.x
+        s = self.estimator.x
         theta = float(s[4])
         q = yaw_to_quaternion(theta)
         odom = Odometry()
         odom.header.stamp = now
-        odom.header.frame_id = self.map_frame
-        odom.child_frame_id = self.base_frame
+        odom.header.frame_id = self.cfg.map_frame
+        odom.child_frame_id = self.cfg.base_frame
         p = odom.pose.pose
         p.position.x, p.position.y = float(s[0]), float(s[2])
         p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w = q
         fwd, left = body_velocity(s[1], s[3], theta)
         odom.twist.twist.linear.x, odom.twist.twist.linear.y = fwd, left
         odom.twist.twist.angular.z = float(s[5])
-        odom.pose.covariance, odom.twist.covariance = odom_covariances(self.kalman.P, theta)
+        odom.pose.covariance, odom.twist.covariance = odom_covariances(self.estimator.P, theta)
         self.odom_pub.publish(odom)
         if self.tf_pub is not None:
             tf = TransformStamped()
             tf.header = odom.header
-            tf.child_frame_id = self.base_frame
+            tf.child_frame_id = self.cfg.base_frame
             tf.transform.translation.x, tf.transform.translation.y = p.position.x, p.position.y
             tf.transform.rotation = p.orientation
             self.tf_pub.sendTransform(tf)
 
-    def _on_shutdown(self):
+    def safe_output(self):
+        """Zero on cmd_vel as the last command (on shutdown and on an unexpected error)."""
         with self._cmd_lock:        # waits for a cycle publishing its command right now
             self._shutting_down = True
             try:
-                self._publish_cmd((0.0, 0.0))
+                self._publish_cmd(ZERO)
             except rospy.ROSException:
                 pass
+
+    def close(self):
         self.timer.shutdown()
         self.param_timer.shutdown()
         g = self.gate
@@ -439,14 +405,3 @@ class OdometrySourceNode:
                       g.rejected_total)
         self.angle_srv.close()
         self.point_srv.close()
-
-
-def main():
-    rospy.init_node('odometry_source')
-    try:
-        OdometrySourceNode()
-        watch_node(rospy, rosgraph.get_master_uri())
-    except ParamError as e:
-        rospy.logfatal(f'odometry_source: {e}')
-        sys.exit(1)
-    rospy.spin()

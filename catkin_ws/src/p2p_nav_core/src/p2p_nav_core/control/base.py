@@ -52,10 +52,11 @@ class Controller:
                              f'known: {sorted(self.PARAMS)}')
         new = dict(self.params)
         for k, v in params.items():
-            v = float(v)
-            if not math.isfinite(v):
-                raise ValueError(f'{self.name}: parameter {k} must be finite, got {v}')
-            new[k] = v
+            # a number, not a boolean (true is not 1.0) nor a string ('0.3' is a typo)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise ValueError(f'{self.name}: parameter {k} must be a finite number, '
+                                 f'got {v!r}')
+            new[k] = float(v)
         self.validate(new)
         self.params = new
 
@@ -63,7 +64,11 @@ class Controller:
         """Raise ValueError for an invalid parameter set (override)."""
 
     def reset(self):
-        """Forget internal state (integrators, filters) after a stop or a fix loss."""
+        """Forget internal state (integrators, filters, the previous error).
+
+        odometry_source calls it on every cycle that does not track (fix loss, stale fix,
+        gate rejection, a failed service, stop_topic, end of track) and on a change of
+        gains or controller, so that a resume starts from the current error alone."""
 
     def compute(self, inp):
         """ControlInput -> Command."""
@@ -84,14 +89,18 @@ def available_controllers():
     return sorted(_REGISTRY)
 
 
-def make_controller(name, **params):
-    """A controller by name (``smc``, ...) with its parameters."""
+def controller_class(name):
+    """The controller class registered as ``name``; ValueError naming the known ones."""
     _load_builtin()
     try:
-        cls = _REGISTRY[name]
+        return _REGISTRY[name]
     except KeyError:
         raise ValueError(f'unknown controller {name!r}; available: {sorted(_REGISTRY)}') from None
-    return cls(**params)
+
+
+def make_controller(name, **params):
+    """A controller by name (``smc``, ...) with its parameters."""
+    return controller_class(name)(**params)
 
 
 def _load_builtin():

@@ -145,18 +145,47 @@ class PoseKalman:
             raise RuntimeError('PoseKalman used before initialize()')
         return self._kf
 
-    def predict(self, ts, u):
-        """Eq. 6 over ``ts`` seconds with the last command u = (v m/s, omega rad/s)."""
+    def predict(self, ts, u, q_scale=1.0):
+        """Eq. 6 over ``ts`` (s) with the last command u = (v m/s, omega rad/s).
+
+        ``q_scale`` scales the process noise Q (a variance per control cycle) to a step of
+        that fraction of a cycle: the integrated components (X, Y, theta) random-walk, so
+        they get ``q_scale`` times their Q; in the ``cv`` model the velocities and the turn
+        rate are set by the command at every step, so their Q (how wrong the command may be)
+        is added whole whatever the step. In the ``paper`` model every component is
+        scaled."""
         kf = self._require()
         if not (ts >= 0.0 and math.isfinite(ts)):
             raise ValueError(f'prediction step must be finite and >= 0 s, got {ts}')
+        if not (q_scale >= 0.0 and math.isfinite(q_scale)):
+            raise ValueError(f'q_scale must be finite and >= 0, got {q_scale}')
         u = np.asarray(u, dtype=float).reshape(2)
         if not np.all(np.isfinite(u)):
             raise ValueError('command u must be finite')
         theta = kf.x[ITH]
         kf.predict(u=u, B=control_matrix(theta, ts, self.model),
-                   F=transition_matrix(ts, self.model))
+                   F=transition_matrix(ts, self.model), Q=self._scaled_q(q_scale))
         kf.x[ITH] = wrap_angle(kf.x[ITH])
+
+    def _scaled_q(self, q_scale):
+        if q_scale == 1.0:
+            return self.q
+        d = np.full(DIM_X, math.sqrt(q_scale))
+        if self.model == 'cv':
+            d[[IVX, IVY, IOM]] = 1.0
+        return self.q * np.outer(d, d)
+
+    def state(self):
+        """A copy of (x, P), to :meth:`restore` later (the history of fusion at stamps)."""
+        kf = self._require()
+        return kf.x.copy(), kf.P.copy()
+
+    def restore(self, state):
+        """Go back to a (x, P) from :meth:`state`."""
+        kf = self._require()
+        x, p = state
+        kf.x = x.copy()
+        kf.P = p.copy()
 
     def _update(self, idx, z, cov, what):
         kf = self._require()

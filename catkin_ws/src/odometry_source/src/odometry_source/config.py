@@ -1,0 +1,86 @@
+"""odometry_source's parameters, each with its one code default (ROS-free).
+
+The filter's defaults are p2p_nav_core.estimation's, the gains those of the controller's
+class (``PARAMS``: the SMC's are the authors' final field gains); all equal
+config/robot.yaml's odometry_source section (a unit test compares them).
+
+The controller and its gains are read the same way at start-up and live
+(:func:`read_controller`): a gain must be a finite number (not a boolean, not a string)
+that the controller accepts, or the change is refused naming it.
+"""
+from dataclasses import dataclass
+
+from p2p_nav_core.control import make_controller
+from p2p_nav_core.control.base import controller_class
+from p2p_nav_core.estimation.fix_gate import DEFAULT_GATE_CHI2
+from p2p_nav_core.estimation.kalman import DEFAULT_MODEL, MODELS
+from p2p_nav_core.estimation.measurements import DEFAULT_PROCESS_NOISE, process_noise
+from p2p_nav_runtime.params import ParamError
+
+DEFAULT_CONTROLLER = 'smc'
+
+
+@dataclass(frozen=True)
+class OdometryConfig:
+    """What odometry_source runs with."""
+
+    rate_hz: float              # Kalman prediction and control rate (Hz)
+    fix_timeout_s: float        # no fix consistent with the estimate this long -> zero (s)
+    service_timeout_s: float    # wait for the point / Angle services per call (s)
+    map_frame: str
+    base_frame: str
+    publish_tf: bool
+    kalman_model: str           # cv | paper
+    process_noise: tuple        # per-cycle variances [X, vX, Y, vY, theta, omega]
+    gate_chi2: float            # fix gate (0 = off)
+    max_rejected_s: float       # rejections this long -> filter re-initialised (s)
+    consistent_fixes: int       # accepted fixes in a row before motion after a (re)start
+    controller: str             # registered controller name
+    gains: dict                 # its parameters
+    fault_injection: bool       # test hook: ~inject_fault raises in the next cycle
+
+    @property
+    def period_s(self):
+        return 1.0 / self.rate_hz
+
+
+def read_controller(params):
+    """(name, gains) of ``~controller`` and its gains (the class's ``PARAMS`` as defaults),
+    checked as the controller checks them; raises ParamError naming what is wrong."""
+    name = params.string('controller', DEFAULT_CONTROLLER)
+    try:
+        cls = controller_class(name)
+    except ValueError as e:
+        raise ParamError(f'~controller {name!r}: {e}') from None
+    gains = {k: params.number(k, default) for k, default in cls.PARAMS.items()}
+    try:
+        make_controller(name, **gains)
+    except ValueError as e:
+        raise ParamError(f'~controller {name!r}: {e}') from None
+    return name, gains
+
+
+def read_config(params):
+    """Read and check every parameter with ``params`` (p2p_nav_runtime.params.Params);
+    raises its ParamError naming the parameter."""
+    rate_hz = params.number('rate_hz', 20.0, positive=True)
+    fix_timeout_s = params.timeout_longer_than_period(
+        'fix_timeout_s', params.number('fix_timeout_s', 0.5, positive=True), 'rate_hz',
+        1.0 / rate_hz)
+    service_timeout_s = params.number('service_timeout_s', 0.2, positive=True)
+    map_frame = params.string('map_frame', 'map')
+    base_frame = params.string('base_frame', 'base_link')
+    publish_tf = params.boolean('publish_tf', True)
+    model = params.string('kalman_model', DEFAULT_MODEL, choices=MODELS)
+    try:
+        q = process_noise(params.raw('process_noise', list(DEFAULT_PROCESS_NOISE)))
+    except ValueError as e:
+        raise ParamError(f'~{e}') from None
+    gate_chi2 = params.number('gate_chi2', DEFAULT_GATE_CHI2, nonnegative=True)
+    max_rejected_s = params.number('max_rejected_s', 1.0, positive=True)
+    consistent_fixes = params.integer('consistent_fixes', 3, 1, 1000)
+    name, gains = read_controller(params)
+    fault_injection = params.boolean('fault_injection', False)
+    return OdometryConfig(rate_hz, fix_timeout_s, service_timeout_s, map_frame, base_frame,
+                          publish_tf, model, q, gate_chi2, max_rejected_s, consistent_fixes,
+                          name, gains, fault_injection)
