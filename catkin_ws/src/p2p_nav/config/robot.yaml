@@ -1,94 +1,98 @@
-# Parameters of the real robot, one section per node (docs/interfaces.md).
-# launch/robot.launch loads this file inside the robot's namespace, so each section becomes
-# that node's private parameters (~name). Launch arguments given on the command line override
-# the matching keys here; keys not listed fall back to the node's default in code.
-# Each key: meaning [unit] (default in code).
+# Parameters of the real robot, one section per node (docs/interfaces.md): the one place
+# where their values live. launch/robot.launch and launch/sim.launch load this file inside
+# the robot's namespace, so each section becomes that node's private parameters (~name);
+# launch arguments given on the command line override the matching keys (an empty argument
+# keeps the value here). Every value here is also the node's default in code (<pkg>.config),
+# so a node respawned on a master without this file runs the same; a unit test
+# (p2p_nav/test/test_defaults.py) fails when the two differ.
+# Each key: meaning [unit].
 
 reach_rs_driver:
-  host: reach.local          # Reach RS hostname or IP for the NMEA TCP stream [-] (reach.local); arg gps_host
-  port: 9001                 # NMEA TCP port on the Reach [-] (9001); arg gps_port
-  serial_port: ''            # serial device instead of TCP, '' = use TCP [-] (''); arg gps_serial_port
-  baud: 115200               # serial baud rate [bit/s] (115200)
-  frame_id: gps              # frame_id of fix, vel, time_reference [-] (gps)
-  epe_quality0: 1000000.0    # position error estimate for GGA quality 0 (no fix) [m] (1000000.0)
-  epe_quality1: 4.0          # ... quality 1, autonomous GPS [m] (4.0)
-  epe_quality2: 0.1          # ... quality 2, DGPS/SBAS [m] (0.1)
-  epe_quality4: 0.02         # ... quality 4, RTK fixed [m] (0.02)
-  epe_quality5: 4.0          # ... quality 5, RTK float [m] (4.0)
-  epe_quality9: 3.0          # ... quality 9, WAAS [m] (3.0); covariance = (HDOP * epe)^2
-  read_timeout_s: 1.0        # a link silent this long is re-opened [s] (1.0)
-  reconnect_max_backoff_s: 2.0   # longest wait between reconnection attempts [s] (2.0)
-  time_ref_source: gps       # source field of time_reference [-] (gps)
+  host: reach.local          # Reach RS hostname or IP for the NMEA TCP stream [-]; arg gps_host
+  port: 9001                 # NMEA TCP port on the Reach [-]; arg gps_port
+  serial_port: ''            # serial device instead of TCP, '' = use TCP [-]; arg gps_serial_port
+  baud: 115200               # serial baud rate [bit/s]
+  frame_id: gps              # frame_id of fix, vel, time_reference [-]
+  epe_quality0: 1000000.0    # position error estimate for GGA quality 0 (no fix) [m]
+  epe_quality1: 4.0          # ... quality 1, autonomous GPS [m]
+  epe_quality2: 0.1          # ... quality 2, DGPS/SBAS [m]
+  epe_quality4: 0.02         # ... quality 4, RTK fixed [m]
+  epe_quality5: 4.0          # ... quality 5, RTK float [m]
+  epe_quality9: 3.0          # ... quality 9, WAAS [m]; covariance = (HDOP * epe)^2
+  read_timeout_s: 1.0        # a link silent this long is re-opened [s]
+  reconnect_max_backoff_s: 2.0   # longest wait between reconnection attempts [s]
+  time_ref_source: gps       # source field of time_reference [-]
+  stamp_source: receipt      # header.stamp of fix and vel: receipt (arrival) | gnss (the sentence's UTC time; needs a GNSS-synced clock) [-]
 
 imu_driver:
-  yaw_offset_rad: 0.0        # added to the IMU yaw to get the ENU heading [rad] (0.0)
-  omega_axis: z              # IMU axis whose angular velocity is the turn rate, x|y|z [-] (z; the authors' robot: y)
-  default_std_dev_ang_rad: 0.01745       # heading std dev when the covariance is unknown [rad] (0.01745 = 1 deg)
-  default_std_dev_omega_radps: 0.0698    # turn-rate std dev when unknown [rad/s] (0.0698 = 4 deg/s)
-  timeout_s: 0.2             # Angle fails when no valid imu message came this long [s] (0.2)
-  max_quaternion_norm_error: 0.1   # Angle fails when | |q| - 1 | exceeds this [-] (0.1)
+  yaw_offset_rad: 0.0        # added to the IMU yaw to get the ENU heading [rad]
+  omega_axis: z              # IMU axis whose angular velocity is the turn rate, x|y|z [-]; the authors' robot: y
+  default_std_dev_ang_rad: 0.01745       # heading std dev when the covariance is unknown [rad] (1 deg)
+  default_std_dev_omega_radps: 0.0698    # turn-rate std dev when unknown [rad/s] (4 deg/s)
+  timeout_s: 0.2             # Angle fails when no valid imu message came this long [s]
+  max_quaternion_norm_error: 0.1   # Angle fails when | |q| - 1 | exceeds this [-]
 
 point_creator:
   # waypoint_file: required, no default; set by robot.launch's waypoint_file arg [path]
-  arrlength: 30              # window of upcoming points; theta_e aims at its last point [points] (30); arg arrlength
-  d_switch: 0.5              # advance the target when the robot is this close [m] (0.5); arg d_switch
-  d_e_switch: 100            # ... or when the distance did not change for this many calls [calls] (100); arg d_e_switch
-  d_traject: 0.0             # 0 = the file's points; > 0 = resample to this spacing [m] (0.0)
-  max_gap_m: 50.0            # refuse a file with consecutive points farther apart [m] (50.0)
+  arrlength: 30              # window of upcoming points; theta_e aims at its last point [points]; arg arrlength
+  d_switch: 0.5              # advance the target when the robot is this close [m]; arg d_switch
+  d_e_switch: 100            # ... or when the distance did not change for this many calls [calls]; arg d_e_switch
+  d_traject: 0.0             # 0 = the file's points; > 0 = resample to this spacing [m]
+  max_gap_m: 50.0            # refuse a file with consecutive points farther apart [m]
   # datum_lat: 50.98         # map origin latitude [deg] (unset = first waypoint; set with datum_lon)
   # datum_lon: 3.78          # map origin longitude [deg] (unset = first waypoint; set with datum_lat)
-  frame_id: map              # frame of reference_path and target_point [-] (map)
+  frame_id: map              # frame of reference_path and target_point [-]
 
 odometry_source:
-  rate_hz: 20.0              # Kalman prediction and control rate [Hz] (20)
-  controller: smc            # registered controller name [-] (smc); arg controller
-  k1: 0.2                    # SMC gain on sat(x_e) [m/s] (0.2); arg k1
-  k2: 0.12                   # SMC gain on sat(theta_e + atan(v_r y_e)) [rad/s] (0.12); arg k2
-  k3: 0.0                    # omega_r = k3 * theta_e [1/s] (0.0); arg k3
-  vr: 0.3                    # reference speed v_r [m/s] (0.3); arg vr
-  kalman_model: cv           # Kalman process model, cv (constant velocity) | paper (eq. 7 as printed) [-] (cv)
-  fix_timeout_s: 0.5         # fix older than this = stale -> zero command [s] (0.5)
+  rate_hz: 20.0              # Kalman prediction and control rate [Hz]
+  controller: smc            # registered controller name [-]; arg controller
+  k1: 0.2                    # SMC gain on sat(x_e) [m/s]; arg k1
+  k2: 0.12                   # SMC gain on sat(theta_e + atan(v_r y_e)) [rad/s]; arg k2
+  k3: 0.0                    # omega_r = k3 * theta_e [1/s]; arg k3
+  vr: 0.3                    # reference speed v_r [m/s]; arg vr
+  kalman_model: cv           # Kalman process model, cv (constant velocity) | paper (eq. 7 as printed) [-]
+  fix_timeout_s: 0.5         # fix older than this = stale -> zero command [s]
   # Process noise Q per cycle, variances of [X m2, vX (m/s)2, Y m2, vY (m/s)2, theta rad2,
-  # omega (rad/s)2] ([1e-4, 0.25, 1e-4, 0.25, 1.0, 1.0]); 1.0 = the paper's Q = I, which
-  # makes P ~ 1 m2 so that no fix can be gated.
+  # omega (rad/s)2]; 1.0 everywhere = the paper's Q = I, which makes P ~ 1 m2 so that no
+  # fix can be gated.
   process_noise: [1.0e-4, 0.25, 1.0e-4, 0.25, 1.0, 1.0]
-  gate_chi2: 18.42           # reject a fix whose squared Mahalanobis distance exceeds this; 0 = off [-] (18.42)
-  max_rejected_s: 1.0        # fixes rejected this long -> filter re-initialised, robot stops [s] (1.0)
-  consistent_fixes: 3        # accepted fixes in a row before motion after a (re)start [-] (3)
-  service_timeout_s: 0.2     # wait for the point/Angle services per call [s] (0.2)
-  map_frame: map             # parent frame of odom and TF [-] (map)
-  base_frame: base_link      # child frame of odom and TF [-] (base_link)
-  publish_tf: true           # publish TF map -> base_link [-] (true)
+  gate_chi2: 18.42           # reject a fix whose squared Mahalanobis distance exceeds this; 0 = off [-]
+  max_rejected_s: 1.0        # fixes rejected this long -> filter re-initialised, robot stops [s]
+  consistent_fixes: 3        # accepted fixes in a row before motion after a (re)start [-]
+  service_timeout_s: 0.2     # wait for the point/Angle services per call [s]
+  map_frame: map             # parent frame of odom and TF [-]
+  base_frame: base_link      # child frame of odom and TF [-]
+  publish_tf: true           # publish TF map -> base_link [-]
 
 drive_controller:
-  wheel_track_m: 0.46        # distance between left and right wheels [m] (0.46)
-  dac_gain_per_mps: 421.3    # tachometer fit DAC = gain * v + offset [counts per m/s] (421.3)
-  dac_offset: -71.43         # ... offset [counts] (-71.43)
-  dac_max: 300               # cap of the DAC value [counts, 1..1023] (300)
-  allow_reverse: false       # negative wheel speeds reverse (else 0) [-] (false)
-  cmd_timeout_s: 0.5         # no cmd_vel this long -> zero output [s] (0.5)
-  rate_hz: 20.0              # steering_topic publish rate [Hz] (20)
+  wheel_track_m: 0.46        # distance between left and right wheels [m]
+  dac_gain_per_mps: 421.3    # tachometer fit DAC = gain * v + offset [counts per m/s]
+  dac_offset: -71.43         # ... offset [counts]
+  dac_max: 300               # cap of the DAC value [counts, 1..1023]
+  allow_reverse: false       # negative wheel speeds reverse (else 0) [-]
+  cmd_timeout_s: 0.5         # no cmd_vel this long -> zero output [s]
+  rate_hz: 20.0              # steering_topic publish rate [Hz]
 
 motor_driver:
-  spi_bus: 0                 # SPI bus of the LTC1661, /dev/spidev<bus>.<device> [-] (0)
-  spi_device: 0              # SPI device (chip-select number of the kernel driver) [-] (0)
-  spi_speed_hz: 1000000      # SPI clock [Hz] (1000000; LTC1661 max 16700000)
+  spi_bus: 0                 # SPI bus of the LTC1661, /dev/spidev<bus>.<device> [-]
+  spi_device: 0              # SPI device (chip-select number of the kernel driver) [-]
+  spi_speed_hz: 1000000      # SPI clock [Hz]; the LTC1661 takes up to 16700000
   # GPIO pins in BCM numbering [-]; the authors' wiringPi numbers in brackets
-  cs_pin: 26                 # LTC1661 chip select, driven around each frame (26) [wPi 25]
-  enable_pin: 4              # motor drivers' enable, HIGH while running (4) [wPi 7]
-  dir_front_left_pin: 23     # direction front-left, HIGH = forward (23) [wPi 4]
-  dir_front_right_pin: 24    # direction front-right, LOW = forward (24) [wPi 5]
-  dir_rear_left_pin: 6       # direction rear-left, HIGH = forward (6) [wPi 22]
-  dir_rear_right_pin: 13     # direction rear-right, LOW = forward (13) [wPi 23]
-  stop_front_left_pin: 17    # stop front-left, HIGH = stopped (17) [wPi 0]
-  stop_front_right_pin: 27   # stop front-right, HIGH = stopped (27) [wPi 2]
-  stop_rear_left_pin: 22     # stop rear-left, HIGH = stopped (22) [wPi 3]
-  stop_rear_right_pin: 5     # stop rear-right, HIGH = stopped (5) [wPi 21]
-  timeout_s: 0.5             # steering_topic silent this long -> DAC 0 and stop pins HIGH [s] (0.5)
-  rate_hz: 50.0              # apply/watchdog timer rate [Hz] (50)
-  dac_max: 300               # largest DAC code written, whoever publishes steering_topic; the same cap as drive_controller's [counts, 1..1023] (1023)
-  dry_run: false             # log frames and pin levels instead of using SPI/GPIO [-] (false); arg dry_run
+  cs_pin: 26                 # LTC1661 chip select, driven around each frame [wPi 25]
+  enable_pin: 4              # motor drivers' enable, HIGH while running [wPi 7]
+  dir_front_left_pin: 23     # direction front-left, HIGH = forward [wPi 4]
+  dir_front_right_pin: 24    # direction front-right, LOW = forward [wPi 5]
+  dir_rear_left_pin: 6       # direction rear-left, HIGH = forward [wPi 22]
+  dir_rear_right_pin: 13     # direction rear-right, LOW = forward [wPi 23]
+  stop_front_left_pin: 17    # stop front-left, HIGH = stopped [wPi 0]
+  stop_front_right_pin: 27   # stop front-right, HIGH = stopped [wPi 2]
+  stop_rear_left_pin: 22     # stop rear-left, HIGH = stopped [wPi 3]
+  stop_rear_right_pin: 5     # stop rear-right, HIGH = stopped [wPi 21]
+  timeout_s: 0.5             # steering_topic silent this long -> DAC 0 and stop pins HIGH [s]
+  rate_hz: 50.0              # apply/watchdog timer rate [Hz]
+  dac_max: 300               # largest DAC code written, whoever publishes steering_topic; the same cap as drive_controller's [counts, 1..1023]
+  dry_run: false             # log frames and pin levels instead of using SPI/GPIO [-]; arg dry_run
 
 measure_gps_pos:
   # log_file: required, no default; set by robot.launch's gps_log_file arg [path]
-  with_stamp: false          # add a stamp column to each lat,lon line [-] (false)
+  with_stamp: false          # add a stamp column to each lat,lon line [-]

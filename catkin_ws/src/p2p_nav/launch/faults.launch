@@ -24,10 +24,10 @@
   <arg name="results_file" default="" doc="write the results (YAML) here"/>
   <arg name="required" default="true" doc="end the launch when the campaign ends (false in rostests)"/>
   <arg name="track" default="$(find p2p_nav)/data/tracks/line_120m.csv" doc="a track long enough for the campaign"/>
-  <!-- the field gains of sim.launch -->
-  <arg name="k1" default="0.2" doc="SMC gain k1 [m/s]"/>
-  <arg name="k2" default="0.12" doc="SMC gain k2 [rad/s]"/>
-  <arg name="k3" default="0.0" doc="SMC gain k3 [1/s]"/>
+  <!-- the gains: config/robot.yaml's unless given -->
+  <arg name="k1" default="" doc="SMC gain k1 [m/s] ('' = robot.yaml)"/>
+  <arg name="k2" default="" doc="SMC gain k2 [rad/s] ('' = robot.yaml)"/>
+  <arg name="k3" default="" doc="SMC gain k3 [1/s] ('' = robot.yaml)"/>
 
   <include file="$(find p2p_nav)/launch/sim.launch">
     <arg name="track" value="$(arg track)"/>

@@ -17,21 +17,24 @@
     ./scripts/sim.sh [the same arguments]       (exits non-zero when the track was not finished)
 
   Parameters: config/robot.yaml for the real nodes (the same file robot.launch uses),
-  config/sim.yaml for fake_robot; the arguments below override them. The real nodes get
-  only what differs on the sim: the Reach is 127.0.0.1:gps_port, and the IMU publishes
-  ENU yaw about z (yaw_offset_rad 0, omega_axis z).
+  config/sim.yaml for fake_robot; the arguments below override them (an empty one keeps
+  the yaml). The real nodes get only what differs on the sim: the Reach is
+  127.0.0.1:gps_port and stamps its fixes with their GNSS time (the sim clock is GNSS
+  time), and the IMU publishes ENU yaw about z (yaw_offset_rad 0, omega_axis z).
 -->
 <launch>
   <arg name="track" default="$(find p2p_nav)/data/field-data/tracks/track_18mm_line.csv"
        doc="track file (lat,lon per line): point_creator follows it, fake_robot starts at its first point"/>
-  <arg name="controller" default="smc" doc="odometry_source controller"/>
-  <arg name="k1" default="0.2" doc="SMC gain k1 [m/s]"/>
-  <arg name="k2" default="0.12" doc="SMC gain k2 [rad/s]"/>
-  <arg name="k3" default="0.0" doc="SMC gain k3 [1/s]"/>
-  <arg name="vr" default="0.3" doc="reference speed [m/s]"/>
-  <arg name="d_switch" default="0.5" doc="point_creator switch distance [m]"/>
-  <arg name="d_e_switch" default="100" doc="point_creator stall count [calls]"/>
-  <arg name="arrlength" default="30" doc="point_creator window [points]"/>
+  <!-- An argument left empty keeps config/robot.yaml's value (robot.launch's rule), so the
+       sim runs on what the robot runs on, and editing robot.yaml changes both. -->
+  <arg name="controller" default="" doc="odometry_source controller ('' = robot.yaml)"/>
+  <arg name="k1" default="" doc="SMC gain k1 [m/s] ('' = robot.yaml)"/>
+  <arg name="k2" default="" doc="SMC gain k2 [rad/s] ('' = robot.yaml)"/>
+  <arg name="k3" default="" doc="SMC gain k3 [1/s] ('' = robot.yaml)"/>
+  <arg name="vr" default="" doc="reference speed [m/s] ('' = robot.yaml)"/>
+  <arg name="d_switch" default="" doc="point_creator switch distance [m] ('' = robot.yaml)"/>
+  <arg name="d_e_switch" default="" doc="point_creator stall count [calls] ('' = robot.yaml)"/>
+  <arg name="arrlength" default="" doc="point_creator window [points] ('' = robot.yaml)"/>
   <arg name="seed" default="1" doc="seed of every noise source of fake_robot"/>
   <arg name="speedup" default="1.0" doc="sim time runs this many times faster than wall time"/>
   <arg name="start_offset_m" default="0.0" doc="start this far LEFT of the track's first point [m]"/>
@@ -97,6 +100,9 @@
       <param name="host" type="str" value="127.0.0.1"/>
       <param name="port" type="int" value="$(arg gps_port)"/>
       <param name="serial_port" type="str" value=""/>
+      <!-- fake_robot's NMEA carries the UTC of the measurement on the sim clock itself, so
+           fixes are stamped (and fused) at the instant they were taken -->
+      <param name="stamp_source" type="str" value="gnss"/>
     </node>
 
     <node pkg="imu_driver" type="imu_driver" name="imu_driver" output="screen"
@@ -108,18 +114,18 @@
     <!-- never respawned (as in robot.launch): a new one would aim at the first waypoint -->
     <node pkg="point_creator" type="point_creator" name="point_creator" output="screen">
       <param name="waypoint_file" type="str" value="$(arg track)"/>
-      <param name="d_switch" type="double" value="$(arg d_switch)"/>
-      <param name="d_e_switch" type="int" value="$(arg d_e_switch)"/>
-      <param name="arrlength" type="int" value="$(arg arrlength)"/>
+      <param if="$(eval arg('d_switch') != '')" name="d_switch" type="double" value="$(arg d_switch)"/>
+      <param if="$(eval arg('d_e_switch') != '')" name="d_e_switch" type="int" value="$(arg d_e_switch)"/>
+      <param if="$(eval arg('arrlength') != '')" name="arrlength" type="int" value="$(arg arrlength)"/>
     </node>
 
     <node pkg="odometry_source" type="odometry_source" name="odometry_source" output="screen"
           respawn="$(arg respawn)" respawn_delay="1">
-      <param name="controller" type="str" value="$(arg controller)"/>
-      <param name="k1" type="double" value="$(arg k1)"/>
-      <param name="k2" type="double" value="$(arg k2)"/>
-      <param name="k3" type="double" value="$(arg k3)"/>
-      <param name="vr" type="double" value="$(arg vr)"/>
+      <param if="$(eval arg('controller') != '')" name="controller" type="str" value="$(arg controller)"/>
+      <param if="$(eval arg('k1') != '')" name="k1" type="double" value="$(arg k1)"/>
+      <param if="$(eval arg('k2') != '')" name="k2" type="double" value="$(arg k2)"/>
+      <param if="$(eval arg('k3') != '')" name="k3" type="double" value="$(arg k3)"/>
+      <param if="$(eval arg('vr') != '')" name="vr" type="double" value="$(arg vr)"/>
     </node>
 
     <node pkg="drive_controller" type="drive_controller" name="drive_controller" output="screen"

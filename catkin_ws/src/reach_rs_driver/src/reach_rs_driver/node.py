@@ -7,7 +7,11 @@ Publishes (relative names, docs/interfaces.md):
                                             came for VTG_FALLBACK_S; linear.x east,
                                             linear.y north (m/s)
   time_reference  sensor_msgs/TimeReference the GPS (UTC) time of each GGA
-Every header.stamp is the ROS time the bytes were received; frame_id is ~frame_id.
+header.stamp of fix and vel: with ~stamp_source receipt (the default) the ROS time the bytes
+were received; with gnss the sentence's UTC time (GGA, RMC), the instant of the
+measurement, so that odometry_source fuses it where it belongs; that needs a system clock
+synchronised to GNSS time, and a time more than GNSS_MAX_AGE_S before its receipt (or after
+it) falls back to the receipt time with a warning. frame_id is ~frame_id.
 
 Parameters: ~host (reach.local), ~port (9001), ~serial_port ('' = use TCP), ~baud (115200),
 ~frame_id (gps), ~epe_quality0/1/2/4/5/9 (m; nmea_navsat_driver's defaults 1e6, 4.0, 0.1,
@@ -20,40 +24,34 @@ are counted and warned about (throttled) and never published; nothing here is fa
 well-formed RMC/VTG reporting no valid fix (status V or mode N, normal while the receiver
 has no fix) publishes no vel and is only counted ("no-fix velocity"), without a warning.
 """
-import sys
-
-import rosgraph
 import rospy
 from geometry_msgs.msg import TwistStamped
 from sensor_msgs.msg import NavSatFix, TimeReference
 
-from p2p_nav_core.nmea.parse import (DEFAULT_EPE_BY_QUALITY, GgaFix, GroundVelocity, Ignored,
-                                     Rejected, gga_unix_time, navsat_from_gga, parse_sentence)
-from p2p_nav_runtime.master_watch import watch_node
-from p2p_nav_runtime.params import ParamError, Params
-from reach_rs_driver.link import (DEFAULT_READ_TIMEOUT_S, DEFAULT_RECONNECT_MAX_BACKOFF_S,
-                                  LinkReader, SerialTransport, TcpTransport)
+from p2p_nav_core.nmea.parse import (GgaFix, GroundVelocity, Ignored, Rejected, gga_unix_time,
+                                     navsat_from_gga, parse_sentence)
+from reach_rs_driver.config import read_config
+from reach_rs_driver.link import LinkReader, SerialTransport, TcpTransport
 
 VTG_FALLBACK_S = 1.0     # VTG is used for vel only when no RMC velocity came this long
+GNSS_MAX_AGE_S = 1.0     # a GNSS time this much older than the receipt: the clock is off
 WARN_PERIOD_S = 5.0      # throttle of the warnings about bad lines and link problems
 STATS_PERIOD_S = 60.0    # period of the info line with the counters
 
 
 class ReachRsDriver:
-    def __init__(self):
-        params = Params(lambda n, d: rospy.get_param('~' + n, d))
-        self.host = params.string('host', 'reach.local')
-        self.port = params.integer('port', 9001, 1, 65535)
-        self.serial_port = params.string('serial_port', '', allow_empty=True)
-        self.baud = params.integer('baud', 115200, 50, 10_000_000)
-        self.frame_id = params.string('frame_id', 'gps')
-        self.read_timeout_s = params.number('read_timeout_s', DEFAULT_READ_TIMEOUT_S,
-                                            positive=True)
-        self.reconnect_max_backoff_s = params.number(
-            'reconnect_max_backoff_s', DEFAULT_RECONNECT_MAX_BACKOFF_S, positive=True)
-        self.time_ref_source = params.string('time_ref_source', 'gps')
-        self.epe_by_quality = {q: params.number(f'epe_quality{q}', d, positive=True)
-                               for q, d in DEFAULT_EPE_BY_QUALITY.items()}
+    """NMEA lines in, fix / vel / time_reference out."""
+
+    def __init__(self, runtime):
+        cfg = read_config(runtime.params)
+        self.host, self.port, self.serial_port, self.baud = (cfg.host, cfg.port,
+                                                             cfg.serial_port, cfg.baud)
+        self.frame_id = cfg.frame_id
+        self.read_timeout_s = cfg.read_timeout_s
+        self.reconnect_max_backoff_s = cfg.reconnect_max_backoff_s
+        self.time_ref_source = cfg.time_ref_source
+        self.epe_by_quality = cfg.epe_by_quality
+        self.stamp_source = cfg.stamp_source
 
         self.counts = {'lines': 0, 'fixes': 0, 'no_fix': 0, 'vel': 0, 'no_fix_vel': 0,
                        'time_ref': 0, 'ignored': 0, 'rejected': 0}
@@ -70,7 +68,6 @@ class ReachRsDriver:
             transport = TcpTransport(self.host, self.port, self.read_timeout_s)
         self.reader = LinkReader(transport, self._on_lines, self._on_event,
                                  reconnect_max_backoff_s=self.reconnect_max_backoff_s)
-        rospy.on_shutdown(self.shutdown)
         rospy.loginfo('reach_rs_driver: reading NMEA from %s (read timeout %.2f s, '
                       'back-off up to %.2f s), frame_id %s', transport.describe(),
                       self.read_timeout_s, self.reconnect_max_backoff_s, self.frame_id)
@@ -111,10 +108,24 @@ class ReachRsDriver:
                 WARN_PERIOD_S, f'reach_rs_driver: NMEA line rejected ({result.reason}); '
                                f'{self.counts["rejected"]} rejected of {self.counts["lines"]}')
 
+    def _measurement_stamp(self, utc_s, receipt):
+        """header.stamp of a fix or velocity received at ``receipt`` (see ~stamp_source)."""
+        if self.stamp_source != 'gnss' or utc_s is None:
+            return receipt
+        t = gga_unix_time(utc_s, receipt.to_sec())
+        lag = receipt.to_sec() - t
+        if not 0.0 <= lag <= GNSS_MAX_AGE_S:
+            rospy.logwarn_throttle(
+                WARN_PERIOD_S, f'reach_rs_driver: GNSS time {lag:+.3f} s before its receipt '
+                               f'(allowed 0..{GNSS_MAX_AGE_S:g} s): is the system clock '
+                               f'synchronised? using the receipt time')
+            return receipt
+        return rospy.Time.from_sec(t)
+
     def _publish_fix(self, gga, stamp):
         content = navsat_from_gga(gga, self.epe_by_quality)
         msg = NavSatFix()
-        msg.header.stamp = stamp
+        msg.header.stamp = self._measurement_stamp(gga.utc_s, stamp)
         msg.header.frame_id = self.frame_id
         msg.status.status = content.status
         msg.status.service = content.service
@@ -148,7 +159,7 @@ class ReachRsDriver:
                 self.counts['ignored'] += 1
                 return
         msg = TwistStamped()
-        msg.header.stamp = stamp
+        msg.header.stamp = self._measurement_stamp(vel.utc_s, stamp)
         msg.header.frame_id = self.frame_id
         msg.twist.linear.x = vel.east_mps
         msg.twist.linear.y = vel.north_mps
@@ -162,17 +173,7 @@ class ReachRsDriver:
                 f'{self.reader.connections} connections, {self.reader.bytes_received} bytes, '
                 f'{self.reader.assembler.overflows} over-long lines')
 
-    def shutdown(self):
+    def close(self):
         self.reader.stop()
         rospy.loginfo('reach_rs_driver: stopped; %s', self.stats_text())
 
-
-def main():
-    rospy.init_node('reach_rs_driver')
-    try:
-        ReachRsDriver()
-        watch_node(rospy, rosgraph.get_master_uri())
-    except ParamError as e:
-        rospy.logfatal(f'reach_rs_driver: invalid parameter: {e}')
-        sys.exit(2)
-    rospy.spin()
