@@ -16,6 +16,7 @@
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-nmea2</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-shapely</exec_depend>
   <!-- filterpy is not packaged by Debian: ./scripts/setup.sh installs it from PyPI
        (scripts/requirements-pip.txt). -->
   <exec_depend>python3-filterpy</exec_depend>

@@ -11,9 +11,8 @@ import pytest
 from p2p_nav_core.geo.geodesy import LocalFrame
 from p2p_nav_core.geo.polyline import Polyline
 from p2p_nav_core.geo.tracks import (TrackError, ab_line, build_lines, check_line_xy, format_track,
-                                     geojson_text, offset_xy, parse_csv, parse_geojson, parse_kml,
-                                     read_track, save_track, segments_cross, teach_line,
-                                     trim_local_loops)
+                                     geojson_text, offset_line, parse_csv, parse_geojson, parse_kml,
+                                     read_track, save_track, segments_cross, teach_line)
 from p2p_nav_core.geo.waypoints import load_waypoints
 from p2p_nav_core.runs.run import evaluate_run, load_log
 
@@ -217,11 +216,11 @@ def test_parallel_to_the_left_and_on_a_curve(field_data):
 
 def test_inner_offset_of_a_corner_has_its_loop_trimmed():
     # an L: 10 m east then 10 m north; 1 m to the left (inside) the offset of the raw
-    # mitred vertices is fine, but a dense L (points every 0.1 m) makes a loop at the corner
+    # mitred vertices of a dense L (points every 0.1 m) makes a loop at the corner, which
+    # the offset must cut
     xs = np.arange(0.0, 10.01, 0.1)
     ell = np.vstack([np.column_stack([xs, 0 * xs]), np.column_stack([0 * xs[1:] + 10, xs[1:]])])
-    raw = offset_xy(ell, 1.0)
-    trimmed = trim_local_loops(raw, 2 * math.pi)
+    trimmed = offset_line(ell, 1.0)
     assert segments_cross(trimmed) is None
     d = np.min(np.hypot(trimmed[:, None, 0] - ell[None, :, 0],
                         trimmed[:, None, 1] - ell[None, :, 1]), axis=1)
@@ -334,3 +333,15 @@ def test_save_track_geojson_by_extension(tmp_path):
     lines = [np.array([[50.0, 3.0], [50.001, 3.0]])]
     save_track(tmp_path / 'x.json', lines)
     assert json.loads((tmp_path / 'x.json').read_text())['type'] == 'Feature'
+
+
+def test_a_long_track_names_its_only_crossing():
+    # 6,000 segments of a spiral opening outwards (simple), then a last segment straight
+    # back across the middle: the pair found is (the segment crossed first, the last one)
+    t = np.linspace(0.0, 12 * math.pi, 6001)
+    xy = np.column_stack([(1 + t) * np.cos(t), (1 + t) * np.sin(t)])
+    assert segments_cross(xy) is None
+    crossed = np.vstack([xy, [[0.0, 0.0]]])
+    i, j = segments_cross(crossed)
+    assert j == len(crossed) - 2
+    assert i < j - 1

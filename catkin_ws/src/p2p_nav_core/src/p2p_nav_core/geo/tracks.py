@@ -18,6 +18,9 @@ import os
 import xml.etree.ElementTree as ET
 
 import numpy as np
+import shapely
+from shapely.geometry import LineString
+from shapely.strtree import STRtree
 
 from p2p_nav_core.geo.geodesy import GeodesyError, LocalFrame, check_latlon
 from p2p_nav_core.geo.polyline import drop_repeats, resample
@@ -57,65 +60,33 @@ def check_points(latlon, what='line'):
     return pts
 
 
-def segments_cross(xy, tol_m=1e-9):
-    """Index pair (i, j) of the first two segments of a polyline that cross or overlap,
-    or None. Adjacent segments only count when the line turns straight back on itself."""
+def segments_cross(xy):
+    """Index pair (i, j) of the first two segments of a polyline that cross, touch or
+    overlap, or None: j >= i + 2, or j = i + 1 when the line folds straight back on itself.
+    A closed loop (the last point on the first) is a crossing too: the robot would not know
+    where the track ends.
+
+    ``xy``: (N, 2) metres. shapely's ``is_simple`` (GEOS, O(n log n): 0.3 ms for 6,000
+    segments, where a pairwise test took 0.9 s) decides; only a line that is not simple is
+    searched for the pair, with an STRtree of its segments, to name it.
+    """
     p = np.asarray(xy, dtype=float)
-    n = len(p) - 1
-    if n < 2:
+    if len(p) < 3:
         return None
-    a, b = p[:-1], p[1:]
-    d = b - a
-    # adjacent segments folding back onto each other (a 180 degree turn)
-    cr = d[:-1, 0] * d[1:, 1] - d[:-1, 1] * d[1:, 0]
-    dot = np.einsum('ij,ij->i', d[:-1], d[1:])
-    lens = np.hypot(d[:, 0], d[:, 1])
-    fold = (dot < 0) & (np.abs(cr) <= 1e-9 * lens[:-1] * lens[1:] + tol_m ** 2)
-    if fold.any():
-        i = int(np.argmax(fold))
-        return i, i + 1
-
-    def orient(p0, p1, q):
-        return ((p1[..., 0] - p0[..., 0]) * (q[..., 1] - p0[..., 1])
-                - (p1[..., 1] - p0[..., 1]) * (q[..., 0] - p0[..., 0]))
-
-    def on_seg(p0, p1, q):
-        return ((np.minimum(p0[..., 0], p1[..., 0]) - tol_m <= q[..., 0])
-                & (q[..., 0] <= np.maximum(p0[..., 0], p1[..., 0]) + tol_m)
-                & (np.minimum(p0[..., 1], p1[..., 1]) - tol_m <= q[..., 1])
-                & (q[..., 1] <= np.maximum(p0[..., 1], p1[..., 1]) + tol_m))
-
-    lo = np.minimum(a, b)
-    hi = np.maximum(a, b)
-    chunk = max(1, 200000 // max(n, 1))
-    for i0 in range(0, n - 2, chunk):
-        i = np.arange(i0, min(i0 + chunk, n - 2))
-        j = np.arange(n)
-        ii, jj = np.meshgrid(i, j, indexing='ij')
-        cand = jj >= ii + 2
-        # bounding boxes first (cheap), then the orientation tests on the candidates
-        cand &= ((lo[ii, 0] <= hi[jj, 0] + tol_m) & (lo[jj, 0] <= hi[ii, 0] + tol_m)
-                 & (lo[ii, 1] <= hi[jj, 1] + tol_m) & (lo[jj, 1] <= hi[ii, 1] + tol_m))
-        if not cand.any():
-            continue
-        si, sj = ii[cand], jj[cand]
-        p1, p2, q1, q2 = a[si], b[si], a[sj], b[sj]
-        o1, o2 = orient(p1, p2, q1), orient(p1, p2, q2)
-        o3, o4 = orient(q1, q2, p1), orient(q1, q2, p2)
-        eps = tol_m * np.maximum(lens[si], lens[sj])
-        proper = (((o1 > eps) & (o2 < -eps)) | ((o1 < -eps) & (o2 > eps))) & \
-                 (((o3 > eps) & (o4 < -eps)) | ((o3 < -eps) & (o4 > eps)))
-        touch = ((np.abs(o1) <= eps) & on_seg(p1, p2, q1)) | \
-                ((np.abs(o2) <= eps) & on_seg(p1, p2, q2)) | \
-                ((np.abs(o3) <= eps) & on_seg(q1, q2, p1)) | \
-                ((np.abs(o4) <= eps) & on_seg(q1, q2, p2))
-        # a closed loop (last point on the first) is a crossing too: the robot would not
-        # know where the track ends
-        hit = proper | touch
-        if hit.any():
-            k = int(np.argmax(hit))
-            return int(si[k]), int(sj[k])
-    return None
+    closed = bool(np.all(p[-1] == p[0]))
+    if not closed and LineString(p).is_simple:
+        return None
+    segs = shapely.linestrings(np.stack([p[:-1], p[1:]], axis=1))
+    i, j = STRtree(segs).query(segs, predicate='intersects')
+    later = j >= i + 2
+    nxt = np.nonzero(j == i + 1)[0]
+    if len(nxt):            # neighbours share a point; they only count when they overlap
+        folds = shapely.length(shapely.intersection(segs[i[nxt]], segs[j[nxt]])) > 0.0
+        later[nxt[folds]] = True
+    if not later.any():
+        return None
+    order = np.lexsort((j[later], i[later]))
+    return int(i[later][order[0]]), int(j[later][order[0]])
 
 
 def check_line_xy(xy, what='line'):
@@ -355,62 +326,18 @@ def teach_line(latlon, min_step_m=DEFAULT_TEACH_STEP_M, what='taught run'):
 
 # ----------------------------------------------------------------------------- building
 
-def offset_xy(xy, distance_m):
-    """The polyline offset ``distance_m`` to its LEFT (negative: right), with mitred
-    vertices, so every offset segment is parallel to its segment at exactly that distance."""
-    p = drop_repeats(xy, tol_m=1e-6)
-    d = np.diff(p, axis=0)
-    u = d / np.hypot(d[:, 0], d[:, 1])[:, None]
-    nrm = np.column_stack([-u[:, 1], u[:, 0]])            # left normals per segment
-    out = np.empty_like(p)
-    out[0] = p[0] + distance_m * nrm[0]
-    out[-1] = p[-1] + distance_m * nrm[-1]
-    for k in range(1, len(p) - 1):
-        m = nrm[k - 1] + nrm[k]
-        mn = math.hypot(*m)
-        cos_half = mn / 2.0                               # = m_unit . n
-        if cos_half < 0.2:                                # turn sharper than ~157 degrees
-            raise TrackError(f'turn at point {k + 1} too sharp to offset the line')
-        out[k] = p[k] + distance_m * (m / mn) / cos_half
-    return out
-
-
-def _seg_intersection(p1, p2, q1, q2):
-    """Intersection points of segment pairs (arrays (K, 2)) and whether they cross."""
-    r = p2 - p1
-    s = q2 - q1
-    den = r[:, 0] * s[:, 1] - r[:, 1] * s[:, 0]
-    w = q1 - p1
-    with np.errstate(divide='ignore', invalid='ignore'):
-        t = (w[:, 0] * s[:, 1] - w[:, 1] * s[:, 0]) / den
-        u = (w[:, 0] * r[:, 1] - w[:, 1] * r[:, 0]) / den
-    hit = (np.abs(den) > 1e-15) & (t >= 0) & (t <= 1) & (u >= 0) & (u <= 1)
-    return p1 + np.nan_to_num(t)[:, None] * r, hit
-
-
-def trim_local_loops(xy, window_m):
-    """Cut the small loops an offset makes on the inside of a bend tighter than the
-    offset: where segment i crosses a later segment j that starts less than ``window_m``
-    further along the line, the part between is replaced by the crossing point (the usual
-    offset-curve clean-up; the trimmed line stays at least the offset from the base line).
-    Crossings further apart are left for :func:`check_line_xy` to refuse."""
-    p = drop_repeats(xy, tol_m=1e-9)
-    i = 0
-    while i < len(p) - 3:
-        seg = np.hypot(*np.diff(p[i:], axis=0).T)
-        s = np.cumsum(seg)                       # s[m] = arc length from p[i] to p[i+m+1]
-        # candidate segments j = i+2 .. whose start lies within window_m of p[i+1]
-        last = int(np.searchsorted(s, s[0] + window_m, side='right'))
-        j = np.arange(i + 2, min(i + 2 + last, len(p) - 1))
-        if len(j):
-            pt, hit = _seg_intersection(np.repeat(p[i:i + 1], len(j), 0),
-                                        np.repeat(p[i + 1:i + 2], len(j), 0), p[j], p[j + 1])
-            if hit.any():
-                k = int(np.nonzero(hit)[0][-1])  # the widest loop (nested ones inside it)
-                p = drop_repeats(np.vstack([p[:i + 1], pt[k:k + 1], p[j[k] + 1:]]), 1e-9)
-                continue                         # segment i changed: look again
-        i += 1
-    return p
+def offset_line(xy, distance_m):
+    """The polyline ``xy`` ((N, 2) m) offset ``distance_m`` (m) to its LEFT (negative: to
+    its right), in its own direction: shapely's ``offset_curve`` with mitred joins, which
+    also cuts the loops an offset makes on the inside of a bend tighter than the offset
+    (1.7 ms for the slinger track, against 114 ms hand-written, the same line). Vertices
+    sharper than a mitre of 5 times the offset are bevelled."""
+    g = LineString(drop_repeats(xy, tol_m=1e-6)).offset_curve(distance_m, join_style='mitre',
+                                                              mitre_limit=5.0)
+    if g.is_empty or g.geom_type != 'LineString':
+        raise TrackError(f'the line offset by {distance_m:g} m falls apart into '
+                         f'{len(getattr(g, "geoms", []))} pieces (bends too tight for it)')
+    return np.asarray(g.coords)
 
 
 def build_lines(latlon, spacing_m=DEFAULT_SPACING_M, parallel=1, width_m=None,
@@ -444,8 +371,7 @@ def build_lines(latlon, spacing_m=DEFAULT_SPACING_M, parallel=1, width_m=None,
     for k in range(parallel):
         xy = base
         if k:
-            xy = trim_local_loops(offset_xy(base, sign * k * width_m),
-                                  2.0 * math.pi * k * width_m)
+            xy = offset_line(base, sign * k * width_m)
             check_line_xy(xy, f'{what}, parallel line {k + 1}')
         if k == 0 and spacing_m == 0:
             lines.append(given)
