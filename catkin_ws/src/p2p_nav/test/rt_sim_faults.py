@@ -109,7 +109,7 @@ class SimFaults(unittest.TestCase):
             for d in res['stop_topic']['details']:
                 self.assertEqual(d['nonzero_while_stopped'], 0, d)
                 self.assertGreater(d['steering_while_stopped'], 3, d)   # it kept publishing
-                self.assertGreater(d['cmd_vel_while_stopped'], 3, d)    # zero despite cmd_vel
+                self.assertEqual(d['cmd_vel_nonzero_while_stopped'], 0, d)   # odometry too
         if 'imu_invalid' in res:
             kinds = {d['imu_kind'] for d in res['imu_invalid']['details']}
             self.assertEqual(len(kinds), min(5, res['imu_invalid']['trials']), kinds)
