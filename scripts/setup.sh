@@ -35,7 +35,7 @@ DEBIAN_PKGS=(
   ros-std-msgs python3-std-msgs ros-sensor-msgs python3-sensor-msgs
   ros-geometry-msgs python3-geometry-msgs ros-nav-msgs python3-nav-msgs
   python3-rosgraph-msgs ros-tf2-msgs python3-tf2-msgs python3-tf2-ros
-  python3-nmea2 python3-pyproj python3-numpy python3-scipy python3-yaml python3-serial
+  python3-pyproj python3-numpy python3-scipy python3-yaml python3-serial
   python3-pytest python3-hypothesis python3-matplotlib python3-pip
   cmake g++ make
 )

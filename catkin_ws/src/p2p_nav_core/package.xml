@@ -14,7 +14,6 @@
   <exec_depend>python3-pyproj</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
-  <exec_depend>python3-nmea2</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <!-- filterpy is not packaged by Debian: ./scripts/setup.sh installs it from PyPI
        (scripts/requirements-pip.txt). -->

@@ -15,7 +15,6 @@
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>p2p_nav_core</exec_depend>
   <exec_depend>p2p_nav_runtime</exec_depend>
-  <exec_depend>python3-nmea2</exec_depend>
   <exec_depend>python3-serial</exec_depend>
   <test_depend>rostest</test_depend>
   <test_depend>python3-pytest</test_depend>

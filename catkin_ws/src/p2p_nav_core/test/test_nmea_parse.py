@@ -160,6 +160,11 @@ def test_other_sentences_ignored_but_checked():
     assert parse_sentence(GSV) == Ignored('GPGSV')
     assert isinstance(parse_sentence(GSV[:-2] + '75'), Rejected)
     assert parse_sentence(gga('PUBX,00,101530.20')) == Ignored('PUBX')
+    # proprietary ($P + manufacturer), even when the name ends like a standard sentence:
+    # Garmin's sensor configuration sentence PGRMC is not an RMC
+    assert parse_sentence(gga('PGRMC,A,218.8,100,6378137.000,298.257223563,0.0,0.0,0.0,A,3,'
+                              '1,1,4,30')) == Ignored('PGRMC')
+    assert isinstance(parse_sentence(gga('PGRMC,A')[:-2] + '00'), Rejected)  # still checked
 
 
 # --------------------------------------------------------------------- corrupted lines

@@ -7,11 +7,14 @@
   status V, FAA mode N), as a receiver sends while it has no fix, is Rejected with
   ``no_fix=True``: nothing to use, but not a defect of the line.
 * Checksums are enforced: a sentence without ``*HH`` or with a wrong one is rejected
-  (upper- and lower-case hex are both accepted). pynmea2 (Debian ``python3-nmea2``) does
-  the sentence framing / typing with ``check=True``; because pynmea2 has holes (an empty
-  latitude reads as 0.0, ``$`` is optional, ``float()`` accepts ``nan``/``inf``/``1_0``),
-  every field we use is validated here from the raw text with strict patterns; a
-  position of exactly (0, 0) is refused.
+  (upper- and lower-case hex are both accepted). The framing (``$``, address, fields,
+  ``*HH``) and every field we use are validated here from the raw text with strict
+  patterns, with no NMEA library: the usual ones have holes (pynmea2 reads an empty
+  latitude as 0.0, makes ``$`` optional, and its ``float()`` accepts ``nan``/``inf``/
+  ``1_0``). A position of exactly (0, 0) is refused.
+* The address is a two-character talker and a three-character sentence type (``GNRMC``);
+  an address starting with ``P`` is a proprietary sentence (``P`` + manufacturer, e.g.
+  Garmin's ``$PGRMC``, u-blox's ``$PUBX``) and is Ignored whatever it ends with.
 * :class:`LineAssembler` turns arbitrary byte chunks into complete lines, with a bounded
   buffer (a stream of junk without newlines cannot grow memory).
 * :func:`navsat_from_gga` maps a GGA record to the content of a ``sensor_msgs/NavSatFix``
@@ -24,12 +27,10 @@ from dataclasses import dataclass
 import math
 import re
 
-import pynmea2
-
 from p2p_nav_core.nmea.navsat import (COVARIANCE_TYPE_APPROXIMATED, COVARIANCE_TYPE_UNKNOWN,
                                       SERVICE_GPS, STATUS_FIX, STATUS_GBAS_FIX, STATUS_NO_FIX,
                                       STATUS_SBAS_FIX)
-from p2p_nav_core.nmea.write import KNOTS_PER_MPS
+from p2p_nav_core.nmea.write import KNOTS_PER_MPS, checksum
 
 # Limits. NMEA 0183 allows 82 characters per sentence; receivers (and proprietary
 # sentences) exceed that, so the line limit is generous but bounded.
@@ -330,9 +331,9 @@ def _parse(line):
             return Rejected(f'missing checksum: {_clip(line)!r}')
         return Rejected(f'malformed sentence or checksum field: {_clip(line)!r}')
     body, cs = m.group('body'), m.group('cs')
-    want = pynmea2.NMEASentence.checksum(body)
-    if int(cs, 16) != want:
-        return Rejected(f'bad checksum {cs.upper()} (computed {want:02X}): {_clip(line)!r}')
+    want = checksum(body)
+    if cs.upper() != want:
+        return Rejected(f'bad checksum {cs.upper()} (computed {want}): {_clip(line)!r}')
     a = _ADDRESS.match(line)
     if not a:
         return Rejected(f'bad address field: {_clip(line)!r}')
@@ -340,17 +341,14 @@ def _parse(line):
     if any(len(f) > MAX_FIELD_CHARS for f in fields):
         return Rejected(f'field longer than {MAX_FIELD_CHARS} characters: {_clip(line)!r}')
     addr = a.group('addr')
-    parser = _PARSERS.get(addr[2:]) if len(addr) == 5 else None
+    # Talker sentences only: two-character talker + GGA/RMC/VTG. Proprietary ones ($P...)
+    # lay their fields out as their manufacturer likes, even when the name ends in RMC.
+    proprietary = addr.startswith('P')
+    parser = _PARSERS.get(addr[2:]) if len(addr) == 5 and not proprietary else None
     if parser is None:
         return Ignored(addr)
     try:
-        msg = pynmea2.parse(line, check=True)
-    except (pynmea2.ParseError, ValueError) as e:
-        return Rejected(f'pynmea2 could not parse it ({e}): {_clip(line)!r}')
-    if getattr(msg, 'sentence_type', None) != addr[2:]:
-        return Rejected(f'pynmea2 read {addr} as {getattr(msg, "sentence_type", None)!r}')
-    try:
-        return parser(msg.talker, list(msg.data))
+        return parser(addr[:2], fields)
     except _NoFix as e:
         return Rejected(f'{addr}: {e}', no_fix=True)
     except _Bad as e:
