@@ -8,7 +8,8 @@ import pytest
 from p2p_nav_core.nmea import write as nmea
 from p2p_nav_core.nmea.parse import (COVARIANCE_TYPE_APPROXIMATED, COVARIANCE_TYPE_UNKNOWN,
                                      DEFAULT_EPE_BY_QUALITY, STATUS_FIX, STATUS_GBAS_FIX,
-                                     STATUS_NO_FIX, STATUS_SBAS_FIX, SERVICE_GPS, GgaFix,
+                                     STANDSTILL_MAX_SPEED_MPS, STATUS_NO_FIX,
+                                     STATUS_SBAS_FIX, SERVICE_GPS, GgaFix,
                                      GroundVelocity, Ignored, LineAssembler, Rejected,
                                      gga_unix_time, navsat_from_gga, parse_sentence)
 
@@ -154,6 +155,93 @@ def test_vtg_kmph_fallback_and_standstill():
     assert r.east_mps == pytest.approx(-1.0) and r.north_mps == pytest.approx(0.0, abs=1e-12)
     r = parse_sentence(gga('GNVTG,,T,,M,0.000,N,0.000,K,A'))  # standing still
     assert (r.east_mps, r.north_mps) == (0.0, 0.0)
+
+
+# Standing still: real receiver lines with an empty course and a few hundredths of a knot.
+# u-blox ZED-F9P/F9R RMC (NMEA 4.1: mode R, then the navigational status V), 0.011 kn
+STANDSTILL_RMC_41 = '$GNRMC,092542.00,A,4846.4008666,N,00854.7249096,E,0.011,,200420,,,R,V*01'
+# VTG of the same receivers: 0.025 kn, 0.045 km/h, no course
+STANDSTILL_VTG = '$GNVTG,,T,,M,0.025,N,0.045,K,A*3B'
+
+
+def _xor(body):
+    x = 0
+    for c in body:
+        x ^= ord(c)
+    return x
+
+
+@pytest.mark.parametrize('line', [STANDSTILL_RMC_41, STANDSTILL_VTG])
+def test_standstill_lines_are_real(line):
+    # the checksums are the receivers' own, checked here by hand (not by the writer)
+    body, cs = line[1:].split('*')
+    assert _xor(body) == int(cs, 16)
+
+
+def test_standstill_rmc_nmea41_is_zero_velocity():
+    r = parse_sentence(STANDSTILL_RMC_41)
+    assert isinstance(r, GroundVelocity), r
+    assert r.standstill and r.sentence == 'RMC' and r.talker == 'GN'
+    assert (r.speed_mps, r.course_deg, r.east_mps, r.north_mps) == (0.0, 0.0, 0.0, 0.0)
+    assert r.date == (2020, 4, 20) and r.utc_s == pytest.approx(9 * 3600 + 25 * 60 + 42)
+    # 0.011 kn = 0.0057 m/s: well inside the bound
+    assert 0.011 / nmea.KNOTS_PER_MPS < STANDSTILL_MAX_SPEED_MPS
+
+
+def test_standstill_rmc_without_navstatus_and_nmea23():
+    # the same line as NMEA 2.3 (no navigational status) and as NMEA 2.0 (no mode either)
+    body = STANDSTILL_RMC_41[1:].split('*')[0]
+    for b in (body[:-2], body[:-4]):
+        r = parse_sentence(gga(b))
+        assert isinstance(r, GroundVelocity) and r.standstill, (b, r)
+        assert (r.east_mps, r.north_mps) == (0.0, 0.0)
+
+
+def test_nmea41_navstatus_does_not_decide_validity():
+    # a moving NMEA 4.1 RMC: the V in the navigational status ("not provided") is no no-fix
+    r = parse_sentence(gga('GNRMC,092542.00,A,4846.4008666,N,00854.7249096,E,0.583,30.00,'
+                           '200420,,,R,V'))
+    assert isinstance(r, GroundVelocity) and not r.standstill
+    assert r.east_mps == pytest.approx(0.583 / nmea.KNOTS_PER_MPS * 0.5, abs=1e-9)
+    # the mode still decides: mode N is a no-fix report, whatever follows
+    r = parse_sentence(gga('GNRMC,092542.00,A,4846.4008666,N,00854.7249096,E,0.011,,'
+                           '200420,,,N,V'))
+    assert isinstance(r, Rejected) and r.no_fix
+
+
+def test_standstill_vtg_is_zero_velocity():
+    r = parse_sentence(STANDSTILL_VTG)
+    assert isinstance(r, GroundVelocity) and r.standstill and r.sentence == 'VTG'
+    assert (r.speed_mps, r.course_deg, r.east_mps, r.north_mps) == (0.0, 0.0, 0.0, 0.0)
+
+
+def test_standstill_vtg_with_only_kmph():
+    r = parse_sentence(gga('GNVTG,,T,,M,,N,0.045,K,A'))     # 0.0125 m/s
+    assert isinstance(r, GroundVelocity) and r.standstill
+    assert (r.east_mps, r.north_mps) == (0.0, 0.0)
+
+
+@pytest.mark.parametrize('body', [
+    'GNRMC,092542.00,A,4846.4008666,N,00854.7249096,E,2.000,,200420,,,R,V',   # 2 kn, 4.1
+    'GNRMC,092542.00,A,4846.4008666,N,00854.7249096,E,2.000,,200420,,,R',     # 2 kn, 2.3
+    'GNVTG,,T,,M,2.000,N,3.704,K,A',                                            # 2 kn
+    'GNVTG,,T,,M,,N,0.200,K,A',                   # 0.056 m/s: just above the bound
+])
+def test_empty_course_while_moving_is_rejected(body):
+    r = parse_sentence(gga(body))
+    assert isinstance(r, Rejected) and not r.no_fix, r
+    assert 'empty course with non-zero speed' in r.reason
+
+
+def test_standstill_bound_is_inclusive():
+    kn = STANDSTILL_MAX_SPEED_MPS * nmea.KNOTS_PER_MPS              # 0.0972 kn
+    at = parse_sentence(gga(f'GNVTG,,T,,M,{kn - 0.0005:.4f},N,,K,A'))
+    assert isinstance(at, GroundVelocity) and at.standstill
+    above = parse_sentence(gga(f'GNVTG,,T,,M,{kn + 0.0005:.4f},N,,K,A'))
+    assert isinstance(above, Rejected)
+    # with a course, a slow speed is a velocity like any other (not a standstill)
+    slow = parse_sentence(gga('GNVTG,90.0,T,,M,0.011,N,,K,A'))
+    assert not slow.standstill and slow.east_mps == pytest.approx(0.011 / nmea.KNOTS_PER_MPS)
 
 
 def test_other_sentences_ignored_but_checked():

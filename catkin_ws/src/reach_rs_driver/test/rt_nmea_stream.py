@@ -9,7 +9,8 @@ corrupted lines in between, and checks:
     ~vel_tol_mps) arrive, in order; no corrupted line produces a fix or a velocity;
   * quality 0 gives STATUS_NO_FIX with NaN; RTK fixed and float differ in covariance;
   * a no-fix stream (GGA quality 0 + RMC status V, what a receiver sends without a fix)
-    gives no warning, while a corrupted line does;
+    gives no warning, while a corrupted line does; nor does a receiver standing still
+    (a u-blox RMC with an empty course and 0.011 kn), which gives a zero vel;
   * time_reference carries the GGA's UTC time;
   * the driver reconnects after the server closes the connection, after a silent link,
     and after the server goes away and comes back on the same port;
@@ -41,6 +42,9 @@ WARN_PERIOD_S = 5.0                       # the driver's warning throttle (reach
 LAT0, LON0 = 50.98244959, 3.77793531      # the authors' field in Belgium
 STEP_DEG = 1e-6                           # per epoch: 10x the position tolerance
 HDOP = 0.6
+# A u-blox ZED-F9P/F9R standing still (real lines): empty course, 0.011 kn / 0.025 kn
+STANDSTILL_RMC_41 = '$GNRMC,092542.00,A,4846.4008666,N,00854.7249096,E,0.011,,200420,,,R,V*01\r\n'
+STANDSTILL_VTG = '$GNVTG,,T,,M,0.025,N,0.045,K,A*3B\r\n'
 
 
 class Server:
@@ -317,10 +321,20 @@ class TestNmeaStream(unittest.TestCase):
             before = len(self.warnings)
         self.stream_epochs(5, quality_of=lambda i: 0)       # GGA quality 0 + RMC status V
         self.check_all_arrived()
+        # standing still: a fix, then a real u-blox ZED-F9P RMC (NMEA 4.1) with an empty
+        # course and 0.011 kn of noise, and its VTG (ignored: an RMC just came)
+        with self.lock:
+            n_vels = len(self.vels)
+        self.server.send(nmea.format_gga(time.time(), LAT0, LON0, hdop=HDOP).encode('ascii') +
+                         STANDSTILL_RMC_41.encode('ascii') + STANDSTILL_VTG.encode('ascii'),
+                         self.rng)
+        self.wait_for(lambda: len(self.vels) > n_vels, 'the vel of the standstill RMC')
         time.sleep(1.0)     # a warning about these lines would have arrived by now
         with self.lock:
             new = self.warnings[before:]
-        self.assertEqual(new, [], 'a no-fix RMC (status V) was warned about')
+            vels = self.vels[n_vels:]
+        self.assertEqual(new, [], 'a no-fix RMC (status V) or a standstill RMC was warned about')
+        self.assertEqual([(v.twist.linear.x, v.twist.linear.y) for v in vels], [(0.0, 0.0)])
 
     def _forget_received(self):
         """The following tests count what arrives from an empty record."""

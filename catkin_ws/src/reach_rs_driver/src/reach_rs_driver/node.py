@@ -5,7 +5,9 @@ Publishes (relative names, docs/interfaces.md):
                                             nmea_navsat_driver; NO_FIX has NaN lat/lon/alt
   vel             geometry_msgs/TwistStamped from RMC (status A), or from VTG when no RMC
                                             came for VTG_FALLBACK_S; linear.x east,
-                                            linear.y north (m/s)
+                                            linear.y north (m/s); zero while standing
+                                            still (empty course, speed at most
+                                            STANDSTILL_MAX_SPEED_MPS)
   time_reference  sensor_msgs/TimeReference the GPS (UTC) time of each GGA
 Every header.stamp is the ROS time the bytes were received; frame_id is ~frame_id.
 
@@ -19,6 +21,9 @@ Lines with a bad or missing checksum, empty or out-of-range position, or any oth
 are counted and warned about (throttled) and never published; nothing here is fatal. A
 well-formed RMC/VTG reporting no valid fix (status V or mode N, normal while the receiver
 has no fix) publishes no vel and is only counted ("no-fix velocity"), without a warning.
+A receiver standing still sends an empty course with a noise speed of a few hundredths of
+a knot: below p2p_nav_core.nmea.parse.STANDSTILL_MAX_SPEED_MPS (0.05 m/s) that is a zero
+vel, counted ("standstill"), not a rejection; above it the line is rejected.
 """
 import sys
 
@@ -56,7 +61,7 @@ class ReachRsDriver:
                                for q, d in DEFAULT_EPE_BY_QUALITY.items()}
 
         self.counts = {'lines': 0, 'fixes': 0, 'no_fix': 0, 'vel': 0, 'no_fix_vel': 0,
-                       'time_ref': 0, 'ignored': 0, 'rejected': 0}
+                       'standstill': 0, 'time_ref': 0, 'ignored': 0, 'rejected': 0}
         self._last_gga_has_fix = False
         self._last_rmc_vel_stamp = None
 
@@ -154,11 +159,15 @@ class ReachRsDriver:
         msg.twist.linear.y = vel.north_mps
         self.vel_pub.publish(msg)
         self.counts['vel'] += 1
+        if vel.standstill:
+            self.counts['standstill'] += 1
 
     def stats_text(self):
         c = self.counts
-        return (f'{c["lines"]} lines: {c["fixes"]} fixes, {c["no_fix"]} no-fix, {c["vel"]} '
-                f'velocities, {c["no_fix_vel"]} no-fix velocities, {c["ignored"]} ignored, {c["rejected"]} rejected; '
+        return (f'{c["lines"]} lines: {c["fixes"]} fixes, {c["no_fix"]} no-fix, '
+                f'{c["vel"]} velocities ({c["standstill"]} standing still), '
+                f'{c["no_fix_vel"]} no-fix velocities, {c["ignored"]} ignored, '
+                f'{c["rejected"]} rejected; '
                 f'{self.reader.connections} connections, {self.reader.bytes_received} bytes, '
                 f'{self.reader.assembler.overflows} over-long lines')
 

@@ -15,6 +15,16 @@
 * The address is a two-character talker and a three-character sentence type (``GNRMC``);
   an address starting with ``P`` is a proprietary sentence (``P`` + manufacturer, e.g.
   Garmin's ``$PGRMC``, u-blox's ``$PUBX``) and is Ignored whatever it ends with.
+* Standing still, receivers leave the course empty (it is undefined at zero speed) but
+  still report a speed of a few hundredths of a knot, e.g. a u-blox ZED-F9P/F9R
+  ``$GNRMC,092542.00,A,4846.4008666,N,00854.7249096,E,0.011,,200420,,,R,V*01``. An empty
+  course with a speed at or below :data:`STANDSTILL_MAX_SPEED_MPS` is a GroundVelocity of
+  zero (``standstill=True``, speed, east and north 0, course 0); above it the line is
+  Rejected ("empty course with non-zero speed"): a moving receiver that cannot say where
+  it goes is a defect.
+* RMC may carry NMEA 4.1's navigational-status field after the mode (13 fields). It is
+  read as the receivers use it: u-blox always writes ``V`` there, meaning "equipment does
+  not provide a navigational status", not "invalid", so it never makes a line no-fix.
 * :class:`LineAssembler` turns arbitrary byte chunks into complete lines, with a bounded
   buffer (a stream of junk without newlines cannot grow memory).
 * :func:`navsat_from_gga` maps a GGA record to the content of a ``sensor_msgs/NavSatFix``
@@ -41,6 +51,14 @@ MIN_ALT_M = -1000.0
 MAX_ALT_M = 100000.0
 MAX_SPEED_MPS = 500.0
 KMPH_PER_MPS = 3.6
+# Largest speed (m/s) that, with an empty course, reads as standing still. Receivers
+# standing still report a few hundredths of a knot of noise: 0.011 kn (0.006 m/s) and
+# 0.025 kn (0.013 m/s) in the u-blox and nmea_navsat_driver captures. 0.05 m/s is the
+# velocity accuracy u-blox specifies for the ZED-F9P, four times the largest of those, and
+# far below the slowest this robot can drive: the DAC dead band gives no wheel motion
+# below 0.17 m/s. A courseless speed above it is a moving receiver that cannot say where
+# it goes, and stays a rejection.
+STANDSTILL_MAX_SPEED_MPS = 0.05
 
 
 # nmea_navsat_driver's defaults of ~epe_quality0/1/2/4/5/9 (metres).
@@ -92,7 +110,10 @@ class GgaFix:
 @dataclass(frozen=True)
 class GroundVelocity:
     """Velocity over ground from RMC or VTG. ``course_deg``: degrees true, clockwise from
-    north; ``east_mps = speed*sin(course)``, ``north_mps = speed*cos(course)``."""
+    north; ``east_mps = speed*sin(course)``, ``north_mps = speed*cos(course)``.
+    ``standstill``: the course was empty and the speed at most STANDSTILL_MAX_SPEED_MPS,
+    so the receiver stands still: speed, east and north are 0 and course_deg is 0 (the
+    measured noise speed is dropped)."""
 
     talker: str
     sentence: str
@@ -102,6 +123,7 @@ class GroundVelocity:
     north_mps: float
     utc_s: object = None
     date: object = None      # (year, month, day) of an RMC, else None
+    standstill: bool = False
 
 
 @dataclass(frozen=True)
@@ -212,13 +234,14 @@ def _velocity(talker, sentence, speed_mps, course_text, utc_s=None, date=None):
     if not 0.0 <= speed_mps <= MAX_SPEED_MPS:
         raise _Bad(f'speed {speed_mps:g} m/s out of range [0, {MAX_SPEED_MPS:g}]')
     if course_text == '':
-        if speed_mps != 0.0:
-            raise _Bad('empty course with non-zero speed')
-        course = 0.0
-    else:
-        course = _number(course_text, 'course')
-        if not 0.0 <= course <= 360.0:
-            raise _Bad(f'course {course:g} out of range [0, 360]')
+        if speed_mps > STANDSTILL_MAX_SPEED_MPS:
+            raise _Bad(f'empty course with non-zero speed {speed_mps:.3f} m/s (above the '
+                       f'standstill bound {STANDSTILL_MAX_SPEED_MPS:g} m/s)')
+        return GroundVelocity(talker, sentence, 0.0, 0.0, 0.0, 0.0, utc_s, date,
+                              standstill=True)
+    course = _number(course_text, 'course')
+    if not 0.0 <= course <= 360.0:
+        raise _Bad(f'course {course:g} out of range [0, 360]')
     c = math.radians(course)
     return GroundVelocity(talker, sentence, speed_mps, course,
                           speed_mps * math.sin(c), speed_mps * math.cos(c), utc_s, date)
@@ -260,6 +283,8 @@ def _parse_gga(talker, f):
 
 
 def _parse_rmc(talker, f):
+    # time, status, lat, N/S, lon, E/W, speed (kn), course, date, magnetic variation, E/W,
+    # then (NMEA 2.3) the FAA mode and (NMEA 4.1) the navigational status, not used here
     f = _fields(f, 11, 'RMC')
     utc = _utc_seconds(f[0])
     if f[1] != 'A':
@@ -276,6 +301,7 @@ def _parse_rmc(talker, f):
 
 
 def _parse_vtg(talker, f):
+    # course true, T, course magnetic, M, speed, N (knots), speed, K (km/h), FAA mode
     f = _fields(f, 8, 'VTG')
     if len(f) > 8 and f[8] == 'N':
         raise _NoFix('VTG mode N (not valid)')
