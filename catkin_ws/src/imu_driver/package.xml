@@ -17,7 +17,7 @@
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>p2p_nav_core</exec_depend>
   <exec_depend>p2p_nav_runtime</exec_depend>
+  <exec_depend>rosgraph</exec_depend>
   <test_depend>rostest</test_depend>
   <test_depend>p2p_nav_testing</test_depend>
-  <test_depend>python3-pytest</test_depend>
 </package>

@@ -12,8 +12,8 @@
   <buildtool_depend condition="$ROS_PYTHON_VERSION == 3">python3-setuptools</buildtool_depend>
   <exec_depend>rospy</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
-  <exec_depend>p2p_nav_core</exec_depend>
   <exec_depend>p2p_nav_runtime</exec_depend>
+  <exec_depend>rosgraph</exec_depend>
   <test_depend>rostest</test_depend>
   <test_depend>python3-pytest</test_depend>
 </package>

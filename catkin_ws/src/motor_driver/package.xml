@@ -21,7 +21,9 @@
   <exec_depend>p2p_nav_runtime</exec_depend>
   <exec_depend>python3-spidev</exec_depend>
   <exec_depend>python3-gpiozero</exec_depend>
+  <exec_depend>rosgraph</exec_depend>
   <test_depend>rostest</test_depend>
   <test_depend>p2p_nav_testing</test_depend>
   <test_depend>python3-pytest</test_depend>
+  <test_depend>rosbash</test_depend>
 </package>

@@ -20,6 +20,8 @@
   <exec_depend>point_creator</exec_depend>
   <exec_depend>p2p_nav_core</exec_depend>
   <exec_depend>p2p_nav_runtime</exec_depend>
+  <exec_depend>rosgraph</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
   <test_depend>rostest</test_depend>
-  <test_depend>python3-pytest</test_depend>
+  <test_depend>rosbash</test_depend>
 </package>

@@ -12,7 +12,6 @@
   <build_depend>roslaunch</build_depend>
 
   <exec_depend>p2p_nav_core</exec_depend>
-  <exec_depend>p2p_nav_runtime</exec_depend>
   <exec_depend>reach_rs_driver</exec_depend>
   <exec_depend>imu_driver</exec_depend>
   <exec_depend>point_creator</exec_depend>
@@ -30,8 +29,20 @@
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>rosbag</exec_depend>
   <exec_depend>rviz</exec_depend>
+  <exec_depend>rosgraph</exec_depend>
+  <exec_depend>roslib</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
 
   <test_depend>rostest</test_depend>
   <test_depend>p2p_nav_testing</test_depend>
   <test_depend>python3-pytest</test_depend>
+  <test_depend>rosnode</test_depend>
+  <test_depend>rosgraph_msgs</test_depend>
+  <test_depend>tf2_msgs</test_depend>
+  <test_depend>python3-rospkg</test_depend>
+  <test_depend>python3-hypothesis</test_depend>
+  <test_depend>rosmaster</test_depend>
+  <test_depend>rospack</test_depend>
 </package>

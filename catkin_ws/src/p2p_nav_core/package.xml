@@ -12,15 +12,19 @@
   <buildtool_depend condition="$ROS_PYTHON_VERSION == 3">python3-setuptools</buildtool_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-pyproj</exec_depend>
-  <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
-  <!-- filterpy is not packaged by Debian: ./scripts/setup.sh installs it from PyPI
-       (scripts/requirements-pip.txt). -->
+  <!-- filterpy is packaged by neither Debian nor Ubuntu: scripts/deps.py resolves the key
+       to the pinned PyPI requirement of scripts/requirements-pip.txt. -->
   <exec_depend>python3-filterpy</exec_depend>
   <!-- rosbag is imported lazily, only to read recorded runs. -->
   <exec_depend>rosbag</exec_depend>
   <test_depend>rostest</test_depend>
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>
+  <test_depend>rospy</test_depend>
+  <test_depend>std_msgs</test_depend>
+  <test_depend>geometry_msgs</test_depend>
+  <test_depend>sensor_msgs</test_depend>
+  <test_depend>nav_msgs</test_depend>
 </package>

@@ -8,7 +8,5 @@
 
   <buildtool_depend>catkin</buildtool_depend>
   <buildtool_depend condition="$ROS_PYTHON_VERSION == 3">python3-setuptools</buildtool_depend>
-  <exec_depend>rospy</exec_depend>
-  <exec_depend>rosgraph</exec_depend>
   <test_depend>python3-pytest</test_depend>
 </package>
