@@ -11,25 +11,23 @@
 #   ./scripts/sim.sh summary_file:=/tmp/run.yaml bag:=/tmp/run.bag
 #
 # Arguments are sim.launch's (roslaunch name:=value). Sets the workspace up first
-# (./scripts/setup.sh) if catkin_ws/devel/setup.bash is missing. Starts its own roscore
-# when none is running at $ROS_MASTER_URI (roslaunch does that).
+# (./scripts/setup.sh --if-needed). ROS talks over 127.0.0.1 (master
+# http://127.0.0.1:11311) unless you set ROS_IP, ROS_HOSTNAME or ROS_MASTER_URI
+# (scripts/ros_env.sh). Starts its own roscore when none is running at $ROS_MASTER_URI
+# (roslaunch does that).
 # Exit status: 0 when the track was finished and the robot stopped at its end, 1 when it
 # was not (timeout, stuck, or it kept moving), 2 when no summary was written (the launch
 # failed or was interrupted).
 set -euo pipefail
 REPO="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-WS="$REPO/catkin_ws"
 # ROS lives in the system Python: never let another python3 on PATH shadow it.
 export PATH="/usr/bin:/bin:/usr/sbin:/sbin:$PATH"
 
-if [ ! -f "$WS/devel/setup.bash" ]; then
-  echo "[sim] workspace not built yet: running ./scripts/setup.sh"
-  "$REPO/scripts/setup.sh"
-fi
-set +u
+# Set up when the workspace is not built yet or its dependencies changed.
+"$REPO/scripts/setup.sh" --if-needed
+# devel/setup.bash, and ROS over loopback unless ROS_IP/ROS_HOSTNAME/ROS_MASTER_URI are yours
 # shellcheck disable=SC1091
-. "$WS/devel/setup.bash"
-set -u
+. "$REPO/scripts/ros_env.sh"
 
 summary=""
 for a in "$@"; do

@@ -13,16 +13,13 @@ TIER="${1:-all}"
 PATTERN="${2:-}"
 case "$TIER" in unit|ros|all) ;; *) echo "usage: $0 [unit|ros|all] [PATTERN]" >&2; exit 2;; esac
 
-# Set up (install + build) when the workspace is not built or its build inputs changed.
-stamp="$WS/devel/setup.bash"
-if [ ! -f "$stamp" ] || [ -n "$(find "$WS/src" \( -name CMakeLists.txt -o -name package.xml \
-      -o -name setup.py -o -name '*.srv' -o -name '*.msg' \) -newer "$stamp" -print -quit)" ]; then
-  "$REPO/scripts/setup.sh"
-fi
-set +u
+# Set up (install + build) when the workspace is not built, or its build inputs or
+# dependencies (package.xml, requirements) changed since the last setup.
+"$REPO/scripts/setup.sh" --if-needed
+# devel/setup.bash, PATH, and ROS over loopback unless ROS_IP/ROS_HOSTNAME/ROS_MASTER_URI
+# are yours (a hostname that does not resolve would fail every rostest)
 # shellcheck disable=SC1091
-. "$stamp"
-set -u
+. "$REPO/scripts/ros_env.sh"
 export PYTHONDONTWRITEBYTECODE=1
 LOGDIR="$WS/build/test_logs"
 mkdir -p "$LOGDIR"
