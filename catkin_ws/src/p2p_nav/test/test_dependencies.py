@@ -355,7 +355,6 @@ def test_every_declaration_is_used():
 
 
 def test_justifications_are_still_needed():
-    files = workspace_files()
     declared, _ = declarations()
     for (pkg, key), why in JUSTIFIED.items():
         assert key in declared.get(pkg, {}), f'JUSTIFIED ({pkg}, {key}): no longer declared'
