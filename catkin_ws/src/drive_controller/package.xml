@@ -18,4 +18,6 @@
   <test_depend>rostest</test_depend>
   <test_depend>p2p_nav_testing</test_depend>
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-hypothesis</test_depend>
+  <test_depend>rosbash</test_depend>
 </package>

@@ -19,5 +19,4 @@
   <exec_depend>p2p_nav_runtime</exec_depend>
   <test_depend>rostest</test_depend>
   <test_depend>p2p_nav_testing</test_depend>
-  <test_depend>python3-pytest</test_depend>
 </package>

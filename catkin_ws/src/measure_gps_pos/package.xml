@@ -16,4 +16,6 @@
   <exec_depend>p2p_nav_runtime</exec_depend>
   <test_depend>rostest</test_depend>
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-numpy</test_depend>
+  <test_depend>rosbash</test_depend>
 </package>

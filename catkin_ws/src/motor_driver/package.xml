@@ -24,4 +24,5 @@
   <test_depend>rostest</test_depend>
   <test_depend>p2p_nav_testing</test_depend>
   <test_depend>python3-pytest</test_depend>
+  <test_depend>rosbash</test_depend>
 </package>

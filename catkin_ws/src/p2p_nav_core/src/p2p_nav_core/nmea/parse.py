@@ -7,11 +7,24 @@
   status V, FAA mode N), as a receiver sends while it has no fix, is Rejected with
   ``no_fix=True``: nothing to use, but not a defect of the line.
 * Checksums are enforced: a sentence without ``*HH`` or with a wrong one is rejected
-  (upper- and lower-case hex are both accepted). pynmea2 (Debian ``python3-nmea2``) does
-  the sentence framing / typing with ``check=True``; because pynmea2 has holes (an empty
-  latitude reads as 0.0, ``$`` is optional, ``float()`` accepts ``nan``/``inf``/``1_0``),
-  every field we use is validated here from the raw text with strict patterns; a
-  position of exactly (0, 0) is refused.
+  (upper- and lower-case hex are both accepted). The framing (``$``, address, fields,
+  ``*HH``) and every field we use are validated here from the raw text with strict
+  patterns, with no NMEA library: the usual ones have holes (pynmea2 reads an empty
+  latitude as 0.0, makes ``$`` optional, and its ``float()`` accepts ``nan``/``inf``/
+  ``1_0``). A position of exactly (0, 0) is refused.
+* The address is a two-character talker and a three-character sentence type (``GNRMC``);
+  an address starting with ``P`` is a proprietary sentence (``P`` + manufacturer, e.g.
+  Garmin's ``$PGRMC``, u-blox's ``$PUBX``) and is Ignored whatever it ends with.
+* Standing still, receivers leave the course empty (it is undefined at zero speed) but
+  still report a speed of a few hundredths of a knot, e.g. a u-blox ZED-F9P/F9R
+  ``$GNRMC,092542.00,A,4846.4008666,N,00854.7249096,E,0.011,,200420,,,R,V*01``. An empty
+  course with a speed at or below :data:`STANDSTILL_MAX_SPEED_MPS` is a GroundVelocity of
+  zero (``standstill=True``, speed, east and north 0, course 0); above it the line is
+  Rejected ("empty course with non-zero speed"): a moving receiver that cannot say where
+  it goes is a defect.
+* RMC may carry NMEA 4.1's navigational-status field after the mode (13 fields). It is
+  read as the receivers use it: u-blox always writes ``V`` there, meaning "equipment does
+  not provide a navigational status", not "invalid", so it never makes a line no-fix.
 * :class:`LineAssembler` turns arbitrary byte chunks into complete lines, with a bounded
   buffer (a stream of junk without newlines cannot grow memory).
 * :func:`navsat_from_gga` maps a GGA record to the content of a ``sensor_msgs/NavSatFix``
@@ -24,12 +37,10 @@ from dataclasses import dataclass
 import math
 import re
 
-import pynmea2
-
 from p2p_nav_core.nmea.navsat import (COVARIANCE_TYPE_APPROXIMATED, COVARIANCE_TYPE_UNKNOWN,
                                       SERVICE_GPS, STATUS_FIX, STATUS_GBAS_FIX, STATUS_NO_FIX,
                                       STATUS_SBAS_FIX)
-from p2p_nav_core.nmea.write import KNOTS_PER_MPS
+from p2p_nav_core.nmea.write import KNOTS_PER_MPS, checksum
 
 # Limits. NMEA 0183 allows 82 characters per sentence; receivers (and proprietary
 # sentences) exceed that, so the line limit is generous but bounded.
@@ -40,6 +51,14 @@ MIN_ALT_M = -1000.0
 MAX_ALT_M = 100000.0
 MAX_SPEED_MPS = 500.0
 KMPH_PER_MPS = 3.6
+# Largest speed (m/s) that, with an empty course, reads as standing still. Receivers
+# standing still report a few hundredths of a knot of noise: 0.011 kn (0.006 m/s) and
+# 0.025 kn (0.013 m/s) in the u-blox and nmea_navsat_driver captures. 0.05 m/s is the
+# velocity accuracy u-blox specifies for the ZED-F9P, four times the largest of those, and
+# far below the slowest this robot can drive: the DAC dead band gives no wheel motion
+# below 0.17 m/s. A courseless speed above it is a moving receiver that cannot say where
+# it goes, and stays a rejection.
+STANDSTILL_MAX_SPEED_MPS = 0.05
 
 
 # nmea_navsat_driver's defaults of ~epe_quality0/1/2/4/5/9 (metres).
@@ -91,7 +110,10 @@ class GgaFix:
 @dataclass(frozen=True)
 class GroundVelocity:
     """Velocity over ground from RMC or VTG. ``course_deg``: degrees true, clockwise from
-    north; ``east_mps = speed*sin(course)``, ``north_mps = speed*cos(course)``."""
+    north; ``east_mps = speed*sin(course)``, ``north_mps = speed*cos(course)``.
+    ``standstill``: the course was empty and the speed at most STANDSTILL_MAX_SPEED_MPS,
+    so the receiver stands still: speed, east and north are 0 and course_deg is 0 (the
+    measured noise speed is dropped)."""
 
     talker: str
     sentence: str
@@ -101,6 +123,7 @@ class GroundVelocity:
     north_mps: float
     utc_s: object = None
     date: object = None      # (year, month, day) of an RMC, else None
+    standstill: bool = False
 
 
 @dataclass(frozen=True)
@@ -211,13 +234,14 @@ def _velocity(talker, sentence, speed_mps, course_text, utc_s=None, date=None):
     if not 0.0 <= speed_mps <= MAX_SPEED_MPS:
         raise _Bad(f'speed {speed_mps:g} m/s out of range [0, {MAX_SPEED_MPS:g}]')
     if course_text == '':
-        if speed_mps != 0.0:
-            raise _Bad('empty course with non-zero speed')
-        course = 0.0
-    else:
-        course = _number(course_text, 'course')
-        if not 0.0 <= course <= 360.0:
-            raise _Bad(f'course {course:g} out of range [0, 360]')
+        if speed_mps > STANDSTILL_MAX_SPEED_MPS:
+            raise _Bad(f'empty course with non-zero speed {speed_mps:.3f} m/s (above the '
+                       f'standstill bound {STANDSTILL_MAX_SPEED_MPS:g} m/s)')
+        return GroundVelocity(talker, sentence, 0.0, 0.0, 0.0, 0.0, utc_s, date,
+                              standstill=True)
+    course = _number(course_text, 'course')
+    if not 0.0 <= course <= 360.0:
+        raise _Bad(f'course {course:g} out of range [0, 360]')
     c = math.radians(course)
     return GroundVelocity(talker, sentence, speed_mps, course,
                           speed_mps * math.sin(c), speed_mps * math.cos(c), utc_s, date)
@@ -259,6 +283,8 @@ def _parse_gga(talker, f):
 
 
 def _parse_rmc(talker, f):
+    # time, status, lat, N/S, lon, E/W, speed (kn), course, date, magnetic variation, E/W,
+    # then (NMEA 2.3) the FAA mode and (NMEA 4.1) the navigational status, not used here
     f = _fields(f, 11, 'RMC')
     utc = _utc_seconds(f[0])
     if f[1] != 'A':
@@ -275,6 +301,7 @@ def _parse_rmc(talker, f):
 
 
 def _parse_vtg(talker, f):
+    # course true, T, course magnetic, M, speed, N (knots), speed, K (km/h), FAA mode
     f = _fields(f, 8, 'VTG')
     if len(f) > 8 and f[8] == 'N':
         raise _NoFix('VTG mode N (not valid)')
@@ -330,9 +357,9 @@ def _parse(line):
             return Rejected(f'missing checksum: {_clip(line)!r}')
         return Rejected(f'malformed sentence or checksum field: {_clip(line)!r}')
     body, cs = m.group('body'), m.group('cs')
-    want = pynmea2.NMEASentence.checksum(body)
-    if int(cs, 16) != want:
-        return Rejected(f'bad checksum {cs.upper()} (computed {want:02X}): {_clip(line)!r}')
+    want = checksum(body)
+    if cs.upper() != want:
+        return Rejected(f'bad checksum {cs.upper()} (computed {want}): {_clip(line)!r}')
     a = _ADDRESS.match(line)
     if not a:
         return Rejected(f'bad address field: {_clip(line)!r}')
@@ -340,17 +367,14 @@ def _parse(line):
     if any(len(f) > MAX_FIELD_CHARS for f in fields):
         return Rejected(f'field longer than {MAX_FIELD_CHARS} characters: {_clip(line)!r}')
     addr = a.group('addr')
-    parser = _PARSERS.get(addr[2:]) if len(addr) == 5 else None
+    # Talker sentences only: two-character talker + GGA/RMC/VTG. Proprietary ones ($P...)
+    # lay their fields out as their manufacturer likes, even when the name ends in RMC.
+    proprietary = addr.startswith('P')
+    parser = _PARSERS.get(addr[2:]) if len(addr) == 5 and not proprietary else None
     if parser is None:
         return Ignored(addr)
     try:
-        msg = pynmea2.parse(line, check=True)
-    except (pynmea2.ParseError, ValueError) as e:
-        return Rejected(f'pynmea2 could not parse it ({e}): {_clip(line)!r}')
-    if getattr(msg, 'sentence_type', None) != addr[2:]:
-        return Rejected(f'pynmea2 read {addr} as {getattr(msg, "sentence_type", None)!r}')
-    try:
-        return parser(msg.talker, list(msg.data))
+        return parser(addr[:2], fields)
     except _NoFix as e:
         return Rejected(f'{addr}: {e}', no_fix=True)
     except _Bad as e:
