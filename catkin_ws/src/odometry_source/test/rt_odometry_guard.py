@@ -31,13 +31,13 @@ class OdometryGuardTest(OdometrySourceTest):
 
     def test_injected_fault_stops_and_exits_with_the_internal_error_code(self):
         p = self.p
-        self._start_fakes()
         log = tempfile.TemporaryFile(mode='w+')
         proc = subprocess.Popen(['rosrun', 'odometry_source', 'odometry_source',
                                  '__name:=odometry_source', '_fault_injection:=true'],
                                 stdout=log, stderr=subprocess.STDOUT, text=True,
                                 start_new_session=True)
         try:
+            self._start_fakes()         # waits for the node's fix subscriber
             inject = rospy.Publisher('/odometry_source/inject_fault', String, queue_size=1,
                                      latch=True)
             datum = NavSatFix()
