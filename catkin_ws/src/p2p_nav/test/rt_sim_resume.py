@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Checker of a sim run with GPS faults that stop the robot (a fix jump, a fix loss): from
-every resume to the end of the run, |cmd_vel.angular.z| stays within ~max_ratio times the
-largest turn rate commanded before the first fault, and the run finishes.
+every resume to the end of the run, |cmd_vel.angular.z| stays within the controller's normal
+range on that track, ~max_ratio times ~normal_max_omega_radps (the largest |omega| of
+fault-free runs of the same controller and track, seeds 1-5), and the run finishes.
 
 A controller with state (PID, Fuzzy PID: integral, previous error, filtered derivative)
 that is not reset at the stop resumes with the state of before the stop: the derivative of
@@ -9,8 +10,8 @@ the jump between the old and the new heading error alone commanded 21-24 rad/s (
 20.7 rad/s (fuzzy_pid) after the GPS jump scenario, against 2.2 and 4.2 before the stop.
 
 Resumes are read in the order the commands arrived: the first non-zero cmd_vel after a zero
-one, from the first fault on. Params: wall_timeout_s, max_ratio, min_stops (the scenario
-must really have stopped the robot this many times).
+one, from the first fault on. Params: wall_timeout_s, normal_max_omega_radps, max_ratio,
+min_stops (the scenario must really have stopped the robot this many times).
 """
 import sys
 import unittest
@@ -64,7 +65,8 @@ class SimResume(unittest.TestCase):
         self.assertGreaterEqual(len(idx), int(param('min_stops')),
                                 f'only {len(idx)} resumes after the faults {self.faults}')
         end = r.complete_t if r.complete_t is not None else c[-1, 0]
-        bound = float(param('max_ratio')) * w_before
+        normal = float(param('normal_max_omega_radps'))
+        bound = float(param('max_ratio')) * normal
         lines = []
         worst = 0.0
         for k, i in enumerate(idx):
@@ -72,13 +74,16 @@ class SimResume(unittest.TestCase):
             seg = c[i:][c[i:, 0] <= end]
             w = float(np.max(np.abs(seg[:, 2]))) if len(seg) else 0.0
             w5 = c[i:][(c[i:, 0] <= c[i, 0] + 5.0)]
+            k5 = int(np.argmax(np.abs(w5[:, 2])))
+            first = c[i:i + 10, 2]
             lines.append(f'resume at {c[i, 0] - t_fault:.2f} s after the first fault: '
                          f'max |omega| {float(np.max(np.abs(w5[:, 2]))):.3f} rad/s in the 5 s '
-                         f'after, {w:.3f} to the end (next resume {t_next - t_fault:.2f} s)')
+                         f'after (at +{w5[k5, 0] - c[i, 0]:.2f} s), {w:.3f} to the end (next resume '
+                         f'{t_next - t_fault:.2f} s); first commands {np.round(first, 2).tolist()}')
             worst = max(worst, w)
         print(f'MEASURED max |omega| before the first fault {w_before:.3f} rad/s; '
               f'{len(idx)} resumes; worst after a resume {worst:.3f} rad/s '
-              f'(bound {bound:.3f})', flush=True)
+              f'({worst / normal:.2f} x the normal {normal:g}; bound {bound:.3f})', flush=True)
         for line in lines:
             print('MEASURED ' + line, flush=True)
         self.assertLessEqual(worst, bound, '\n'.join(lines))
