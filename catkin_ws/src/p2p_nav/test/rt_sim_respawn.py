@@ -23,8 +23,8 @@ class SimRespawn(unittest.TestCase):
         cls.inject = rospy.Publisher('odometry_source/inject_fault', String, queue_size=1)
         wall = float(param('wall_timeout_s'))
         cls.t_inject = None
-        if cls.rec.wait_for(lambda: cls.rec.truth and cls.rec.first_motion_t() is not None,
-                            wall):
+        # (the predicate runs under the recorder's lock: read its list, call no method)
+        if cls.rec.wait_for(lambda: any(abs(s[3]) > 0.01 for s in cls.rec.truth), wall):
             t0 = cls.rec.first_motion_t()
             cls.rec.wait_sim_time(t0 + float(param('drive_before_s')), wall)
             deadline = time.monotonic() + 10.0
