@@ -66,6 +66,7 @@ KEYS = {
     'python3-catkin-pkg': _same('python3-catkin-pkg'),
     # ROS client library and tools
     'rospy': _ros('rospy', ['python3-rospy']),
+    'genpy': _ros('genpy', ['python3-genpy']),
     'rosgraph': _ros('rosgraph', ['python3-rosgraph']),
     'roslib': _ros('roslib', ['python3-roslib']),
     'rosnode': _ros('rosnode', ['python3-rosnode']),

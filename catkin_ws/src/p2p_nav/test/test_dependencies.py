@@ -61,6 +61,7 @@ MODULE_KEYS = {
     # catkin's own Python library: catkin depends on it on every platform
     'catkin_pkg': ('python3-catkin-pkg', 'catkin'),
     'rospy': ('rospy',),
+    'genpy': ('genpy',),
     'rosgraph': ('rosgraph',),
     'roslib': ('roslib',),
     'rosnode': ('rosnode',),

@@ -236,7 +236,7 @@ def test_bag_names_carry_date_time_and_track():
 
 try:                     # the bag tests need ROS's Python packages; the rest does not
     import rosbag
-    import rospy
+    import genpy
     from geometry_msgs.msg import PoseStamped
     from nav_msgs.msg import Odometry, Path
     from sensor_msgs.msg import NavSatFix, NavSatStatus
@@ -274,7 +274,7 @@ def _left_offset_points(xy, offset_m, spacing_m=0.1):
 
 def _odom(x, y, t, frame='map'):
     m = Odometry()
-    m.header.stamp = rospy.Time.from_sec(t)
+    m.header.stamp = genpy.Time.from_sec(t)
     m.header.frame_id = frame
     m.child_frame_id = 'base_link'
     m.pose.pose.position.x, m.pose.pose.position.y = x, y
@@ -284,7 +284,7 @@ def _odom(x, y, t, frame='map'):
 
 def _fix(lat, lon, t, status=2):          # 2 = NavSatStatus.STATUS_GBAS_FIX
     m = NavSatFix()
-    m.header.stamp = rospy.Time.from_sec(t)
+    m.header.stamp = genpy.Time.from_sec(t)
     m.header.frame_id = 'gps'
     m.status.status = status
     m.latitude, m.longitude = lat, lon
@@ -301,7 +301,7 @@ def write_bag(path, frame, xy, gt_offset=0.1, fix_offset=-0.2, ns='', with_gt=Tr
     fx = _left_offset_points(xy, fix_offset)
     counts = {}
     with rosbag.Bag(str(path), 'w') as bag:
-        t_first = rospy.Time.from_sec(t0)
+        t_first = genpy.Time.from_sec(t0)
         if with_datum:
             d = _fix(frame.datum_lat, frame.datum_lon, t0)
             bag.write(f'{ns}/map_datum', d, t_first)
@@ -323,17 +323,17 @@ def write_bag(path, frame, xy, gt_offset=0.1, fix_offset=-0.2, ns='', with_gt=Tr
             t = t0 + 0.1 * i
             if with_gt:
                 bag.write(f'{ns}/ground_truth', _odom(gt[i, 0], gt[i, 1], t),
-                          rospy.Time.from_sec(t))
+                          genpy.Time.from_sec(t))
                 counts['ground_truth'] = counts.get('ground_truth', 0) + 1
             if with_fix:
                 lat, lon = frame.to_geodetic(fx[i, 0], fx[i, 1])
-                bag.write(f'{ns}/fix', _fix(lat, lon, t), rospy.Time.from_sec(t))
+                bag.write(f'{ns}/fix', _fix(lat, lon, t), genpy.Time.from_sec(t))
                 counts['fix'] = counts.get('fix', 0) + 1
         if with_fix:                              # a NO_FIX message is skipped, not counted
             bad = _fix(float('nan'), float('nan'), t0 + 0.1 * n, NavSatStatus.STATUS_NO_FIX)
-            bag.write(f'{ns}/fix', bad, rospy.Time.from_sec(t0 + 0.1 * n))
+            bag.write(f'{ns}/fix', bad, genpy.Time.from_sec(t0 + 0.1 * n))
         if complete_at is not None:
-            tc = rospy.Time.from_sec(t0 + complete_at)
+            tc = genpy.Time.from_sec(t0 + complete_at)
             bag.write(f'{ns}/track_complete', Bool(True), tc)
             if after_complete_offset is not None:
                 # the robot sits 1 m off the line after the end: must not be scored
@@ -341,7 +341,7 @@ def write_bag(path, frame, xy, gt_offset=0.1, fix_offset=-0.2, ns='', with_gt=Tr
                     t = t0 + complete_at + 0.05 + 0.1 * k
                     x, y = xy[0] + 0.5 * (xy[1] - xy[0])
                     bag.write(f'{ns}/ground_truth', _odom(x - after_complete_offset, y, t),
-                              rospy.Time.from_sec(t))
+                              genpy.Time.from_sec(t))
     return counts
 
 
@@ -414,15 +414,15 @@ def test_bag_standstill_before_the_first_motion_left_out(tmp_path):
     pts = _left_offset_points(xy, 0.1)
     bag = tmp_path / 'start.bag'
     with rosbag.Bag(str(bag), 'w') as b:
-        b.write('/map_datum', _fix(frame.datum_lat, frame.datum_lon, T0), rospy.Time.from_sec(T0))
+        b.write('/map_datum', _fix(frame.datum_lat, frame.datum_lon, T0), genpy.Time.from_sec(T0))
         for i in range(30):              # 3 s held at the start, 0.5 m left of the line
             m = _odom(pts[0, 0] - 0.5 / math.sqrt(2), pts[0, 1] + 0.5 / math.sqrt(2), T0 + 0.1 * i)
-            b.write('/ground_truth', m, rospy.Time.from_sec(T0 + 0.1 * i))
+            b.write('/ground_truth', m, genpy.Time.from_sec(T0 + 0.1 * i))
         for i, (x, y) in enumerate(pts):
             t = T0 + 3.0 + 0.1 * i
             m = _odom(x, y, t)
             m.twist.twist.linear.x = 1.0  # moving
-            b.write('/ground_truth', m, rospy.Time.from_sec(t))
+            b.write('/ground_truth', m, genpy.Time.from_sec(t))
     ev = evaluate_run(load_waypoints(track).latlon, read_bag_run(str(bag)))
     assert ev.stats.n_samples == len(pts)
     assert ev.stats.max_abs_error_m == pytest.approx(0.1, abs=1e-6)
@@ -444,7 +444,7 @@ def test_bag_in_a_namespace_and_several_robots(tmp_path):
     write_bag(two, frame, xy, ns='/robot1')
     with rosbag.Bag(str(two), 'a') as b:
         b.write('/robot2/fix', _fix(frame.datum_lat, frame.datum_lon, 1.0),
-                rospy.Time.from_sec(1.0))
+                genpy.Time.from_sec(1.0))
     with pytest.raises(RunError, match='several topics match'):
         read_bag_run(str(two), topic='fix')
     assert read_bag_run(str(two), topic='/robot1/fix').topic == '/robot1/fix'
@@ -518,8 +518,8 @@ def test_ground_truth_in_another_frame_is_refused(tmp_path):
     bag = tmp_path / 'odomframe.bag'
     with rosbag.Bag(str(bag), 'w') as b:
         b.write('/map_datum', _fix(frame.datum_lat, frame.datum_lon, 1.0),
-                rospy.Time.from_sec(1.0))
-        b.write('/ground_truth', _odom(1.0, 1.0, 1.0, frame='odom'), rospy.Time.from_sec(1.0))
+                genpy.Time.from_sec(1.0))
+        b.write('/ground_truth', _odom(1.0, 1.0, 1.0, frame='odom'), genpy.Time.from_sec(1.0))
     with pytest.raises(RunError, match="frame 'odom'"):
         read_bag_run(str(bag))
 
