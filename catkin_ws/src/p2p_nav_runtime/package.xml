@@ -2,7 +2,7 @@
 <package format="3">
   <name>p2p_nav_runtime</name>
   <version>0.1.0</version>
-  <description>The ROS runtime every p2p_nav node shares: validated parameter reading, the master watch, a service call with a timeout, the guarded timer and the one node runner (init, construct, spin, safe output on shutdown, documented exit codes).</description>
+  <description>What every p2p_nav node shares of ROS: validated parameter reading, the master watch, a service call with a timeout, the guarded timer and the one node runner (init, construct, spin, safe output on shutdown, documented exit codes).</description>
   <maintainer email="p2p-nav@example.org">p2p_nav developers</maintainer>
   <license>MIT</license>
 
