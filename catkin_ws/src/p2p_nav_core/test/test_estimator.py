@@ -190,8 +190,6 @@ def test_a_clock_that_does_not_advance_predicts_nothing():
     x = est.x
     est.step(0.5, None, False, None, None)
     np.testing.assert_allclose(est.x, x)
-    est.step(0.4, None, False, None, None)               # went back: held
-    np.testing.assert_allclose(est.x, x)
 
 
 @pytest.mark.parametrize('kwargs', [{'period_s': 0.0}, {'history_s': 0.01}])
@@ -205,3 +203,93 @@ def test_commands_of_one_cycle_keep_the_last():
     est.set_command(0.0, (0.0, 0.0))
     assert est._command_at(0.01)[0] == (0.0, 0.0)
     assert math.isinf(est._command_at(0.01)[1])
+
+
+def test_a_second_replay_keeps_what_the_first_re_applied():
+    # a fix 5 cm north fused at 1.00 (stamp 0.98), its velocity a cycle later (replay), then
+    # another measurement stamped before the fix (replay again): the fix must stay fused
+    est = driving()
+    cycles(est, 0.0, 0.95)
+    est.step(1.00, Fix(0.98, 0.294, 0.05, np.eye(2) * 1e-6), True, None, HEADING)
+    est.set_command(1.00, (0.3, 0.0))
+    y = est.x[2]
+    assert y == pytest.approx(0.05, abs=0.002)
+    est.step(1.05, None, False, Velocity(0.98, 0.3, 0.0), HEADING)
+    est.set_command(1.05, (0.3, 0.0))
+    est.step(1.10, None, False, Velocity(0.97, 0.3, 0.0), HEADING)
+    assert est.x[2] == pytest.approx(y, abs=0.002)
+    assert sum(m[2] == 'pos' for m in est._meas) == 1
+
+
+def test_a_measurement_fused_at_a_cycle_time_survives_a_later_replay():
+    est = driving()
+    t_cycle = cycles(est, 0.0, 0.95)                     # stamped exactly at that cycle
+    est.step(1.00, Fix(t_cycle, 0.285, 0.05, np.eye(2) * 1e-6), True, None, HEADING)
+    est.set_command(1.00, (0.3, 0.0))
+    y = est.x[2]
+    est.step(1.05, None, False, Velocity(0.97, 0.3, 0.0), HEADING)   # replays from 0.95
+    assert est.x[2] == pytest.approx(y, abs=0.002)
+
+
+def in_order(events, period=PERIOD, v=0.3, w=0.5):
+    """The cv filter by hand over (t, kind, z, r) in time order (ties: fix, vel, heading),
+    predicting with the command (v, w) between them."""
+    kf = PoseKalman('cv', q=DEFAULT_PROCESS_NOISE)
+    kf.initialize([0.0, v, 0.0, 0.0, 0.0, 0.3], 1.0)
+    order = {'fix': 0, 'vel': 1, 'heading': 2}
+    t = 0.0
+    for te, kind, z, r in sorted(events, key=lambda e: (e[0], order[e[1]])):
+        if te > t:
+            kf.predict(te - t, (v, w), q_scale=(te - t) / period)
+            t = te
+        if kind == 'fix':
+            kf.update_position(z[0], z[1], r)
+        elif kind == 'vel':
+            kf.update_velocity(z[0], z[1], r)
+        else:
+            kf.update_heading(z[0], r[0], z[1], r[1])
+    return kf
+
+
+@pytest.mark.parametrize('lag_s', [0.03, 0.08, 0.12])
+def test_overlapping_replays_equal_the_filter_run_in_time_order(lag_s):
+    # a turning robot; each GGA arrives lag_s after its epoch, its RMC one cycle later, so
+    # replays overlap (the review's case: 39 mm apart before the history kept them)
+    speed, w_true, r_fix = 0.3, 0.3, np.eye(2) * 4e-4
+    est = PoseEstimator('cv', gate=FixGate(chi2=0.0), period_s=PERIOD)
+    est.step(0.0, Fix(0.0, 0.0, 0.0, r_fix), True, Velocity(0.0, speed, 0.0),
+             Heading(0.0, 1e-4, w_true, 1e-4))
+    est.set_command(0.0, (speed, 0.5))
+
+    def at(t):
+        return (speed / w_true * math.sin(w_true * t),
+                speed / w_true * (1 - math.cos(w_true * t)))
+
+    epochs = [round(0.1 * j + 0.013, 9) for j in range(1, 40)]
+    events = []
+    for k in range(1, 81):
+        t = round(k * PERIOD, 9)
+        fix = vel = None
+        for e in epochs:
+            if t - PERIOD < e + lag_s <= t:
+                fix = Fix(e, *at(e), r_fix)
+                events.append((e, 'fix', at(e), r_fix))
+            if t - 2 * PERIOD < e + lag_s <= t - PERIOD:
+                z = (speed * math.cos(w_true * e), speed * math.sin(w_true * e))
+                vel = Velocity(e, *z)
+                events.append((e, 'vel', z, vel.var_m2ps2))
+        est.step(t, fix, fix is not None, vel, Heading(w_true * t, 1e-4, w_true, 1e-4))
+        est.set_command(t, (speed, 0.5))
+        events.append((t, 'heading', (w_true * t, w_true), (1e-4, 1e-4)))
+    ref = in_order(events)
+    np.testing.assert_allclose(est.x, ref.x, atol=1e-9)
+
+
+def test_time_going_back_is_refused_and_a_stalled_clock_fuses_no_second_heading():
+    est = driving()
+    cycles(est, 0.0, 0.5)
+    p = est.P
+    est.step(0.5, None, False, None, HEADING)             # the same instant again
+    np.testing.assert_allclose(est.P, p)
+    with pytest.raises(ValueError, match='time went back'):
+        est.step(0.45, None, False, None, HEADING)

@@ -26,9 +26,18 @@ own model with the commands and headings that were really applied, at the cost o
 extra predict/update steps per fix (at 20 Hz with a 0.1 s lag, two cycles). Nothing is
 replayed at all when measurements are stamped within the current cycle.
 
-Process noise: Q is a variance per control cycle (``period_s``); a prediction over ``dt``
-adds Q * dt / period_s, so that splitting a cycle at a stamp adds the same noise as the
-whole cycle, and a cycle that came late adds more.
+Process noise: Q is a variance per control cycle (``period_s``). Over a step of ``dt`` the
+integrated components (X, Y, theta) get Q * dt / period_s, so a cycle that came late adds
+more random walk; in the ``cv`` model the command sets the velocities and the turn rate at
+every step, so their Q (how wrong the command may be) is added whole. Splitting a cycle at
+a stamp refines the Euler step of the ``cv`` model (the position integrates the velocity
+the command set at the last split, so the motion of a new command starts at the split,
+not one cycle later), which is a closer discretisation, not the same numbers: a replay
+equals the filter run in time order with the same splits.
+
+Time never goes back: a cycle earlier than the estimate raises ValueError (a ROS clock that
+stepped back: the caller resets the filter and stops), and a cycle at the very time of the
+estimate (a clock that did not advance) fuses no second heading.
 
 The ``paper`` model (eq. 7 as printed) adds the command to the velocity once per step, so
 it is only defined per whole cycle: with it, measurements are fused at the cycle time (the
@@ -204,14 +213,17 @@ class PoseEstimator:
         if not self.fuse_at_stamps:
             return now_s
         oldest = self._snaps[0][0] if self._snaps else now_s
-        return min(max(stamp_s, oldest), now_s)
+        return min(max(stamp_s, oldest), max(now_s, oldest))
 
     def _advance(self, now_s, new, heading):
         """Bring the estimate to ``now_s``, fusing ``new`` [(t, kind, msg)] at their times
         and ``heading`` at now; replays the history when a time lies before the estimate."""
         last_t = self._snaps[-1][0]
-        if now_s < last_t:                      # the clock went back: nothing to predict
-            now_s = last_t
+        if now_s < last_t:
+            raise ValueError(f'time went back: cycle at {now_s:.3f} s, the estimate is at '
+                             f'{last_t:.3f} s')
+        if now_s == last_t:                     # the clock did not advance: that cycle's
+            heading = None                      # heading is in already
         t0 = min([t for t, _, _ in new] + [now_s])
         # the last cycle at or before t0: the state to start from
         times = [t for t, _ in self._snaps]
@@ -236,6 +248,7 @@ class PoseEstimator:
                 self._snaps.append((te, self.kalman.state()))
             elif kind == 'old':
                 self._apply(item)
+                self._meas.append(item)         # still fused: the next replay needs it
             elif kind == 'fix':
                 nis = self.kalman.position_nis(item.x_m, item.y_m, item.cov)
                 verdict = self.gate.judge(nis, item.stamp_s)
@@ -246,6 +259,10 @@ class PoseEstimator:
                     self._fuse(te, 'pos', (item.x_m, item.y_m), item.cov)
             elif kind == 'vel':
                 self._fuse(te, 'vel', (item.vx_mps, item.vy_mps), item.var_m2ps2)
+            if te == start_t and kind != 'snap':
+                # fused at the start cycle's own time: that snapshot must hold it, since a
+                # later replay from it only re-applies what came after it
+                self._snaps[-1] = (start_t, self.kalman.state())
         t = self._predict(t, now_s)
         if heading is not None:
             self._fuse(now_s, 'heading', (heading.theta_rad, heading.omega_radps),
