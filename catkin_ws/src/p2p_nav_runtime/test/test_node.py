@@ -41,7 +41,8 @@ class FakeRos:
     def Duration(self, s):  # noqa: N802 -- rospy's name
         return s
 
-    def Timer(self, duration, callback, oneshot=False):  # noqa: N802 -- rospy's name
+    def Timer(self, duration, callback, oneshot=False, reset=False):  # noqa: N802 -- rospy's
+        assert reset, 'a guarded timer must survive ROS time moving backwards'
         t = FakeTimer(duration, callback, oneshot)
         self.timers.append(t)
         return t
@@ -174,14 +175,20 @@ class Bug:
         return {}['missing']
 
 
+class Fine:
+    def __init__(self, runtime):
+        pass
+
+
 @pytest.mark.parametrize('cls, code, text', [
     (BadParameter, EXIT_BAD_PARAMETER, '~rate_hz must be a finite number > 0, got 0.0'),
     (BadInput, EXIT_BAD_PARAMETER, 'track.csv line 3'),
     (NoHardware, EXIT_HARDWARE, 'hardware unavailable: /dev/spidev0.0'),
     (Bug, EXIT_INTERNAL_ERROR, "KeyError: 'missing'"),
+    (Fine, EXIT_BAD_PARAMETER, '~master_lost_after_s must be 0 (off) or >= the ping'),
 ])
 def test_start_up_errors_exit_with_their_documented_code(cls, code, text):
-    ros = FakeRos()
+    ros = FakeRos({'~master_lost_after_s': 0.1} if cls is Fine else None)
     assert run(cls, ros) == code
     fatal = ros.texts('fatal')
     assert len(fatal) == 1 and text in fatal[0], fatal

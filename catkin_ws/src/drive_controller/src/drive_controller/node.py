@@ -2,10 +2,12 @@
 [left, right] DAC values on steering_topic, at ~rate_hz.
 
 Parameters: :mod:`drive_controller.config` (wheel track, DAC fit and cap, reverse, command
-timeout, rate; defaults = config/robot.yaml, docs/interfaces.md). Safety: stop_topic true latches zero until false (published at once);
-a non-finite command gives zero at once; no cmd_vel gives zero at the last tick before
-the command is ~cmd_timeout_s old (stale when age + 1/~rate_hz > ~cmd_timeout_s, since a
-published value is held until the next tick).
+timeout, rate; defaults = config/robot.yaml, docs/interfaces.md).
+
+Safety: stop_topic true latches zero until false (published at once); a non-finite command
+gives zero at once; no cmd_vel gives zero at the last tick before the command is
+~cmd_timeout_s old (stale when age + 1/~rate_hz > ~cmd_timeout_s, since a published value
+is held until the next tick); the shutdown's zero is latched for good.
 """
 import math
 import threading
@@ -29,6 +31,7 @@ class DriveControllerNode:
         self._cmd = None            # latest (v, omega)
         self._cmd_stamp = None      # its receipt time (ROS time)
         self._stopped = False
+        self._closing = False       # set by safe_output: zero until the process ends
         self._last_reason = None
 
         self.pub = rospy.Publisher('steering_topic', Int16MultiArray, queue_size=1)
@@ -75,7 +78,7 @@ class DriveControllerNode:
             stamp = self._cmd_stamp
             age = (now - stamp).to_sec() if stamp is not None else float('inf')
             cmd, reason = select_command(self._cmd, age, self.cfg.cmd_timeout_s,
-                                         self._stopped, self.period_s)
+                                         self._stopped or self._closing, self.period_s)
             if cmd is None:
                 self._publish(ZERO)
             else:
@@ -92,7 +95,7 @@ class DriveControllerNode:
         """Zero on steering_topic, latched until the process ends (the runner calls it on
         shutdown and on an unexpected error)."""
         with self._lock:
-            self._stopped = True
+            self._closing = True            # stop_topic false cannot release this one
             try:
                 self._publish(ZERO)
             except rospy.ROSException:      # publisher already closed by the shutdown

@@ -100,6 +100,9 @@ class MotorDriver:
             self._pins.write(CS_ROLE, ltc1661.HIGH)
 
     def _apply(self, out):
+        # not safe from the first write on: a write that fails half-way leaves the watchdog
+        # free to try the stop again
+        self._safe = False
         stops = ltc1661.LEFT_STOP_ROLES + ltc1661.RIGHT_STOP_ROLES
         for role in stops:
             if out.pins[role] == ltc1661.STOPPED_LEVEL:

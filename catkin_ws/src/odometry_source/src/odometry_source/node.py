@@ -58,6 +58,7 @@ from p2p_nav_core.estimation.measurements import (angle_variances, body_velocity
                                                   odom_covariances)
 from p2p_nav_core.geo.angles import yaw_to_quaternion
 from p2p_nav_core.geo.geodesy import GeodesyError, LocalFrame
+from p2p_nav_runtime.master_watch import PING_ERRORS
 from p2p_nav_runtime.params import ParamError, Params
 from p2p_nav_runtime.timed_service import ServiceFailed, TimedService
 from point_creator.srv import GetPoint, GetPointRequest
@@ -141,7 +142,7 @@ class OdometrySourceNode:
         """~controller and its gains, read as at start-up (one call for the namespace)."""
         try:
             ns = rospy.get_param('~', {})
-        except (rospy.ROSException, OSError) as e:
+        except (rospy.ROSException,) + PING_ERRORS as e:     # a flaky master: next time
             rospy.logwarn_throttle(10.0, f'odometry_source: cannot read the parameters: {e}')
             return
         try:
@@ -212,8 +213,9 @@ class OdometrySourceNode:
             return
         try:
             self._run_cycle()
-        except rospy.ROSException:
-            # a publisher closed under a cycle that was running when shutdown began
+        except Exception:  # noqa: BLE001 -- re-raised unless the node is stopping
+            # a cycle that was running when the shutdown began meets closed publishers and
+            # services: the safe output is already written, this is no bug
             if self._shutting_down or rospy.is_shutdown():
                 return
             raise
@@ -253,6 +255,17 @@ class OdometrySourceNode:
             self.controller.reset()
             self._last_control_s = None
 
+    def _without_heading(self, now_s, fix, fix_new, velocity):
+        """A cycle without a heading: the fix and the velocity are still fused at their
+        stamps (the filter keeps them for the next replay); returns a failure reason."""
+        if not self.estimator.initialized:
+            return None
+        result, failed = self._estimate(self.estimator.step, now_s, fix, fix_new, velocity,
+                                        None)
+        if result is not None and result.verdict == 'reinit':
+            return 'GPS fixes inconsistent with the estimate; filter reset'
+        return failed
+
     def _estimate(self, fn, *args):
         """Run an estimator step; a numerical failure resets the filter (returns the
         reason, or None)."""
@@ -272,6 +285,11 @@ class OdometrySourceNode:
         msg, receipt = fix
         # fused at its stamp, which cannot be later than its receipt (a clock ahead)
         stamp_s = min(msg.header.stamp.to_sec(), receipt.to_sec())
+        if stamp_s > now_s + self.period_s:
+            if self.estimator.initialized:
+                self.estimator.reset()
+            return ZERO, (f'GPS fix stamped {stamp_s - now_s:.2f} s in the future: ROS time '
+                          f'went back; filter reset, waiting for a new fix')
         # The command published now is held until the next cycle: stop when the fix will
         # be older than the timeout by then (the last cycle before the deadline).
         problem = fix_problem(msg.status.status, msg.latitude, msg.longitude,
@@ -299,19 +317,20 @@ class OdometrySourceNode:
             else:
                 rospy.logwarn_throttle(10.0, 'odometry_source: ignoring non-finite vel')
 
+        fix_now = Fix(stamp_s, pos[0], pos[1], pos_cov)
         try:
             ang = self.angle_srv.call(AngleRequest())
         except ServiceFailed as e:
-            _, failed = self._estimate(self.estimator.predict_to, now_s)
-            return ZERO, failed or f'Angle service failed: {e}'
+            return ZERO, self._without_heading(now_s, fix_now, fix_new, velocity) or \
+                f'Angle service failed: {e}'
         if not (math.isfinite(ang.angle) and math.isfinite(ang.omega)):
-            _, failed = self._estimate(self.estimator.predict_to, now_s)
-            return ZERO, failed or 'Angle returned a non-finite heading or turn rate'
+            return ZERO, self._without_heading(now_s, fix_now, fix_new, velocity) or \
+                'Angle returned a non-finite heading or turn rate'
         var_ang, var_om = angle_variances(ang.std_dev_ang, ang.std_dev_omega)
 
         result, failed = self._estimate(
-            self.estimator.step, now_s, Fix(stamp_s, pos[0], pos[1], pos_cov), fix_new,
-            velocity, Heading(ang.angle, var_ang, ang.omega, var_om))
+            self.estimator.step, now_s, fix_now, fix_new, velocity,
+            Heading(ang.angle, var_ang, ang.omega, var_om))
         if failed:
             return ZERO, failed
         if result.verdict == 'init':

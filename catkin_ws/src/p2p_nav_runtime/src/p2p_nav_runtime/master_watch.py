@@ -164,17 +164,23 @@ class MasterWatch:
         self.on_lost(reason)
 
 
-def from_params(params, master_uri, caller_id, on_lost, period_s=DEFAULT_PERIOD_S):
-    """A started :class:`MasterWatch` from the node parameter ``~master_lost_after_s``
-    (default 1.0 s; 0 disables: returns None), read with ``params``
-    (:class:`p2p_nav_runtime.params.Params`). Raises its ParamError for a value that is
-    neither 0 nor >= ``period_s``."""
+def lost_after_param(params, period_s=DEFAULT_PERIOD_S):
+    """``~master_lost_after_s`` (s; default 1.0, 0 = no watch), read with ``params``
+    (:class:`p2p_nav_runtime.params.Params`); ParamError for a value that is neither 0 nor
+    >= ``period_s``."""
     lost_after_s = params.number(PARAM_NAME, DEFAULT_LOST_AFTER_S, nonnegative=True)
-    if lost_after_s == 0:
-        return None
-    if lost_after_s < period_s:
+    if lost_after_s != 0 and lost_after_s < period_s:
         raise ParamError(f'{params.prefix}{PARAM_NAME} must be 0 (off) or >= the ping '
                          f'period {period_s:g} s, got {lost_after_s:g}')
+    return lost_after_s
+
+
+def from_params(params, master_uri, caller_id, on_lost, period_s=DEFAULT_PERIOD_S):
+    """A started :class:`MasterWatch` from the node parameter ``~master_lost_after_s``
+    (:func:`lost_after_param`; 0 disables: returns None)."""
+    lost_after_s = lost_after_param(params, period_s)
+    if lost_after_s == 0:
+        return None
     return MasterWatch(master_uri, caller_id, on_lost, period_s=period_s,
                        lost_after_s=lost_after_s).start()
 

@@ -46,7 +46,7 @@ import threading
 import traceback
 
 from p2p_nav_core.blas import limit_blas_threads
-from p2p_nav_runtime.master_watch import EXIT_CODE_MASTER_LOST, watch_node
+from p2p_nav_runtime.master_watch import EXIT_CODE_MASTER_LOST, lost_after_param, watch_node
 from p2p_nav_runtime.params import ParamError, Params
 
 EXIT_OK = 0
@@ -102,9 +102,13 @@ class Runtime:
         return guarded
 
     def timer(self, period_s, callback, oneshot=False):
-        """A ``rospy.Timer`` (ROS time) whose callback is guarded."""
+        """A ``rospy.Timer`` (ROS time) whose callback is guarded.
+
+        ``reset=True``: when ROS time moves backwards (a restarted sim clock, a bag played in
+        a loop) the timer starts over instead of raising out of its thread, which would end
+        it as silently as an exception in the callback."""
         return self.ros.Timer(self.ros.Duration(period_s), self.guard(callback),
-                              oneshot=oneshot)
+                              oneshot=oneshot, reset=True)
 
     def fail(self, exc, where):
         """An unexpected exception: safe output now, fatal log with the traceback, exit
@@ -119,12 +123,12 @@ class Runtime:
             self.ros.logerr(f'{self.name}: another error in {where} while stopping: '
                             f'{type(exc).__name__}: {exc}')
             return
+        for callback in self._on_failure:   # first: the hard exit, should a log call hang
+            callback()
         self.write_safe_output()
         self.ros.logfatal(f'{self.name}: unexpected error in {where}: {type(exc).__name__}: '
                           f'{exc}; safe output written, exiting with code '
                           f'{EXIT_INTERNAL_ERROR}\n{text}')
-        for callback in self._on_failure:
-            callback()
         self.ros.signal_shutdown(f'internal error in {where}: {type(exc).__name__}: {exc}')
 
     def write_safe_output(self):
@@ -162,6 +166,7 @@ def main(name, node_class, ros=None, master_uri=None, exit=sys.exit):
         cls = load_class(node_class) if isinstance(node_class, str) else node_class
         bad_input = (ParamError,) + tuple(getattr(cls, 'BAD_INPUT', ()))
         hardware = tuple(getattr(cls, 'HARDWARE_ERRORS', ()))
+        lost_after_param(runtime.params)        # the master watch's own, checked first
         node = cls(runtime)
     except bad_input as exc:
         ros.logfatal(f'{name}: {exc}')

@@ -18,9 +18,14 @@ class TimedService:
     def __init__(self, name, srv_type, timeout_s):
         self.name, self.srv_type, self.timeout_s = name, srv_type, timeout_s
         self._proxy = None
+        self._closed = False
         self._pool = concurrent.futures.ThreadPoolExecutor(max_workers=1)
 
     def call(self, req):
+        """The service's response to ``req``; ServiceFailed on an error, a timeout, or
+        after :meth:`close`."""
+        if self._closed:
+            raise ServiceFailed(f'{self.name}: closed')
         if self._proxy is None:
             self._proxy = rospy.ServiceProxy(self.name, self.srv_type, persistent=True)
         future = self._pool.submit(self._proxy.call, req)
@@ -46,5 +51,7 @@ class TimedService:
                 pass
 
     def close(self):
+        """Close the connection; later calls fail with ServiceFailed."""
+        self._closed = True
         self._drop()
         self._pool.shutdown(wait=False)

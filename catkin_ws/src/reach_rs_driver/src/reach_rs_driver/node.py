@@ -39,7 +39,10 @@ from reach_rs_driver.config import read_config
 from reach_rs_driver.link import LinkReader, SerialTransport, TcpTransport
 
 VTG_FALLBACK_S = 1.0     # VTG is used for vel only when no RMC velocity came this long
-GNSS_MAX_AGE_S = 1.0     # a GNSS time this much older than the receipt: the clock is off
+# A GNSS time more than this before its receipt means a clock that is not synchronised: a
+# receiver's output latency is tens of ms (the Reach), and a clock ahead by d looks like a
+# latency d, which would put every fix d * v behind along the track, unnoticed by the gate.
+GNSS_MAX_AGE_S = 0.25
 WARN_PERIOD_S = 5.0      # throttle of the warnings about bad lines and link problems
 STATS_PERIOD_S = 60.0    # period of the info line with the counters
 

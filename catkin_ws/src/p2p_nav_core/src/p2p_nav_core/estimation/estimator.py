@@ -181,7 +181,9 @@ class PoseEstimator:
         their stamps, the heading now. Returns a :class:`StepResult`.
 
         Not initialised, ``fix`` (new or not) and ``heading`` initialise the filter at
-        ``now_s`` (with ``vel``'s velocity when given, else standstill)."""
+        ``now_s`` (with ``vel``'s velocity when given, else standstill). Once initialised
+        ``heading`` may be None (a cycle without the IMU): the fix and the velocity are
+        fused all the same."""
         if not self.kalman.initialized:
             vx, vy = (vel.vx_mps, vel.vy_mps) if vel is not None else (0.0, 0.0)
             self.kalman.initialize([fix.x_m, vx, fix.y_m, vy, heading.theta_rad,
