@@ -16,9 +16,11 @@ BLAS_THREAD_VARIABLES = ('OPENBLAS_NUM_THREADS', 'OMP_NUM_THREADS', 'MKL_NUM_THR
 
 
 def limit_blas_threads(environ=None):
-    """Set each of :data:`BLAS_THREAD_VARIABLES` to 1 unless already set (a user's own
-    value wins); returns the names it set. ``environ``: the mapping to change (default
-    ``os.environ``)."""
+    """Set each of :data:`BLAS_THREAD_VARIABLES` to 1 unless it is already set.
+
+    A user's own value wins. ``environ``: the mapping to change (default ``os.environ``).
+    Returns the names it set.
+    """
     env = os.environ if environ is None else environ
     done = []
     for name in BLAS_THREAD_VARIABLES:

@@ -23,7 +23,10 @@ class GeodesyError(ValueError):
 
 
 def check_latlon(lat, lon, what='position'):
-    """Raise :class:`GeodesyError` unless lat/lon are finite and in range."""
+    """Raise :class:`GeodesyError` unless lat/lon are finite and in range.
+
+    ``lat``, ``lon``: degrees, scalars or arrays; ``what`` names the input in the message.
+    """
     lat_a = np.asarray(lat, dtype=float)
     lon_a = np.asarray(lon, dtype=float)
     if not (np.all(np.isfinite(lat_a)) and np.all(np.isfinite(lon_a))):
@@ -47,6 +50,7 @@ class UtmZone:
 
     @property
     def epsg(self):
+        """The EPSG code of WGS 84 / UTM in this zone (326NN north, 327NN south)."""
         return (32700 if self.south else 32600) + int(self.number)
 
     def __str__(self):
@@ -54,7 +58,10 @@ class UtmZone:
 
 
 def utm_zone(lat, lon):
-    """The UTM zone of a WGS84 position, with the Norway (32V) and Svalbard (X) exceptions."""
+    """The UTM zone of a WGS84 position, with the Norway (32V) and Svalbard (X) exceptions.
+
+    ``lat``, ``lon``: degrees.
+    """
     check_latlon(lat, lon)
     if not -80.0 <= lat <= 84.0:
         raise GeodesyError(f'latitude {lat} is outside UTM coverage (-80..84 degrees); use UPS')
@@ -97,7 +104,7 @@ class UtmProjection:
 
 
 def to_utm(lat, lon, zone=None):
-    """Project one WGS84 position to UTM.
+    """Project one WGS84 position (``lat``, ``lon`` in degrees) to UTM.
 
     Returns (easting_m, northing_m, zone). The zone is computed from the position unless
     given (an int for the northern hemisphere, or a :class:`UtmZone`).
@@ -111,7 +118,11 @@ def to_utm(lat, lon, zone=None):
 
 
 def from_utm(easting, northing, zone):
-    """Inverse of :func:`to_utm`: returns (lat, lon) degrees."""
+    """Inverse of :func:`to_utm`: returns (lat, lon) degrees.
+
+    ``easting``, ``northing``: metres in ``zone`` (an int for the northern hemisphere, or a
+    :class:`UtmZone`).
+    """
     if not isinstance(zone, UtmZone):
         zone = UtmZone(int(zone))
     lat, lon = UtmProjection(zone).inverse(easting, northing)
@@ -119,7 +130,10 @@ def from_utm(easting, northing, zone):
 
 
 class LocalFrame:
-    """The local ENU ``map`` frame: metres east/north of a datum."""
+    """The local ENU ``map`` frame: metres east/north of a datum.
+
+    ``datum_lat``, ``datum_lon``: the datum (degrees), not within 1 degree of a pole.
+    """
 
     def __init__(self, datum_lat, datum_lon):
         check_latlon(datum_lat, datum_lon, 'datum')
@@ -165,7 +179,10 @@ class LocalFrame:
 
 
 def haversine_m(lat1, lon1, lat2, lon2, radius_m=6371008.8):
-    """Great-circle distance in metres (mean Earth radius); fine for gap checks."""
+    """Great-circle distance in metres (mean Earth radius); fine for gap checks.
+
+    ``lat1``, ``lon1``, ``lat2``, ``lon2``: the two positions (degrees).
+    """
     p1, p2 = math.radians(lat1), math.radians(lat2)
     dp = p2 - p1
     dl = math.radians(lon2 - lon1)

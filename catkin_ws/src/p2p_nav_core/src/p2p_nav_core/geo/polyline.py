@@ -19,7 +19,10 @@ def _as_points(points):
 
 
 def drop_repeats(points, tol_m=1e-9):
-    """Remove consecutive points closer than ``tol_m`` (zero-length segments)."""
+    """Remove consecutive points closer than ``tol_m`` (zero-length segments).
+
+    ``points``: (N, 2) x, y metres.
+    """
     pts = _as_points(points)
     if len(pts) == 0:
         return pts
@@ -31,7 +34,8 @@ def drop_repeats(points, tol_m=1e-9):
 def resample(points, spacing_m):
     """Points every ``spacing_m`` metres along the polyline (the paper's ``d_traject``).
 
-    The first and the last point of the input are kept; the last interval may be shorter.
+    ``points``: (N, 2) x, y metres. The first and the last point of the input are kept;
+    the last interval may be shorter.
     """
     if not spacing_m > 0:
         raise ValueError(f'spacing_m must be > 0, got {spacing_m}')
@@ -63,7 +67,10 @@ class Projection:
 
 
 class Polyline:
-    """An open polyline with arc length, projection and signed cross-track distance."""
+    """An open polyline with arc length, projection and signed cross-track distance.
+
+    ``points``: (N, 2) x, y metres, at least two distinct ones (repeats are dropped).
+    """
 
     def __init__(self, points):
         pts = drop_repeats(points)
@@ -76,6 +83,7 @@ class Polyline:
 
     @property
     def length_m(self):
+        """Total arc length of the polyline (m)."""
         return float(self.stations[-1])
 
     def heading_at(self, segment):
@@ -84,10 +92,11 @@ class Polyline:
         return float(np.arctan2(dy, dx))
 
     def project_many(self, xy):
-        """Vectorised projection of (M, 2) points.
+        """Vectorised projection of (M, 2) points (x, y metres).
 
         Returns a dict of arrays: ``cross_track_m``, ``along_track_m``, ``segment``,
-        ``before_start``, ``after_end``.
+        ``closest_x``, ``closest_y`` (the closest point on the polyline), ``before_start``,
+        ``after_end``.
         """
         q = np.atleast_2d(np.asarray(xy, dtype=float))
         a = self.points[:-1]                              # (S, 2)
@@ -124,7 +133,7 @@ class Polyline:
         }
 
     def project(self, x, y):
-        """Project one point; returns a :class:`Projection`."""
+        """Project one point (``x``, ``y`` in metres); returns a :class:`Projection`."""
         r = self.project_many([[x, y]])
         return Projection(float(r['cross_track_m'][0]), float(r['along_track_m'][0]),
                           int(r['segment'][0]),
@@ -132,5 +141,8 @@ class Polyline:
                           bool(r['before_start'][0]), bool(r['after_end'][0]))
 
     def cross_track(self, x, y):
-        """Signed cross-track distance of one point (left of travel positive)."""
+        """Signed cross-track distance (m) of one point (left of travel positive).
+
+        ``x``, ``y``: the point (m).
+        """
         return self.project(x, y).cross_track_m

@@ -39,7 +39,10 @@ class TrackError(ValueError):
 # ----------------------------------------------------------------------------- checks
 
 def check_points(latlon, what='line'):
-    """(N, 2) float array of valid lat/lon, or :class:`TrackError` naming the bad point."""
+    """(N, 2) float array of valid lat/lon, or :class:`TrackError` naming the bad point.
+
+    ``latlon``: N >= 2 (lat, lon) points in degrees; ``what`` names the input in errors.
+    """
     try:
         pts = np.asarray(latlon, dtype=float)
     except (TypeError, ValueError):
@@ -61,10 +64,11 @@ def check_points(latlon, what='line'):
 
 
 def segments_cross(xy):
-    """Index pair (i, j) of the first two segments of a polyline that cross, touch or
-    overlap, or None: j >= i + 2, or j = i + 1 when the line folds straight back on itself.
-    A closed loop (the last point on the first) is a crossing too: the robot would not know
-    where the track ends.
+    """Index pair (i, j) of the first two segments that cross, touch or overlap, or None.
+
+    j >= i + 2, or j = i + 1 when the line folds straight back on itself. A closed loop (the
+    last point on the first) is a crossing too: the robot would not know where the track
+    ends.
 
     ``xy``: (N, 2) metres. shapely's ``is_simple`` (GEOS, O(n log n): 0.3 ms for 6,000
     segments, where a pairwise test took 0.9 s) decides; only a line that is not simple is
@@ -90,8 +94,12 @@ def segments_cross(xy):
 
 
 def check_line_xy(xy, what='line'):
-    """Refuse a metric polyline that is zero-length or crosses itself; returns it without
-    repeated points."""
+    """Refuse a metric polyline that is zero-length or crosses itself.
+
+    ``xy``: (N, 2) metres. Returns it without repeated points (closer than 1e-6 m); raises
+    :class:`TrackError`, naming ``what``, for a line shorter than :data:`MIN_LENGTH_M` or
+    one that crosses itself (:func:`segments_cross`).
+    """
     pts = drop_repeats(xy, tol_m=1e-6)
     if len(pts) < 2:
         raise TrackError(f'{what}: zero-length line (all points are the same position)')
@@ -110,8 +118,11 @@ def check_line_xy(xy, what='line'):
 # ----------------------------------------------------------------------------- sources
 
 def ab_line(lat_a, lon_a, lat_b, lon_b, extend_m=0.0):
-    """The straight line from A to B (in the local frame at A), extended ``extend_m``
-    metres past B. Returns the two end points as lat/lon."""
+    """The straight line from A to B, extended ``extend_m`` metres past B.
+
+    ``lat_a``, ``lon_a``, ``lat_b``, ``lon_b``: A and B (degrees). The line is extended in
+    the local frame at A. Returns the two end points as a (2, 2) lat/lon array.
+    """
     pts = check_points([[lat_a, lon_a], [lat_b, lon_b]], 'AB line')
     if not math.isfinite(extend_m) or extend_m < 0:
         raise TrackError(f'AB line: the extension past B must be >= 0 m, got {extend_m}')
@@ -165,8 +176,12 @@ def _pick(lines, where, index, kind):
 
 
 def parse_geojson(text, where='<geojson>', index=None):
-    """The lat/lon line of a GeoJSON LineString, MultiLineString, Feature or
-    FeatureCollection (``index``: which line, 1-based, when there are several)."""
+    """The lat/lon line of GeoJSON text: a geometry, a Feature or a FeatureCollection.
+
+    The lines are those of its LineString, MultiLineString and GeometryCollection
+    geometries (``index``: which line, 1-based, when there are several); ``where`` names
+    the input in errors.
+    """
     try:
         obj = json.loads(text)
     except json.JSONDecodeError as e:
@@ -189,12 +204,16 @@ def parse_geojson(text, where='<geojson>', index=None):
 
 
 def read_geojson(path, index=None):
+    """The lat/lon line of a GeoJSON file (``index`` as in :func:`parse_geojson`)."""
     return parse_geojson(_read_text(path), os.fspath(path), index)
 
 
 def geojson_text(lines, properties=None):
-    """GeoJSON of lat/lon lines: one line -> a Feature, several -> a FeatureCollection
-    (property ``line`` = K, 1-based, in serpentine order)."""
+    """GeoJSON text of lat/lon lines: one line -> a Feature, several -> a FeatureCollection.
+
+    With several lines each feature has the property ``line`` = K (1-based, in serpentine
+    order); ``properties`` are copied into every feature.
+    """
     feats = []
     for k, line in enumerate(lines, start=1):
         props = dict(properties or {})
@@ -227,6 +246,7 @@ def parse_kml(text, where='<kml>', index=None):
 
 
 def read_kml(path, index=None):
+    """The lat/lon line of a KML file (``index`` as in :func:`parse_geojson`)."""
     return parse_kml(_read_text(path), os.fspath(path), index)
 
 
@@ -235,8 +255,12 @@ _LON_NAMES = ('lon', 'lng', 'long', 'longitude', 'x_lon')
 
 
 def parse_csv(text, where='<csv>'):
-    """A CSV line: ``lat,lon`` rows (any format the waypoint loader reads), or a CSV with a
-    header naming the columns (lat/latitude and lon/lng/long/longitude, any order)."""
+    """The lat/lon line of CSV text: ``lat,lon`` rows, or columns named by a header.
+
+    Rows without a header are read as the waypoint loader reads them (any of its formats);
+    a header names the columns (lat/latitude/y_lat and lon/lng/long/longitude/x_lon, any
+    order). ``where`` names the input in errors.
+    """
     rows = [r for r in text.splitlines() if r.split('#', 1)[0].strip()]
     if not rows:
         raise TrackError(f'{where}: empty file: no points')
@@ -284,9 +308,12 @@ def _read_text(path):
 
 
 def read_track(path, index=None):
-    """A lat/lon line from a file: GeoJSON (``.geojson``, ``.json``), KML (``.kml``), or a
-    CSV / waypoint file (anything else). Multi-line waypoint files (``# line K``) are read
-    as one polyline, as point_creator reads them."""
+    """A lat/lon line from a file, read as its extension says.
+
+    GeoJSON (``.geojson``, ``.json``), KML (``.kml``; a ``.kmz`` is refused), or a CSV /
+    waypoint file (anything else). Multi-line waypoint files (``# line K``) are read as one
+    polyline, as point_creator reads them. ``index`` as in :func:`parse_geojson`.
+    """
     path = os.fspath(path)
     ext = os.path.splitext(path)[1].lower()
     if ext in ('.geojson', '.json'):
@@ -304,9 +331,12 @@ def read_track(path, index=None):
 
 
 def teach_line(latlon, min_step_m=DEFAULT_TEACH_STEP_M, what='taught run'):
-    """Thin a driven run to a line: keep a position only when it is ``min_step_m`` from
-    the last kept one (GPS noise while standing still would otherwise zig-zag), and always
-    the last position."""
+    """Thin a driven run (lat/lon degrees) to a line, one position per ``min_step_m``.
+
+    A position is kept only when it is ``min_step_m`` from the last kept one (GPS noise
+    while standing still would otherwise zig-zag), and the last position is kept unless it
+    lies within half a step of the last kept one (GPS noise around where the robot stopped).
+    """
     pts = check_points(latlon, what)
     if not min_step_m > 0:
         raise TrackError(f'{what}: the teach step must be > 0 m, got {min_step_m}')
@@ -327,11 +357,14 @@ def teach_line(latlon, min_step_m=DEFAULT_TEACH_STEP_M, what='taught run'):
 # ----------------------------------------------------------------------------- building
 
 def offset_line(xy, distance_m):
-    """The polyline ``xy`` ((N, 2) m) offset ``distance_m`` (m) to its LEFT (negative: to
-    its right), in its own direction: shapely's ``offset_curve`` with mitred joins, which
-    also cuts the loops an offset makes on the inside of a bend tighter than the offset
-    (1.7 ms for the slinger track, against 114 ms hand-written, the same line). Vertices
-    sharper than a mitre of 5 times the offset are bevelled."""
+    """The polyline ``xy`` offset ``distance_m`` to its LEFT (negative: to its right).
+
+    ``xy``: (N, 2) m; ``distance_m``: m. The offset line runs in the direction of ``xy``:
+    shapely's ``offset_curve`` with mitred joins, which also cuts the loops an offset makes
+    on the inside of a bend tighter than the offset (1.7 ms for the slinger track, against
+    114 ms hand-written, the same line). Vertices sharper than a mitre of 5 times the
+    offset are bevelled.
+    """
     g = LineString(drop_repeats(xy, tol_m=1e-6)).offset_curve(distance_m, join_style='mitre',
                                                               mitre_limit=5.0)
     if g.is_empty or g.geom_type != 'LineString':
@@ -344,7 +377,8 @@ def build_lines(latlon, spacing_m=DEFAULT_SPACING_M, parallel=1, width_m=None,
                 side='right', what='line'):
     """The output lines (lat/lon arrays, in the order to drive them).
 
-    ``spacing_m``: resample each line to this spacing (0: keep the points as given).
+    ``latlon``: the base line, (N, 2) degrees. ``spacing_m``: resample each line to this
+    spacing (0: keep the points as given).
     ``parallel`` > 1: that many lines ``width_m`` apart, offset to ``side`` (right/left of
     the base line's direction), every second one reversed (serpentine order).
     """
@@ -398,9 +432,12 @@ def format_track(lines):
 
 
 def save_track(path, lines, fmt='auto'):
-    """Write lines as a waypoint file or, for ``.geojson``/``.json`` (or ``fmt='geojson'``),
-    GeoJSON. A waypoint file is read back with the loader point_creator uses first, so a
-    file it would refuse (e.g. points further apart than its gap limit) is never written."""
+    """Write lat/lon lines as a waypoint file or as GeoJSON; returns the text written.
+
+    GeoJSON for ``.geojson``/``.json`` (or ``fmt='geojson'``), else a waypoint file. A
+    waypoint file is read back with the loader point_creator uses first, so a file it would
+    refuse (e.g. points further apart than its gap limit) is never written.
+    """
     path = os.fspath(path)
     if fmt == 'auto':
         fmt = 'geojson' if os.path.splitext(path)[1].lower() in ('.geojson', '.json') \

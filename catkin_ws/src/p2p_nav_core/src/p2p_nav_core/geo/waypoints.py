@@ -61,6 +61,7 @@ class Track:
 
     @property
     def first(self):
+        """(lat, lon) of the first waypoint (degrees)."""
         return float(self.latlon[0, 0]), float(self.latlon[0, 1])
 
 
@@ -151,7 +152,10 @@ def load_waypoints(path, max_gap_m=DEFAULT_MAX_GAP_M, extra_columns=0):
 
 
 def format_waypoints(latlon):
-    """Text of a waypoint file in the authors' documented format: ``lat lon`` per line."""
+    """Text of a waypoint file in the authors' documented format: ``lat lon`` per line.
+
+    ``latlon``: (N, 2) degrees, written with 10 decimals.
+    """
     return ''.join(f'{lat:.10f} {lon:.10f}\n' for lat, lon in np.asarray(latlon, dtype=float))
 
 
