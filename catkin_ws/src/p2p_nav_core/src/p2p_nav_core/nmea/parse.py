@@ -81,10 +81,13 @@ _LON = re.compile(r'^(\d{1,3})(\d{2}(?:\.\d{1,12})?)$')
 
 @dataclass(frozen=True)
 class GgaFix:
-    """One GGA sentence. ``lat_deg``/``lon_deg`` are NaN when ``quality`` is not a fix
-    (0 or a quality nmea_navsat_driver maps to NO_FIX). ``alt_msl_m`` is the antenna
-    altitude above mean sea level, ``geoid_sep_m`` the geoid separation (NaN if empty);
-    ``utc_s`` the UTC time of day in seconds (None if the field is empty)."""
+    """One GGA sentence, parsed.
+
+    ``lat_deg``/``lon_deg`` are NaN when ``quality`` is not a fix (0 or a quality
+    nmea_navsat_driver maps to NO_FIX). ``alt_msl_m`` is the antenna altitude above mean
+    sea level, ``geoid_sep_m`` the geoid separation (NaN if empty); ``utc_s`` the UTC time
+    of day in seconds (None if the field is empty).
+    """
 
     talker: str
     utc_s: object
@@ -98,22 +101,27 @@ class GgaFix:
 
     @property
     def has_fix(self):
+        """Whether ``quality`` is one that nmea_navsat_driver maps to a fix (not NO_FIX)."""
         return _STATUS_BY_QUALITY.get(self.quality, STATUS_NO_FIX) != STATUS_NO_FIX
 
     @property
     def alt_ellipsoid_m(self):
-        """Height above the WGS84 ellipsoid (NavSatFix.altitude), as nmea_navsat_driver:
-        MSL altitude + geoid separation; NaN if either is unknown."""
+        """Height (m) above the WGS84 ellipsoid (NavSatFix.altitude).
+
+        As nmea_navsat_driver: MSL altitude + geoid separation; NaN if either is unknown.
+        """
         return self.alt_msl_m + self.geoid_sep_m
 
 
 @dataclass(frozen=True)
 class GroundVelocity:
-    """Velocity over ground from RMC or VTG. ``course_deg``: degrees true, clockwise from
-    north; ``east_mps = speed*sin(course)``, ``north_mps = speed*cos(course)``.
-    ``standstill``: the course was empty and the speed at most STANDSTILL_MAX_SPEED_MPS,
-    so the receiver stands still: speed, east and north are 0 and course_deg is 0 (the
-    measured noise speed is dropped)."""
+    """Velocity over ground from RMC or VTG.
+
+    ``course_deg``: degrees true, clockwise from north; ``east_mps = speed*sin(course)``,
+    ``north_mps = speed*cos(course)``. ``standstill``: the course was empty and the speed
+    at most STANDSTILL_MAX_SPEED_MPS, so the receiver stands still: speed, east and north
+    are 0 and course_deg is 0 (the measured noise speed is dropped).
+    """
 
     talker: str
     sentence: str
@@ -135,9 +143,11 @@ class Ignored:
 
 @dataclass(frozen=True)
 class Rejected:
-    """A line that must not be used; ``reason`` says why. ``no_fix``: the line is
-    well-formed and only reports that the receiver has no valid fix (RMC status V, RMC or
-    VTG mode N), which is normal, not a defect."""
+    """A line that must not be used; ``reason`` says why.
+
+    ``no_fix``: the line is well-formed and only reports that the receiver has no valid fix
+    (RMC status V, RMC or VTG mode N), which is normal, not a defect.
+    """
 
     reason: str
     no_fix: bool = False
@@ -407,6 +417,10 @@ class LineAssembler:
         self._discarding = False
 
     def feed(self, chunk):
+        """Take a chunk of bytes; return the lines it completes (``bytes``, terminators removed).
+
+        A line too long for ``max_line_bytes`` is dropped and counted in ``overflows``.
+        """
         out = []
         parts = self._TERMINATOR.split(bytes(chunk))
         for seg in parts[:-1]:
@@ -458,9 +472,12 @@ def navsat_from_gga(fix, epe_by_quality=None):
 
 
 def gga_unix_time(utc_s, reference_unix_s):
-    """Absolute UNIX time of a GGA time of day ``utc_s``: the instant with that UTC time
-    of day nearest to ``reference_unix_s`` (the receive time), so a fix just before
-    midnight received just after it maps to the previous day."""
+    """Absolute UNIX time (s) of a GGA time of day ``utc_s`` (s), or None.
+
+    The instant with that UTC time of day nearest to ``reference_unix_s`` (the receive
+    time, UNIX s), so a fix just before midnight received just after it maps to the
+    previous day. None when ``utc_s`` is None or the reference is not finite.
+    """
     if utc_s is None or not math.isfinite(reference_unix_s):
         return None
     day = 86400.0

@@ -63,8 +63,13 @@ def _lon_field(lon):
 
 def format_gga(stamp_s, lat, lon, quality=QUALITY_RTK_FIXED, num_sats=18, hdop=0.6,
                alt_m=12.0, geoid_sep_m=46.0, age_s=1.0, station_id=0, talker='GN'):
-    """A GGA sentence (with CRLF). ``stamp_s`` is UNIX time (UTC). With quality 0 the
-    position fields are left empty, as receivers do without a fix."""
+    """A GGA sentence (with CRLF) at UNIX time ``stamp_s`` (UTC).
+
+    ``lat``, ``lon``: degrees; ``alt_m``: altitude above mean sea level and ``geoid_sep_m``
+    the geoid separation (m); ``age_s``: the age of the corrections (s), written with the
+    station id for DGPS and RTK qualities only. With quality 0 (or ``lat``/``lon`` None)
+    the position fields are left empty, as receivers do without a fix.
+    """
     t = _hhmmss(stamp_s)
     if quality == QUALITY_INVALID or lat is None or lon is None:
         body = f'{talker}GGA,{t},,,,,0,{num_sats:02d},,,M,,M,,'
@@ -79,8 +84,13 @@ def format_gga(stamp_s, lat, lon, quality=QUALITY_RTK_FIXED, num_sats=18, hdop=0
 
 
 def format_rmc(stamp_s, lat, lon, speed_mps, course_deg, valid=True, mode='R', talker='GN'):
-    """An RMC sentence (with CRLF). ``course_deg`` is the track over ground, degrees true
-    (clockwise from north); ``mode`` the FAA mode (R = RTK fixed, F = float, A = autonomous)."""
+    """An RMC sentence (with CRLF) at UNIX time ``stamp_s`` (UTC).
+
+    ``lat``, ``lon``: degrees; ``speed_mps`` is written in knots (a negative speed as 0);
+    ``course_deg`` is the track over ground, degrees true (clockwise from north); ``mode``
+    the FAA mode (R = RTK fixed, F = float, A = autonomous). Not ``valid`` (or ``lat``/
+    ``lon`` None): status V and mode N, the position, speed and course fields empty.
+    """
     t = _utc(stamp_s)
     hms = _hhmmss(stamp_s)
     date = f'{t.day:02d}{t.month:02d}{t.year % 100:02d}'
@@ -96,8 +106,11 @@ def format_rmc(stamp_s, lat, lon, speed_mps, course_deg, valid=True, mode='R', t
 
 
 def format_vtg(speed_mps, course_deg, mode='R', talker='GN'):
-    """A VTG sentence (with CRLF): course over ground (degrees true, clockwise from north)
-    and speed in knots and km/h; ``mode`` the FAA mode (N = not valid)."""
+    """A VTG sentence (with CRLF): course and speed over ground.
+
+    ``course_deg``: degrees true, clockwise from north; ``speed_mps`` (m/s, a negative
+    speed as 0) is written in knots and km/h; ``mode`` the FAA mode (N = not valid).
+    """
     s = max(0.0, speed_mps)
     body = (f'{talker}VTG,{course_deg % 360.0:.2f},T,,M,{s * KNOTS_PER_MPS:.3f},N,'
             f'{s * 3.6:.3f},K,{mode}')
