@@ -119,6 +119,7 @@ class PoseEstimator:
     # -- state -----------------------------------------------------------------------------
     @property
     def initialized(self):
+        """Whether the filter holds an estimate (initialised from a fix, not reset since)."""
         return self.kalman.initialized
 
     @property
@@ -133,14 +134,17 @@ class PoseEstimator:
 
     @property
     def pose(self):
+        """(X m, Y m, theta rad) of the estimate."""
         return self.kalman.pose
 
     @property
     def x(self):
+        """A copy of the state [X, vX, Y, vY, theta, omega]."""
         return self.kalman.x
 
     @property
     def P(self):  # noqa: N802 -- the filter's name
+        """A copy of the 6x6 state covariance P."""
         return self.kalman.P
 
     def reset(self):
@@ -157,7 +161,10 @@ class PoseEstimator:
         self._seq = 0
 
     def set_command(self, t_s, command):
-        """The command published at cycle time ``t_s``; it drives the robot from then on."""
+        """The command published at cycle time ``t_s``; it drives the robot from then on.
+
+        ``command``: (v m/s, omega rad/s).
+        """
         u = (float(command[0]), float(command[1]))
         if not self._snaps:                     # no estimate yet: only the latest counts
             self._cmds = [(t_s, u)]
@@ -168,11 +175,13 @@ class PoseEstimator:
 
     # -- the cycle -------------------------------------------------------------------------
     def step(self, now_s, fix, fix_is_new, vel, heading):
-        """One cycle at ``now_s``: predict, fuse ``fix`` (if ``fix_is_new``) and ``vel`` at
-        their stamps, the heading now. Returns a :class:`StepResult`.
+        """One control cycle at ``now_s`` (s); returns a :class:`StepResult`.
 
-        Not initialised, ``fix`` (new or not) and ``heading`` initialise the filter at
-        ``now_s`` (with ``vel``'s velocity when given, else standstill)."""
+        Predicts, fuses ``fix`` (a :class:`Fix`, if ``fix_is_new``) and ``vel`` (a
+        :class:`Velocity` or None) at their stamps, and ``heading`` (a :class:`Heading`, or
+        None once initialised) now. Not initialised, ``fix`` (new or not) and ``heading``
+        initialise the filter at ``now_s`` (with ``vel``'s velocity when given, else
+        standstill)."""
         if not self.kalman.initialized:
             vx, vy = (vel.vx_mps, vel.vy_mps) if vel is not None else (0.0, 0.0)
             self.kalman.initialize([fix.x_m, vx, fix.y_m, vy, heading.theta_rad,

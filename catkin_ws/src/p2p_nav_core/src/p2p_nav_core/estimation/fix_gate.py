@@ -51,13 +51,21 @@ class FixGate:
 
     @property
     def trusted(self):
+        """Whether ``consistent_fixes`` fixes in a row were accepted since the (re)start."""
         return self._accepted_in_row >= self.consistent_fixes
 
     @property
     def rejecting_since_s(self):
+        """Time (s) of the first fix of the current run of rejections, or None."""
         return self._first_rejected_s
 
     def judge(self, nis, now_s):
+        """The verdict on one new fix: ``'accept'``, ``'reject'`` or ``'reinit'``.
+
+        ``nis``: the fix's normalised innovation squared (a non-finite one is rejected,
+        unless ``chi2`` is 0); ``now_s``: its time (s), on the clock of ``max_rejected_s``.
+        See the class doc.
+        """
         if self.chi2 == 0.0 or (math.isfinite(nis) and nis <= self.chi2):
             self._first_rejected_s = None
             self._accepted_in_row += 1

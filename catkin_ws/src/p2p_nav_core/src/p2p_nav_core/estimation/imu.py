@@ -116,13 +116,20 @@ def std_dev_from_covariance(covariance, index, default, what):
 
 
 def yaw_std_dev(orientation_covariance, default=DEFAULT_STD_DEV_ANG_RAD):
-    """Std dev of the yaw (rad) from ``orientation_covariance`` (index 8 = about z)."""
+    """Std dev of the yaw (rad) from ``orientation_covariance`` (index 8 = about z).
+
+    ``default``: the std dev (rad) when the covariance is unknown (all zero).
+    """
     return std_dev_from_covariance(orientation_covariance, 8, default, 'orientation')
 
 
 def omega_about(angular_velocity, angular_velocity_covariance, axis='z',
                 default=DEFAULT_STD_DEV_OMEGA_RADPS):
-    """(omega, std dev) of the angular velocity (x, y, z) about ``axis``."""
+    """(omega, std dev) of the angular velocity (x, y, z) about ``axis``.
+
+    ``angular_velocity``: (x, y, z) rad/s; ``default``: the std dev (rad/s) when the
+    covariance is unknown (all zero). Both results are in rad/s.
+    """
     if axis not in AXES:
         raise ValueError(f"axis must be one of 'x', 'y', 'z', got {axis!r}")
     i = AXES[axis]

@@ -71,7 +71,10 @@ def transition_matrix(ts, model='paper'):
 
 
 def control_matrix(theta, ts, model='paper'):
-    """B(theta) of the process model (eq. 7 for ``paper``); u = [v, omega]."""
+    """B(theta) of the process model (eq. 7 for ``paper``); u = [v, omega].
+
+    ``theta``: the heading (rad) of the prior estimate; ``ts``: the step (s).
+    """
     _check_model(model)
     c, s = math.cos(theta), math.sin(theta)
     b = np.zeros((DIM_X, 2))
@@ -109,9 +112,13 @@ def _as_cov(cov, n, what):
 
 
 class PoseKalman:
-    """The eqs. 6-9 filter. Call :meth:`initialize` first (from the first fix + heading),
-    then per cycle :meth:`predict` with the last command and the ``update_*`` methods for
-    whatever measurements arrived."""
+    """The eqs. 6-9 filter of the state [X, vX, Y, vY, theta, omega] (module doc).
+
+    Call :meth:`initialize` first (from the first fix + heading), then per cycle
+    :meth:`predict` with the last command and the ``update_*`` methods for whatever
+    measurements arrived. ``model``: ``'paper'`` or ``'cv'``; ``q``: the process noise Q
+    per cycle (one variance, 6 variances or a 6x6 matrix).
+    """
 
     def __init__(self, model=DEFAULT_MODEL, q=1.0):
         _check_model(model)
@@ -121,6 +128,7 @@ class PoseKalman:
 
     @property
     def initialized(self):
+        """Whether :meth:`initialize` was called since creation or the last :meth:`reset`."""
         return self._kf is not None
 
     def reset(self):
@@ -128,7 +136,11 @@ class PoseKalman:
         self._kf = None
 
     def initialize(self, x0, p0=1.0):
-        """Start from state ``x0`` (6 values) with covariance ``p0`` (paper: P0 = I)."""
+        """Start from state ``x0`` (6 values) with covariance ``p0`` (paper: P0 = I).
+
+        ``x0``: [X m, vX m/s, Y m, vY m/s, theta rad, omega rad/s]; ``p0``: one variance, 6
+        variances or a 6x6 matrix.
+        """
         x0 = np.asarray(x0, dtype=float).reshape(DIM_X)
         if not np.all(np.isfinite(x0)):
             raise ValueError('initial state must be finite')
@@ -204,14 +216,18 @@ class PoseKalman:
         kf.x[ITH] = wrap_angle(kf.x[ITH])
 
     def update_position(self, x, y, cov):
-        """GPS fix in the map frame (m) with its 2x2 (or 2 variances) covariance."""
+        """GPS fix in the map frame (m) with its 2x2 (or 2 variances) covariance (m^2)."""
         self._update((IX, IY), (x, y), cov, 'position')
 
     def position_nis(self, x, y, cov):
-        """Normalised innovation squared of a fix, without using it: d^2 = r' S^-1 r with
-        r = (x, y) - (X, Y) and S = P_xy + R, the squared Mahalanobis distance of the fix
-        from the prediction. Chi-square with 2 degrees of freedom when the filter is
-        consistent (mean 2; P(d^2 > 18.4) = 1e-4), so it gates outliers."""
+        """Normalised innovation squared of a fix, without using it.
+
+        ``x``, ``y``: the fix in the map frame (m); ``cov``: its covariance R (m^2), as in
+        :meth:`update_position`. d^2 = r' S^-1 r with r = (x, y) - (X, Y) and S = P_xy + R,
+        the squared Mahalanobis distance of the fix from the prediction. Chi-square with 2
+        degrees of freedom when the filter is consistent (mean 2; P(d^2 > 18.4) = 1e-4), so
+        it gates outliers.
+        """
         kf = self._require()
         z = np.asarray((x, y), dtype=float)
         if not np.all(np.isfinite(z)):
@@ -221,11 +237,14 @@ class PoseKalman:
         return float(r @ np.linalg.solve(s, r))
 
     def update_velocity(self, vx, vy, cov):
-        """GPS velocity east/north (m/s) with its covariance."""
+        """GPS velocity east/north (m/s) with its covariance ((m/s)^2)."""
         self._update((IVX, IVY), (vx, vy), cov, 'velocity')
 
     def update_heading(self, theta, var_theta, omega=None, var_omega=None):
-        """IMU heading (rad ENU) and, when given, turn rate (rad/s) with their variances."""
+        """IMU heading (rad ENU) and, when given, turn rate (rad/s) with their variances.
+
+        ``var_theta``: rad^2; ``var_omega``: (rad/s)^2.
+        """
         if omega is None:
             self._update((ITH,), (theta,), [var_theta], 'heading')
         else:
@@ -238,6 +257,7 @@ class PoseKalman:
 
     @property
     def P(self):
+        """A copy of the 6x6 state covariance P."""
         return self._require().P.copy()
 
     @property
@@ -260,6 +280,8 @@ SCENARIO_STD = (0.02, 0.1, 0.02, 0.1, math.radians(10.0), math.radians(4.0))
 
 @dataclass
 class ScenarioResult:
+    """The time series and RMS errors of one :func:`kalman_scenario` run."""
+
     t: np.ndarray          # (N,) s, the measurement instants k*Ts, k = 1..N
     truth: np.ndarray      # (N, 6) true state
     meas: np.ndarray       # (N, 6) noisy observations (GPS ones used every gps_every steps)
@@ -272,7 +294,11 @@ class ScenarioResult:
 
 
 def scenario_truth(t, start=SCENARIO_START, v=SCENARIO_SPEED_MPS, omega=SCENARIO_OMEGA_RADPS):
-    """Exact unicycle motion with constant v and omega: (len(t), 6) states."""
+    """Exact unicycle motion with constant v and omega: (len(t), 6) states.
+
+    ``t``: the times (s) from the start; ``start``: (x m, y m, theta rad); ``v``: m/s;
+    ``omega``: rad/s.
+    """
     t = np.asarray(t, dtype=float)
     x, y, th = unicycle_arc(*start, v, omega, t)
     om = np.full_like(t, omega)
@@ -288,8 +314,8 @@ def kalman_scenario(model=DEFAULT_MODEL, seed=0, noise_scale=1.0, q=1.0,
     Every Ts the filter predicts with the true command (v = 1 m/s, omega = -0.8727 rad/s)
     and updates with all six observations (truth + Gaussian noise of the README's standard
     deviations times ``noise_scale``; the filter's R uses the same deviations). ``x0``
-    (README: [2, -1, -1, 0, pi, -0.8727]), P0 = I
-    and Q = ``q`` (paper: I) as in the README.
+    (README: [2, -1, -1, 0, pi, -0.8727]), P0 = I and Q = ``q`` (paper: I) as in the
+    README. ``ts``: the step Ts (s); ``seed``: the seed of the noise generator.
 
     ``gps_every`` > 1 feeds the GPS observations (position and velocity) only every
     ``gps_every``-th step, as on the robot (10 Hz GPS, 20 Hz filter); the IMU observations

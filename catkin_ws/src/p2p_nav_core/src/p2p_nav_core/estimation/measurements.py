@@ -20,7 +20,11 @@ UNKNOWN_VARIANCE = 1e6              # odom covariance of what is not estimated (
 
 
 def fix_problem(status, lat, lon, age_s, timeout_s):
-    """Why a fix must not be used (a string), or None when it is good."""
+    """Why a fix must not be used (a string), or None when it is good.
+
+    ``status``: the NavSatStatus status; ``lat``, ``lon``: degrees; ``age_s``: how old the
+    fix is and ``timeout_s`` the oldest allowed (s).
+    """
     if status <= STATUS_NO_FIX:
         return f'no GPS fix (status {status})'
     if not (math.isfinite(lat) and math.isfinite(lon)):
@@ -33,8 +37,14 @@ def fix_problem(status, lat, lon, age_s, timeout_s):
 
 
 def fix_covariance(cov9, cov_type):
-    """2x2 east/north covariance of a NavSatFix (row-major 3x3 ENU position_covariance),
-    and whether the default had to be used (unknown type, non-finite or negative)."""
+    """2x2 east/north covariance (m^2) of a NavSatFix, and whether the default was used.
+
+    ``cov9``: the row-major 3x3 ENU position_covariance; ``cov_type``: its
+    position_covariance_type. The default (:data:`DEFAULT_FIX_VARIANCE_M2` on the diagonal)
+    replaces an unknown type, a non-finite or a negative variance; variances are floored at
+    :data:`MIN_VARIANCE`, and a matrix that is not positive definite keeps only its
+    variances.
+    """
     c = np.asarray(cov9, dtype=float).reshape(3, 3)[:2, :2]
     if cov_type == COVARIANCE_TYPE_UNKNOWN or not np.all(np.isfinite(c)) \
             or c[0, 0] < 0.0 or c[1, 1] < 0.0:
@@ -48,8 +58,12 @@ def fix_covariance(cov9, cov_type):
 
 
 def angle_variances(std_dev_ang, std_dev_omega):
-    """Variances of the Angle service's heading and turn rate; the imu_driver defaults
-    (1 deg, 4 deg/s) replace a missing (<= 0) or non-finite standard deviation."""
+    """Variances (rad^2, (rad/s)^2) of the Angle service's heading and turn rate.
+
+    ``std_dev_ang`` (rad), ``std_dev_omega`` (rad/s): the service's standard deviations;
+    the imu_driver defaults (1 deg, 4 deg/s) replace a missing (<= 0) or non-finite
+    standard deviation. Both variances are floored at :data:`MIN_VARIANCE`.
+    """
     s_a = std_dev_ang if math.isfinite(std_dev_ang) and std_dev_ang > 0 \
         else DEFAULT_STD_DEV_ANG_RAD
     s_w = std_dev_omega if math.isfinite(std_dev_omega) and std_dev_omega > 0 \
@@ -58,14 +72,21 @@ def angle_variances(std_dev_ang, std_dev_omega):
 
 
 def body_velocity(vx, vy, theta):
-    """Map-frame velocity (east, north) -> base_link (forward, left)."""
+    """Map-frame velocity (east, north) -> base_link (forward, left).
+
+    ``vx``, ``vy``: east, north (m/s); ``theta``: the heading (rad, ENU). Returns m/s.
+    """
     c, s = math.cos(theta), math.sin(theta)
     return c * vx + s * vy, -s * vx + c * vy
 
 
 def odom_covariances(p, theta):
-    """Row-major 6x6 pose and twist covariances of nav_msgs/Odometry from the filter's P
-    (state [X, vX, Y, vY, theta, omega]); the twist is in base_link (rotated by theta)."""
+    """Row-major 6x6 pose and twist covariances of nav_msgs/Odometry from the filter's P.
+
+    ``p``: the 6x6 covariance of the state [X, vX, Y, vY, theta, omega]; ``theta``: the
+    heading (rad): the twist is in base_link (rotated by theta). What is not estimated (z,
+    roll, pitch and their rates) gets :data:`UNKNOWN_VARIANCE`.
+    """
     p = np.asarray(p, dtype=float)
     pose = np.diag([0.0, 0.0, UNKNOWN_VARIANCE, UNKNOWN_VARIANCE, UNKNOWN_VARIANCE, 0.0])
     idx = {0: 0, 1: 2, 5: 4}            # odom (x, y, yaw) <- state (X, Y, theta)
