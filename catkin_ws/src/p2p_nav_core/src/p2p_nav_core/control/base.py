@@ -34,8 +34,11 @@ class Command:
 
 
 class Controller:
-    """Base class. Subclasses set ``name`` and ``PARAMS`` (name -> default) and implement
-    :meth:`compute`. Unknown or invalid parameters raise ``ValueError``."""
+    """Base class of every controller: gains in ``params``, one :meth:`compute` per cycle.
+
+    Subclasses set ``name`` and ``PARAMS`` (name -> default) and implement :meth:`compute`.
+    Unknown or invalid parameters raise ``ValueError``.
+    """
 
     name = 'base'
     PARAMS = {}
@@ -46,6 +49,12 @@ class Controller:
         self.reset()
 
     def set_params(self, **params):
+        """Change some parameters (gains) live; the others keep their values.
+
+        Each value must be a finite number (not a bool, nor a string); the whole new set is
+        checked by :meth:`validate`, and nothing changes when a ``ValueError`` is raised.
+        Unknown names raise ``ValueError`` naming the known ones.
+        """
         unknown = set(params) - set(self.PARAMS)
         if unknown:
             raise ValueError(f'{self.name}: unknown parameter(s) {sorted(unknown)}; '
@@ -85,6 +94,7 @@ def register(cls):
 
 
 def available_controllers():
+    """The sorted names of the registered controllers (the built-in ones loaded first)."""
     _load_builtin()
     return sorted(_REGISTRY)
 

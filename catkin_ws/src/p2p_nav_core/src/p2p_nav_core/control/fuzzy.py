@@ -53,6 +53,8 @@ _SHAPES = {'trimf': (trimf, 3), 'trapmf': (trapmf, 4)}
 
 @dataclass(frozen=True)
 class MembershipFunction:
+    """A named membership function: its ``shape`` (trimf or trapmf) and ``params``."""
+
     name: str
     shape: str
     params: tuple
@@ -85,6 +87,8 @@ class MembershipFunction:
 
 @dataclass(frozen=True)
 class Variable:
+    """An input or output variable: its name, ``range`` (lo, hi) and membership functions."""
+
     name: str
     range: tuple
     mfs: tuple
@@ -92,6 +96,8 @@ class Variable:
 
 @dataclass(frozen=True)
 class Rule:
+    """One rule of a .fis file: the membership indices, the weight and the connective."""
+
     antecedent: tuple     # MF index (1-based, 0 = don't care, negative = NOT) per input
     consequent: tuple     # MF index per output
     weight: float
@@ -111,6 +117,11 @@ class FuzzySystem:
         self._out_mf = [[mf(g) for mf in v.mfs] for v, g in zip(outputs, self._grids)]
 
     def firing_strengths(self, *values):
+        """The firing strength of every rule, its weight applied, for one value per input.
+
+        Inputs are clipped to their Range; a negative index (NOT) takes 1 - mu, a 0 (don't
+        care) is left out, and a rule left without any term fires 0.
+        """
         if len(values) != len(self.inputs):
             raise ValueError(f'{self.name}: expected {len(self.inputs)} inputs, got {len(values)}')
         degrees = []
@@ -275,6 +286,8 @@ def load_fis(path):
 
 
 def builtin_fis_path(name):
-    """Path of one of the authors' systems shipped with the library
-    (``fuzzypidomega.fis`` or ``fuzzypidspeed.fis``)."""
+    """Path of one of the authors' systems shipped with the library.
+
+    ``name``: ``fuzzypidomega.fis`` or ``fuzzypidspeed.fis``.
+    """
     return os.path.join(os.path.dirname(os.path.abspath(__file__)), 'fis', name)

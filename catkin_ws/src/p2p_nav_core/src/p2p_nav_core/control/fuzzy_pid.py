@@ -61,14 +61,17 @@ class PidController(Controller):
     PARAMS = {'kp': 3.0, 'ki': 0.9, 'kd': 3.0, 'n': 100.0, 'v': 0.3}
 
     def validate(self, params):
+        """Refuse a negative gain or speed ``v`` (m/s), and a filter coefficient ``n`` <= 0."""
         _check_nonnegative(self.name, params, ('kp', 'ki', 'kd', 'v'))
         if params['n'] <= 0:
             raise ValueError(f'{self.name}: n must be > 0')
 
     def reset(self):
+        """Forget the integral, the previous error and the filtered derivative."""
         self._pid = _HeadingPid()
 
     def compute(self, inp):
+        """The PID on ``inp.theta_e`` over ``inp.dt``, at the constant speed ``v`` (m/s)."""
         p = self.params
         omega = self._pid.step(inp.theta_e, inp.dt, p['kp'], p['ki'], p['kd'], p['n'])
         return Command(p['v'], omega)
@@ -76,7 +79,11 @@ class PidController(Controller):
 
 @register
 class FuzzyPidController(Controller):
-    """PID whose gains and speed come from the authors' Mamdani systems."""
+    """PID whose gains and speed come from the authors' Mamdani systems.
+
+    ``omega_fis``, ``speed_fis``: paths of the gain and speed systems (default: the
+    authors' ``fuzzypidomega.fis`` and ``fuzzypidspeed.fis``, see the module doc).
+    """
 
     name = 'fuzzy_pid'
     PARAMS = {'kp': 1.0, 'ki': 1.0, 'kd': 0.0, 'n': 100.0, 'speed_scale': 1.0}
@@ -93,11 +100,13 @@ class FuzzyPidController(Controller):
         super().__init__(**params)
 
     def validate(self, params):
+        """Refuse a negative ``speed_scale`` and a filter coefficient ``n`` <= 0."""
         _check_nonnegative(self.name, params, ('speed_scale',))
         if params['n'] <= 0:
             raise ValueError(f'{self.name}: n must be > 0')
 
     def reset(self):
+        """Forget the PID's state; ``last_gains`` are the base gains again."""
         self._pid = _HeadingPid()
         self.last_gains = (self.params['kp'], self.params['ki'], self.params['kd'])
 
@@ -108,10 +117,18 @@ class FuzzyPidController(Controller):
         return p['kp'] + dkp, p['ki'] + dki, p['kd'] + dkd
 
     def speed(self, d_e, abs_theta_e):
-        """Forward speed (m/s) from the speed system."""
+        """Forward speed (m/s) from the speed system.
+
+        ``d_e``: the distance error (m); ``abs_theta_e``: the absolute heading error (rad).
+        """
         return self.params['speed_scale'] * self.speed_fis.evaluate(abs_theta_e, d_e)[0]
 
     def compute(self, inp):
+        """Gains and speed from the fuzzy systems, then the PID on ``inp.theta_e``.
+
+        d_e is ``|inp.cross_track_m|``, or ``|inp.y_e|`` when that is NaN (module doc); the
+        gains used are kept in ``last_gains``.
+        """
         d_e = abs(inp.cross_track_m) if math.isfinite(inp.cross_track_m) else abs(inp.y_e)
         a = abs(inp.theta_e)
         kp, ki, kd = self.gains(d_e, a)

@@ -26,14 +26,14 @@ ARC_MIN_OMEGA_RADPS = 1e-9
 
 
 def unicycle_arc(x_m, y_m, theta_rad, v_mps, omega_radps, dt_s):
-    """Exact motion of a unicycle at a constant twist for ``dt_s``: (x, y, theta), theta
-    not wrapped.
+    """Exact motion of a unicycle at a constant twist for ``dt_s``: (x, y, theta).
 
-    x' = v cos(theta), y' = v sin(theta), theta' = omega, integrated in closed form (an arc
-    of radius v / omega; a straight line when |omega| < :data:`ARC_MIN_OMEGA_RADPS`), so a
-    straight line never drifts and a circle closes, whatever the step. The one integration
-    of the plant, the paper's study and the Kalman scenario. ``dt_s`` may be a numpy array
-    (the states at several times from one start)."""
+    The returned theta is not wrapped. x' = v cos(theta), y' = v sin(theta), theta' = omega,
+    integrated in closed form (an arc of radius v / omega; a straight line when
+    |omega| <= :data:`ARC_MIN_OMEGA_RADPS`), so a straight line never drifts and a circle
+    closes, whatever the step. The one integration of the plant, the paper's study and the
+    Kalman scenario. ``dt_s`` may be a numpy array (the states at several times from one
+    start)."""
     trig = (np.sin, np.cos) if isinstance(dt_s, np.ndarray) else (math.sin, math.cos)
     sin, cos = trig
     theta1 = theta_rad + omega_radps * dt_s
@@ -46,7 +46,11 @@ def unicycle_arc(x_m, y_m, theta_rad, v_mps, omega_radps, dt_s):
 
 
 def wheel_speeds(v_mps, omega_radps, wheel_track_m=WHEEL_TRACK_M):
-    """Body twist -> (left, right) wheel speeds in m/s."""
+    """Body twist -> (left, right) wheel speeds in m/s.
+
+    ``v_mps`` forward, ``omega_radps`` counter-clockwise; v_l = v - a*omega and
+    v_r = v + a*omega, a = ``wheel_track_m`` / 2 (module doc).
+    """
     if not wheel_track_m > 0:
         raise ValueError(f'wheel_track_m must be > 0, got {wheel_track_m}')
     a = 0.5 * wheel_track_m
@@ -54,7 +58,11 @@ def wheel_speeds(v_mps, omega_radps, wheel_track_m=WHEEL_TRACK_M):
 
 
 def wheel_speeds_paper(v_mps, omega_radps, wheel_track_m=WHEEL_TRACK_M):
-    """The paper's printed form with R = v / omega; undefined at omega = 0 or R = +-a."""
+    """The paper's printed form of the wheel speeds (m/s), with R = v / omega.
+
+    Undefined at omega = 0 (returned as (v, v) here) and at R = +-a (ZeroDivisionError);
+    kept to compare with :func:`wheel_speeds`.
+    """
     a = 0.5 * wheel_track_m
     if omega_radps == 0.0:
         return v_mps, v_mps
@@ -65,7 +73,10 @@ def wheel_speeds_paper(v_mps, omega_radps, wheel_track_m=WHEEL_TRACK_M):
 
 
 def body_twist(v_left_mps, v_right_mps, wheel_track_m=WHEEL_TRACK_M):
-    """(left, right) wheel speeds -> (v, omega): the inverse of :func:`wheel_speeds`."""
+    """(left, right) wheel speeds -> (v, omega): the inverse of :func:`wheel_speeds`.
+
+    Wheel speeds in m/s; returns v (m/s) and omega (rad/s, counter-clockwise).
+    """
     if not wheel_track_m > 0:
         raise ValueError(f'wheel_track_m must be > 0, got {wheel_track_m}')
     return 0.5 * (v_left_mps + v_right_mps), (v_right_mps - v_left_mps) / wheel_track_m
@@ -114,4 +125,5 @@ class DacFit:
 
     @property
     def max_speed_mps(self):
+        """Wheel speed (m/s) at ``dac_max``: the fastest this fit commands."""
         return self.to_speed(self.dac_max)

@@ -22,7 +22,12 @@ def sat(s):
 
 
 def smc_command(x_e, y_e, theta_e, omega, k1, k2, k3, vr, a_r=0.0):
-    """Eq. 5: tracking errors and measured turn rate -> (v m/s, omega rad/s) to command."""
+    """Eq. 5: tracking errors and measured turn rate -> (v m/s, omega rad/s) to command.
+
+    ``x_e``, ``y_e``: m; ``theta_e``: rad; ``omega``: the measured turn rate (rad/s);
+    ``vr``: the reference speed (m/s); ``a_r``: the reference acceleration (m/s^2); the
+    gains ``k1`` (m/s), ``k2`` (rad/s) and ``k3`` (1/s).
+    """
     omega_r = k3 * theta_e
     den = 1.0 + (vr * y_e) ** 2
     v = y_e * omega + vr * math.cos(theta_e) + k1 * sat(x_e)
@@ -39,6 +44,7 @@ class SlidingModeController(Controller):
     PARAMS = {'k1': 0.2, 'k2': 0.12, 'k3': 0.0, 'vr': 0.3}
 
     def validate(self, params):
+        """Refuse a negative gain and a reference speed ``vr`` (m/s) that is not > 0."""
         for k in ('k1', 'k2', 'k3'):
             if params[k] < 0.0:
                 raise ValueError(f'smc: gain {k} must be >= 0, got {params[k]}')
@@ -46,6 +52,7 @@ class SlidingModeController(Controller):
             raise ValueError(f'smc: reference speed vr must be > 0 m/s, got {params["vr"]}')
 
     def compute(self, inp):
+        """Eq. 5 for one :class:`ControlInput`, with its measured turn rate ``inp.omega``."""
         p = self.params
         v, w = smc_command(inp.x_e, inp.y_e, inp.theta_e, inp.omega,
                            p['k1'], p['k2'], p['k3'], p['vr'])
