@@ -57,7 +57,11 @@ class TrackingErrors(NamedTuple):
 
 
 def tracking_errors(x, y, theta, target_xy, lookahead_xy):
-    """Paper eq. 1 for the target, and the heading error to the look-ahead point."""
+    """Paper eq. 1 for the target, and the heading error to the look-ahead point.
+
+    ``x``, ``y``: the robot (m) and ``theta`` its heading (rad, ENU); ``target_xy``,
+    ``lookahead_xy``: (x, y) points (m). Returns :class:`TrackingErrors`.
+    """
     dx = target_xy[0] - x
     dy = target_xy[1] - y
     c, s = math.cos(theta), math.sin(theta)
@@ -68,7 +72,11 @@ def tracking_errors(x, y, theta, target_xy, lookahead_xy):
 
 
 class PointTracker:
-    """A window of the next ``arrlength`` track points (see the module doc)."""
+    """A window of the next ``arrlength`` track points (see the module doc).
+
+    ``points_xy``: the track, (N, 2) metres in the map frame; ``d_switch`` (m);
+    ``d_e_switch``: a number of calls; ``d_e_tol_m`` (m).
+    """
 
     def __init__(self, points_xy, arrlength=DEFAULT_ARRLENGTH, d_switch=DEFAULT_D_SWITCH_M,
                  d_e_switch=DEFAULT_D_E_SWITCH, d_e_tol_m=DEFAULT_D_E_TOL_M):
@@ -151,8 +159,9 @@ class PointTracker:
     def update(self, x, y, theta):
         """Advance the window for the pose and return :class:`TrackingErrors`.
 
-        Raises :class:`TrackComplete` when the last point is (or was) reached, and
-        ``ValueError`` for a non-finite pose (the state is then left unchanged).
+        ``x``, ``y``: the robot (m); ``theta``: its heading (rad, ENU). Raises
+        :class:`TrackComplete` when the last point is (or was) reached, and ``ValueError``
+        for a non-finite pose (the state is then left unchanged).
         """
         if not all(math.isfinite(v) for v in (x, y, theta)):
             raise ValueError(f'pose must be finite, got x={x}, y={y}, theta={theta}')
