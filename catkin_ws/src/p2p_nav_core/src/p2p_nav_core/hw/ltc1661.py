@@ -43,8 +43,7 @@ ENABLE_LEVEL = HIGH        # the authors drive the enable line HIGH at start and
 
 
 def clamp_value(value, value_max=VALUE_MAX):
-    """Clamp a DAC value to 0..``value_max`` (1023: the authors' ``constrain``); non-integers
-    are rounded."""
+    """Round a DAC value and clamp it to 0..``value_max`` (1023: the authors' ``constrain``)."""
     v = int(round(value))
     return min(max(v, 0), value_max)
 
@@ -62,18 +61,22 @@ def frame(code, value=0):
 
 
 def load_update_a(value):
+    """The frame that loads DAC A (the left wheels) with ``value`` and updates both outputs."""
     return frame(CODE_LOAD_UPDATE_A, value)
 
 
 def load_update_b(value):
+    """The frame that loads DAC B (the right wheels) with ``value`` and updates both outputs."""
     return frame(CODE_LOAD_UPDATE_B, value)
 
 
 def sleep_frame():
+    """The frame that puts the LTC1661 to sleep (control code 0xE)."""
     return frame(CODE_SLEEP, 0)
 
 
 def wake_frame():
+    """The frame that wakes the LTC1661 up (control code 0xD)."""
     return frame(CODE_WAKE, 0)
 
 
