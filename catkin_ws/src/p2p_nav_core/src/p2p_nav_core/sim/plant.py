@@ -108,6 +108,7 @@ class PlantParams:
         self.fit()  # validates gain and dac_max
 
     def fit(self):
+        """The :class:`DacFit` of these parameters (DAC gain, offset and ``dac_max``)."""
         return DacFit(self.dac_gain_per_mps, self.dac_offset, int(self.dac_max))
 
 
@@ -164,7 +165,11 @@ class DiffDrivePlant:
         self._set_wheels(self.dac_to_speed(left), self.dac_to_speed(right))
 
     def set_twist(self, v_mps, omega_radps):
-        """Hold a body twist (for controllers that bypass drive_controller)."""
+        """Hold a body twist (for controllers that bypass drive_controller).
+
+        Each wheel speed is capped at the fit's top speed; a non-finite twist stops the
+        wheels.
+        """
         if not (math.isfinite(v_mps) and math.isfinite(omega_radps)):
             self._set_wheels(0.0, 0.0)
             return
@@ -193,6 +198,7 @@ class DiffDrivePlant:
 
     @property
     def state(self):
+        """The current true :class:`PlantState`."""
         return PlantState(self._t, self._x, self._y, self._th, self._v, self._om,
                           self._w[0], self._w[1])
 
@@ -202,9 +208,12 @@ class DiffDrivePlant:
 
 
 def track_start_heading(track_xy, chord_m=1.0):
-    """Heading (rad, ENU) of the start of a track: from the first point to the point
+    """Heading (rad, ENU) of the start of a track, along a chord of ``chord_m`` metres.
+
+    ``track_xy``: (N, 2) m, or a :class:`Polyline`. From the first point to the point
     ``chord_m`` further along (the whole track if shorter). A chord rather than the first
-    2 cm segment, so digitising noise of dense tracks does not tilt the start."""
+    2 cm segment, so digitising noise of dense tracks does not tilt the start.
+    """
     line = track_xy if isinstance(track_xy, Polyline) else Polyline(track_xy)
     s = min(chord_m, line.length_m)
     p0 = line.points[0]
@@ -214,9 +223,13 @@ def track_start_heading(track_xy, chord_m=1.0):
 
 
 def start_pose(track_xy, start_offset_m=0.0, start_yaw_rad=0.0, chord_m=1.0):
-    """(x, y, theta) of a start ``start_offset_m`` to the LEFT of the first track point
-    (negative: right) and ``start_yaw_rad`` counter-clockwise from the track's start
-    heading (:func:`track_start_heading`)."""
+    """(x m, y m, theta rad) of a start beside the first track point, turned from its heading.
+
+    The start is ``start_offset_m`` to the LEFT of the first track point (negative: right)
+    and ``start_yaw_rad`` counter-clockwise from the track's start heading
+    (:func:`track_start_heading` along ``chord_m``). ``track_xy``: (N, 2) m, or a
+    :class:`Polyline`.
+    """
     _finite('start_offset_m', start_offset_m)
     _finite('start_yaw_rad', start_yaw_rad)
     line = track_xy if isinstance(track_xy, Polyline) else Polyline(track_xy)
@@ -240,6 +253,11 @@ class StateHistory:
         self._s = []
 
     def append(self, state):
+        """Record a :class:`PlantState`, in time order; old ones are dropped in batches.
+
+        States older than ``max_age_s`` before the newest are dropped once more than 64 of
+        them have piled up; a state older than the last one raises ``ValueError``.
+        """
         if self._t and state.t_s < self._t[-1]:
             raise ValueError('StateHistory: states must be appended in time order')
         self._t.append(state.t_s)
@@ -295,12 +313,16 @@ class GpsEvent:
         _finite('gps event dy_m', self.dy_m)
 
     def active(self, t_s):
+        """Whether the window covers ``t_s`` (s, on the event clock): start <= t_s < end."""
         return self.start_s <= t_s < self.start_s + self.duration_s
 
     @classmethod
     def from_dict(cls, d):
-        """From ``{type|kind: ..., start_s: ..., duration_s: ...}`` (or ``end_s``), and
-        ``dx_m``/``dy_m`` for a jump."""
+        """A :class:`GpsEvent` from a mapping, as the fault parameters give it.
+
+        ``{type|kind: ..., start_s: ..., duration_s: ...}`` (or ``end_s``), and
+        ``dx_m``/``dy_m`` for a jump; ``ValueError`` naming what is wrong.
+        """
         kind, start, duration, extra = _window_from_dict(d, 'gps event', ('dx_m', 'dy_m'))
         return cls(kind, start, duration, **extra)
 
@@ -357,7 +379,7 @@ class GpsParams:
 class GpsSample:
     """One GPS epoch: quality (NMEA GGA code), antenna position and velocity in ``map``."""
 
-    status: str                 # fix | float | no_fix
+    status: str                 # fix | float | no_fix | empty
     quality: int
     x_m: float = float('nan')
     y_m: float = float('nan')
@@ -366,6 +388,7 @@ class GpsSample:
 
     @property
     def speed_mps(self):
+        """Horizontal speed over ground (m/s)."""
         return math.hypot(self.vx_mps, self.vy_mps)
 
     @property
@@ -394,8 +417,11 @@ class GpsModel:
         return [e for e in tuple(self.p.events) + tuple(self._added) if e.active(t_run_s)]
 
     def status(self, t_run_s):
-        """fix | jump | float | empty | no_fix | outage | disconnect at ``t_run_s`` (seconds
-        on the event clock; ``None`` = the event clock has not started: plain fix)."""
+        """The worst GPS window active at ``t_run_s``, or ``'fix'`` when none is.
+
+        One of fix | jump | float | empty | no_fix | outage | disconnect. ``t_run_s``:
+        seconds on the event clock; ``None`` = the event clock has not started: plain fix.
+        """
         worst = 'fix'
         if t_run_s is None:
             return worst
@@ -405,14 +431,17 @@ class GpsModel:
         return worst
 
     def jump_offset(self, t_run_s):
-        """(dx_m, dy_m): the sum of the active jump windows' displacements."""
+        """(dx_m, dy_m): the sum of the active jump windows' displacements.
+
+        ``t_run_s``: seconds on the event clock (``None``: not started, no jump).
+        """
         if t_run_s is None:
             return 0.0, 0.0
         jumps = [e for e in self._active(t_run_s) if e.kind == 'jump']
         return sum(e.dx_m for e in jumps), sum(e.dy_m for e in jumps)
 
     def antenna(self, state):
-        """True antenna position and velocity (east, north) of a state."""
+        """True antenna position (m) and velocity (m/s), east and north, of a state."""
         c, s = math.cos(state.theta_rad), math.sin(state.theta_rad)
         fx, ly = self.p.antenna_offset_m, self.p.antenna_offset_left_m
         ox, oy = fx * c - ly * s, fx * s + ly * c
@@ -436,7 +465,8 @@ class GpsModel:
     def measure(self, state, t_run_s=None):
         """The epoch of ``state`` (already delayed by the caller, see :class:`StateHistory`).
 
-        Returns a :class:`GpsSample`, or ``None`` during an outage (nothing is sent).
+        ``t_run_s``: seconds on the event clock (see :meth:`status`). Returns a
+        :class:`GpsSample`, or ``None`` during an outage or a disconnect (nothing is sent).
         """
         st = self.status(t_run_s)
         if st in ('outage', 'disconnect'):
@@ -504,11 +534,13 @@ IMU_FAULT_KINDS = ('silence', 'stale_stamp', 'zero_quaternion', 'non_unit_quater
 
 @dataclass(frozen=True)
 class ImuFault:
-    """A window in which the IMU output is broken, ``kind`` for ``duration_s`` from
-    ``start_s`` (the GPS events' clock): ``silence`` = nothing published; ``stale_stamp``
-    = header stamps frozen at the window's start; ``zero_quaternion`` = orientation
-    (0, 0, 0, 0); ``non_unit_quaternion`` = the true quaternion times ``scale`` (1.5);
-    ``no_orientation`` = orientation_covariance[0] = -1 ("not provided")."""
+    """A window in which the IMU output is broken: ``kind`` for ``duration_s`` from ``start_s``.
+
+    ``start_s`` is on the GPS events' clock (s). ``silence`` = nothing published;
+    ``stale_stamp`` = header stamps frozen at the window's start; ``zero_quaternion`` =
+    orientation (0, 0, 0, 0); ``non_unit_quaternion`` = the true quaternion times ``scale``
+    (1.5); ``no_orientation`` = orientation_covariance[0] = -1 ("not provided").
+    """
 
     kind: str
     start_s: float
@@ -524,6 +556,7 @@ class ImuFault:
         _finite('imu fault scale', self.scale)
 
     def active(self, t_s):
+        """Whether the window covers ``t_s`` (s, on the event clock; None: not started)."""
         return t_s is not None and self.start_s <= t_s < self.start_s + self.duration_s
 
     @classmethod

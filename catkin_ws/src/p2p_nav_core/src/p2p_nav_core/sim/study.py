@@ -51,7 +51,10 @@ class Scenario:
 
 
 def diagonal(end, n):
-    """x = y = linspace(0, end, n): the authors' diagonal reference line."""
+    """x = y = linspace(0, end, n): the authors' diagonal reference line.
+
+    ``end``: the last x and y (m); ``n``: the number of points.
+    """
     s = np.linspace(0.0, end, n)
     return np.column_stack([s, s])
 
@@ -92,9 +95,11 @@ def simulate(scenario, controller=None, position_noise_m=0.0, heading_noise_rad=
              seed=0, converge_band_m=0.05):
     """Run a scenario; returns a :class:`Result`.
 
-    ``position_noise_m`` / ``heading_noise_rad``: standard deviations of Gaussian noise on
-    the pose the controller sees (the "artificial noise" of the paper); the plant and the
-    reported error stay true.
+    ``controller``: a :class:`p2p_nav_core.control.Controller` to use instead of the
+    scenario's (it is reset first). ``position_noise_m`` / ``heading_noise_rad``: standard
+    deviations of Gaussian noise on the pose the controller sees (the "artificial noise" of
+    the paper); the plant and the reported error stay true. ``seed``: the seed of that
+    noise; ``converge_band_m``: as in :func:`summarize`.
     """
     ctrl = controller or make_controller(scenario.controller, **scenario.params)
     ctrl.reset()
@@ -183,7 +188,10 @@ def _simulink_target(scenario, pts, idx, mx, my, mth, dt, stagnant_s, last_d):
 
 
 def summarize(res, converge_band_m=0.05):
-    """Peak and RMS error, time to converge into +-band (and stay), error after that."""
+    """Peak and RMS error, time to converge into +-band (and stay), error after that.
+
+    ``res``: a :class:`Result`; ``converge_band_m``: the band (m). Returns a dict.
+    """
     a = np.abs(res.error_m)
     outside = np.nonzero(a > converge_band_m)[0]
     if len(outside) == 0:
