@@ -48,8 +48,12 @@ def _rosbag():
 
 
 def expand_bag_paths(spec):
-    """Bag files of one run: a file, a comma-separated list, or the PREFIX of a split set
-    (``PREFIX.bag`` or ``PREFIX_0.bag``, ``PREFIX_1.bag``, ... in numeric order)."""
+    """The bag files of one run: a file, a comma-separated list, or a split set's PREFIX.
+
+    A PREFIX gives ``PREFIX.bag`` or ``PREFIX_0.bag``, ``PREFIX_1.bag``, ... in numeric
+    order; a bag still ``.active`` (not closed cleanly) is refused with the advice to run
+    ``rosbag reindex``.
+    """
     spec = os.fspath(spec)
     if ',' in spec:
         paths = [p for p in spec.split(',') if p]
@@ -107,9 +111,12 @@ def _topics(bags):
 
 
 def match_topic(topics, wanted):
-    """The full name in ``topics`` of ``wanted``: exact when absolute, else the one topic
-    whose last components are ``wanted`` (``fix`` matches ``/fix`` or ``/robot1/fix``).
-    None when there is none; :class:`RunError` when several robots match."""
+    """The full name in ``topics`` of the topic ``wanted``, or None when there is none.
+
+    Exact when ``wanted`` is absolute, else the one topic whose last components are
+    ``wanted`` (``fix`` matches ``/fix`` or ``/robot1/fix``); :class:`RunError` when
+    several robots match.
+    """
     if wanted.startswith('/'):
         return wanted if wanted in topics else None
     hits = sorted(t for t in topics if t == '/' + wanted or t.endswith('/' + wanted))
@@ -172,13 +179,13 @@ def _read_datum(bags, topic, path):
 
 def read_bag_run(paths, topic=None, name=None, datum=None, trim_at_complete=True,
                  map_frame='map'):
-    # trim_at_complete: drop the standstill before the first motion and after the track
-    # was complete (see the module doc)
     """A :class:`p2p_nav_core.runs.run.Run` from one bag or a split set (see the module doc).
 
     ``paths``: a path, a split-set prefix or a list of bag files; ``topic``: the position
-    topic (default ``ground_truth``, else ``fix``); ``datum``: (lat, lon) of ``map``,
-    overriding the bag's ``map_datum``.
+    topic (default ``ground_truth``, else ``fix``); ``datum``: (lat, lon) of ``map`` in
+    degrees, overriding the bag's ``map_datum``; ``trim_at_complete``: drop the standstill
+    before the first motion and after the track was complete (see the module doc);
+    ``map_frame``: the frame the map-frame topics must be in.
     """
     if isinstance(paths, (str, os.PathLike)):
         paths = expand_bag_paths(paths)

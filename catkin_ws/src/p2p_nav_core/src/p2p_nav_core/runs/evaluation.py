@@ -18,6 +18,12 @@ class EvaluationError(ValueError):
 
 @dataclass(frozen=True)
 class ErrorStats:
+    """Cross-track error statistics of one run (m), as :func:`error_stats` gives them.
+
+    ``n_samples``: the positions evaluated; ``covered_fraction``: the share of the track's
+    length between the first and the last of their stations.
+    """
+
     max_abs_error_m: float
     rms_error_m: float
     mean_abs_error_m: float
@@ -27,6 +33,7 @@ class ErrorStats:
     covered_fraction: float
 
     def as_dict(self):
+        """The statistics as a plain dict, field name -> value."""
         return asdict(self)
 
 
@@ -44,7 +51,8 @@ def error_stats(errors_m, track_length_m=float('nan'), covered_fraction=float('n
 def cross_track_errors(track_xy, positions_xy):
     """Signed errors and along-track stations of the positions that project onto the track.
 
-    Returns (errors_m, along_m) for the kept positions.
+    ``track_xy``: (N, 2) m or a :class:`Polyline`; ``positions_xy``: (M, 2) m. Returns
+    (errors_m, along_m) for the kept positions.
     """
     line = track_xy if isinstance(track_xy, Polyline) else Polyline(track_xy)
     pos = np.asarray(positions_xy, dtype=float).reshape(-1, 2)
@@ -74,7 +82,11 @@ def evaluate_xy(track_xy, positions_xy, max_plausible_error_m=None):
 
 
 def evaluate_latlon(track_latlon, positions_latlon, max_plausible_error_m=None):
-    """:class:`ErrorStats` of lat/lon positions against a lat/lon track."""
+    """:class:`ErrorStats` of lat/lon positions against a lat/lon track.
+
+    ``track_latlon``, ``positions_latlon``: (N, 2) degrees, projected in a local frame at
+    the track's first point; ``max_plausible_error_m`` as in :func:`evaluate_xy`.
+    """
     frame = LocalFrame.from_points(track_latlon)
     return evaluate_xy(frame.points_to_local(track_latlon),
                        frame.points_to_local(positions_latlon), max_plausible_error_m)
@@ -85,8 +97,9 @@ def project_positions(track_xy, positions_xy, chunk_size=256):
 
     The same projection as :func:`cross_track_errors`, but nothing is dropped and the
     memory stays bounded for long runs (a sim's ``ground_truth`` at 50 Hz for minutes).
-    Returns (errors_m, along_m, on_track): on_track is False for positions that project
-    before the start or beyond the end of the track.
+    ``track_xy``: (N, 2) m or a :class:`Polyline`; ``positions_xy``: (M, 2) m. Returns
+    (errors_m, along_m, on_track): on_track is False for positions that project before the
+    start or beyond the end of the track.
     """
     line = track_xy if isinstance(track_xy, Polyline) else Polyline(track_xy)
     pos = np.asarray(positions_xy, dtype=float).reshape(-1, 2)

@@ -135,6 +135,7 @@ class RunEvaluation:
 
     @property
     def name(self):
+        """The name of the run."""
         return self.run.name
 
     def as_json_dict(self):
@@ -145,13 +146,15 @@ class RunEvaluation:
 
 
 def evaluate_run(track_latlon, run, max_plausible_error_m=DEFAULT_MAX_PLAUSIBLE_ERROR_M):
-    """Score a :class:`Run` against a lat/lon track (both in a local frame at the track's
-    first point, like :func:`p2p_nav_core.runs.evaluation.evaluate_latlon`).
+    """Score a :class:`Run` against a lat/lon track; returns a :class:`RunEvaluation`.
+
+    ``track_latlon``: (N, 2) degrees. Both are projected in a local frame at the track's
+    first point, like :func:`p2p_nav_core.runs.evaluation.evaluate_latlon`.
 
     ``duration_s`` is the time between the first and the last kept position (those that
     project onto the track), None when the run has no stamps.
     Raises :class:`RunError` naming the run when nothing projects onto the track or the run
-    does not lie near it.
+    does not lie near it (median error above ``max_plausible_error_m``).
     """
     track_latlon = np.asarray(track_latlon, dtype=float)
     try:
@@ -183,10 +186,13 @@ def markdown_table(evaluations):
 
 
 def plot_evaluations(evaluations, path, title=None, dpi=100):
-    """The paper's Figs. 10-12 as one PNG: (a) the trajectories and the track in UTM
-    coordinates (zone computed from the track), each start a red star; (b) the signed
-    error (left positive) against the distance along the track. Several runs are overlaid
-    with a legend. Needs matplotlib (imported here, Agg backend).
+    """Draw the paper's Figs. 10-12 of one or several runs (:class:`RunEvaluation`) as a PNG.
+
+    (a) the trajectories and the track in UTM coordinates (zone computed from the track),
+    each start a red star; (b) the signed error (left positive) against the distance along
+    the track. Several runs are overlaid with a legend. Needs matplotlib (imported here,
+    Agg backend). ``path``: the PNG file; ``title``: an optional figure title; ``dpi``:
+    the resolution of the PNG.
     """
     if not evaluations:
         raise RunError('nothing to plot')
@@ -251,9 +257,13 @@ GLOBAL_TOPICS = ('/tf', '/tf_static', '/diagnostics')
 
 
 def record_topics(sim=False, extra=()):
-    """The topic list of a recording (relative names stay relative; the recorder resolves
-    them in its namespace). Never "everything" (``-a``): camera streams and the like would
-    fill the card. Duplicates are dropped, order kept."""
+    """The topic list of a recording, duplicates dropped and the order kept.
+
+    Relative names stay relative; the recorder resolves them in its namespace. Never
+    "everything" (``-a``): camera streams and the like would fill the card. ``sim`` adds
+    :data:`SIM_TOPICS`; ``extra``: more names (a list, or one space-separated string). A
+    name that is empty, private (``~``) or holds white space raises ``ValueError``.
+    """
     if isinstance(extra, str):
         extra = extra.split()
     names = list(RECORD_TOPICS) + (list(SIM_TOPICS) if sim else []) + list(GLOBAL_TOPICS) \
@@ -269,8 +279,12 @@ def record_topics(sim=False, extra=()):
 
 
 def safe_name(text, default='run'):
-    """A file-name-safe run label from a track name or path: its base name without a
-    track file's extension, anything but letters, digits, '.', '-' and '_' replaced by '_'."""
+    """A file-name-safe run label from a track name or path.
+
+    Its base name without a track file's extension, anything but letters, digits, '.', '-'
+    and '_' replaced by '_' (leading and trailing '.' and '_' stripped); ``default`` when
+    nothing is left.
+    """
     import re
     base = os.path.basename(os.fspath(text).rstrip('/'))
     stem, ext = os.path.splitext(base)
@@ -282,8 +296,11 @@ def safe_name(text, default='run'):
 
 
 def bag_prefix(bag_dir, track, when):
-    """``<bag_dir>/<YYYY-MM-DD-HH-MM-SS>_<track>``: the recording's name (rosbag adds
-    ``.bag``, or ``_0.bag``, ``_1.bag``, ... when splitting; the parameters go to
-    ``<prefix>_params.yaml``). ``when``: a datetime."""
+    """The name of a recording: ``<bag_dir>/<YYYY-MM-DD-HH-MM-SS>_<track>``.
+
+    rosbag adds ``.bag``, or ``_0.bag``, ``_1.bag``, ... when splitting; the parameters go
+    to ``<prefix>_params.yaml``. ``when``: a datetime; ``track``: a track name or path (its
+    :func:`safe_name` is used); a ``~`` in ``bag_dir`` is expanded.
+    """
     return os.path.join(os.path.expanduser(os.fspath(bag_dir)),
                         f'{when:%Y-%m-%d-%H-%M-%S}_{safe_name(track)}')
