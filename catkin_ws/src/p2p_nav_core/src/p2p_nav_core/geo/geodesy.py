@@ -149,7 +149,7 @@ class LocalFrame:
 
     @classmethod
     def from_points(cls, latlon):
-        """A frame whose datum is the first of an (N, 2) array of lat/lon points."""
+        """A frame whose datum is the first of an (N, 2) array of lat/lon points (degrees)."""
         latlon = np.asarray(latlon, dtype=float)
         return cls(latlon[0, 0], latlon[0, 1])
 
@@ -169,7 +169,7 @@ class LocalFrame:
         return np.asarray(lat), np.asarray(lon)
 
     def points_to_local(self, latlon):
-        """(N, 2) lat/lon array -> (N, 2) array of x, y metres."""
+        """(N, 2) lat/lon array (degrees) -> (N, 2) array of x, y metres."""
         latlon = np.asarray(latlon, dtype=float)
         x, y = self.to_local(latlon[:, 0], latlon[:, 1])
         return np.column_stack([x, y])

@@ -160,7 +160,10 @@ def format_waypoints(latlon):
 
 
 def save_waypoints(path, latlon):
-    """Write a waypoint file that :func:`load_waypoints` (and the authors' nodes) read."""
+    """Write a waypoint file that :func:`load_waypoints` (and the authors' nodes) read.
+
+    ``latlon``: (N >= 2, 2) degrees, as :func:`format_waypoints` writes them.
+    """
     latlon = np.asarray(latlon, dtype=float)
     if latlon.ndim != 2 or latlon.shape[1] != 2 or len(latlon) < 2:
         raise ValueError('save_waypoints needs an (N >= 2, 2) array of lat, lon')

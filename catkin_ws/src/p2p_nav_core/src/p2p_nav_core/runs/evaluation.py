@@ -66,6 +66,7 @@ def cross_track_errors(track_xy, positions_xy):
 def evaluate_xy(track_xy, positions_xy, max_plausible_error_m=None):
     """:class:`ErrorStats` of positions against a track, both in one metric frame.
 
+    ``track_xy``: (N, 2) m or a :class:`Polyline`; ``positions_xy``: (M, 2) m.
     ``max_plausible_error_m``: refuse (instead of reporting a huge error) a run whose
     median error exceeds this, i.e. a log of another track or in another zone.
     """

@@ -65,7 +65,11 @@ def run_name(path):
 
 
 def make_run(name, latlon, stamps_s=None, source='<memory>', topic=None, track_latlon=None):
-    """A validated :class:`Run` (finite, in-range positions; stamps that never go back)."""
+    """A validated :class:`Run` (finite, in-range positions; stamps that never go back).
+
+    ``latlon``: (N, 2) degrees; ``stamps_s``: N stamps (s) or None; ``source`` names the
+    input in errors; the other fields as in :class:`Run`.
+    """
     latlon = np.asarray(latlon, dtype=float).reshape(-1, 2)
     if len(latlon) == 0:
         raise RunError(f'{source}: no positions')
