@@ -61,6 +61,7 @@ class Track:
 
     @property
     def first(self):
+        """(lat, lon) of the first waypoint (degrees)."""
         return float(self.latlon[0, 0]), float(self.latlon[0, 1])
 
 
@@ -151,12 +152,18 @@ def load_waypoints(path, max_gap_m=DEFAULT_MAX_GAP_M, extra_columns=0):
 
 
 def format_waypoints(latlon):
-    """Text of a waypoint file in the authors' documented format: ``lat lon`` per line."""
+    """Text of a waypoint file in the authors' documented format: ``lat lon`` per line.
+
+    ``latlon``: (N, 2) degrees, written with 10 decimals.
+    """
     return ''.join(f'{lat:.10f} {lon:.10f}\n' for lat, lon in np.asarray(latlon, dtype=float))
 
 
 def save_waypoints(path, latlon):
-    """Write a waypoint file that :func:`load_waypoints` (and the authors' nodes) read."""
+    """Write a waypoint file that :func:`load_waypoints` (and the authors' nodes) read.
+
+    ``latlon``: (N >= 2, 2) degrees, as :func:`format_waypoints` writes them.
+    """
     latlon = np.asarray(latlon, dtype=float)
     if latlon.ndim != 2 or latlon.shape[1] != 2 or len(latlon) < 2:
         raise ValueError('save_waypoints needs an (N >= 2, 2) array of lat, lon')
