@@ -125,3 +125,17 @@ def test_fix_gate_disabled_and_bad_arguments():
                          ({'consistent_fixes': 1.5}, 'consistent_fixes')):
         with pytest.raises(ValueError, match=name):
             FixGate(**kwargs)
+
+
+def test_fix_type_from_status_and_covariance():
+    from p2p_nav_core.estimation.measurements import fix_type
+    from p2p_nav_core.nmea.parse import navsat_from_gga, parse_sentence
+    from p2p_nav_core.nmea.write import format_gga
+    kinds = {}
+    for quality in (0, 1, 2, 4, 5):
+        gga = parse_sentence(format_gga(1.0e9, 51.0, 3.7, quality=quality, hdop=0.9).strip())
+        c = navsat_from_gga(gga)
+        kinds[quality] = fix_type(c.status, c.position_covariance, c.position_covariance_type)
+    # nmea_navsat_driver's mapping: 4 and 5 share a status; HDOP 0.9 x 0.02 m vs x 4 m
+    assert kinds == {0: 'none', 1: 'single', 2: 'SBAS', 4: 'RTK fixed', 5: 'RTK float'}
+    assert fix_type(2, [0.0] * 9, 0) == 'GBAS'

@@ -36,12 +36,18 @@ class Command:
 class Controller:
     """Base class of every controller: gains in ``params``, one :meth:`compute` per cycle.
 
-    Subclasses set ``name`` and ``PARAMS`` (name -> default) and implement :meth:`compute`.
-    Unknown or invalid parameters raise ``ValueError``.
+    Subclasses set ``name``, ``PARAMS`` (name -> default), ``RANGES`` (name -> (lowest,
+    highest): what the parameter may take, at start-up and live, in dynamic_reconfigure
+    too), ``DOCS`` (name -> meaning and unit) and ``ROS_PREFIX`` (the ROS parameter of
+    ``k`` is ``~<ROS_PREFIX>k``: two controllers may both have a ``kp``), and implement
+    :meth:`compute`. Unknown or invalid parameters raise ``ValueError``.
     """
 
     name = 'base'
     PARAMS = {}
+    RANGES = {}
+    DOCS = {}
+    ROS_PREFIX = ''
 
     def __init__(self, **params):
         self.params = dict(self.PARAMS)
@@ -67,6 +73,10 @@ class Controller:
                                  f'got {v!r}')
             new[k] = float(v)
         self.validate(new)
+        for k, v in new.items():
+            lo, hi = self.RANGES.get(k, (-math.inf, math.inf))
+            if not lo <= v <= hi:
+                raise ValueError(f'{self.name}: {k} must be in [{lo:g}, {hi:g}], got {v:g}')
         self.params = new
 
     def validate(self, params):

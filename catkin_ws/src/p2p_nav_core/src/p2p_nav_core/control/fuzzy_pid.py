@@ -59,6 +59,12 @@ class PidController(Controller):
 
     name = 'pid'
     PARAMS = {'kp': 3.0, 'ki': 0.9, 'kd': 3.0, 'n': 100.0, 'v': 0.3}
+    RANGES = {'kp': (0.0, 50.0), 'ki': (0.0, 50.0), 'kd': (0.0, 50.0), 'n': (0.1, 1000.0),
+              'v': (0.0, 2.0)}
+    DOCS = {'kp': 'proportional gain on theta_e [1/s]', 'ki': 'integral gain [1/s2]',
+            'kd': 'derivative gain [-]', 'n': 'derivative filter coefficient [1/s]',
+            'v': 'constant forward speed [m/s]'}
+    ROS_PREFIX = 'pid_'
 
     def validate(self, params):
         """Refuse a negative gain or speed ``v`` (m/s), and a filter coefficient ``n`` <= 0."""
@@ -87,6 +93,13 @@ class FuzzyPidController(Controller):
 
     name = 'fuzzy_pid'
     PARAMS = {'kp': 1.0, 'ki': 1.0, 'kd': 0.0, 'n': 100.0, 'speed_scale': 1.0}
+    # base gains, to which the rules add dKp, dKi, dKd
+    RANGES = {'kp': (0.0, 50.0), 'ki': (0.0, 50.0), 'kd': (0.0, 50.0), 'n': (0.1, 1000.0),
+              'speed_scale': (0.0, 2.0)}
+    DOCS = {'kp': 'base proportional gain [1/s]', 'ki': 'base integral gain [1/s2]',
+            'kd': 'base derivative gain [-]', 'n': 'derivative filter coefficient [1/s]',
+            'speed_scale': 'scale of the speed system\'s output [-]'}
+    ROS_PREFIX = 'fuzzy_pid_'
 
     def __init__(self, omega_fis=None, speed_fis=None, **params):
         self.omega_fis = load_fis(omega_fis or builtin_fis_path('fuzzypidomega.fis'))

@@ -42,6 +42,11 @@ class SlidingModeController(Controller):
 
     name = 'smc'
     PARAMS = {'k1': 0.2, 'k2': 0.12, 'k3': 0.0, 'vr': 0.3}
+    # the field gains the authors tried lie within 0..0.8 (k1, k2), 0..0.2 (k3), 0.3..0.4
+    # (vr); the study used 1 for all; the robot's DAC cap is 0.88 m/s, its full scale 2.6
+    RANGES = {'k1': (0.0, 5.0), 'k2': (0.0, 5.0), 'k3': (0.0, 5.0), 'vr': (0.01, 2.0)}
+    DOCS = {'k1': 'gain on sat(x_e) [m/s]', 'k2': 'gain on sat(theta_e + atan(vr y_e)) [rad/s]',
+            'k3': 'omega_r = k3 * theta_e [1/s]', 'vr': 'reference speed [m/s]'}
 
     def validate(self, params):
         """Refuse a negative gain and a reference speed ``vr`` (m/s) that is not > 0."""

@@ -8,7 +8,8 @@ import math
 import numpy as np
 
 from p2p_nav_core.estimation.imu import DEFAULT_STD_DEV_ANG_RAD, DEFAULT_STD_DEV_OMEGA_RADPS
-from p2p_nav_core.nmea.navsat import COVARIANCE_TYPE_UNKNOWN, STATUS_NO_FIX
+from p2p_nav_core.nmea.navsat import (COVARIANCE_TYPE_UNKNOWN, STATUS_FIX, STATUS_NO_FIX,
+                                      STATUS_SBAS_FIX)
 
 # Used when a fix carries no usable covariance: conservative (1 m), so such a fix cannot
 # pull the estimate harder than a metre-level receiver deserves.
@@ -127,3 +128,29 @@ def process_noise(values):
             raise ValueError(f'process_noise[{i}]: must be a finite variance > 0, got {v!r}')
         out.append(float(v))
     return tuple(out)
+
+
+#: A ground-based (GBAS, RTK) fix with a horizontal sigma up to this is RTK fixed (m).
+#: nmea_navsat_driver maps RTK fixed and float to the same status; they differ by their
+#: covariance: (HDOP * 0.02 m)^2 against (HDOP * 4 m)^2 with its default errors.
+RTK_FIXED_MAX_SIGMA_M = 0.1
+
+
+def fix_type(status, cov9, cov_type):
+    """The fix type a NavSatFix shows, as a short word for the operator.
+
+    One of ``none``, ``single``, ``SBAS``, ``RTK fixed``, ``RTK float`` or ``GBAS``
+    (RTK without a usable covariance).
+    ``status``: NavSatStatus.status; ``cov9``: the row-major 3x3 position_covariance (m2);
+    ``cov_type``: its position_covariance_type."""
+    if status <= STATUS_NO_FIX:
+        return 'none'
+    if status == STATUS_FIX:
+        return 'single'
+    if status == STATUS_SBAS_FIX:
+        return 'SBAS'
+    cov, defaulted = fix_covariance(cov9, cov_type)
+    if defaulted:
+        return 'GBAS'
+    sigma = math.sqrt(max(cov[0, 0], cov[1, 1]))
+    return 'RTK fixed' if sigma <= RTK_FIXED_MAX_SIGMA_M else 'RTK float'
