@@ -538,3 +538,37 @@ def test_unclosed_and_missing_bags_are_reported(tmp_path):
     with pytest.raises(RunError, match='not a readable rosbag'):
         read_bag_run(str(junk))
     assert issubclass(RunError, EvaluationError)
+
+
+@needs_ros
+def test_live_parameter_changes_are_placed_along_the_track(tmp_path):
+    # the sim's bag with odometry_source's parameter_updates: the latched start, then k2
+    # at 3.0 s and vr at 6.0 s; ground truth moves 0.1 m per 0.1 s from 0.05 m along, so the
+    # changes land at 3.05 and 6.05 m (the positions nearest in time)
+    from dynamic_reconfigure.msg import Config, DoubleParameter, StrParameter
+
+    from p2p_nav_core.runs.bagio import read_bag_run
+    track, frame, xy = _straight_track(tmp_path)
+    bag_path = tmp_path / 'tuned.bag'
+    write_bag(bag_path, frame, xy)
+
+    def config(k2, vr):
+        c = Config()
+        c.doubles = [DoubleParameter('k2', k2), DoubleParameter('vr', vr)]
+        c.strs = [StrParameter('controller', 'smc')]
+        return c
+
+    with rosbag.Bag(str(bag_path), 'a') as bag:
+        for t, k2, vr in ((T0, 0.12, 0.3), (T0 + 3.0, 0.3, 0.3), (T0 + 6.0, 0.3, 0.35)):
+            bag.write('/odometry_source/parameter_updates', config(k2, vr),
+                      genpy.Time.from_sec(t))
+    run = read_bag_run(str(bag_path))
+    assert [c.text() for c in run.parameter_changes] == [
+        'odometry_source: k2 0.12 -> 0.3', 'odometry_source: vr 0.3 -> 0.35']
+    ev = evaluate_run(load_waypoints(track).latlon, run)
+    assert [round(s, 2) for s, _ in ev.change_stations] == [3.05, 6.05]
+    out = tmp_path / 'tuned.png'
+    r = run_script('--track', track, '--bag', bag_path, '--plot', out)
+    assert r.returncode == 0, r.stderr
+    assert 'at 3.05 m along the track (t 103.0 s) odometry_source: k2 0.12 -> 0.3' in r.stdout
+    assert out.stat().st_size > 10000

@@ -29,11 +29,12 @@ import re
 import numpy as np
 
 from p2p_nav_core.geo.geodesy import GeodesyError, LocalFrame
-from p2p_nav_core.runs.run import RunError, make_run, run_name
+from p2p_nav_core.runs.run import ParameterChange, RunError, make_run, run_name
 
 DEFAULT_POSITION_TOPICS = ('ground_truth', 'fix')
 _MAP_TYPES = ('nav_msgs/Odometry', 'geometry_msgs/PoseStamped', 'geometry_msgs/PointStamped')
 _FIX_TYPE = 'sensor_msgs/NavSatFix'
+_CONFIG_TYPE = 'dynamic_reconfigure/Config'
 _SPLIT_RE = re.compile(r'_(\d+)\.bag$')
 MOVING_MPS = 0.01        # an Odometry twist above this counts as motion (as sim_monitor)
 
@@ -177,6 +178,33 @@ def _read_datum(bags, topic, path):
     return datum
 
 
+def _config_values(msg):
+    """{name: value} of a dynamic_reconfigure/Config message."""
+    out = {}
+    for group in (msg.bools, msg.ints, msg.strs, msg.doubles):
+        for p in group:
+            out[p.name] = p.value
+    return out
+
+
+def _parameter_changes(bags, topics):
+    """The live parameter changes of the bag's ``*/parameter_updates`` topics: each
+    message against the one before it on its topic (the first, latched, is the start)."""
+    out = []
+    for topic, (mtype, _) in sorted(topics.items()):
+        if mtype != _CONFIG_TYPE or not topic.endswith('/parameter_updates'):
+            continue
+        node = topic[:-len('/parameter_updates')].strip('/')
+        msgs = sorted(((t.to_sec(), _config_values(m)) for b in bags
+                       for _, m, t in b.read_messages(topics=[topic])), key=lambda x: x[0])
+        for (_, before), (t, after) in zip(msgs, msgs[1:]):
+            diff = tuple((k, before.get(k), v) for k, v in sorted(after.items())
+                         if before.get(k) != v)
+            if diff:
+                out.append(ParameterChange(t, node, diff))
+    return out
+
+
 def read_bag_run(paths, topic=None, name=None, datum=None, trim_at_complete=True,
                  map_frame='map'):
     """A :class:`p2p_nav_core.runs.run.Run` from one bag or a split set (see the module doc).
@@ -292,8 +320,9 @@ def read_bag_run(paths, topic=None, name=None, datum=None, trim_at_complete=True
                 xy = np.array([(p.pose.position.x, p.pose.position.y) for p in last.poses])
                 lat, lon = frame.to_geodetic(xy[:, 0], xy[:, 1])
                 track = np.column_stack([np.atleast_1d(lat), np.atleast_1d(lon)])
+        changes = _parameter_changes(bags, topics)
         return make_run(name or run_name(_SPLIT_RE.sub('.bag', paths[0])), pts, stamps,
-                        where, chosen, track)
+                        where, chosen, track, changes)
     finally:
         for b in bags:
             b.close()

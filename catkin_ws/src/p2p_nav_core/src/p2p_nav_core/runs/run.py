@@ -37,11 +37,35 @@ class RunError(EvaluationError):
 
 
 @dataclass(frozen=True)
+class ParameterChange:
+    """A live change of a node's parameters (dynamic_reconfigure) during a run.
+
+    ``t_s``: when (s, the run's clock); ``node``: whose; ``changes``: ((name, old, new),
+    ...) of the parameters that changed.
+    """
+
+    t_s: float
+    node: str
+    changes: tuple
+
+    def text(self):
+        """``node: k2 0.12 -> 0.3, vr 0.3 -> 0.35``."""
+        return f'{self.node}: ' + ', '.join(f'{n} {_short(a)} -> {_short(b)}'
+                                            for n, a, b in self.changes)
+
+
+def _short(value):
+    return f'{value:g}' if isinstance(value, float) else str(value)
+
+
+@dataclass(frozen=True)
 class Run:
     """Positions of one run.
 
     ``latlon``: (N, 2) degrees; ``stamps_s``: (N,) seconds or None; ``track_latlon``:
-    the reference path recorded with the run (a bag's ``reference_path``), or None.
+    the reference path recorded with the run (a bag's ``reference_path``), or None;
+    ``parameter_changes``: the live parameter changes recorded with it (a bag's
+    ``parameter_updates``), :class:`ParameterChange` in time order.
     """
 
     name: str
@@ -50,6 +74,7 @@ class Run:
     source: str = '<memory>'
     topic: object = None
     track_latlon: object = None
+    parameter_changes: tuple = ()
 
     def __len__(self):
         return len(self.latlon)
@@ -64,7 +89,8 @@ def run_name(path):
     return base
 
 
-def make_run(name, latlon, stamps_s=None, source='<memory>', topic=None, track_latlon=None):
+def make_run(name, latlon, stamps_s=None, source='<memory>', topic=None, track_latlon=None,
+             parameter_changes=()):
     """A validated :class:`Run` (finite, in-range positions; stamps that never go back).
 
     ``latlon``: (N, 2) degrees; ``stamps_s``: N stamps (s) or None; ``source`` names the
@@ -86,7 +112,8 @@ def make_run(name, latlon, stamps_s=None, source='<memory>', topic=None, track_l
         back = np.nonzero(np.diff(stamps_s) < 0.0)[0]
         if back.size:
             raise RunError(f'{source}: stamps go back in time at position {back[0] + 2}')
-    return Run(str(name), latlon, stamps_s, str(source), topic, track_latlon)
+    return Run(str(name), latlon, stamps_s, str(source), topic, track_latlon,
+               tuple(sorted(parameter_changes, key=lambda c: c.t_s)))
 
 
 def load_log(path, name=None):
@@ -136,6 +163,7 @@ class RunEvaluation:
     errors_m: np.ndarray          # signed errors of the kept positions (left positive)
     along_m: np.ndarray           # their stations along the track
     on_track: np.ndarray          # (N,) bool over all positions of the run
+    change_stations: tuple = ()   # ((station m, ParameterChange), ...) of the live changes
 
     @property
     def name(self):
@@ -169,10 +197,16 @@ def evaluate_run(track_latlon, run, max_plausible_error_m=DEFAULT_MAX_PLAUSIBLE_
     except (EvaluationError, GeodesyError, ValueError) as e:
         raise RunError(f'{run.name} ({run.source}): {e}') from None
     duration = None
+    stations = []
     if run.stamps_s is not None:
         kept = run.stamps_s[on]
         duration = float(kept.max() - kept.min())
-    return RunEvaluation(run, track_latlon, stats, duration, err[on], along[on], on)
+        # each live change at the station of the position nearest to it in time
+        for change in run.parameter_changes:
+            i = int(np.argmin(np.abs(run.stamps_s - change.t_s)))
+            stations.append((float(min(max(along[i], 0.0), line.length_m)), change))
+    return RunEvaluation(run, track_latlon, stats, duration, err[on], along[on], on,
+                         tuple(stations))
 
 
 def markdown_table(evaluations):
@@ -194,7 +228,8 @@ def plot_evaluations(evaluations, path, title=None, dpi=100):
 
     (a) the trajectories and the track in UTM coordinates (zone computed from the track),
     each start a red star; (b) the signed error (left positive) against the distance along
-    the track. Several runs are overlaid with a legend. Needs matplotlib (imported here,
+    the track, a dashed line where a parameter was changed live (labelled with the change).
+    Several runs are overlaid with a legend. Needs matplotlib (imported here,
     Agg backend). ``path``: the PNG file; ``title``: an optional figure title; ``dpi``:
     the resolution of the PNG.
     """
@@ -225,6 +260,10 @@ def plot_evaluations(evaluations, path, title=None, dpi=100):
                   zorder=3, label='start' if i == 0 else None)
         # in the order driven (a log's lines and a bag's messages are in time order)
         ax_b.plot(ev.along_m, ev.errors_m, '.-', color=c, ms=2.5, lw=0.8, label=label)
+        for station, change in ev.change_stations:      # where the gains changed, live
+            ax_b.axvline(station, color=c, ls='--', lw=1.0, alpha=0.8)
+            ax_b.annotate(change.text(), (station, 1.0), xycoords=('data', 'axes fraction'),
+                          rotation=90, va='top', ha='right', fontsize=7, color=c)
     ax_a.set_aspect('equal', adjustable='datalim')
     for axis in (ax_a.xaxis, ax_a.yaxis):
         fmt = ScalarFormatter(useOffset=False)
@@ -253,7 +292,12 @@ def plot_evaluations(evaluations, path, title=None, dpi=100):
 
 #: Topics of a run, relative to the robot's namespace (docs/interfaces.md).
 RECORD_TOPICS = ('fix', 'vel', 'imu', 'cmd_vel', 'steering_topic', 'odom', 'reference_path',
-                 'target_point', 'map_datum', 'track_complete', 'stop_topic', 'diagnostics')
+                 'target_point', 'map_datum', 'track_complete', 'stop_topic', 'run_status')
+#: The live parameter changes (dynamic_reconfigure), so that evaluate_run shows where along
+#: the track the gains changed.
+RECONFIGURE_NODES = ('odometry_source', 'point_creator', 'drive_controller')
+RECONFIGURE_TOPICS = tuple(f'{n}/{t}' for n in RECONFIGURE_NODES
+                           for t in ('parameter_descriptions', 'parameter_updates'))
 #: Recorded in the sim only: the truth the navigation never sees.
 SIM_TOPICS = ('ground_truth',)
 #: Global by ROS convention (tf2 and diagnostic_updater publish these absolute names).
@@ -270,8 +314,8 @@ def record_topics(sim=False, extra=()):
     """
     if isinstance(extra, str):
         extra = extra.split()
-    names = list(RECORD_TOPICS) + (list(SIM_TOPICS) if sim else []) + list(GLOBAL_TOPICS) \
-        + list(extra)
+    names = list(RECORD_TOPICS) + list(RECONFIGURE_TOPICS) + (list(SIM_TOPICS) if sim else []) \
+        + list(GLOBAL_TOPICS) + list(extra)
     out = []
     for n in names:
         n = n.strip()
