@@ -277,6 +277,12 @@ def test_the_class_is_imported_after_the_blas_threads_are_limited(tmp_path, monk
     assert sys.modules['blas_probe_node'].SEEN == '1'
 
 
+def test_a_node_module_that_does_not_import_is_an_internal_error():
+    ros = FakeRos()
+    assert run('no_such_module_xyz:Node', ros) == EXIT_INTERNAL_ERROR
+    assert "No module named 'no_such_module_xyz'" in ros.texts('fatal')[0]
+
+
 @pytest.mark.parametrize('spec', ['no_colon', ':Cls', 'mod:', ''])
 def test_load_class_names_the_expected_form(spec):
     with pytest.raises(ValueError, match='package.module:Class'):

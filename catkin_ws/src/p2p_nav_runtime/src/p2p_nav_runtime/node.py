@@ -162,6 +162,7 @@ def main(name, node_class, ros=None, master_uri=None, exit=sys.exit):
         import rospy as ros  # noqa: N813 -- the duck-typed ``ros`` of this module
     ros.init_node(name)
     runtime = Runtime(name, ros)
+    bad_input, hardware = (ParamError,), ()     # until the class says more
     try:
         cls = load_class(node_class) if isinstance(node_class, str) else node_class
         bad_input = (ParamError,) + tuple(getattr(cls, 'BAD_INPUT', ()))
