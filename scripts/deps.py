@@ -79,6 +79,12 @@ KEYS = {
     'rosbag': _ros('rosbag', ['python3-rosbag']),              # module and rosbag record
     'tf2_ros': _ros('tf2_ros', ['python3-tf2-ros']),
     'rviz': _ros('rviz', ['rviz']),
+    # live tuning: the Python server/client and dynparam, and the CMake macro that generates
+    # <Name>Config.py from a .cfg (it pulls in roscpp's headers: the generator writes C++ too)
+    'dynamic_reconfigure': _ros('dynamic_reconfigure',
+                                ['python3-dynamic-reconfigure',
+                                 'libdynamic-reconfigure-config-init-mutex-dev']),
+    'diagnostic_updater': _ros('diagnostic_updater', ['python3-diagnostic-updater']),
     # messages; libstd-msgs-dev has std_msgsConfig.cmake for generate_messages(std_msgs)
     'std_msgs': _ros('std_msgs', ['ros-std-msgs', 'python3-std-msgs', 'libstd-msgs-dev']),
     'geometry_msgs': _ros('geometry_msgs', ['ros-geometry-msgs', 'python3-geometry-msgs']),
@@ -86,6 +92,9 @@ KEYS = {
     'nav_msgs': _ros('nav_msgs', ['ros-nav-msgs', 'python3-nav-msgs']),
     'tf2_msgs': _ros('tf2_msgs', ['ros-tf2-msgs', 'python3-tf2-msgs']),
     'rosgraph_msgs': _ros('rosgraph_msgs', ['python3-rosgraph-msgs']),
+    'diagnostic_msgs': _ros('diagnostic_msgs', ['ros-diagnostic-msgs', 'python3-diagnostic-msgs']),
+    'visualization_msgs': _ros('visualization_msgs',
+                               ['ros-visualization-msgs', 'python3-visualization-msgs']),
     # Python libraries (rosdep keys are Debian's package names)
     'python3-numpy': _same('python3-numpy'),
     'python3-pyproj': _same('python3-pyproj'),

@@ -1,10 +1,12 @@
 cmake_minimum_required(VERSION 3.0.2)
 project(drive_controller)
 
-find_package(catkin REQUIRED)
+find_package(catkin REQUIRED COMPONENTS dynamic_reconfigure)
 catkin_python_setup()
+# dac_max (the speed limit), allow_reverse, cmd_timeout_s, live (drive_controller.config.LIVE)
+generate_dynamic_reconfigure_options(cfg/DriveController.cfg)
 
-catkin_package()
+catkin_package(CATKIN_DEPENDS dynamic_reconfigure)
 catkin_install_python(PROGRAMS scripts/${PROJECT_NAME}
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 

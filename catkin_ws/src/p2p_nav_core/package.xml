@@ -24,6 +24,7 @@
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>
   <test_depend>genpy</test_depend>
+  <test_depend>dynamic_reconfigure</test_depend>
   <test_depend>std_msgs</test_depend>
   <test_depend>geometry_msgs</test_depend>
   <test_depend>sensor_msgs</test_depend>

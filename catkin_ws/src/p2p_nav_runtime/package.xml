@@ -9,6 +9,9 @@
   <buildtool_depend>catkin</buildtool_depend>
   <buildtool_depend condition="$ROS_PYTHON_VERSION == 3">python3-setuptools</buildtool_depend>
   <exec_depend>rospy</exec_depend>
+  <exec_depend>diagnostic_updater</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
+  <exec_depend>dynamic_reconfigure</exec_depend>
   <exec_depend>rosgraph</exec_depend>
   <exec_depend>p2p_nav_core</exec_depend>
   <test_depend>python3-pytest</test_depend>

@@ -1,12 +1,14 @@
 cmake_minimum_required(VERSION 3.0.2)
 project(point_creator)
 
-find_package(catkin REQUIRED COMPONENTS message_generation)
+find_package(catkin REQUIRED COMPONENTS dynamic_reconfigure message_generation)
 catkin_python_setup()
 add_service_files(FILES GetPoint.srv)
 generate_messages()
+# arrlength, d_switch, d_e_switch, live (generated from point_creator.config.LIVE)
+generate_dynamic_reconfigure_options(cfg/PointCreator.cfg)
 
-catkin_package(CATKIN_DEPENDS message_runtime)
+catkin_package(CATKIN_DEPENDS dynamic_reconfigure message_runtime)
 catkin_install_python(PROGRAMS scripts/${PROJECT_NAME}
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 

@@ -96,6 +96,14 @@ class OdometrySourceTest(unittest.TestCase):
         vel.header = fix.header
         self.vel_pub.publish(vel)
 
+    def _dynparam(self, name, value):
+        """``rosrun dynamic_reconfigure dynparam set /odometry_source NAME VALUE``."""
+        proc = subprocess.run(['rosrun', 'dynamic_reconfigure', 'dynparam', 'set',
+                               '/odometry_source', name, str(value)],
+                              capture_output=True, text=True, timeout=30)
+        self.assertEqual(proc.returncode, 0, proc.stdout + proc.stderr)
+        return proc.stdout + proc.stderr
+
     def _wait_for(self, cond, what):
         deadline = time.monotonic() + self.p['wait_s']
         while time.monotonic() < deadline and not rospy.is_shutdown():
@@ -175,20 +183,25 @@ class OdometrySourceTest(unittest.TestCase):
         self._expect_zero('zero when Angle times out')
         self.angle_mode = 'ok'
         self._expect_eq5('command after Angle answers in time again')
-        # 7. gains changed live (rosparam set): vr 0.5 -> the new eq. 5 command
-        rospy.set_param('/odometry_source/vr', p['live_vr'])
-        t0 = time.monotonic()
-        self._wait_for(lambda: any(
-            abs(c[0] - p['live_expected_v']) < p['cmd_tol']
-            and abs(c[1] - p['live_expected_omega']) < p['cmd_tol'] for c in self._since(t0)),
-            'command with the live-changed vr')
-        # refused as at start-up, keeping vr 0.5: a negative gain, and a boolean (true is
-        # not 1.0)
-        for bad in (-1.0, True):
-            rospy.set_param('/odometry_source/vr', bad)
-            time.sleep(1.5)
-            v, w = self._since(time.monotonic() - 0.3)[-1]
-            self.assertAlmostEqual(v, p['live_expected_v'], delta=p['cmd_tol'], msg=bad)
+        # 7. gains changed live with dynamic_reconfigure, as a user does: vr 0.5 -> the new
+        # eq. 5 command within 2 cycles of dynparam returning
+        self._dynparam('vr', p['live_vr'])
+        t_set = time.monotonic()
+        self._wait_for(lambda: len(self._since(t_set)) >= 3, 'commands after the change')
+        after = self._since(t_set)
+        new = [k for k, c in enumerate(after)
+               if abs(c[0] - p['live_expected_v']) < p['cmd_tol']
+               and abs(c[1] - p['live_expected_omega']) < p['cmd_tol']]
+        self.assertTrue(new and new[0] <= 1, f'the new vr is not in the 2 commands after '
+                                             f'the change: {after[:4]}')
+        # out of its range: refused, vr and k2 keep their values, and so does the command
+        out = self._dynparam('k2', -1.0)
+        self.assertAlmostEqual(rospy.get_param('/odometry_source/k2'), 0.12)
+        self.assertAlmostEqual(rospy.get_param('/odometry_source/vr'), p['live_vr'])
+        time.sleep(0.5)
+        v, w = self._since(time.monotonic() - 0.3)[-1]
+        self.assertAlmostEqual(v, p['live_expected_v'], delta=p['cmd_tol'], msg=out)
+        self.assertAlmostEqual(w, p['live_expected_omega'], delta=p['cmd_tol'], msg=out)
         # 8. track complete -> zero
         self.done_pub.publish(Bool(True))
         self._expect_zero('zero when the track is complete')

@@ -76,6 +76,10 @@ MODULE_KEYS = {
     'nav_msgs': ('nav_msgs',),
     'tf2_msgs': ('tf2_msgs',),
     'rosgraph_msgs': ('rosgraph_msgs',),
+    'diagnostic_msgs': ('diagnostic_msgs',),
+    'visualization_msgs': ('visualization_msgs',),
+    'dynamic_reconfigure': ('dynamic_reconfigure',),
+    'diagnostic_updater': ('diagnostic_updater',),
 }
 
 # Programs a package runs (a string constant in its Python, a command in its shell

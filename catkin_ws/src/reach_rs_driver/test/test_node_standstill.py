@@ -47,12 +47,14 @@ def driver(monkeypatch):
     monkeypatch.setattr(driver_node.rospy, 'Publisher', FakePub)
     monkeypatch.setattr(driver_node.rospy, 'on_shutdown', lambda f: None)
     monkeypatch.setattr(driver_node, 'LinkReader', FakeReader)
+    monkeypatch.setattr(driver_node.diagnostics, 'start', lambda *args, **kwargs: None)
     for level in ('loginfo', 'logwarn', 'logerr'):
         monkeypatch.setattr(driver_node.rospy, level,
                             lambda *a, _l=level: logs.append((_l, a[0] % a[1:] if a[1:] else a[0])))
         monkeypatch.setattr(driver_node.rospy, level + '_throttle',
                             lambda period, text, _l=level: logs.append((_l, text)))
-    runtime = types.SimpleNamespace(params=Params(lambda name, default: default))
+    runtime = types.SimpleNamespace(params=Params(lambda name, default: default),
+                                    timer=lambda *args, **kwargs: None)
     d = driver_node.ReachRsDriver(runtime)
     d.logs = logs
     return d

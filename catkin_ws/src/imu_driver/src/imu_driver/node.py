@@ -17,6 +17,7 @@ from sensor_msgs.msg import Imu
 
 from imu_driver.config import read_config
 from imu_driver.srv import Angle, AngleResponse
+from p2p_nav_runtime import diagnostics
 from p2p_nav_core.estimation.imu import ImuInvalid, heading_from_imu
 
 
@@ -37,6 +38,10 @@ class ImuDriver:
         # tcp_nodelay: readings are not held back by Nagle's algorithm (their age counts)
         self._sub = rospy.Subscriber('imu', Imu, self._on_imu, queue_size=10, tcp_nodelay=True)
         self._srv = rospy.Service('Angle', Angle, self._handle_angle)
+        self._rate = diagnostics.RateMeter()
+        self._invalid_seen = 0      # invalid count at the last diagnostics update
+        self.diagnostics = diagnostics.start(runtime, rospy.resolve_name('imu'), [
+            ('IMU', self._diagnose)])
         rospy.loginfo('imu_driver: yaw offset %g rad, omega about %s, timeout %g s',
                       self.config.yaw_offset_rad, self.config.omega_axis, self.timeout_s)
 
@@ -60,11 +65,35 @@ class ImuDriver:
                            f'{self._last_stamp.to_sec():.6f})')
             elif heading is not None:
                 self._heading, self._receipt, self._last_stamp = heading, now, stamp
+                self._rate.tick(now.to_sec())
             if problem:
                 self._invalid += 1
                 self._last_problem = problem
         if problem:
             rospy.logwarn_throttle(5.0, f'imu_driver: {problem}; message dropped')
+
+    def _diagnose(self, stat):
+        """IMU: ERROR when no valid message came for ~timeout_s (Angle fails then), WARN
+        when invalid messages were dropped since the last update; rate, age, counts."""
+        now = rospy.get_rostime().to_sec()
+        with self._lock:
+            receipt, invalid, problem = self._receipt, self._invalid, self._last_problem
+        age = now - receipt.to_sec() if receipt is not None else float('inf')
+        new_invalid, self._invalid_seen = invalid - self._invalid_seen, invalid
+        if receipt is None:
+            stat.summary(diagnostics.ERROR, 'no valid IMU message yet')
+        elif not age <= self.timeout_s:
+            stat.summary(diagnostics.ERROR, f'IMU silent or invalid for {age:.2f} s '
+                                            f'(timeout {self.timeout_s:g} s)')
+        elif new_invalid:
+            stat.summary(diagnostics.WARN, f'{new_invalid} invalid messages dropped')
+        else:
+            stat.summary(diagnostics.OK, 'valid readings')
+        stat.add('rate (Hz)', f'{self._rate.rate_hz(now):.1f}')
+        stat.add('age of the last valid message (s)', f'{age:.3f}')
+        stat.add('invalid messages', invalid)
+        stat.add('last problem', problem or '')
+        return stat
 
     def _handle_angle(self, _req):
         now = rospy.get_rostime()

@@ -21,6 +21,9 @@ from motor_driver.driver import CS_ROLE, MotorDriver, initial_levels, is_safe_ou
 from motor_driver.hardware import (DryRunPins, DryRunSpi, GpiozeroPins, HardwareError,
                                    SpidevPort)
 from motor_driver.msg import MotorOutput
+from p2p_nav_runtime import diagnostics
+
+ERROR_HOLD_S = 2.0      # a failed write keeps the diagnostics at ERROR this long (s)
 
 
 class MotorDriverNode:
@@ -65,6 +68,11 @@ class MotorDriverNode:
         # node (rospy.Timer would end the watchdog silently while the DAC holds the last
         # speed); roslaunch respawns it.
         self.timer = runtime.timer(self.period_s, self._tick)
+        self._write_errors = 0
+        self._last_error = None     # (ROS time s, text) of the last failed write
+        self.diagnostics = diagnostics.start(
+            runtime, 'dry run' if self.dry_run else f'spidev{cfg.spi_bus}.{cfg.spi_device}',
+            [('motors', self._diagnose)])
 
     def _publish_output(self, out):
         """~output: what was just written (called by the driver after every write)."""
@@ -114,6 +122,8 @@ class MotorDriverNode:
                              'motors stopped', now_s - latest[1], self.timeout_s)
             except (OSError, HardwareError) as exc:
                 rospy.logerr_throttle(2.0, 'motor_driver: hardware write failed: %s', exc)
+                self._write_errors += 1
+                self._last_error = (now_s, str(exc))
                 self._try_stop()
         out = self.driver.output
         if self.dry_run and out is not None:
@@ -121,6 +131,23 @@ class MotorDriverNode:
                 5.0, 'motor_driver dry run: DAC A (left) %d, B (right) %d, frames %s, pins %s',
                 out.dac_a, out.dac_b, ' '.join(f.hex() for f in out.frames()),
                 ' '.join(f'{r}={v}' for r, v in sorted(out.pins.items())))
+
+    def _diagnose(self, stat):
+        """motors: ERROR when a write to the DAC or GPIO failed in the last
+        ERROR_HOLD_S; the output state (safe or driving, the DAC codes), dry run."""
+        now = rospy.get_rostime().to_sec()
+        out = self.driver.output
+        safe = self.driver.is_safe
+        state = 'safe state' if safe else 'driving'
+        if self._last_error is not None and now - self._last_error[0] <= ERROR_HOLD_S:
+            stat.summary(diagnostics.ERROR, f'hardware write failed: {self._last_error[1]}')
+        else:
+            stat.summary(diagnostics.OK, state + (' (dry run)' if self.dry_run else ''))
+        stat.add('output', state)
+        stat.add('DAC left, right', f'{out.dac_a}, {out.dac_b}' if out is not None else '')
+        stat.add('dry run', self.dry_run)
+        stat.add('write errors', self._write_errors)
+        return stat
 
     def _try_stop(self):
         try:

@@ -45,14 +45,18 @@ class OdometryConfig:
 
 
 def read_controller(params):
-    """(name, gains) of ``~controller`` and its gains (the class's ``PARAMS`` as defaults),
-    checked as the controller checks them; raises ParamError naming what is wrong."""
+    """(name, gains) of ``~controller`` and its gains, checked as the controller checks them.
+
+    A gain ``k`` of the controller is the parameter ``~<ROS_PREFIX>k`` (smc: ``~k1``; pid:
+    ``~pid_kp``...) with the class's ``PARAMS`` as defaults and ``RANGES`` as bounds;
+    raises ParamError naming what is wrong. The same reading serves the start-up and every
+    live change (dynamic_reconfigure)."""
     name = params.string('controller', DEFAULT_CONTROLLER)
     try:
         cls = controller_class(name)
     except ValueError as e:
         raise ParamError(f'~controller {name!r}: {e}') from None
-    gains = {k: params.number(k, default) for k, default in cls.PARAMS.items()}
+    gains = {k: params.number(cls.ROS_PREFIX + k, default) for k, default in cls.PARAMS.items()}
     try:
         make_controller(name, **gains)
     except ValueError as e:

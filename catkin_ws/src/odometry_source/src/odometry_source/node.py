@@ -6,7 +6,9 @@ known), ``track_complete`` (std_msgs/Bool, point_creator's end-of-track signal) 
 ``stop_topic`` (std_msgs/Bool). Calls ``Angle`` (imu_driver/Angle) and ``point``
 (point_creator/GetPoint) every cycle through persistent proxies with a timeout. Publishes
 ``cmd_vel`` (geometry_msgs/Twist) every cycle, ``odom`` (nav_msgs/Odometry map -> base_link)
-and TF map -> base_link.
+and TF map -> base_link, and ``run_status`` (odometry_source/RunStatus, latched, every
+0.5 s: state, station, cross-track error, ETA; scripts/watch_run prints it) with its rviz text
+on ``run_status_marker``; /diagnostics (control: the loop's period, why it stops).
 
 Each cycle at ~rate_hz the estimate (:class:`p2p_nav_core.estimation.estimator.
 PoseEstimator`) is brought to now: a new fix and velocity are fused at their header stamps
@@ -20,8 +22,10 @@ resets the controller (its integrator and previous error), and so does a change 
 or controller: a resume starts from the current error alone.
 
 Parameters: :mod:`odometry_source.config` (defaults = config/robot.yaml, docs/interfaces.md).
-The controller and its gains are re-read every second (one master call) and checked as at
-start-up, so they can be changed live with ``rosparam set``.
+The controller and its gains can be changed live with dynamic_reconfigure
+(``cfg/OdometrySource.cfg``, generated from the controllers: ``rosrun dynamic_reconfigure
+dynparam set /odometry_source k2 0.2``): a value out of its range is refused, the change
+takes effect at the next cycle and resets the controller.
 
 Fix gate: a fix whose squared Mahalanobis distance from the prediction at its stamp exceeds
 ~gate_chi2 is dropped; the fix timeout counts from the last accepted fix, so the robot stops
@@ -44,9 +48,10 @@ import numpy as np
 import rospy
 import tf2_ros
 from geometry_msgs.msg import TransformStamped, Twist, TwistStamped
-from nav_msgs.msg import Odometry
+from nav_msgs.msg import Odometry, Path
 from sensor_msgs.msg import NavSatFix
 from std_msgs.msg import Bool, String
+from visualization_msgs.msg import Marker
 
 from imu_driver.srv import Angle, AngleRequest
 from odometry_source.config import read_config, read_controller
@@ -54,16 +59,19 @@ from p2p_nav_core.control import ControlInput, make_controller
 from p2p_nav_core.estimation.estimator import Fix, Heading, PoseEstimator, Velocity
 from p2p_nav_core.estimation.fix_gate import FixGate
 from p2p_nav_core.estimation.measurements import (angle_variances, body_velocity,
-                                                  fix_covariance, fix_problem,
+                                                  fix_covariance, fix_problem, fix_type,
                                                   odom_covariances)
+from p2p_nav_core.geo.polyline import Polyline
 from p2p_nav_core.geo.angles import yaw_to_quaternion
 from p2p_nav_core.geo.geodesy import GeodesyError, LocalFrame
-from p2p_nav_runtime.master_watch import PING_ERRORS
+from odometry_source.cfg import OdometrySourceConfig
+from odometry_source.msg import RunStatus
+from p2p_nav_runtime import diagnostics
 from p2p_nav_runtime.params import ParamError, Params
+from p2p_nav_runtime.reconfigure import StrictServer
 from p2p_nav_runtime.timed_service import ServiceFailed, TimedService
 from point_creator.srv import GetPoint, GetPointRequest
 
-PARAM_REREAD_S = 1.0
 REASON_LOG_PERIOD_S = 5.0       # a persisting zero-command reason is repeated this often
 INFO_REASONS = ('waiting for map_datum', 'waiting for a GPS fix', 'track complete',
                 'waiting for ', 'stop_topic')
@@ -74,6 +82,32 @@ COMPLETE_GRACE_S = 0.02         # wait this long for track_complete after a fail
 MIN_DT_PERIODS = 0.2
 MAX_DT_PERIODS = 5.0
 ZERO = (0.0, 0.0)
+STATUS_PERIOD_S = 0.5           # run_status and its marker
+STATUS_SPEED_ALPHA = 0.05       # the ETA's speed: an average over about 1 s of cycles
+STATUS_MIN_SPEED_MPS = 0.05     # slower: no ETA
+
+
+def status_marker(status, x, y):
+    """An rviz text above the robot: fix type, progress, cross-track error, ETA, state."""
+    m = Marker()
+    m.header = status.header
+    m.ns, m.id = 'run_status', 0
+    m.type, m.action = Marker.TEXT_VIEW_FACING, Marker.ADD
+    m.pose.position.x, m.pose.position.y, m.pose.position.z = x, y, 1.0
+    m.pose.orientation.w = 1.0
+    m.scale.z = 0.35
+    m.color.r = m.color.g = m.color.b = m.color.a = 1.0
+    parts = [status.fix_type]
+    if math.isfinite(status.fraction):
+        parts.append(f'{100.0 * status.fraction:.0f} %')
+    if math.isfinite(status.cross_track_m):
+        parts.append(f'{status.cross_track_m:+.2f} m')
+    if math.isfinite(status.eta_s):
+        parts.append(f'ETA {status.eta_s:.0f} s')
+    state = status.state + (f': {status.reason}' if status.state == 'stopped' else '')
+    m.text = ' | '.join(parts) + '\n' + state
+    m.lifetime = rospy.Duration(2.0 * STATUS_PERIOD_S)
+    return m
 
 
 class InjectedFault(Exception):
@@ -126,8 +160,21 @@ class OdometrySourceNode:
             rospy.Subscriber('~inject_fault', String, self._on_inject, queue_size=1)
             rospy.logwarn('odometry_source: ~fault_injection is on: a message on %s makes '
                           'the next cycle raise (a test hook)', rospy.resolve_name('~inject_fault'))
+        self._config = None         # the dynamic_reconfigure configuration in force
+        self._period = diagnostics.PeriodMeter()
+        self._snapshot = None       # (x, y, speed) of the last estimate, for the status
+        self._fix_type = 'unknown'
+        self._speed_ema = 0.0
+        self._track = None          # Polyline of reference_path
+        self.status_pub = rospy.Publisher('run_status', RunStatus, queue_size=1, latch=True)
+        self.marker_pub = rospy.Publisher('run_status_marker', Marker, queue_size=1)
+        rospy.Subscriber('reference_path', Path, self._on_path, queue_size=1)
+        self.diagnostics = diagnostics.start(runtime, rospy.resolve_name('cmd_vel'),
+                                             [('control', self._diagnose)])
         self.timer = runtime.timer(self.period_s, self._on_timer)
-        self.param_timer = runtime.timer(PARAM_REREAD_S, self._reread_params)
+        self.status_timer = runtime.timer(STATUS_PERIOD_S, self._publish_status)
+        # live tuning: rosrun dynamic_reconfigure dynparam set /odometry_source k2 0.2
+        self.reconfigure = StrictServer(OdometrySourceConfig, self._on_reconfigure, rospy)
         rospy.loginfo('odometry_source: controller %s %s, Kalman model %s, Q %s, %.1f Hz, '
                       'fix timeout %.2f s, service timeout %.2f s, fix gate chi2 %g '
                       '(re-init after %.2f s of rejections, %d consistent fixes to start), '
@@ -138,31 +185,29 @@ class OdometrySourceNode:
                       'at their stamps' if self.estimator.fuse_at_stamps else 'at the cycle')
 
     # --- parameters -----------------------------------------------------------------
-    def _reread_params(self, _event):
-        """~controller and its gains, read as at start-up (one call for the namespace)."""
+    def _on_reconfigure(self, config, _level):
+        """dynamic_reconfigure: the controller and its gains, checked as at start-up (the
+        ranges were checked by the server); a change takes effect at the next cycle and
+        resets the controller. Returns the configuration in force (the old one when the
+        change is refused)."""
         try:
-            ns = rospy.get_param('~', {})
-        except (rospy.ROSException,) + PING_ERRORS as e:     # a flaky master: next time
-            rospy.logwarn_throttle(10.0, f'odometry_source: cannot read the parameters: {e}')
-            return
-        try:
-            name, gains = read_controller(Params(lambda n, d: ns.get(n, d)))
+            name, gains = read_controller(Params(lambda n, d: config.get(n, d)))
         except ParamError as e:
-            rospy.logwarn_throttle(10.0, f'odometry_source: refused the new controller '
-                                         f'parameters: {e}; keeping {self.controller_name} '
-                                         f'{self._gains}')
-            return
-        if name == self.controller_name and gains == self._gains:
-            return
-        with self._lock:
-            if name != self.controller_name:
-                self.controller = make_controller(name, **gains)
-            else:
-                self.controller.set_params(**gains)
-            self.controller.reset()
-            self._last_control_s = None
-            self.controller_name, self._gains = name, dict(gains)
-        rospy.loginfo('odometry_source: controller now %s %s (state reset)', name, gains)
+            rospy.logwarn(f'odometry_source: refused the new controller parameters: {e}; '
+                          f'keeping {self.controller_name} {self._gains}')
+            return self._config if self._config is not None else config
+        if name != self.controller_name or gains != self._gains:
+            with self._lock:
+                if name != self.controller_name:
+                    self.controller = make_controller(name, **gains)
+                else:
+                    self.controller.set_params(**gains)
+                self.controller.reset()
+                self._last_control_s = None
+                self.controller_name, self._gains = name, dict(gains)
+            rospy.loginfo('odometry_source: controller now %s %s (state reset)', name, gains)
+        self._config = config
+        return config
 
     # --- callbacks: store only ------------------------------------------------------
     def _on_fix(self, msg):
@@ -199,6 +244,15 @@ class OdometrySourceNode:
         else:
             self._complete_event.clear()
 
+    def _on_path(self, msg):
+        pts = [(p.pose.position.x, p.pose.position.y) for p in msg.poses]
+        try:
+            track = Polyline(pts)
+        except ValueError as e:
+            rospy.logwarn(f'odometry_source: reference_path unusable for the run status: {e}')
+            return
+        self._track = track
+
     def _on_stop(self, msg):
         with self._lock:
             self._stopped = bool(msg.data)
@@ -222,6 +276,7 @@ class OdometrySourceNode:
 
     def _run_cycle(self):
         now = rospy.get_rostime()
+        self._period.tick(now.to_sec())
         with self._lock:
             fix, fix_new, self._fix_new = self._fix, self._fix_new, False
             vel, vel_new, self._vel_new = self._vel, self._vel_new, False
@@ -241,6 +296,17 @@ class OdometrySourceNode:
                 return
             self._publish_cmd(cmd)
         self.estimator.set_command(now.to_sec(), cmd)
+        if fix is not None:
+            m = fix[0]
+            self._fix_type = fix_type(m.status.status, m.position_covariance,
+                                      m.position_covariance_type)
+        if self.estimator.initialized:
+            s = self.estimator.x
+            speed = math.hypot(s[1], s[3])
+            self._speed_ema += STATUS_SPEED_ALPHA * (speed - self._speed_ema)
+            self._snapshot = (float(s[0]), float(s[2]), speed)
+        else:
+            self._snapshot = None
         if reason != self._reason or (
                 reason and (now - self._reason_logged).to_sec() >= REASON_LOG_PERIOD_S):
             log = rospy.loginfo if not reason or reason.startswith(INFO_REASONS) \
@@ -248,7 +314,10 @@ class OdometrySourceNode:
             log(f'odometry_source: zero command: {reason}' if reason
                 else 'odometry_source: tracking')
             self._reason_logged = now
+        changed = reason != self._reason
         self._reason = reason
+        if changed:
+            self.diagnostics.force_update()     # why it stopped shows at once
 
     def _reset_controller(self):
         with self._lock:
@@ -406,6 +475,66 @@ class OdometrySourceNode:
             tf.transform.rotation = p.orientation
             self.tf_pub.sendTransform(tf)
 
+    # --- status ---------------------------------------------------------------------
+    def _state(self, reason):
+        if not reason:
+            return 'driving'
+        if reason.startswith('track complete'):
+            return 'complete'
+        if reason.startswith(('waiting for', 'starting')):
+            return 'waiting'
+        return 'stopped'
+
+    def _diagnose(self, stat):
+        """control: OK while tracking or at the end of the track, WARN while waiting (for
+        the datum, a fix, consistent fixes) or held by stop_topic, ERROR when a fault zeroes
+        the command; the loop's period, the reason, gate rejections, the estimate's sigma."""
+        reason = self._reason
+        state = self._state(reason)
+        if state in ('driving', 'complete'):
+            stat.summary(diagnostics.OK, 'tracking' if state == 'driving' else reason)
+        elif state == 'waiting' or reason.startswith('stop_topic'):
+            stat.summary(diagnostics.WARN, reason)
+        else:
+            stat.summary(diagnostics.ERROR, reason)
+        p50, p99, worst = self._period.stats()
+        stat.add('loop period p50 / p99 / max (ms)',
+                 f'{1e3 * p50:.1f} / {1e3 * p99:.1f} / {1e3 * worst:.1f}')
+        stat.add('zero-command reason', reason)
+        stat.add('fixes rejected by the gate', self.gate.rejected_total)
+        stat.add('fixes accepted', self.gate.accepted_total)
+        if self.estimator.initialized:
+            pv = self.estimator.P
+            stat.add('position sigma (m)', f'{math.sqrt(pv[0, 0] + pv[2, 2]):.3f}')
+        stat.add('fix type', self._fix_type)
+        stat.add('controller', f'{self.controller_name} {self._gains}')
+        return stat
+
+    def _publish_status(self, _event):
+        """run_status (latched) and its rviz marker: state, station, cross-track, ETA."""
+        reason, snap, track = self._reason, self._snapshot, self._track
+        msg = RunStatus()
+        msg.header.stamp = rospy.get_rostime()
+        msg.header.frame_id = self.cfg.map_frame
+        msg.state, msg.reason = self._state(reason), reason
+        msg.fix_type, msg.controller = self._fix_type, self.controller_name
+        nan = float('nan')
+        msg.station_m = msg.cross_track_m = msg.eta_s = msg.speed_mps = nan
+        msg.track_length_m = track.length_m if track is not None else nan
+        msg.fraction = nan
+        if snap is not None:
+            msg.speed_mps = snap[2]
+            if track is not None:
+                p = track.project(snap[0], snap[1])
+                msg.station_m = min(max(p.along_track_m, 0.0), track.length_m)
+                msg.cross_track_m = p.cross_track_m
+                msg.fraction = msg.station_m / track.length_m
+                if self._speed_ema > STATUS_MIN_SPEED_MPS:
+                    msg.eta_s = (track.length_m - msg.station_m) / self._speed_ema
+        self.status_pub.publish(msg)
+        if snap is not None:
+            self.marker_pub.publish(status_marker(msg, snap[0], snap[1]))
+
     def safe_output(self):
         """Zero on cmd_vel as the last command (on shutdown and on an unexpected error)."""
         with self._cmd_lock:        # waits for a cycle publishing its command right now
@@ -417,7 +546,7 @@ class OdometrySourceNode:
 
     def close(self):
         self.timer.shutdown()
-        self.param_timer.shutdown()
+        self.status_timer.shutdown()
         g = self.gate
         rospy.loginfo('odometry_source: fix gate: %d fixes accepted (largest d^2 %.2f, gate '
                       '%.2f), %d rejected', g.accepted_total, g.max_accepted_nis, g.chi2,

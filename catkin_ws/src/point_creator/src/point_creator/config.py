@@ -11,6 +11,28 @@ from p2p_nav_core.geo.waypoints import DEFAULT_MAX_GAP_M
 from p2p_nav_runtime.params import REQUIRED, ParamError
 
 
+#: The parameters that can be changed while running (dynamic_reconfigure,
+#: cfg/PointCreator.cfg): name -> (type, default, lowest, highest, meaning [unit]). The same
+#: bounds hold at start-up.
+LIVE = {
+    'arrlength': (int, DEFAULT_ARRLENGTH, 1, 1000,
+                  'window of upcoming points; theta_e aims at its last one [points]'),
+    'd_switch': (float, DEFAULT_D_SWITCH_M, 0.01, 10.0,
+                 'advance the target when the robot is this close to it [m]'),
+    'd_e_switch': (int, DEFAULT_D_E_SWITCH, 1, 100000,
+                   '... or when the distance did not change for this many calls [calls]'),
+}
+
+
+def read_live(params):
+    """The live parameters ({name: value}) read with ``params``, within their bounds."""
+    out = {}
+    for name, (kind, default, lo, hi, _doc) in LIVE.items():
+        read = params.integer if kind is int else params.number
+        out[name] = read(name, default, lo=lo, hi=hi)
+    return out
+
+
 @dataclass(frozen=True)
 class PointCreatorConfig:
     """What point_creator runs with."""
@@ -31,9 +53,8 @@ def read_config(params):
     raises its ParamError naming the parameter. ``~datum_lat``/``~datum_lon``: both or
     neither (then the first waypoint is the datum)."""
     waypoint_file = params.string('waypoint_file', REQUIRED)
-    arrlength = params.integer('arrlength', DEFAULT_ARRLENGTH, lo=1)
-    d_switch = params.number('d_switch', DEFAULT_D_SWITCH_M, positive=True)
-    d_e_switch = params.integer('d_e_switch', DEFAULT_D_E_SWITCH, lo=1)
+    live = read_live(params)
+    arrlength, d_switch, d_e_switch = live['arrlength'], live['d_switch'], live['d_e_switch']
     d_traject = params.number('d_traject', 0.0, nonnegative=True)
     max_gap_m = params.number('max_gap_m', DEFAULT_MAX_GAP_M, positive=True)
     frame_id = params.string('frame_id', 'map')

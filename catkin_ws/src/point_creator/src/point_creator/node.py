@@ -22,8 +22,11 @@ from p2p_nav_core.control.trajectory import PointTracker, TrackComplete
 from p2p_nav_core.geo.angles import yaw_to_quaternion
 from p2p_nav_core.geo.geodesy import GeodesyError
 from p2p_nav_core.geo.waypoints import WaypointError
-from p2p_nav_runtime.params import ParamError
-from point_creator.config import read_config
+from p2p_nav_runtime import diagnostics
+from p2p_nav_runtime.params import ParamError, Params
+from p2p_nav_runtime.reconfigure import StrictServer
+from point_creator.cfg import PointCreatorConfig
+from point_creator.config import read_config, read_live
 from point_creator.srv import GetPoint, GetPointResponse
 from point_creator.track import load_map_track, path_yaws
 
@@ -49,6 +52,8 @@ class PointCreator:
         self.tracker = PointTracker(track.points_xy, cfg.arrlength, cfg.d_switch,
                                     cfg.d_e_switch)
         self._lock = threading.Lock()
+        self._calls = 0             # point service calls answered
+        self._config = None         # the dynamic_reconfigure configuration in force
         self._complete_published = False
 
         self.path_pub = rospy.Publisher('reference_path', Path, queue_size=1, latch=True)
@@ -60,11 +65,50 @@ class PointCreator:
         self.datum_pub.publish(self._datum_msg(now))
         self.complete_pub.publish(Bool(data=False))
         self.service = rospy.Service('point', GetPoint, self._handle_point)
+        # live: rosrun dynamic_reconfigure dynparam set /point_creator d_switch 0.3
+        self.reconfigure = StrictServer(PointCreatorConfig, self._on_reconfigure, rospy)
+        self.diagnostics = diagnostics.start(runtime, track.source, [('track', self._diagnose)])
         rospy.loginfo('point_creator: %d points from %s (%d in the file, d_traject %g m), '
                       'datum %.9f, %.9f; arrlength %d, d_switch %g m, d_e_switch %d',
                       len(track.points_xy), track.source, track.n_file_points, cfg.d_traject,
                       track.frame.datum_lat, track.frame.datum_lon, cfg.arrlength,
                       cfg.d_switch, cfg.d_e_switch)
+
+    def _diagnose(self, stat):
+        """track: always OK (point_creator has no fault of its own: a bad file stops it at
+        start); the target's index and the fraction of the track done."""
+        with self._lock:
+            index, n = self.tracker.index, len(self.track.points_xy)
+            complete, calls = self._complete_published, self._calls
+        done = index / max(1, n - 1)
+        stat.summary(diagnostics.OK, 'track complete' if complete else
+                     f'target {index} of {n - 1} ({100.0 * done:.0f} %)')
+        stat.add('target index', index)
+        stat.add('points', n)
+        stat.add('fraction done', f'{done:.3f}')
+        stat.add('point calls', calls)
+        stat.add('file', self.track.source)
+        return stat
+
+    def _on_reconfigure(self, config, _level):
+        """dynamic_reconfigure: arrlength, d_switch, d_e_switch from the next call on (the
+        server refused values out of range)."""
+        try:
+            live = read_live(Params(lambda n, d: config.get(n, d)))
+        except ParamError as e:
+            rospy.logwarn(f'point_creator: refused: {e}')
+            return self._config if self._config is not None else config
+        with self._lock:
+            t = self.tracker
+            changed = (t.arrlength, t.d_switch, t.d_e_switch) != (
+                live['arrlength'], live['d_switch'], live['d_e_switch'])
+            t.arrlength, t.d_switch, t.d_e_switch = (live['arrlength'], live['d_switch'],
+                                                     live['d_e_switch'])
+        if changed and self._config is not None:
+            rospy.loginfo('point_creator: now arrlength %d, d_switch %g m, d_e_switch %d',
+                          live['arrlength'], live['d_switch'], live['d_e_switch'])
+        self._config = config
+        return config
 
     def _path_msg(self, stamp):
         msg = Path()
@@ -99,6 +143,7 @@ class PointCreator:
             raise rospy.ServiceException(
                 f'request pose must be finite, got x={req.x}, y={req.y}, theta={req.theta}')
         with self._lock:
+            self._calls += 1
             before = self.tracker.index
             try:
                 e = self.tracker.update(req.x, req.y, req.theta)

@@ -29,12 +29,15 @@ A receiver standing still sends an empty course with a noise speed of a few hund
 a knot: below p2p_nav_core.nmea.parse.STANDSTILL_MAX_SPEED_MPS (0.05 m/s) that is a zero
 vel, counted ("standstill"), not a rejection; above it the line is rejected.
 """
+import collections
+
 import rospy
 from geometry_msgs.msg import TwistStamped
 from sensor_msgs.msg import NavSatFix, TimeReference
 
 from p2p_nav_core.nmea.parse import (GgaFix, GroundVelocity, Ignored, Rejected, gga_unix_time,
                                      navsat_from_gga, parse_sentence)
+from p2p_nav_runtime import diagnostics
 from reach_rs_driver.config import read_config
 from reach_rs_driver.link import LinkReader, SerialTransport, TcpTransport
 
@@ -45,6 +48,11 @@ VTG_FALLBACK_S = 1.0     # VTG is used for vel only when no RMC velocity came th
 GNSS_MAX_AGE_S = 0.25
 WARN_PERIOD_S = 5.0      # throttle of the warnings about bad lines and link problems
 STATS_PERIOD_S = 60.0    # period of the info line with the counters
+# diagnostics "GPS fix": ERROR without a GGA for this long (s); its level by GGA quality
+FIX_AGE_ERROR_S = 1.0
+FIX_TYPES = {0: ('none', diagnostics.ERROR), 1: ('single', diagnostics.WARN),
+             2: ('DGPS', diagnostics.WARN), 4: ('RTK fixed', diagnostics.OK),
+             5: ('RTK float', diagnostics.WARN), 9: ('SBAS', diagnostics.WARN)}
 
 
 class ReachRsDriver:
@@ -79,10 +87,58 @@ class ReachRsDriver:
         rospy.loginfo('reach_rs_driver: reading NMEA from %s (read timeout %.2f s, '
                       'back-off up to %.2f s), frame_id %s', transport.describe(),
                       self.read_timeout_s, self.reconnect_max_backoff_s, self.frame_id)
+        self._last_gga = None       # (GgaFix, receipt time s)
+        self.diagnostics = None
+        self._fix_rate = diagnostics.RateMeter()
+        self._link_up = False
+        self._rejected_by = collections.Counter()
         self.reader.start()
+        self.diagnostics = diagnostics.start(runtime, transport.describe(), [
+            ('GPS fix', self._diagnose_fix), ('NMEA link', self._diagnose_link)])
+
+    # ---------------------------------------------------------------------- diagnostics
+    def _diagnose_fix(self, stat):
+        """GPS fix: the receiver's fix type (OK RTK fixed, WARN float / DGPS / single,
+        ERROR none), ERROR when no GGA came for FIX_AGE_ERROR_S; rate, age, HDOP, satellites."""
+        now = rospy.get_rostime().to_sec()
+        last = self._last_gga
+        age = now - last[1] if last else float('inf')
+        if last is None or age > FIX_AGE_ERROR_S:
+            stat.summary(diagnostics.ERROR, f'no GGA for {age:.1f} s' if last else 'no GGA yet')
+        else:
+            kind, level = FIX_TYPES.get(last[0].quality, (f'quality {last[0].quality}',
+                                                          diagnostics.WARN))
+            stat.summary(level, kind)
+        gga = last[0] if last else None
+        stat.add('fix type', FIX_TYPES.get(gga.quality, ('?',))[0] if gga else 'none')
+        stat.add('GGA quality', gga.quality if gga else '')
+        stat.add('fix rate (Hz)', f'{self._fix_rate.rate_hz(now):.1f}')
+        stat.add('age of the last GGA (s)', f'{age:.2f}')
+        stat.add('HDOP', f'{gga.hdop:.2f}' if gga else '')
+        stat.add('satellites', gga.num_sats if gga and gga.num_sats is not None else '')
+        return stat
+
+    def _diagnose_link(self, stat):
+        """NMEA link: ERROR while the TCP/serial link is down; lines, rejects by reason."""
+        if self._link_up:
+            stat.summary(diagnostics.OK, 'connected')
+        else:
+            stat.summary(diagnostics.ERROR, 'not connected')
+        c = self.counts
+        stat.add('connections', self.reader.connections)
+        stat.add('reconnects', max(0, self.reader.connections - 1))
+        stat.add('bytes', self.reader.bytes_received)
+        stat.add('lines', c['lines'])
+        stat.add('rejected lines', c['rejected'])
+        for reason, n in self._rejected_by.most_common(3):
+            stat.add(f'rejected: {reason}', n)
+        stat.add('over-long lines', self.reader.assembler.overflows)
+        return stat
 
     # ------------------------------------------------------------------ reader thread side
     def _on_event(self, kind, text):
+        if kind in ('connected', 'lost', 'open_failed'):
+            self._link_up = kind == 'connected'
         if kind == 'connected':
             rospy.loginfo('reach_rs_driver: connected to %s', text)
         elif kind == 'lost':
@@ -112,6 +168,7 @@ class ReachRsDriver:
             self.counts['no_fix_vel'] += 1      # the receiver says "no fix": normal, no vel
         elif isinstance(result, Rejected):
             self.counts['rejected'] += 1
+            self._rejected_by[' '.join(result.reason.split()[:3])] += 1
             rospy.logwarn_throttle(
                 WARN_PERIOD_S, f'reach_rs_driver: NMEA line rejected ({result.reason}); '
                                f'{self.counts["rejected"]} rejected of {self.counts["lines"]}')
@@ -131,6 +188,12 @@ class ReachRsDriver:
         return rospy.Time.from_sec(t)
 
     def _publish_fix(self, gga, stamp):
+        previous = self._last_gga
+        self._last_gga = (gga, stamp.to_sec())
+        if previous is not None and previous[0].quality != gga.quality \
+                and self.diagnostics is not None:
+            self.diagnostics.force_update()     # a change of fix type shows at once
+        self._fix_rate.tick(stamp.to_sec())
         content = navsat_from_gga(gga, self.epe_by_quality)
         msg = NavSatFix()
         msg.header.stamp = self._measurement_stamp(gga.utc_s, stamp)
