@@ -211,9 +211,11 @@ def _read_without_catkin_pkg(path):
     for el in root:
         for kind in _TAGS.get(el.tag, ()):
             if _condition_holds(el.get('condition'), path):
-                deps.append((kind, (el.text or '').strip()))
+                # catkin_pkg lists a kind's own tags first, then the <depend> ones
+                deps.append((kind, el.tag == 'depend', (el.text or '').strip()))
     order = {k: i for i, k in enumerate(DEPEND_KINDS)}
-    deps.sort(key=lambda d: order[d[0]])          # catkin_pkg's order: by kind, then file
+    deps.sort(key=lambda d: (order[d[0]], d[1]))  # catkin_pkg's order: by kind, then file
+    deps = [(kind, key) for kind, _, key in deps]
     return root.findtext('name').strip(), deps
 
 

@@ -10,8 +10,7 @@
 
   <buildtool_depend>catkin</buildtool_depend>
   <buildtool_depend condition="$ROS_PYTHON_VERSION == 3">python3-setuptools</buildtool_depend>
-  <build_depend>dynamic_reconfigure</build_depend>
-  <exec_depend>dynamic_reconfigure</exec_depend>
+  <depend>dynamic_reconfigure</depend>
   <exec_depend>rospy</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>

@@ -47,4 +47,6 @@
   <test_depend>python3-hypothesis</test_depend>
   <test_depend>rosmaster</test_depend>
   <test_depend>rospack</test_depend>
+  <test_depend>rosbash</test_depend>
+  <test_depend>dynamic_reconfigure</test_depend>
 </package>

@@ -13,8 +13,7 @@
   <build_depend>message_generation</build_depend>
   <build_export_depend>message_runtime</build_export_depend>
   <exec_depend>message_runtime</exec_depend>
-  <build_depend>dynamic_reconfigure</build_depend>
-  <exec_depend>dynamic_reconfigure</exec_depend>
+  <depend>dynamic_reconfigure</depend>
   <exec_depend>rospy</exec_depend>
   <exec_depend>nav_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>

@@ -8,6 +8,6 @@ float64 track_length_m  # the length of reference_path (m)
 float64 fraction        # station_m / track_length_m, 0..1
 float64 cross_track_m   # the estimate's signed distance from the track, left positive (m)
 float64 speed_mps       # the estimated speed over ground (m/s)
-float64 eta_s           # remaining length / the controller's reference speed (s); NaN unknown
+float64 eta_s           # remaining length / the speed averaged over ~1 s (s); NaN standing
 string fix_type         # none | single | SBAS | RTK float | RTK fixed | unknown
 string controller       # the controller in use

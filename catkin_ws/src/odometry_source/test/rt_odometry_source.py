@@ -26,7 +26,7 @@ class OdometrySourceTest(unittest.TestCase):
         cls.p = {k: rospy.get_param('~' + k) for k in (
             'datum_lat', 'datum_lon', 'pos_x', 'pos_y', 'angle', 'omega', 'x_e', 'y_e',
             'theta_e', 'expected_v', 'expected_omega', 'cmd_tol', 'pose_tol_m',
-            'theta_tol_rad', 'wait_s', 'angle_delay_s', 'live_vr', 'live_expected_v',
+            'theta_tol_rad', 'wait_s', 'angle_delay_s', 'live_k2', 'live_expected_v',
             'live_expected_omega')}
 
     def _start_fakes(self):
@@ -183,21 +183,22 @@ class OdometrySourceTest(unittest.TestCase):
         self._expect_zero('zero when Angle times out')
         self.angle_mode = 'ok'
         self._expect_eq5('command after Angle answers in time again')
-        # 7. gains changed live with dynamic_reconfigure, as a user does: vr 0.5 -> the new
-        # eq. 5 command within 2 cycles of dynparam returning
-        self._dynparam('vr', p['live_vr'])
+        # 7. gains changed live with dynamic_reconfigure, as a user does: k2 0.12 -> 0.3,
+        # the new eq. 5 turn within 2 cycles of dynparam returning
+        self._dynparam('k2', p['live_k2'])
         t_set = time.monotonic()
         self._wait_for(lambda: len(self._since(t_set)) >= 3, 'commands after the change')
         after = self._since(t_set)
         new = [k for k, c in enumerate(after)
                if abs(c[0] - p['live_expected_v']) < p['cmd_tol']
                and abs(c[1] - p['live_expected_omega']) < p['cmd_tol']]
-        self.assertTrue(new and new[0] <= 1, f'the new vr is not in the 2 commands after '
+        self.assertTrue(new and new[0] <= 1, f'the new k2 is not in the 2 commands after '
                                              f'the change: {after[:4]}')
-        # out of its range: refused, vr and k2 keep their values, and so does the command
+        print(f'MEASURED k2 {p["live_k2"]:g} live: the new turn {after[new[0]][1]:.6f} rad/s '
+              f'in command {new[0] + 1} after dynparam returned', flush=True)
+        # out of its range: refused, k2 keeps its value, and so does the command
         out = self._dynparam('k2', -1.0)
-        self.assertAlmostEqual(rospy.get_param('/odometry_source/k2'), 0.12)
-        self.assertAlmostEqual(rospy.get_param('/odometry_source/vr'), p['live_vr'])
+        self.assertAlmostEqual(rospy.get_param('/odometry_source/k2'), p['live_k2'])
         time.sleep(0.5)
         v, w = self._since(time.monotonic() - 0.3)[-1]
         self.assertAlmostEqual(v, p['live_expected_v'], delta=p['cmd_tol'], msg=out)

@@ -210,8 +210,12 @@ def test_record_topic_list():
     from p2p_nav_core.runs.run import record_topics
     robot = record_topics(sim=False)
     for t in ('fix', 'vel', 'imu', 'cmd_vel', 'steering_topic', 'odom', 'reference_path',
-              'target_point', 'map_datum', 'track_complete', '/tf', '/diagnostics'):
+              'target_point', 'map_datum', 'track_complete', '/tf', '/diagnostics',
+              'run_status'):
         assert t in robot
+    for node in ('odometry_source', 'point_creator', 'drive_controller'):   # live tuning
+        assert f'{node}/parameter_descriptions' in robot
+        assert f'{node}/parameter_updates' in robot
     assert 'ground_truth' not in robot                # the truth is the sim's only
     sim = record_topics(sim=True, extra='rosout  /clock fix')
     assert 'ground_truth' in sim and sim[-2:] == ['rosout', '/clock']
@@ -570,5 +574,6 @@ def test_live_parameter_changes_are_placed_along_the_track(tmp_path):
     out = tmp_path / 'tuned.png'
     r = run_script('--track', track, '--bag', bag_path, '--plot', out)
     assert r.returncode == 0, r.stderr
-    assert 'at 3.05 m along the track (t 103.0 s) odometry_source: k2 0.12 -> 0.3' in r.stdout
+    assert ('at 3.05 m along the track (t 3.0 s into the run) odometry_source: k2 0.12 -> 0.3'
+            in r.stdout)
     assert out.stat().st_size > 10000

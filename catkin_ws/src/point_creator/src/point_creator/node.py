@@ -82,7 +82,7 @@ class PointCreator:
             complete, calls = self._complete_published, self._calls
         done = index / max(1, n - 1)
         stat.summary(diagnostics.OK, 'track complete' if complete else
-                     f'target {index} of {n - 1} ({100.0 * done:.0f} %)')
+                     f'target point {index + 1} of {n} ({100.0 * done:.0f} %)')
         stat.add('target index', index)
         stat.add('points', n)
         stat.add('fraction done', f'{done:.3f}')
