@@ -1,4 +1,4 @@
-# odometry_source's run status, latched and published at ~status_rate_hz: what the robot is
+# odometry_source's run status, latched and published every 0.5 s: what the robot is
 # doing, and how far along the track it is (scripts/watch_run prints it).
 Header header
 string state            # waiting | driving | stopped | complete

@@ -5,8 +5,11 @@
 # On Debian 12/13 the aggregator cannot run: Debian packages its node
 # (libdiagnostic-aggregator-tools) but no package.xml of diagnostic_aggregator, and pluginlib
 # needs one to load the analyzers ("[rospack] Error: package 'diagnostic_aggregator' not
-# found"). Where it runs (Ubuntu 20.04 + Noetic): roslaunch p2p_nav robot.launch
-# aggregator:=true, then rosdiagnostic's own /diagnostics_agg view works too.
+# found"). Where it runs (Ubuntu 20.04 + Noetic), start it next to the robot's launch:
+#   rosparam load config/diagnostics.yaml /diagnostic_aggregator
+#   rosrun diagnostic_aggregator aggregator_node
+# and rqt_robot_monitor shows these groups; scripts/rosdiagnostic reads /diagnostics and
+# needs none of it.
 analyzers:
   gps:
     type: diagnostic_aggregator/GenericAnalyzer

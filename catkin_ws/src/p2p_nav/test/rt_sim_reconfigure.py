@@ -59,6 +59,18 @@ class SimReconfigure(unittest.TestCase):
                               f'run_status: {s}')
                 self.cond.wait(min(left, 0.5))
 
+    def _status_after(self, stamp, deadline):
+        """The first run_status stamped at or after ``stamp`` (rospy.Time)."""
+        with self.cond:
+            while True:
+                s = self.status
+                if s is not None and s.header.stamp >= stamp:
+                    return s
+                left = deadline - time.monotonic()
+                if left <= 0 or rospy.is_shutdown():
+                    self.fail(f'no run_status after {stamp.to_sec():.2f}; last: {s}')
+                self.cond.wait(min(left, 0.5))
+
     def _dynparam(self, setting):
         name, value = setting.split()
         node = rospy.resolve_name('odometry_source')
@@ -70,13 +82,15 @@ class SimReconfigure(unittest.TestCase):
 
     def test_two_live_changes_are_placed_along_the_track(self):
         wall = float(rospy.get_param('~wall_timeout_s', 120.0))
-        tol = float(rospy.get_param('~tol_station_m', 1.5))
+        tol = float(rospy.get_param('~tol_station_m', 0.3))
         deadline = time.monotonic() + wall
         typed = []
         for which in ('first', 'second'):
             status = self._wait_fraction(float(rospy.get_param(f'~{which}_fraction')), deadline)
             name, value = self._dynparam(rospy.get_param(f'~{which}'))
-            typed.append((status.station_m, name, value))
+            # the change took effect before dynparam returned: before the next status
+            after = self._status_after(rospy.get_rostime(), deadline)
+            typed.append((status.station_m, after.station_m, name, value))
         summary = rospy.wait_for_message('sim_summary', String,
                                          timeout=max(1.0, deadline - time.monotonic()))
         summary = yaml.safe_load(summary.data)
@@ -108,13 +122,14 @@ class SimReconfigure(unittest.TestCase):
                                         f'{out.stdout}')
         stations = [float(m['station']) for m in found]
         self.assertLess(stations[0], stations[1], 'the changes are not in track order')
-        for m, station, (typed_at, name, value) in zip(found, stations, typed):
-            print(f'MEASURED {name} -> {value:g} typed at station {typed_at:.2f} m, placed by '
-                  f'evaluate_run at {station:.2f} m', flush=True)
+        for m, station, (typed_at, done_at, name, value) in zip(found, stations, typed):
+            print(f'MEASURED {name} -> {value:g} typed at station {typed_at:.2f} m, dynparam '
+                  f'done by {done_at:.2f} m, placed by evaluate_run at {station:.2f} m',
+                  flush=True)
             self.assertTrue(m['node'].endswith('odometry_source'), m.group(0))
             self.assertRegex(m['text'], rf'^{name} [0-9.]+ -> {value:g}$')
             self.assertGreaterEqual(station, typed_at - 0.1)   # not before it was typed
-            self.assertLessEqual(station, typed_at + tol)
+            self.assertLessEqual(station, done_at + tol)       # nor after it was done
 
 
 if __name__ == '__main__':

@@ -297,9 +297,10 @@ def _fix(lat, lon, t, status=2):          # 2 = NavSatStatus.STATUS_GBAS_FIX
 
 def write_bag(path, frame, xy, gt_offset=0.1, fix_offset=-0.2, ns='', with_gt=True,
               with_fix=True, with_datum=True, with_path=True, complete_at=None,
-              after_complete_offset=None, t0=T0):
+              after_complete_offset=None, t0=T0, gt_latency_s=0.0):
     """A bag like a sim run: ground_truth (map, 10 Hz) gt_offset left of the track, fix
     fix_offset left (negative: right), latched map_datum and reference_path, track_complete.
+    ground_truth is received gt_latency_s after its stamp.
     Returns the number of position messages written per topic."""
     gt = _left_offset_points(xy, gt_offset)
     fx = _left_offset_points(xy, fix_offset)
@@ -327,7 +328,7 @@ def write_bag(path, frame, xy, gt_offset=0.1, fix_offset=-0.2, ns='', with_gt=Tr
             t = t0 + 0.1 * i
             if with_gt:
                 bag.write(f'{ns}/ground_truth', _odom(gt[i, 0], gt[i, 1], t),
-                          genpy.Time.from_sec(t))
+                          genpy.Time.from_sec(t + gt_latency_s))
                 counts['ground_truth'] = counts.get('ground_truth', 0) + 1
             if with_fix:
                 lat, lon = frame.to_geodetic(fx[i, 0], fx[i, 1])
@@ -545,16 +546,19 @@ def test_unclosed_and_missing_bags_are_reported(tmp_path):
 
 
 @needs_ros
-def test_live_parameter_changes_are_placed_along_the_track(tmp_path):
+@pytest.mark.parametrize('latency_s', [0.0, 0.5])
+def test_live_parameter_changes_are_placed_along_the_track(tmp_path, latency_s):
     # the sim's bag with odometry_source's parameter_updates: the latched start, then k2
     # at 3.0 s and vr at 6.0 s; ground truth moves 0.1 m per 0.1 s from 0.05 m along, so the
-    # changes land at 3.05 and 6.05 m (the positions nearest in time)
+    # changes land at 3.05 and 6.05 m (the positions received nearest in time). With the
+    # positions received 0.5 s after their stamps, a change received at 3.0 s meets the
+    # position stamped 2.5 s (2.55 m): it is placed by receipt, as it was recorded.
     from dynamic_reconfigure.msg import Config, DoubleParameter, StrParameter
 
     from p2p_nav_core.runs.bagio import read_bag_run
     track, frame, xy = _straight_track(tmp_path)
     bag_path = tmp_path / 'tuned.bag'
-    write_bag(bag_path, frame, xy)
+    write_bag(bag_path, frame, xy, gt_latency_s=latency_s)
 
     def config(k2, vr):
         c = Config()
@@ -570,10 +574,11 @@ def test_live_parameter_changes_are_placed_along_the_track(tmp_path):
     assert [c.text() for c in run.parameter_changes] == [
         'odometry_source: k2 0.12 -> 0.3', 'odometry_source: vr 0.3 -> 0.35']
     ev = evaluate_run(load_waypoints(track).latlon, run)
-    assert [round(s, 2) for s, _ in ev.change_stations] == [3.05, 6.05]
+    expected = [round(3.05 - latency_s, 2), round(6.05 - latency_s, 2)]
+    assert [round(s, 2) for s, _ in ev.change_stations] == expected
     out = tmp_path / 'tuned.png'
     r = run_script('--track', track, '--bag', bag_path, '--plot', out)
     assert r.returncode == 0, r.stderr
-    assert ('at 3.05 m along the track (t 3.0 s into the run) odometry_source: k2 0.12 -> 0.3'
-            in r.stdout)
+    assert (f'at {expected[0]:.2f} m along the track (t {3.0 - latency_s:.1f} s into the run) '
+            'odometry_source: k2 0.12 -> 0.3' in r.stdout), r.stdout
     assert out.stat().st_size > 10000

@@ -70,6 +70,7 @@ class MotorDriverNode:
         self.timer = runtime.timer(self.period_s, self._tick)
         self._write_errors = 0
         self._last_error = None     # (ROS time s, text) of the last failed write
+        self._silence = None        # (ROS time s, age s or None) while the watchdog holds
         self.diagnostics = diagnostics.start(
             runtime, 'dry run' if self.dry_run else f'spidev{cfg.spi_bus}.{cfg.spi_device}',
             [('motors', self._diagnose)])
@@ -116,7 +117,10 @@ class MotorDriverNode:
                                 5.0, 'motor_driver: steering_topic %s above ~dac_max %d: '
                                      'written as %d', data, self.dac_max, self.dac_max)
                         self.driver.command(data[0], data[1], latest[1])
-                if self.driver.tick(now_s) and latest is not None:
+                stale = self.driver.tick(now_s)
+                self._silence = ((now_s, None if latest is None else now_s - latest[1])
+                                 if stale else None)
+                if stale and latest is not None:
                     rospy.logwarn_throttle(
                         5.0, 'motor_driver: no steering_topic for %.2f s (> ~timeout_s %.2f): '
                              'motors stopped', now_s - latest[1], self.timeout_s)
@@ -134,13 +138,19 @@ class MotorDriverNode:
 
     def _diagnose(self, stat):
         """motors: ERROR when a write to the DAC or GPIO failed in the last
-        ERROR_HOLD_S; the output state (safe or driving, the DAC codes), dry run."""
+        ERROR_HOLD_S, WARN while the watchdog holds the safe state for want of
+        steering_topic; the output state (safe or driving, the DAC codes), dry run."""
         now = rospy.get_rostime().to_sec()
         out = self.driver.output
         safe = self.driver.is_safe
         state = 'safe state' if safe else 'driving'
+        silence = self._silence
         if self._last_error is not None and now - self._last_error[0] <= ERROR_HOLD_S:
             stat.summary(diagnostics.ERROR, f'hardware write failed: {self._last_error[1]}')
+        elif silence is not None:
+            stat.summary(diagnostics.WARN, 'safe state: ' + (
+                'no steering_topic yet' if silence[1] is None else
+                f'no steering_topic for {silence[1]:.2f} s (~timeout_s {self.timeout_s:g})'))
         else:
             stat.summary(diagnostics.OK, state + (' (dry run)' if self.dry_run else ''))
         stat.add('output', state)

@@ -162,7 +162,7 @@ class OdometrySourceNode:
                           'the next cycle raise (a test hook)', rospy.resolve_name('~inject_fault'))
         self._config = None         # the dynamic_reconfigure configuration in force
         self._period = diagnostics.PeriodMeter()
-        self._snapshot = None       # (x, y, speed) of the last estimate, for the status
+        self._snapshot = None       # (x, y, speed, position sigma) of the last estimate
         self._fix_type = 'unknown'
         self._speed_ema = 0.0
         self._track = None          # Polyline of reference_path
@@ -304,7 +304,11 @@ class OdometrySourceNode:
             s = self.estimator.x
             speed = math.hypot(s[1], s[3])
             self._speed_ema += STATUS_SPEED_ALPHA * (speed - self._speed_ema)
-            self._snapshot = (float(s[0]), float(s[2]), speed)
+            pv = self.estimator.P
+            # one tuple, replaced whole: the status and diagnostics timers read it in their
+            # threads and never see the estimator half-reset by a fault
+            self._snapshot = (float(s[0]), float(s[2]), speed,
+                              math.sqrt(pv[0, 0] + pv[2, 2]))
         else:
             self._snapshot = None
         if reason != self._reason or (
@@ -503,9 +507,8 @@ class OdometrySourceNode:
         stat.add('zero-command reason', reason)
         stat.add('fixes rejected by the gate', self.gate.rejected_total)
         stat.add('fixes accepted', self.gate.accepted_total)
-        if self.estimator.initialized:
-            pv = self.estimator.P
-            stat.add('position sigma (m)', f'{math.sqrt(pv[0, 0] + pv[2, 2]):.3f}')
+        snap = self._snapshot
+        stat.add('position sigma (m)', f'{snap[3]:.3f}' if snap is not None else '')
         stat.add('fix type', self._fix_type)
         stat.add('controller', f'{self.controller_name} {self._gains}')
         return stat

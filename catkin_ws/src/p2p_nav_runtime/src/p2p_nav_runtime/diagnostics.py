@@ -12,6 +12,7 @@ in the node and in docs/interfaces.md.
 """
 import collections
 import statistics
+import threading
 
 import diagnostic_updater
 from diagnostic_msgs.msg import DiagnosticStatus
@@ -37,47 +38,62 @@ def start(runtime, hardware_id, tasks, period_s=PERIOD_S):
 
 
 class RateMeter:
-    """Events per second over a sliding window of ROS time, and the time of the last one."""
+    """Events per second over a sliding window of ROS time, and the time of the last one.
+
+    Thread-safe: a node ticks it in a callback or a reader thread, and the diagnostics
+    timer reads it in its own thread."""
 
     def __init__(self, window_s=2.0):
         self.window_s = float(window_s)
         self._t = collections.deque()
+        self._lock = threading.Lock()
 
     def tick(self, t_s):
         """One event at ``t_s`` (s)."""
-        self._t.append(t_s)
-        while self._t and self._t[0] < t_s - self.window_s:
+        with self._lock:
+            self._t.append(t_s)
+            self._drop(t_s)
+
+    def _drop(self, now_s):
+        while self._t and self._t[0] < now_s - self.window_s:
             self._t.popleft()
 
     def rate_hz(self, now_s):
         """Events per second in the window ending at ``now_s`` (s)."""
-        while self._t and self._t[0] < now_s - self.window_s:
-            self._t.popleft()
-        return len(self._t) / self.window_s
+        with self._lock:
+            self._drop(now_s)
+            return len(self._t) / self.window_s
 
     def age_s(self, now_s):
         """Seconds since the last event (inf without one)."""
-        return now_s - self._t[-1] if self._t else float('inf')
+        with self._lock:
+            return now_s - self._t[-1] if self._t else float('inf')
 
 
 class PeriodMeter:
-    """The intervals between a loop's cycles (s): p50, p99 and max over the last ``n``."""
+    """The intervals between a loop's cycles (s): p50, p99 and max over the last ``n``.
+
+    Thread-safe: the loop ticks it, the diagnostics timer reads it (sorting a deque
+    another thread appends to would raise)."""
 
     def __init__(self, n=200):
         self._dt = collections.deque(maxlen=n)
         self._last = None
+        self._lock = threading.Lock()
 
     def tick(self, t_s):
         """A cycle at ``t_s`` (s, ROS time)."""
-        if self._last is not None and t_s > self._last:
-            self._dt.append(t_s - self._last)
-        self._last = t_s
+        with self._lock:
+            if self._last is not None and t_s > self._last:
+                self._dt.append(t_s - self._last)
+            self._last = t_s
 
     def stats(self):
         """(p50, p99, max) of the intervals (s), NaN without two cycles."""
-        if not self._dt:
+        with self._lock:
+            dt = sorted(self._dt)
+        if not dt:
             nan = float('nan')
             return nan, nan, nan
-        dt = sorted(self._dt)
         p99 = dt[min(len(dt) - 1, int(round(0.99 * (len(dt) - 1))))]
         return statistics.median(dt), p99, dt[-1]

@@ -64,10 +64,11 @@ class PointCreator:
         self.path_pub.publish(self._path_msg(now))
         self.datum_pub.publish(self._datum_msg(now))
         self.complete_pub.publish(Bool(data=False))
-        self.service = rospy.Service('point', GetPoint, self._handle_point)
         # live: rosrun dynamic_reconfigure dynparam set /point_creator d_switch 0.3
         self.reconfigure = StrictServer(PointCreatorConfig, self._on_reconfigure, rospy)
         self.diagnostics = diagnostics.start(runtime, track.source, [('track', self._diagnose)])
+        # last: a call may come the moment it is advertised, and its handler uses the above
+        self.service = rospy.Service('point', GetPoint, self._handle_point)
         rospy.loginfo('point_creator: %d points from %s (%d in the file, d_traject %g m), '
                       'datum %.9f, %.9f; arrlength %d, d_switch %g m, d_e_switch %d',
                       len(track.points_xy), track.source, track.n_file_points, cfg.d_traject,

@@ -30,6 +30,7 @@ a knot: below p2p_nav_core.nmea.parse.STANDSTILL_MAX_SPEED_MPS (0.05 m/s) that i
 vel, counted ("standstill"), not a rejection; above it the line is rejected.
 """
 import collections
+import threading
 
 import rospy
 from geometry_msgs.msg import TwistStamped
@@ -91,7 +92,8 @@ class ReachRsDriver:
         self.diagnostics = None
         self._fix_rate = diagnostics.RateMeter()
         self._link_up = False
-        self._rejected_by = collections.Counter()
+        self._rejected_by = collections.Counter()   # reader thread writes, diagnostics read
+        self._rejected_lock = threading.Lock()
         self.reader.start()
         self.diagnostics = diagnostics.start(runtime, transport.describe(), [
             ('GPS fix', self._diagnose_fix), ('NMEA link', self._diagnose_link)])
@@ -130,7 +132,9 @@ class ReachRsDriver:
         stat.add('bytes', self.reader.bytes_received)
         stat.add('lines', c['lines'])
         stat.add('rejected lines', c['rejected'])
-        for reason, n in self._rejected_by.most_common(3):
+        with self._rejected_lock:
+            commonest = self._rejected_by.most_common(3)
+        for reason, n in commonest:
             stat.add(f'rejected: {reason}', n)
         stat.add('over-long lines', self.reader.assembler.overflows)
         return stat
@@ -168,7 +172,8 @@ class ReachRsDriver:
             self.counts['no_fix_vel'] += 1      # the receiver says "no fix": normal, no vel
         elif isinstance(result, Rejected):
             self.counts['rejected'] += 1
-            self._rejected_by[' '.join(result.reason.split()[:3])] += 1
+            with self._rejected_lock:
+                self._rejected_by[' '.join(result.reason.split()[:3])] += 1
             rospy.logwarn_throttle(
                 WARN_PERIOD_S, f'reach_rs_driver: NMEA line rejected ({result.reason}); '
                                f'{self.counts["rejected"]} rejected of {self.counts["lines"]}')

@@ -302,7 +302,7 @@ def read_bag_run(paths, topic=None, name=None, datum=None, trim_at_complete=True
             if not keep.any():
                 raise RunError(f'{where}: track_complete was true before the first position on '
                                f'{chosen} (use --no-trim to evaluate anyway)')
-            pts, stamps = pts[keep], stamps[keep]
+            pts, stamps, recv = pts[keep], stamps[keep], recv[keep]
         if mtype != _FIX_TYPE:
             lat, lon = frame.to_geodetic(pts[:, 0], pts[:, 1])
             pts = np.column_stack([np.atleast_1d(lat), np.atleast_1d(lon)])
@@ -320,7 +320,11 @@ def read_bag_run(paths, topic=None, name=None, datum=None, trim_at_complete=True
                 xy = np.array([(p.pose.position.x, p.pose.position.y) for p in last.poses])
                 lat, lon = frame.to_geodetic(xy[:, 0], xy[:, 1])
                 track = np.column_stack([np.atleast_1d(lat), np.atleast_1d(lon)])
-        changes = _parameter_changes(bags, topics)
+        # A change is known by when the bag received it, a position by its stamp: on the
+        # bag's clock each change is matched to the position received nearest to it, and
+        # takes that position's stamp (latency between stamp and receipt cancels out).
+        changes = [ParameterChange(float(stamps[np.argmin(np.abs(recv - c.t_s))]), c.node,
+                                   c.changes) for c in _parameter_changes(bags, topics)]
         return make_run(name or run_name(_SPLIT_RE.sub('.bag', paths[0])), pts, stamps,
                         where, chosen, track, changes)
     finally:
