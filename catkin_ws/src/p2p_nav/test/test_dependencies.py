@@ -93,6 +93,9 @@ JUSTIFIED = {
     ('p2p_nav', 'keyboard_steering'):
         'the bringup installs every node of the robot; keyboard_steering is started by '
         'hand (rosrun keyboard_steering keyboard_steering), by no launch file',
+    ('p2p_nav_testing', 'keyboard_steering'):
+        'terminal.py runs the real keyboard_steering on a pseudo-terminal (rosrun '
+        'keyboard_steering keyboard_steering) for the teleop and teach rostests',
     ('p2p_nav', 'dynamic_reconfigure'):
         'test/rt_sim_reconfigure.py runs its dynparam tool (rosrun dynamic_reconfigure '
         'dynparam set), as a user does',

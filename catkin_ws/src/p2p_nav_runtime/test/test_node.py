@@ -291,3 +291,15 @@ def test_load_class_names_the_expected_form(spec):
 
 def test_param_error_is_the_bad_parameter_path():
     assert issubclass(ParamError, ValueError)
+
+
+def test_help_prints_the_node_module_doc_and_exits_0_without_starting(capsys):
+    ros = FakeRos()
+    codes = []
+    main('test_node', Driving, ros=ros, master_uri='http://127.0.0.1:1/',
+         exit=codes.append, argv=['test_node', '--help'])
+    assert codes == [0]
+    assert ros.events == []                     # not even init_node
+    out = capsys.readouterr().out
+    assert out.startswith(__doc__.strip().splitlines()[0])
+    assert '_param:=value' in out

@@ -1,5 +1,14 @@
-"""ROS-free logic of drive_controller: body twist -> signed [left, right] DAC values, and the
-safety selection (stop latch, command timeout, non-finite commands)."""
+"""ROS-free logic of drive_controller: body twist -> signed [left, right] DAC values, the
+safety selection (stop latch, command timeout, non-finite commands), and which source
+drives (teleop over the autopilot).
+
+The source rule is twist_mux's model cut to what a field robot needs: stop_topic above
+everything, then teleop while it holds the lock (``teleop_lock`` true), then the autopilot
+(``cmd_vel``). Teleop takes the lock with its first key and gives it back only on an
+explicit key; while it holds the lock the autopilot is not heard even when teleop goes
+silent (a stale teleop command is zero, like any stale command), so a teleop that died
+leaves the robot standing, not driving on its own again.
+"""
 import math
 
 from p2p_nav_core.control.kinematics import wheel_speeds
@@ -23,7 +32,15 @@ def dac_pair(v_mps, omega_radps, fit, wheel_track_m, allow_reverse=False):
     return tuple(out)
 
 
-def select_command(cmd, age_s, timeout_s, stopped, period_s):
+AUTOPILOT, TELEOP = 'autopilot', 'teleop'
+
+
+def select_source(teleop_locked):
+    """The source whose command drives: TELEOP while it holds the lock, else AUTOPILOT."""
+    return TELEOP if teleop_locked else AUTOPILOT
+
+
+def select_command(cmd, age_s, timeout_s, stopped, period_s, topic='cmd_vel'):
     """The (v, omega) to drive now, or (None, reason) when the output must be zero.
 
     ``cmd`` the latest (v, omega) or None if none arrived; ``age_s`` its age (ROS time);
@@ -31,15 +48,15 @@ def select_command(cmd, age_s, timeout_s, stopped, period_s):
     the next tick, ``period_s`` later, so the command is stale when it WILL be older than
     ``timeout_s`` by then: ``age_s + period_s > timeout_s``. The output is thus zero at the
     last tick before the deadline, never after it (at most ``timeout_s`` after the last
-    command, not ``timeout_s + period_s``).
+    command, not ``timeout_s + period_s``). ``topic`` names the source in the reasons.
     """
     if stopped:
         return None, 'stop_topic is true'
     if cmd is None:
-        return None, 'no cmd_vel received yet'
+        return None, f'no {topic} received yet'
     if not age_s + period_s <= timeout_s:       # also catches a NaN age
-        return None, (f'cmd_vel would be older than {timeout_s:g} s before the next tick '
+        return None, (f'{topic} would be older than {timeout_s:g} s before the next tick '
                       f'({period_s:g} s)')
     if not all(math.isfinite(c) for c in cmd):
-        return None, 'non-finite cmd_vel'
+        return None, f'non-finite {topic}'
     return cmd, ''

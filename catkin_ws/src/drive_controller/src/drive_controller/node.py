@@ -4,6 +4,10 @@
 Parameters: :mod:`drive_controller.config` (wheel track, DAC fit and cap, reverse, command
 timeout, rate; defaults = config/robot.yaml, docs/interfaces.md).
 
+Sources (drive_controller.mapping): stop_topic above everything; teleop_cmd_vel while
+teleop_lock is true (keyboard_steering takes it with a key and hands it back with another);
+else cmd_vel, the autopilot's. The lock's change and a zero teleop command act at once.
+
 Safety: stop_topic true latches zero until false (published at once); a non-finite command
 gives zero at once; no cmd_vel gives zero at the last tick before the command is
 ~cmd_timeout_s old (stale when age + 1/~rate_hz > ~cmd_timeout_s, since a published value
@@ -19,13 +23,13 @@ from std_msgs.msg import Bool, Int16MultiArray
 
 from drive_controller.cfg import DriveControllerConfig
 from drive_controller.config import read_config, read_live
-from drive_controller.mapping import ZERO, dac_pair, select_command
+from drive_controller.mapping import TELEOP, ZERO, dac_pair, select_command, select_source
 from p2p_nav_core.control.kinematics import DacFit
 from p2p_nav_runtime import diagnostics
 from p2p_nav_runtime.params import ParamError, Params
 from p2p_nav_runtime.reconfigure import StrictServer
 
-TIMEOUT_REASON = 'cmd_vel would be older'   # drive_controller.mapping.select_command's
+TIMEOUT_REASON = ' would be older than'    # drive_controller.mapping.select_command's
 
 
 class DriveControllerNode:
@@ -39,13 +43,21 @@ class DriveControllerNode:
         self._cmd = None            # latest (v, omega)
         self._cmd_stamp = None      # its receipt time (ROS time)
         self._stopped = False
+        self._teleop = None         # latest teleop (v, omega)
+        self._teleop_stamp = None
+        self._locked = False        # teleop_lock: teleop drives, the autopilot is not heard
         self._closing = False       # set by safe_output: zero until the process ends
         self._last_reason = None
 
         self.pub = rospy.Publisher('steering_topic', Int16MultiArray, queue_size=1)
         # tcp_nodelay: a command is not held back by Nagle's algorithm (the stop path)
-        rospy.Subscriber('cmd_vel', Twist, self._on_cmd, queue_size=1, tcp_nodelay=True)
+        self._cmd_sub = rospy.Subscriber('cmd_vel', Twist, self._on_cmd, queue_size=1,
+                                         tcp_nodelay=True)
+        self._cmd_publishers = 0    # connected cmd_vel publishers at the last diagnostics
         rospy.Subscriber('stop_topic', Bool, self._on_stop, queue_size=10, tcp_nodelay=True)
+        rospy.Subscriber('teleop_cmd_vel', Twist, self._on_teleop, queue_size=1,
+                         tcp_nodelay=True)
+        rospy.Subscriber('teleop_lock', Bool, self._on_lock, queue_size=10, tcp_nodelay=True)
         self._publish(ZERO)
         self._config = None         # the dynamic_reconfigure configuration in force
         self._timeouts = 0
@@ -101,6 +113,27 @@ class DriveControllerNode:
             rospy.logwarn_throttle(2.0, f'drive_controller: non-finite cmd_vel {cmd}: '
                                         'output zero')
 
+    def _on_teleop(self, msg):
+        cmd = (msg.linear.x, msg.angular.z)
+        with self._lock:
+            self._teleop = cmd
+            self._teleop_stamp = rospy.get_rostime()
+            if self._locked and not any(cmd):
+                self._publish(ZERO)         # teleop's stop key: at once, not at the tick
+            elif self._locked and not all(math.isfinite(c) for c in cmd):
+                self._publish(ZERO)
+
+    def _on_lock(self, msg):
+        locked = bool(msg.data)
+        with self._lock:
+            changed = self._locked != locked
+            self._locked = locked
+            if changed:
+                self._drive(rospy.get_rostime())    # the new source at once
+        if changed:
+            rospy.loginfo('drive_controller: %s', 'teleop has control (teleop_lock true)'
+                          if locked else 'control handed back to the autopilot (cmd_vel)')
+
     def _on_stop(self, msg):
         stop = bool(msg.data)
         with self._lock:
@@ -112,21 +145,29 @@ class DriveControllerNode:
             rospy.loginfo('drive_controller: stop_topic %s',
                           'true: output latched at zero' if stop else 'false: released')
 
+    def _drive(self, now):
+        """Select the source and its command, publish; (reason, age). Under the lock."""
+        if select_source(self._locked) == TELEOP:
+            latest, stamp, topic = self._teleop, self._teleop_stamp, 'teleop_cmd_vel'
+        else:
+            latest, stamp, topic = self._cmd, self._cmd_stamp, 'cmd_vel'
+        age = (now - stamp).to_sec() if stamp is not None else float('inf')
+        cmd, reason = select_command(latest, age, self.cfg.cmd_timeout_s,
+                                     self._stopped or self._closing, self.period_s, topic)
+        if cmd is None:
+            self._publish(ZERO)
+        else:
+            self._publish(dac_pair(cmd[0], cmd[1], self.cfg.fit, self.cfg.wheel_track_m,
+                                   self.cfg.allow_reverse))
+        return reason, age
+
     def _on_timer(self, _event):
         now = rospy.get_rostime()
         with self._lock:
-            stamp = self._cmd_stamp
-            age = (now - stamp).to_sec() if stamp is not None else float('inf')
-            cmd, reason = select_command(self._cmd, age, self.cfg.cmd_timeout_s,
-                                         self._stopped or self._closing, self.period_s)
-            if cmd is None:
-                self._publish(ZERO)
-            else:
-                self._publish(dac_pair(cmd[0], cmd[1], self.cfg.fit, self.cfg.wheel_track_m,
-                                       self.cfg.allow_reverse))
+            reason, age = self._drive(now)
         if reason != self._last_reason and reason:
             rospy.loginfo('drive_controller: zero output: %s', reason)
-            if reason.startswith(TIMEOUT_REASON):
+            if TIMEOUT_REASON in reason:
                 self._timeouts += 1
         changed = reason != self._last_reason
         self._last_reason = reason
@@ -138,18 +179,30 @@ class DriveControllerNode:
         """command: ERROR while stop_topic latches zero or cmd_vel timed out, WARN before
         the first cmd_vel; the command's age, the timeouts so far."""
         reason, age = self._last_reason, self._last_age_s
+        publishers = self._cmd_sub.get_num_connections()
+        if publishers > 1 and publishers != self._cmd_publishers:
+            rospy.logwarn(f'drive_controller: {publishers} publishers on '
+                          f'{rospy.resolve_name("cmd_vel")}: they fight over the robot; '
+                          'teleop belongs on teleop_cmd_vel (keyboard_steering does that)')
+        self._cmd_publishers = publishers
         if reason is None:
             stat.summary(diagnostics.WARN, 'starting')
-        elif reason == 'no cmd_vel received yet':
+        elif reason.startswith('no ') and reason.endswith(' received yet'):
             stat.summary(diagnostics.WARN, reason)
         elif reason:
             stat.summary(diagnostics.ERROR, reason)
+        elif publishers > 1 and not self._locked:
+            stat.summary(diagnostics.WARN, f'driving on cmd_vel, which has {publishers} '
+                         'publishers')
         else:
-            stat.summary(diagnostics.OK, 'driving on cmd_vel')
+            stat.summary(diagnostics.OK, 'driving on teleop_cmd_vel (teleop has control)'
+                         if self._locked else 'driving on cmd_vel')
         stat.add('cmd_vel age (s)', f'{age:.3f}')
         stat.add('cmd_vel timeout (s)', f'{self.cfg.cmd_timeout_s:g}')
         stat.add('timeouts', self._timeouts)
         stat.add('stop latched', self._stopped or self._closing)
+        stat.add('source', 'teleop' if self._locked else 'autopilot')
+        stat.add('cmd_vel publishers', publishers)
         stat.add('DAC cap', self.cfg.fit.dac_max)
         return stat
 

@@ -1,9 +1,19 @@
-"""keyboard_steering node: drive the robot from a terminal, publishing cmd_vel at ~rate_hz.
+"""keyboard_steering node: drive the robot from a terminal, over the autopilot.
 
-Parameters: ~speed_step_mps (0.1), ~max_speed_mps (0.8), ~omega_step_radps (0.2), ~rate_hz (10).
-Keys: see keyboard_steering.keys. Needs an interactive terminal on stdin; the terminal is put
-in cbreak mode (keys arrive one by one, no echo; Ctrl-C still interrupts) and restored however
-the node ends.
+    rosrun keyboard_steering keyboard_steering [_speed_step_mps:=0.1 ...]
+
+Publishes ``teleop_cmd_vel`` (geometry_msgs/Twist) at ~rate_hz while it has control, and at
+once on every key, and ``teleop_lock`` (std_msgs/Bool, latched): true from the first drive
+key on, false after h. drive_controller drives on teleop_cmd_vel while the lock is true and
+does not hear the autopilot's cmd_vel; odometry_source holds its command at zero meanwhile.
+stop_topic stays above both.
+
+Parameters: ~speed_step_mps (0.1), ~max_speed_mps (0.8), ~omega_step_radps (0.2),
+~max_omega_radps (1.0), ~rate_hz (10), ~drive_controller (the node whose DAC fit, wheel
+track and ~allow_reverse set the slowest speed, the wheel display and whether b acts:
+/drive_controller; its defaults when it has none). Keys: see keyboard_steering.keys. Needs
+an interactive terminal on stdin; the terminal is put in cbreak mode (keys arrive one by
+one, no echo; Ctrl-C still interrupts) and restored however the node ends.
 """
 import os
 import select
@@ -15,18 +25,24 @@ import tty
 
 import rospy
 from geometry_msgs.msg import Twist
+from std_msgs.msg import Bool
 
-from keyboard_steering.keys import KeyDecoder, Teleop
+from keyboard_steering.keys import KeyDecoder, Teleop, min_moving_speed
+from p2p_nav_core.control.kinematics import (DAC_GAIN_PER_MPS, DAC_MAX, DAC_OFFSET,
+                                             WHEEL_TRACK_M, DacFit)
 from p2p_nav_runtime.params import ParamError
 
-INSTRUCTIONS = """Drive the robot (cmd_vel, through drive_controller)
----------------------------------------------------
-f / Up     forward          b / Down   backward
-l / Left   turn left        r / Right  turn right
+INSTRUCTIONS = """Drive the robot (teleop_cmd_vel, through drive_controller, over the autopilot)
+--------------------------------------------------------------------------------
+f / Up     forward, straight    b / Down   backward, straight (needs allow_reverse)
+l / Left   turn more left       r / Right  turn more right (the turn keys add up)
 s          stop / s again to resume
 a          faster (wraps to the slowest after the maximum)
-q          quit (publishes zero)
+h          hand control back to the autopilot
+q          quit (publishes zero; the autopilot stays off until h)
+Any key but h and q takes control from the autopilot at once.
 """
+__doc__ += '\n' + INSTRUCTIONS       # --help (p2p_nav_runtime.node.usage) shows the keys
 
 
 class Terminal:
@@ -57,9 +73,18 @@ class KeyboardSteeringNode:
         speed_step = params.number('speed_step_mps', 0.1, positive=True)
         max_speed = params.number('max_speed_mps', 0.8, positive=True)
         omega_step = params.number('omega_step_radps', 0.2, positive=True)
+        max_omega = params.number('max_omega_radps', 1.0, positive=True)
         self.rate_hz = params.number('rate_hz', 10.0, positive=True)
+        drive = rospy.resolve_name(params.string('drive_controller', 'drive_controller'))
+        fit = DacFit(rospy.get_param(drive + '/dac_gain_per_mps', DAC_GAIN_PER_MPS),
+                     rospy.get_param(drive + '/dac_offset', DAC_OFFSET),
+                     rospy.get_param(drive + '/dac_max', DAC_MAX))
+        reverse = bool(rospy.get_param(drive + '/allow_reverse', False))
         try:
-            self.teleop = Teleop(speed_step, max_speed, omega_step)
+            self.teleop = Teleop(speed_step, max_speed, omega_step, max_omega,
+                                 min_speed_mps=min_moving_speed(fit), allow_reverse=reverse,
+                                 fit=fit, wheel_track_m=rospy.get_param(
+                                     drive + '/wheel_track_m', WHEEL_TRACK_M))
         except ValueError as exc:
             raise ParamError(f'~{exc}') from exc
         terminal = Terminal(sys.stdin.fileno())
@@ -67,8 +92,16 @@ class KeyboardSteeringNode:
         self.decoder = KeyDecoder()
         self._lock = threading.Lock()
         self._closing = False       # set by the shutdown hook: its zero is the last command
-        self.pub = rospy.Publisher('cmd_vel', Twist, queue_size=1)
+        self.pub = rospy.Publisher('teleop_cmd_vel', Twist, queue_size=1)
+        self.lock_pub = rospy.Publisher('teleop_lock', Bool, queue_size=1, latch=True)
+        self._locked = None         # what teleop_lock said last
         self.timer = runtime.timer(1.0 / self.rate_hz, self._on_timer)
+
+    def _publish_lock(self):
+        """teleop_lock, when it changed. Under the lock."""
+        if self.teleop.in_control != self._locked:
+            self._locked = self.teleop.in_control
+            self.lock_pub.publish(Bool(data=self._locked))
 
     def _publish(self, v, omega):
         msg = Twist()
@@ -80,7 +113,7 @@ class KeyboardSteeringNode:
         # Publishes under the lock: a tick can never overtake the shutdown's zero (rospy runs
         # the hooks before is_shutdown() turns true, and timers keep firing meanwhile).
         with self._lock:
-            if self._closing or rospy.is_shutdown():
+            if self._closing or rospy.is_shutdown() or not self.teleop.in_control:
                 return
             v, omega = self.teleop.command()
             self._publish(v, omega)
@@ -116,6 +149,11 @@ class KeyboardSteeringNode:
                 for tok in tokens:
                     self.teleop.handle(tok)
                 quit_now = self.teleop.quit
+                if not self._closing:
+                    # the command first, then the lock: drive_controller switches to a
+                    # command that is already there (a stop key acts at once)
+                    self._publish(*self.teleop.command())
+                    self._publish_lock()
             self._show()
             if quit_now:
                 sys.stdout.write('\n')

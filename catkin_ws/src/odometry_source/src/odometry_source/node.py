@@ -1,14 +1,17 @@
 """odometry_source node: Kalman filter (paper eqs. 6-9) + path-tracking controller (eq. 5).
 
-Subscribes ``fix`` (sensor_msgs/NavSatFix), ``vel`` (geometry_msgs/TwistStamped, east/north),
-``map_datum`` (latched NavSatFix: origin of the map frame; nothing is controlled before it is
-known), ``track_complete`` (std_msgs/Bool, point_creator's end-of-track signal) and
-``stop_topic`` (std_msgs/Bool). Calls ``Angle`` (imu_driver/Angle) and ``point``
-(point_creator/GetPoint) every cycle through persistent proxies with a timeout. Publishes
-``cmd_vel`` (geometry_msgs/Twist) every cycle, ``odom`` (nav_msgs/Odometry map -> base_link)
-and TF map -> base_link, and ``run_status`` (odometry_source/RunStatus, latched, every
-0.5 s: state, station, cross-track error, ETA; scripts/watch_run prints it) with its rviz text
-on ``run_status_marker``; /diagnostics (control: the loop's period, why it stops).
+Subscribes ``fix`` (sensor_msgs/NavSatFix), ``vel`` (geometry_msgs/TwistStamped,
+east/north), ``map_datum`` (latched NavSatFix: origin of the map frame; nothing is
+controlled before it is known), ``track_complete`` (std_msgs/Bool, point_creator's
+end-of-track signal), ``stop_topic`` (std_msgs/Bool) and ``teleop_lock`` (std_msgs/Bool:
+while true teleop drives, drive_controller does not hear cmd_vel, and this node holds its
+command at zero with the controller reset, so the hand-back starts from the current error).
+Calls ``Angle`` (imu_driver/Angle) and ``point`` (point_creator/GetPoint) every cycle
+through persistent proxies with a timeout. Publishes ``cmd_vel`` (geometry_msgs/Twist) every
+cycle, ``odom`` (nav_msgs/Odometry map -> base_link) and TF map -> base_link, and
+``run_status`` (odometry_source/RunStatus, latched, every 0.5 s: state, station, cross-track
+error, ETA; scripts/watch_run prints it) with its rviz text on ``run_status_marker``;
+/diagnostics (control: the loop's period, why it stops).
 
 Each cycle at ~rate_hz the estimate (:class:`p2p_nav_core.estimation.estimator.
 PoseEstimator`) is brought to now: a new fix and velocity are fused at their header stamps
@@ -16,10 +19,10 @@ PoseEstimator`) is brought to now: a new fix and velocity are fused at their hea
 heading from Angle now; then point is called with the estimated pose and the controller runs
 with the interval measured since its previous cycle. The command is zero while there is no
 map datum, no valid fix (status < 0, NaN, older than ~fix_timeout_s), a service fails or
-times out, stop_topic is true, or the track is complete; the filter is reset after a fix
-loss and re-initialised from the next fix + Angle. Every cycle that does not track also
-resets the controller (its integrator and previous error), and so does a change of gains
-or controller: a resume starts from the current error alone.
+times out, stop_topic or teleop_lock is true, or the track is complete; the filter is reset
+after a fix loss and re-initialised from the next fix + Angle. Every cycle that does not
+track also resets the controller (its integrator and previous error), and so does a change
+of gains or controller: a resume starts from the current error alone.
 
 Parameters: :mod:`odometry_source.config` (defaults = config/robot.yaml, docs/interfaces.md).
 The controller and its gains can be changed live with dynamic_reconfigure
@@ -73,8 +76,9 @@ from p2p_nav_runtime.timed_service import ServiceFailed, TimedService
 from point_creator.srv import GetPoint, GetPointRequest
 
 REASON_LOG_PERIOD_S = 5.0       # a persisting zero-command reason is repeated this often
+TELEOP_REASON = 'teleop has control (teleop_lock)'
 INFO_REASONS = ('waiting for map_datum', 'waiting for a GPS fix', 'track complete',
-                'waiting for ', 'stop_topic')
+                'waiting for ', 'stop_topic', TELEOP_REASON)
 COMPLETE_GRACE_S = 0.02         # wait this long for track_complete after a failed point call
 # The controller gets the interval measured since its previous cycle, within these
 # multiples of the period: shorter would blow a derivative up on jitter, longer is a stall
@@ -137,6 +141,7 @@ class OdometrySourceNode:
         self._complete = False
         self._complete_event = threading.Event()
         self._stopped = False
+        self._teleop = False        # teleop_lock
         self._inject = None         # a pending injected fault (test hook)
         self._last_control_s = None     # ROS time of the controller's previous cycle
         self._reason = 'starting'
@@ -156,6 +161,7 @@ class OdometrySourceNode:
         rospy.Subscriber('map_datum', NavSatFix, self._on_datum, queue_size=1)
         rospy.Subscriber('track_complete', Bool, self._on_complete, queue_size=1)
         rospy.Subscriber('stop_topic', Bool, self._on_stop, queue_size=10, tcp_nodelay=True)
+        rospy.Subscriber('teleop_lock', Bool, self._on_teleop_lock, queue_size=10)
         if cfg.fault_injection:
             rospy.Subscriber('~inject_fault', String, self._on_inject, queue_size=1)
             rospy.logwarn('odometry_source: ~fault_injection is on: a message on %s makes '
@@ -257,6 +263,10 @@ class OdometrySourceNode:
         with self._lock:
             self._stopped = bool(msg.data)
 
+    def _on_teleop_lock(self, msg):
+        with self._lock:
+            self._teleop = bool(msg.data)
+
     def _on_inject(self, msg):
         with self._lock:
             self._inject = msg.data or 'fault'
@@ -280,7 +290,9 @@ class OdometrySourceNode:
         with self._lock:
             fix, fix_new, self._fix_new = self._fix, self._fix_new, False
             vel, vel_new, self._vel_new = self._vel, self._vel_new, False
-            frame, complete, stopped = self._frame, self._complete, self._stopped
+            frame, complete = self._frame, self._complete
+            stopped = ('stop_topic is true' if self._stopped else
+                       TELEOP_REASON if self._teleop else '')
             datum_changed, self._datum_changed = self._datum_changed, False
             inject, self._inject = self._inject, None
         if inject is not None:
@@ -426,7 +438,7 @@ class OdometrySourceNode:
             return ZERO, (f'waiting for {self.gate.consistent_fixes} consistent GPS fixes '
                           f'in a row')
         if stopped:
-            return ZERO, 'stop_topic is true'
+            return ZERO, stopped
         if complete:
             return ZERO, 'track complete'
         x, y, theta = self.estimator.pose
@@ -497,7 +509,7 @@ class OdometrySourceNode:
         state = self._state(reason)
         if state in ('driving', 'complete'):
             stat.summary(diagnostics.OK, 'tracking' if state == 'driving' else reason)
-        elif state == 'waiting' or reason.startswith('stop_topic'):
+        elif state == 'waiting' or reason.startswith(('stop_topic', TELEOP_REASON)):
             stat.summary(diagnostics.WARN, reason)
         else:
             stat.summary(diagnostics.ERROR, reason)

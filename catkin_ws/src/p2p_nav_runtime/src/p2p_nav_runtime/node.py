@@ -150,14 +150,28 @@ def load_class(spec):
     return getattr(importlib.import_module(module), name)
 
 
-def main(name, node_class, ros=None, master_uri=None, exit=sys.exit):
+def usage(node_class):
+    """The ``--help`` text of a node: its module's docstring (parameters, topics, keys)."""
+    if isinstance(node_class, str):
+        module = importlib.import_module(node_class.split(':', 1)[0])
+    else:
+        module = sys.modules[node_class.__module__]
+    return (module.__doc__ or '').strip() + '\n\nROS arguments: _param:=value, topic:=remapped.'
+
+
+def main(name, node_class, ros=None, master_uri=None, exit=sys.exit, argv=None):
     """Run a node to its end and exit with its code (see the module docstring).
 
     ``node_class`` is the class or its ``'package.module:Class'`` name (imported after the
     BLAS threads are limited). ``ros`` defaults to rospy, ``master_uri`` to
     ``rosgraph.get_master_uri()``; ``exit`` is called with the code (tests pass their own).
+    ``-h`` or ``--help`` in ``argv`` (default sys.argv) prints :func:`usage` and exits 0
+    without starting the node.
     """
     limit_blas_threads()
+    if any(a in ('-h', '--help') for a in (sys.argv if argv is None else argv)[1:]):
+        print(usage(node_class))
+        return exit(0)
     if ros is None:
         import rospy as ros  # noqa: N813 -- the duck-typed ``ros`` of this module
     ros.init_node(name)
