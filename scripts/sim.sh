@@ -9,6 +9,7 @@
 #   ./scripts/sim.sh start_yaw_rad:=1.5708 k1:=1 k2:=1 k3:=1
 #   ./scripts/sim.sh gps_events:="[{type: no_fix, start_s: 15, duration_s: 5}]"
 #   ./scripts/sim.sh summary_file:=/tmp/run.yaml bag:=/tmp/run.bag
+#   ./scripts/sim.sh --help                          # this text and sim.launch's arguments
 #
 # Arguments are sim.launch's (roslaunch name:=value). Sets the workspace up first
 # (./scripts/setup.sh --if-needed). ROS talks over 127.0.0.1 (master
@@ -22,6 +23,47 @@ set -euo pipefail
 REPO="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 # ROS lives in the system Python: never let another python3 on PATH shadow it.
 export PATH="/usr/bin:/bin:/usr/sbin:/sbin:$PATH"
+
+LAUNCH="$REPO/catkin_ws/src/p2p_nav/launch/sim.launch"
+# --help: this header and sim.launch's arguments; a name:=value whose name sim.launch does
+# not have (roslaunch would ignore it silently) is refused with the valid names.
+set +e
+/usr/bin/python3 - "$LAUNCH" "$0" "$@" <<'EOF'
+import difflib
+import sys
+import xml.etree.ElementTree as ET
+
+launch, script, args = sys.argv[1], sys.argv[2], sys.argv[3:]
+decl = {a.get('name'): a for a in ET.parse(launch).getroot().iter('arg')
+        if a.get('value') is None}
+if any(a in ('-h', '--help') for a in args):
+    with open(script) as f:
+        lines = f.read().splitlines()[1:]
+    for line in lines:
+        if not line.startswith('#'):
+            break
+        print(line[2:])
+    print('\nArguments (sim.launch; name:=value):')
+    for name, a in sorted(decl.items()):
+        default = a.get('default')
+        shown = '' if default is None else f' [{default}]' if len(default) < 40 else ' [...]'
+        print(f'  {name}{shown}: {a.get("doc", "")}')
+    sys.exit(3)
+for a in args:
+    name = a.split(':=', 1)[0] if ':=' in a else None
+    if name is None or name.startswith('_'):
+        print(f'sim.sh: {a!r} is not a name:=value argument (see --help)', file=sys.stderr)
+        sys.exit(2)
+    if name not in decl:
+        near = difflib.get_close_matches(name, decl, n=1)
+        hint = f' (did you mean {near[0]}?)' if near else ''
+        print(f'sim.sh: unknown argument {name!r}{hint}; sim.launch takes: '
+              f'{", ".join(sorted(decl))}', file=sys.stderr)
+        sys.exit(2)
+EOF
+rc=$?
+set -e
+case $rc in 0) ;; 3) exit 0 ;; *) exit "$rc" ;; esac
 
 # Set up when the workspace is not built yet or its dependencies changed.
 "$REPO/scripts/setup.sh" --if-needed
@@ -44,24 +86,35 @@ cleanup() { [ -n "$tmp" ] && rm -rf "$tmp"; return 0; }
 trap cleanup EXIT
 rm -f "$summary"
 
+[ -n "$tmp" ] || tmp="$(mktemp -d -t p2p-sim.XXXXXX)"
+launch_log="$tmp/launch.log"
 set +e
-roslaunch p2p_nav sim.launch "${args[@]}"
-rc=$?
+# The screen output is kept to say, at the end, why a run did not end normally (a node's
+# FATAL at start never reaches /rosout). tee -i: Ctrl-C must not close the pipe under
+# roslaunch's shutdown; unbuffered: the nodes' lines come as they are written.
+PYTHONUNBUFFERED=1 roslaunch p2p_nav sim.launch "${args[@]}" 2>&1 | tee -i "$launch_log"
+rc=${PIPESTATUS[0]}
 set -e
 
 if [ ! -s "$summary" ]; then
   echo "[sim] no summary was written (roslaunch exit status $rc): the run did not end normally" >&2
+  # why: the nodes' FATAL lines (a node that exits ends the run, sim.launch)
+  sed 's/\x1b\[[0-9;]*m//g' "$launch_log" | grep -a '^\[FATAL\]' \
+    | sed 's/^\[FATAL\] \[[0-9., ]*\]: /[sim] FATAL: /' | tail -n 3 >&2 || true
   exit 2
 fi
-echo "[sim] summary ($summary):"
-sed 's/^/  /' "$summary"
+[ "$summary" != "$tmp/summary.yaml" ] && echo "[sim] summary written to $summary"
 /usr/bin/python3 - "$summary" <<'EOF'
 import sys
 import yaml
 with open(sys.argv[1]) as f:
     s = yaml.safe_load(f)
 ok = bool(s.get('finished')) and s.get('stopped_after_end') is True
-print('[sim] verdict: ' + ('track finished' if ok else
-      f"NOT finished ({s.get('reason')}, stopped_after_end {s.get('stopped_after_end')})"))
+c = s.get('cross_track') or {}
+fig = (f", max {c['max_abs_error_m']:.3f} m, RMS {c['rms_error_m']:.3f} m"
+       if 'max_abs_error_m' in c else '')
+print('[sim] verdict: ' + (f'track finished{fig}' if ok else
+      f"NOT finished ({s.get('reason')}, stopped_after_end {s.get('stopped_after_end')})"
+      f"{fig}"))
 sys.exit(0 if ok else 1)
 EOF

@@ -51,8 +51,9 @@ if [ "$TIER" != unit ]; then
     log="$LOGDIR/roslaunch-check__$(basename "$f" .launch).log"
     # -t: test dependencies count; -i: required args (e.g. waypoint_file) may stay unset.
     args=()
-    # robot.launch's real-IMU branch needs razor_imu_9dof (not in Debian): check the dry run.
-    [ "$(basename "$f")" = robot.launch ] && args=(dry_run:=true)
+    # robot.launch's real-IMU branch needs razor_imu_9dof (not in Debian): check the dry run
+    # (teach.launch includes it).
+    case "$(basename "$f")" in robot.launch|teach.launch) args=(dry_run:=true) ;; esac
     if "$CHECK" -t -i -o "$LOGDIR/roslaunch-check_$(basename "$f" .launch).xml" "$f" "${args[@]}" > "$log" 2>&1; then
       printf '  PASS %-45s\n' "$name"
       passed_total=$((passed_total + 1))

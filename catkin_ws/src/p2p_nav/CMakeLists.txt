@@ -19,7 +19,7 @@ foreach(_f ${_launch_files})
 endforeach()
 
 # The run recorder (launch/record.launch) and the fault campaign (launch/faults.launch).
-catkin_install_python(PROGRAMS scripts/record_run scripts/fault_campaign
+catkin_install_python(PROGRAMS scripts/record_run scripts/fault_campaign scripts/rviz_track
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 install(DIRECTORY config data launch rviz

@@ -138,3 +138,29 @@ def test_invalid_settings_are_refused_by_name():
         RunJudge(stuck_timeout_s=0)
     with pytest.raises(ValueError, match='settle_distance_m'):
         RunJudge(settle_distance_m=-1)
+
+
+def test_progress_station_error_speed_and_eta():
+    # 0.3 m/s along the 10 m line, 0.04 m to its left: after 10 s at 3.0 m, 30 %, ETA
+    # (10 - 3) / 0.3 = 23.3 s; standing afterwards: no ETA
+    j = RunJudge()
+    assert j.progress() is None                             # no track yet
+    j.set_track(LINE)
+    assert j.progress() is None                             # no sample yet
+    drive(j, 0.0, 10.0, 0.0, 0.3, lambda x: 0.04)
+    station, fraction, error, speed, eta = j.progress()
+    assert station == pytest.approx(3.0)
+    assert fraction == pytest.approx(0.3)
+    assert error == pytest.approx(0.04)
+    assert speed == pytest.approx(0.3)
+    assert eta == pytest.approx(7.0 / 0.3)
+    drive(j, 10.1, 16.0, 3.0, 0.0, lambda x: 0.04)
+    assert j.progress()[3] == pytest.approx(0.0) and j.progress()[4] is None
+
+
+def test_progress_line_reads_as_a_status():
+    from fake_robot.monitor import progress_line
+    assert progress_line(20.0, (6.1, 0.36, 0.04, 0.3, 36.4)) == (
+        '[sim    20 s]   6.10 m ( 36 %), error +0.040 m, 0.30 m/s, ETA 36 s')
+    assert progress_line(20.0, (6.1, 0.36, -0.04, 0.0, None)).endswith('0.00 m/s, ETA -')
+    assert progress_line(1.0, None) is None

@@ -12,6 +12,7 @@
   <arg name="split_duration_s" default="300" doc="start a new bag file every ... s; 0 = one file"/>
   <arg name="extra_topics" default="" doc="more topics to record, space separated"/>
   <arg name="params_ns" default="" doc="parameter namespace saved beside the bag; '' = this one"/>
+  <arg name="teach" default="false" doc="true: at the end, print the make_track command that turns the bag into a track"/>
 
   <node pkg="p2p_nav" type="record_run" name="record_run" output="screen">
     <param name="bag_dir" type="str" value="$(arg bag_dir)"/>
@@ -20,5 +21,6 @@
     <param name="split_duration_s" type="double" value="$(arg split_duration_s)"/>
     <param name="extra_topics" type="str" value="$(arg extra_topics)"/>
     <param name="params_ns" type="str" value="$(arg params_ns)"/>
+    <param name="teach" type="bool" value="$(arg teach)"/>
   </node>
 </launch>

@@ -23,8 +23,9 @@
   node exits on its own (exit code 3) when it loses the ROS master: ~master_lost_after_s,
   1.0 s without an answer (docs/interfaces.md); it commands zero first. point_creator is
   NOT respawned: it does not keep its progress along the track, so a new one would aim at
-  the first waypoint again and turn the robot back; without it odometry_source's `point`
-  calls fail and the robot stays stopped until the operator relaunches. The razor include
+  the first waypoint again and turn the robot back. It is required instead: when it exits
+  (a missing or bad waypoint file, a bad parameter) the launch ends, its FATAL message
+  saying why, and every node commands zero on the way down. The razor include
   is not ours and has no respawn. A master that roslaunch started itself is required:
   when it dies roslaunch shuts everything down; respawn helps with a master run apart
   (roscore, another machine). A new master has none of this file's parameters, so nodes
@@ -37,27 +38,30 @@
   connections and never answers; set, it is read once.
 -->
 <launch>
-  <arg name="waypoint_file" doc="required: track file (lat,lon per line) for point_creator"/>
+  <arg name="waypoint_file" doc="required: track file (lat,lon per line) for point_creator ('' with autopilot:=false)"/>
+  <arg name="autopilot" default="true"
+       doc="false: no point_creator and no odometry_source; keyboard_steering drives (teach.launch)"/>
+  <arg name="teach" default="false" doc="true: record_run prints the make_track command for the bag at the end (teach.launch)"/>
   <arg name="ns" default="/" doc="robot namespace; every node, topic and service lives in it"/>
   <arg name="config" default="$(find p2p_nav)/config/robot.yaml" doc="parameter file"/>
 
-  <arg name="dry_run" default="" doc="true: motor_driver logs the frames instead of using SPI/GPIO ('' = yaml)"/>
+  <arg name="dry_run" default="yaml" doc="true: motor_driver logs the frames instead of using SPI/GPIO (yaml: keep config/robot.yaml's; '' too)"/>
   <arg name="imu_source" default="$(eval 'none' if str(arg('dry_run')).lower() in ('true', '1') else 'razor')"
        doc="razor | none (see above)"/>
 
-  <arg name="gps_host" default="" doc="Reach host for NMEA over TCP ('' = yaml)"/>
-  <arg name="gps_port" default="" doc="Reach NMEA TCP port ('' = yaml)"/>
-  <arg name="gps_serial_port" default="" doc="serial device instead of TCP ('' = yaml; yaml '' = TCP)"/>
+  <arg name="gps_host" default="yaml" doc="Reach host for NMEA over TCP (yaml: keep config/robot.yaml's; '' too)"/>
+  <arg name="gps_port" default="yaml" doc="Reach NMEA TCP port (yaml: keep config/robot.yaml's; '' too)"/>
+  <arg name="gps_serial_port" default="yaml" doc="serial device instead of TCP (yaml: keep config/robot.yaml's, where '' = TCP)"/>
 
-  <arg name="controller" default="" doc="odometry_source controller name ('' = yaml)"/>
-  <arg name="k1" default="" doc="SMC gain k1 [m/s] ('' = yaml)"/>
-  <arg name="k2" default="" doc="SMC gain k2 [rad/s] ('' = yaml)"/>
-  <arg name="k3" default="" doc="SMC gain k3 [1/s] ('' = yaml)"/>
-  <arg name="vr" default="" doc="reference speed [m/s] ('' = yaml)"/>
+  <arg name="controller" default="yaml" doc="odometry_source controller name (yaml: keep config/robot.yaml's; '' too)"/>
+  <arg name="k1" default="yaml" doc="SMC gain k1 [m/s] (yaml: keep config/robot.yaml's; '' too)"/>
+  <arg name="k2" default="yaml" doc="SMC gain k2 [rad/s] (yaml: keep config/robot.yaml's; '' too)"/>
+  <arg name="k3" default="yaml" doc="SMC gain k3 [1/s] (yaml: keep config/robot.yaml's; '' too)"/>
+  <arg name="vr" default="yaml" doc="reference speed [m/s] (yaml: keep config/robot.yaml's; '' too)"/>
 
-  <arg name="d_switch" default="" doc="point_creator switch distance [m] ('' = yaml)"/>
-  <arg name="d_e_switch" default="" doc="point_creator stall count [calls] ('' = yaml)"/>
-  <arg name="arrlength" default="" doc="point_creator window length [points] ('' = yaml)"/>
+  <arg name="d_switch" default="yaml" doc="point_creator switch distance [m] (yaml: keep config/robot.yaml's; '' too)"/>
+  <arg name="d_e_switch" default="yaml" doc="point_creator stall count [calls] (yaml: keep config/robot.yaml's; '' too)"/>
+  <arg name="arrlength" default="yaml" doc="point_creator window length [points] (yaml: keep config/robot.yaml's; '' too)"/>
 
   <arg name="respawn" default="true" doc="restart the nodes (not point_creator) 1 s after they exit (see above)"/>
 
@@ -75,9 +79,9 @@
 
     <node pkg="reach_rs_driver" type="reach_rs_driver" name="reach_rs_driver" output="screen"
           respawn="$(arg respawn)" respawn_delay="1">
-      <param if="$(eval arg('gps_host') != '')" name="host" type="str" value="$(arg gps_host)"/>
-      <param if="$(eval arg('gps_port') != '')" name="port" type="int" value="$(arg gps_port)"/>
-      <param if="$(eval arg('gps_serial_port') != '')" name="serial_port" type="str"
+      <param if="$(eval arg('gps_host') not in ('', 'yaml'))" name="host" type="str" value="$(arg gps_host)"/>
+      <param if="$(eval arg('gps_port') not in ('', 'yaml'))" name="port" type="int" value="$(arg gps_port)"/>
+      <param if="$(eval arg('gps_serial_port') not in ('', 'yaml'))" name="serial_port" type="str"
              value="$(arg gps_serial_port)"/>
     </node>
 
@@ -87,20 +91,21 @@
     <node pkg="imu_driver" type="imu_driver" name="imu_driver" output="screen"
           respawn="$(arg respawn)" respawn_delay="1"/>
 
-    <node pkg="point_creator" type="point_creator" name="point_creator" output="screen">
+    <node if="$(arg autopilot)" pkg="point_creator" type="point_creator" name="point_creator" output="screen"
+          required="true">
       <param name="waypoint_file" type="str" value="$(arg waypoint_file)"/>
-      <param if="$(eval arg('d_switch') != '')" name="d_switch" type="double" value="$(arg d_switch)"/>
-      <param if="$(eval arg('d_e_switch') != '')" name="d_e_switch" type="int" value="$(arg d_e_switch)"/>
-      <param if="$(eval arg('arrlength') != '')" name="arrlength" type="int" value="$(arg arrlength)"/>
+      <param if="$(eval arg('d_switch') not in ('', 'yaml'))" name="d_switch" type="double" value="$(arg d_switch)"/>
+      <param if="$(eval arg('d_e_switch') not in ('', 'yaml'))" name="d_e_switch" type="int" value="$(arg d_e_switch)"/>
+      <param if="$(eval arg('arrlength') not in ('', 'yaml'))" name="arrlength" type="int" value="$(arg arrlength)"/>
     </node>
 
-    <node pkg="odometry_source" type="odometry_source" name="odometry_source" output="screen"
+    <node if="$(arg autopilot)" pkg="odometry_source" type="odometry_source" name="odometry_source" output="screen"
           respawn="$(arg respawn)" respawn_delay="1">
-      <param if="$(eval arg('controller') != '')" name="controller" type="str" value="$(arg controller)"/>
-      <param if="$(eval arg('k1') != '')" name="k1" type="double" value="$(arg k1)"/>
-      <param if="$(eval arg('k2') != '')" name="k2" type="double" value="$(arg k2)"/>
-      <param if="$(eval arg('k3') != '')" name="k3" type="double" value="$(arg k3)"/>
-      <param if="$(eval arg('vr') != '')" name="vr" type="double" value="$(arg vr)"/>
+      <param if="$(eval arg('controller') not in ('', 'yaml'))" name="controller" type="str" value="$(arg controller)"/>
+      <param if="$(eval arg('k1') not in ('', 'yaml'))" name="k1" type="double" value="$(arg k1)"/>
+      <param if="$(eval arg('k2') not in ('', 'yaml'))" name="k2" type="double" value="$(arg k2)"/>
+      <param if="$(eval arg('k3') not in ('', 'yaml'))" name="k3" type="double" value="$(arg k3)"/>
+      <param if="$(eval arg('vr') not in ('', 'yaml'))" name="vr" type="double" value="$(arg vr)"/>
     </node>
 
     <node pkg="drive_controller" type="drive_controller" name="drive_controller" output="screen"
@@ -108,7 +113,7 @@
 
     <node pkg="motor_driver" type="motor_driver" name="motor_driver" output="screen"
           respawn="$(arg respawn)" respawn_delay="1">
-      <param if="$(eval arg('dry_run') != '')" name="dry_run" type="bool" value="$(arg dry_run)"/>
+      <param if="$(eval arg('dry_run') not in ('', 'yaml'))" name="dry_run" type="bool" value="$(arg dry_run)"/>
     </node>
 
     <node if="$(arg log_gps)" pkg="measure_gps_pos" type="measure_gps_pos" name="measure_gps_pos"
@@ -119,7 +124,8 @@
     <include if="$(arg record)" file="$(find p2p_nav)/launch/record.launch">
       <arg name="sim" value="false"/>
       <arg name="bag_dir" value="$(arg bag_dir)"/>
-      <arg name="track" value="$(arg waypoint_file)"/>
+      <arg name="track" value="$(eval arg('waypoint_file') or 'teach')"/>
+      <arg name="teach" value="$(arg teach)"/>
     </include>
   </group>
 </launch>

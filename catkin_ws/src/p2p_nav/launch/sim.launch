@@ -27,18 +27,21 @@
        doc="track file (lat,lon per line): point_creator follows it, fake_robot starts at its first point"/>
   <!-- An argument left empty keeps config/robot.yaml's value (robot.launch's rule), so the
        sim runs on what the robot runs on, and editing robot.yaml changes both. -->
-  <arg name="controller" default="" doc="odometry_source controller ('' = robot.yaml)"/>
-  <arg name="k1" default="" doc="SMC gain k1 [m/s] ('' = robot.yaml)"/>
-  <arg name="k2" default="" doc="SMC gain k2 [rad/s] ('' = robot.yaml)"/>
-  <arg name="k3" default="" doc="SMC gain k3 [1/s] ('' = robot.yaml)"/>
-  <arg name="vr" default="" doc="reference speed [m/s] ('' = robot.yaml)"/>
-  <arg name="d_switch" default="" doc="point_creator switch distance [m] ('' = robot.yaml)"/>
-  <arg name="d_e_switch" default="" doc="point_creator stall count [calls] ('' = robot.yaml)"/>
-  <arg name="arrlength" default="" doc="point_creator window [points] ('' = robot.yaml)"/>
+  <arg name="controller" default="yaml" doc="odometry_source controller (yaml: keep config/robot.yaml's; '' too)"/>
+  <arg name="k1" default="yaml" doc="SMC gain k1 [m/s] (yaml: keep config/robot.yaml's; '' too)"/>
+  <arg name="k2" default="yaml" doc="SMC gain k2 [rad/s] (yaml: keep config/robot.yaml's; '' too)"/>
+  <arg name="k3" default="yaml" doc="SMC gain k3 [1/s] (yaml: keep config/robot.yaml's; '' too)"/>
+  <arg name="vr" default="yaml" doc="reference speed [m/s] (yaml: keep config/robot.yaml's; '' too)"/>
+  <arg name="d_switch" default="yaml" doc="point_creator switch distance [m] (yaml: keep config/robot.yaml's; '' too)"/>
+  <arg name="d_e_switch" default="yaml" doc="point_creator stall count [calls] (yaml: keep config/robot.yaml's; '' too)"/>
+  <arg name="arrlength" default="yaml" doc="point_creator window [points] (yaml: keep config/robot.yaml's; '' too)"/>
   <arg name="seed" default="1" doc="seed of every noise source of fake_robot"/>
   <arg name="speedup" default="1.0" doc="sim time runs this many times faster than wall time"/>
   <arg name="start_offset_m" default="0.0" doc="start this far LEFT of the track's first point [m]"/>
   <arg name="start_yaw_rad" default="0.0" doc="start heading relative to the track's start heading, CCW [rad]"/>
+  <arg name="autopilot" default="true"
+       doc="false: no point_creator, odometry_source nor sim_monitor; keyboard_steering drives (teach.launch)"/>
+  <arg name="teach" default="false" doc="true: record_run prints the make_track command for the bag at the end (teach.launch)"/>
   <arg name="gps_events" default="[]"
        doc="scheduled GPS windows from the first motion: [{type: float|jump|empty|no_fix|outage|disconnect, start_s: s, duration_s: s[, dx_m, dy_m]}]"/>
   <arg name="imu_events" default="[]"
@@ -49,19 +52,19 @@
   <arg name="pace_on_graph" default="true"
        doc="false: sim time never waits for lagging nodes (fake_robot ~sync_max_lag_s 0), as a real clock does not wait for a dead node"/>
   <arg name="input" default="steering" doc="fake_robot input: steering (DAC values) | cmd_vel"/>
-  <arg name="gui" default="false" doc="true: open rviz with rviz/p2p_nav.rviz"/>
-  <arg name="bag" default="" doc="record every topic to this bag file when set (rosbag record --all)"/>
+  <arg name="gui" default="false" doc="true: open rviz with rviz/p2p_nav.rviz, the whole track in view (scripts/rviz_track)"/>
+  <arg name="bag" default="none" doc="record every topic to this bag file (rosbag record --all); none: no such bag"/>
   <arg name="record" default="false"
        doc="true: record the run with launch/record.launch (the named topics + ground_truth, split bags, parameters) into bag_dir"/>
   <arg name="bag_dir" default="$(optenv HOME /tmp)/.ros/p2p_runs" doc="where record:=true puts the bags"/>
   <arg name="wait_for_subscribers"
-       default="$(eval '[sim_monitor' + (', record_run_rosbag' if arg('record') else '') + (', record' if arg('bag') != '' else '') + ']')"
+       default="$(eval '[' + ', '.join((['sim_monitor'] if arg('autopilot') else []) + (['record_run_rosbag'] if arg('record') else []) + (['record'] if arg('bag') not in ('', 'none') else [])) + ']')"
        doc="fake_robot holds the clock at the start until these nodes are connected to ground_truth (sim_monitor and this launch file's recorders; add yours)"/>
   <arg name="ns" default="/" doc="robot namespace"/>
   <arg name="timeout_s" default="600" doc="sim_monitor ends the run after this much sim time [s]"/>
   <arg name="stuck_timeout_s" default="30" doc="... or after this long without progress [s]"/>
   <arg name="settle_distance_m" default="0" doc="sim_monitor also reports errors after this station [m]"/>
-  <arg name="summary_file" default="" doc="sim_monitor writes its summary here (YAML, or JSON for *.json)"/>
+  <arg name="summary_file" default="none" doc="sim_monitor writes its summary here (YAML, or JSON for *.json); none: nowhere"/>
   <arg name="shutdown_on_end" default="true" doc="false: sim_monitor stays up after the run (rostests)"/>
   <!-- A random port per launch (20000..31999, below the ephemeral range), so parallel runs
        do not collide; fake_robot refuses to start, naming ~gps_port, if it is taken. -->
@@ -96,7 +99,7 @@
     </node>
 
     <node pkg="reach_rs_driver" type="reach_rs_driver" name="reach_rs_driver" output="screen"
-          respawn="$(arg respawn)" respawn_delay="1">
+          respawn="$(arg respawn)" respawn_delay="1" required="$(eval not arg('respawn'))">
       <param name="host" type="str" value="127.0.0.1"/>
       <param name="port" type="int" value="$(arg gps_port)"/>
       <param name="serial_port" type="str" value=""/>
@@ -106,55 +109,61 @@
     </node>
 
     <node pkg="imu_driver" type="imu_driver" name="imu_driver" output="screen"
-          respawn="$(arg respawn)" respawn_delay="1">
+          respawn="$(arg respawn)" respawn_delay="1" required="$(eval not arg('respawn'))">
       <param name="yaw_offset_rad" type="double" value="0.0"/>
       <param name="omega_axis" type="str" value="z"/>
     </node>
 
-    <!-- never respawned (as in robot.launch): a new one would aim at the first waypoint -->
-    <node pkg="point_creator" type="point_creator" name="point_creator" output="screen">
+    <!-- never respawned (as in robot.launch): a new one would aim at the first waypoint.
+         Without respawn every real node is required: one that exits (a bad parameter, a
+         bad track file) ends the run at once, its FATAL message the last thing roslaunch
+         printed before the shutdown (scripts/sim.sh repeats it) -->
+    <node if="$(arg autopilot)" pkg="point_creator" type="point_creator" name="point_creator" output="screen"
+          required="true">
       <param name="waypoint_file" type="str" value="$(arg track)"/>
-      <param if="$(eval arg('d_switch') != '')" name="d_switch" type="double" value="$(arg d_switch)"/>
-      <param if="$(eval arg('d_e_switch') != '')" name="d_e_switch" type="int" value="$(arg d_e_switch)"/>
-      <param if="$(eval arg('arrlength') != '')" name="arrlength" type="int" value="$(arg arrlength)"/>
+      <param if="$(eval arg('d_switch') not in ('', 'yaml'))" name="d_switch" type="double" value="$(arg d_switch)"/>
+      <param if="$(eval arg('d_e_switch') not in ('', 'yaml'))" name="d_e_switch" type="int" value="$(arg d_e_switch)"/>
+      <param if="$(eval arg('arrlength') not in ('', 'yaml'))" name="arrlength" type="int" value="$(arg arrlength)"/>
     </node>
 
-    <node pkg="odometry_source" type="odometry_source" name="odometry_source" output="screen"
-          respawn="$(arg respawn)" respawn_delay="1">
-      <param if="$(eval arg('controller') != '')" name="controller" type="str" value="$(arg controller)"/>
-      <param if="$(eval arg('k1') != '')" name="k1" type="double" value="$(arg k1)"/>
-      <param if="$(eval arg('k2') != '')" name="k2" type="double" value="$(arg k2)"/>
-      <param if="$(eval arg('k3') != '')" name="k3" type="double" value="$(arg k3)"/>
-      <param if="$(eval arg('vr') != '')" name="vr" type="double" value="$(arg vr)"/>
+    <node if="$(arg autopilot)" pkg="odometry_source" type="odometry_source" name="odometry_source" output="screen"
+          respawn="$(arg respawn)" respawn_delay="1" required="$(eval not arg('respawn'))">
+      <param if="$(eval arg('controller') not in ('', 'yaml'))" name="controller" type="str" value="$(arg controller)"/>
+      <param if="$(eval arg('k1') not in ('', 'yaml'))" name="k1" type="double" value="$(arg k1)"/>
+      <param if="$(eval arg('k2') not in ('', 'yaml'))" name="k2" type="double" value="$(arg k2)"/>
+      <param if="$(eval arg('k3') not in ('', 'yaml'))" name="k3" type="double" value="$(arg k3)"/>
+      <param if="$(eval arg('vr') not in ('', 'yaml'))" name="vr" type="double" value="$(arg vr)"/>
     </node>
 
     <node pkg="drive_controller" type="drive_controller" name="drive_controller" output="screen"
-          respawn="$(arg respawn)" respawn_delay="1"/>
+          respawn="$(arg respawn)" respawn_delay="1" required="$(eval not arg('respawn'))"/>
 
     <node if="$(arg motor_driver)" pkg="motor_driver" type="motor_driver" name="motor_driver"
-          output="screen" respawn="$(arg respawn)" respawn_delay="1">
+          output="screen" respawn="$(arg respawn)" respawn_delay="1" required="$(eval not arg('respawn'))">
       <param name="dry_run" type="bool" value="true"/>
     </node>
 
-    <node pkg="fake_robot" type="sim_monitor" name="sim_monitor" output="screen" required="true">
+    <node if="$(arg autopilot)" pkg="fake_robot" type="sim_monitor" name="sim_monitor" output="screen" required="true">
       <param name="timeout_s" type="double" value="$(arg timeout_s)"/>
       <param name="stuck_timeout_s" type="double" value="$(arg stuck_timeout_s)"/>
       <param name="settle_distance_m" type="double" value="$(arg settle_distance_m)"/>
-      <param name="summary_file" type="str" value="$(arg summary_file)"/>
+      <param name="summary_file" type="str" value="$(eval '' if arg('summary_file') == 'none' else arg('summary_file'))"/>
       <param name="shutdown_on_end" type="bool" value="$(arg shutdown_on_end)"/>
       <param name="track_file" type="str" value="$(arg track)"/>
     </node>
 
-    <node if="$(arg gui)" pkg="rviz" type="rviz" name="rviz"
-          args="-d $(find p2p_nav)/rviz/p2p_nav.rviz"/>
+    <!-- rviz/p2p_nav.rviz zoomed on the whole track; its follow-the-robot view saved -->
+    <node if="$(arg gui)" pkg="p2p_nav" type="rviz_track" name="rviz"
+          args="--track $(arg track) --config $(find p2p_nav)/rviz/p2p_nav.rviz"/>
 
-    <node if="$(eval arg('bag') != '')" pkg="rosbag" type="record" name="record"
+    <node if="$(eval arg('bag') not in ('', 'none'))" pkg="rosbag" type="record" name="record"
           args="--all --output-name=$(arg bag)"/>
 
     <include if="$(arg record)" file="$(find p2p_nav)/launch/record.launch">
       <arg name="sim" value="true"/>
       <arg name="bag_dir" value="$(arg bag_dir)"/>
-      <arg name="track" value="$(arg track)"/>
+      <arg name="track" value="$(eval 'teach' if arg('teach') else arg('track'))"/>
+      <arg name="teach" value="$(arg teach)"/>
     </include>
   </group>
 </launch>

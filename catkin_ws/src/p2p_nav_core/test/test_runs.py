@@ -103,6 +103,7 @@ def test_markdown_table_one_row_per_run(field_data):
     assert rows[1].startswith('|---')
     cells = [c.strip() for c in rows[2].strip('|').split('|')]
     assert cells[:3] == ['line1.1', '0.345', '0.108']
+    assert cells[-1] == 'log'                       # what was scored: a position log
     assert rows[3].split('|')[1].strip() == 'line1.3'
 
 
@@ -581,4 +582,16 @@ def test_live_parameter_changes_are_placed_along_the_track(tmp_path, latency_s):
     assert r.returncode == 0, r.stderr
     assert (f'at {expected[0]:.2f} m along the track (t {3.0 - latency_s:.1f} s into the run) '
             'odometry_source: k2 0.12 -> 0.3' in r.stdout), r.stdout
+    assert '| /ground_truth |' in r.stdout             # the scored topic, in the table
     assert out.stat().st_size > 10000
+
+
+def test_teach_command_names_the_bag_or_the_split_set_and_reads_fix():
+    from p2p_nav_core.runs.run import teach_command
+    p = '/runs/2026-12-15-19-40-02_teach'
+    assert teach_command(p, [p + '.bag'], 'make_track') == (
+        f'make_track -o {p}_track.csv --from-run {p}.bag --topic fix')
+    # a split set is read by its prefix; a path with a space is quoted for the shell
+    assert teach_command(p, [p + '_0.bag', p + '_1.bag'], '/my repo/scripts/make_track') == (
+        f"'/my repo/scripts/make_track' -o {p}_track.csv --from-run {p} --topic fix")
+    assert teach_command(p, []) is None

@@ -129,3 +129,13 @@ def test_save_and_reload_round_trip(tmp_path, field_data):
     again = load_waypoints(out)
     assert np.allclose(again.latlon, track.latlon, atol=1e-10)   # 1e-10 deg = 10 um
     assert format_waypoints(track.latlon[:1]).count(' ') == 1      # "lat lon" format
+
+
+@pytest.mark.parametrize('name', ['field.geojson', 'field.KML', 'field.json'])
+def test_a_geojson_or_kml_track_is_refused_with_the_command_that_converts_it(tmp_path, name):
+    path = tmp_path / name
+    path.write_text('{"type": "LineString", "coordinates": [[3.7, 51.0], [3.71, 51.0]]}')
+    with pytest.raises(WaypointError) as e:
+        load_waypoints(path)
+    assert str(e.value).startswith(str(path))
+    assert f'scripts/make_track -o track.csv --from {path}' in str(e.value)

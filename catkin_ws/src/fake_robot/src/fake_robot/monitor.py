@@ -5,8 +5,10 @@ Subscribes ``ground_truth`` (fake_robot), ``reference_path`` and ``track_complet
 check), after ``~timeout_s``, or when the robot is stuck (see :mod:`fake_robot.run_judge`).
 It then prints a summary, writes it to ``~summary_file`` (YAML, or JSON when the name ends
 in .json) when set, publishes it latched on ``sim_summary`` (std_msgs/String, YAML), and
-with ``~shutdown_on_end`` (true) shuts itself down; sim.launch starts it with
-required="true", so roslaunch then ends the whole run.
+with ``~shutdown_on_end`` (true) ends the run: started by roslaunch, it asks roslaunch to
+shut down as Ctrl-C does (SIGINT to its parent), so a run that ended well ends quietly;
+else it shuts itself down. sim.launch starts it with required="true", so a sim_monitor
+that dies also ends the run, loudly.
 
 For rviz it also republishes, in ``map``: ``fix_point`` (geometry_msgs/PointStamped, each
 raw GPS fix of ``fix`` converted with the datum of ``map_datum``), ``fix_path`` (the same
@@ -14,14 +16,16 @@ as a nav_msgs/Path), ``odom_path`` (the trail of ``odom``) and ``ground_truth_pa
 
 Parameters: ``~timeout_s`` (600), ``~stuck_timeout_s`` (30), ``~stuck_progress_m`` (0.1),
 ``~stop_check_s`` (3), ``~stopped_speed_mps`` (0.02), ``~settle_distance_m`` (0: no extra
-statistics), ``~summary_file`` (''), ``~shutdown_on_end`` (true), ``~track_file`` ('':
-used only if ``reference_path`` never arrives; datum = its first point or
-``~datum_lat``/``~datum_lon``), ``~rate_hz`` (5), ``~path_max_len`` (20000), ``~map_frame``
-(map). All times are ROS (sim) time.
+statistics), ``~progress_period_s`` (10: a progress line every 10 s of sim time from the
+first motion: station, error, speed, ETA; 0: none), ``~summary_file`` (''),
+``~shutdown_on_end`` (true), ``~track_file`` ('': used only if ``reference_path`` never
+arrives; datum = its first point or ``~datum_lat``/``~datum_lon``), ``~rate_hz`` (5),
+``~path_max_len`` (20000), ``~map_frame`` (map). All times are ROS (sim) time.
 """
 import json
 import math
 import os
+import signal
 import threading
 
 import rospy
@@ -35,6 +39,37 @@ from p2p_nav_core.geo.geodesy import GeodesyError, LocalFrame
 from p2p_nav_core.geo.waypoints import WaypointError, load_waypoints
 
 from fake_robot.run_judge import RunJudge, format_summary
+
+
+def progress_line(elapsed_s, progress):
+    """The sim's progress line: time since the first motion, station and fraction,
+    cross-track error, speed and ETA; None without a ``progress`` (RunJudge.progress)."""
+    if progress is None:
+        return None
+    station, fraction, error, speed, eta = progress
+    eta_text = f'ETA {eta:.0f} s' if eta is not None else 'ETA -'
+    return (f'[sim {elapsed_s:5.0f} s] {station:6.2f} m ({100 * fraction:3.0f} %), '
+            f'error {error:+.3f} m, {speed:.2f} m/s, {eta_text}')
+
+
+def end_roslaunch(pid=None):
+    """SIGINT to the roslaunch that started this process, the clean end of a launch (as
+    Ctrl-C; a required node's exit would print roslaunch's red "REQUIRED process has
+    died" banner even for a run that went well). False when the parent is not roslaunch
+    (``pid``: the parent's, default os.getppid()) or cannot be signalled."""
+    pid = os.getppid() if pid is None else pid
+    try:
+        with open(f'/proc/{pid}/cmdline', 'rb') as f:
+            argv = f.read().split(b'\0')
+    except OSError:
+        return False
+    if not any(os.path.basename(a) == b'roslaunch' for a in argv[:2]):
+        return False
+    try:
+        os.kill(pid, signal.SIGINT)
+    except OSError:
+        return False
+    return True
 
 
 class SimMonitor:
@@ -61,6 +96,8 @@ class SimMonitor:
         self.rate_hz = params.number('rate_hz', 5.0, positive=True)
         self.path_max_len = params.integer('path_max_len', 20000, lo=1)
         self.map_frame = params.string('map_frame', 'map')
+        self.progress_period_s = params.number('progress_period_s', 10.0, nonnegative=True)
+        self._next_progress_s = None
 
         self._lock = threading.Lock()
         self._truth = []            # (t, x, y, v) since the last timer tick
@@ -108,7 +145,8 @@ class SimMonitor:
     def _append(self, poses, pose, min_step_m=0.01):
         if poses:
             last = poses[-1].pose.position
-            if math.hypot(pose.pose.position.x - last.x, pose.pose.position.y - last.y) < min_step_m:
+            step = math.hypot(pose.pose.position.x - last.x, pose.pose.position.y - last.y)
+            if step < min_step_m:
                 return
         poses.append(pose)
         if len(poses) > self.path_max_len:
@@ -229,6 +267,14 @@ class SimMonitor:
         reason = j.check(now)
         if reason is not None:
             self._finish()
+        elif self.progress_period_s > 0 and j.t_motion is not None:
+            if self._next_progress_s is None:
+                self._next_progress_s = j.t_motion + self.progress_period_s
+            if now >= self._next_progress_s:
+                self._next_progress_s += self.progress_period_s
+                line = progress_line(now - j.t_motion, j.progress())
+                if line:
+                    print(line, flush=True)
 
     def _publish_paths(self):
         with self._lock:
@@ -249,8 +295,9 @@ class SimMonitor:
         self._done = True
         s = self.judge.summary()
         for line in format_summary(s):
-            print(line, flush=True)
-            rospy.loginfo('sim_monitor: %s', line)
+            print(line, flush=True)         # once: a loginfo would show it a second time
+        rospy.loginfo('sim_monitor: run ended (%s); the summary is on sim_summary',
+                      s['reason'])
         text = yaml.safe_dump(s, sort_keys=False, default_flow_style=False)
         self.pub_summary.publish(String(data=text))
         if self.summary_file:
@@ -268,5 +315,6 @@ class SimMonitor:
                              self.summary_file, e)
         self._publish_paths()
         if self.shutdown_on_end:
-            rospy.signal_shutdown(f'sim run ended ({s["reason"]})')
+            if not end_roslaunch():
+                rospy.signal_shutdown(f'sim run ended ({s["reason"]})')
 

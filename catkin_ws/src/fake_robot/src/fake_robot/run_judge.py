@@ -113,6 +113,25 @@ class RunJudge:
                 self._t_progress = t
             self._best_along = max(self._best_along, a)
 
+    def progress(self, speed_window_s=5.0):
+        """Where the run is: (station m, fraction 0..1, signed cross-track error m, speed m/s
+        averaged over the last ``speed_window_s``, ETA s or None), or None before the track
+        and a projected sample. The ETA is the remaining length at that speed (None while
+        standing)."""
+        self._project_new()
+        if self.line is None or not self._along:
+            return None
+        x, y = self._x[-1], self._y[-1]
+        p = self.line.project(x, y)
+        length = self.line.length_m
+        station = min(max(p.along_track_m, 0.0), length)
+        t1 = self._t[-1]
+        k = int(np.searchsorted(self._t, t1 - speed_window_s))
+        dt = t1 - self._t[k]
+        speed = (self._along[-1] - self._along[k]) / dt if dt > 0 else 0.0
+        eta = (length - station) / speed if speed > MOVING_MPS else None
+        return station, station / length, p.cross_track_m, speed, eta
+
     def check(self, t_s):
         """The end reason once the run is over (and stays so), else ``None``."""
         if self.reason is not None:

@@ -8,7 +8,9 @@ orientation or angular velocity marked "not provided" by covariance[0] = -1). Th
 ``Angle`` handler answers from the kept reading and fails (rospy.ServiceException on the
 client, so odometry_source commands zero) when there is none or it is older than
 ``~timeout_s`` (0.2 s: ten periods of the Razor's 50 Hz). So an invalid message is a
-missing one, and no valid message for 0.2 s stops the robot.
+missing one, and no valid message for 0.2 s stops the robot. While no valid message has
+come at all, it says so every NO_IMU_WARN_S (with whether anything publishes ``imu``):
+robot.launch with dry_run:=true starts no IMU publisher, and the robot would wait silently.
 """
 import threading
 
@@ -19,6 +21,8 @@ from imu_driver.config import read_config
 from imu_driver.srv import Angle, AngleResponse
 from p2p_nav_runtime import diagnostics
 from p2p_nav_core.estimation.imu import ImuInvalid, heading_from_imu
+
+NO_IMU_WARN_S = 5.0     # without any valid IMU message, warn this often
 
 
 class ImuDriver:
@@ -42,8 +46,23 @@ class ImuDriver:
         self._invalid_seen = 0      # invalid count at the last diagnostics update
         self.diagnostics = diagnostics.start(runtime, rospy.resolve_name('imu'), [
             ('IMU', self._diagnose)])
+        self._no_imu_timer = runtime.timer(NO_IMU_WARN_S, self._check_started)
         rospy.loginfo('imu_driver: yaw offset %g rad, omega about %s, timeout %g s',
                       self.config.yaw_offset_rad, self.config.omega_axis, self.timeout_s)
+
+    def _check_started(self, _event):
+        """Warn while no valid IMU message has come; quiet (and stopped) once one has."""
+        with self._lock:
+            started = self._heading is not None or self._invalid > 0
+        if started:
+            self._no_imu_timer.shutdown()
+            return
+        topic = rospy.resolve_name('imu')
+        who = ('nothing publishes it (robot.launch with dry_run:=true or imu_source:=none '
+               'starts no IMU publisher)' if self._sub.get_num_connections() == 0 else
+               'its publisher sends nothing')
+        rospy.logwarn(f'imu_driver: no message on {topic} yet: {who}; Angle fails and the '
+                      'robot will not move until one comes')
 
     def _on_imu(self, msg):
         now = rospy.get_rostime()

@@ -131,7 +131,8 @@ class MotorDriverNode:
                 self._try_stop()
         out = self.driver.output
         if self.dry_run and out is not None:
-            rospy.loginfo_throttle(
+            # what it would write: /diagnostics (motors) shows it; the log only at debug
+            rospy.logdebug_throttle(
                 5.0, 'motor_driver dry run: DAC A (left) %d, B (right) %d, frames %s, pins %s',
                 out.dac_a, out.dac_b, ' '.join(f.hex() for f in out.frames()),
                 ' '.join(f'{r}={v}' for r, v in sorted(out.pins.items())))
@@ -155,6 +156,9 @@ class MotorDriverNode:
             stat.summary(diagnostics.OK, state + (' (dry run)' if self.dry_run else ''))
         stat.add('output', state)
         stat.add('DAC left, right', f'{out.dac_a}, {out.dac_b}' if out is not None else '')
+        stat.add('SPI frames', ' '.join(f.hex() for f in out.frames()) if out is not None else '')
+        stat.add('GPIO levels', ' '.join(f'{r}={int(v)}' for r, v in sorted(out.pins.items()))
+                 if out is not None else '')
         stat.add('dry run', self.dry_run)
         stat.add('write errors', self._write_errors)
         return stat

@@ -102,8 +102,8 @@ def parse_waypoints(text, source='<string>', max_gap_m=DEFAULT_MAX_GAP_M, extra_
                 'write "lat lon" or "lat,lon"')
         if not 2 <= len(fields) <= 2 + extra_columns:
             want = '2' if not extra_columns else f'2 to {2 + extra_columns}'
-            raise WaypointError(source, lineno,
-                                f'expected {want} columns (lat lon), found {len(fields)}: {_q(line)}')
+            raise WaypointError(source, lineno, f'expected {want} columns (lat lon), found '
+                                f'{len(fields)}: {_q(line)}')
         lat = _parse_number(fields[0], source, lineno, 'latitude')
         lon = _parse_number(fields[1], source, lineno, 'longitude')
         for extra in fields[2:]:
@@ -131,9 +131,19 @@ def parse_waypoints(text, source='<string>', max_gap_m=DEFAULT_MAX_GAP_M, extra_
     return Track(np.array(points, dtype=float), tuple(lines), str(source))
 
 
+LINE_FORMATS = ('.geojson', '.json', '.kml', '.kmz')
+
+
 def load_waypoints(path, max_gap_m=DEFAULT_MAX_GAP_M, extra_columns=0):
-    """Read a waypoint or track file (see :func:`parse_waypoints`)."""
+    """Read a waypoint or track file (see :func:`parse_waypoints`).
+
+    A GeoJSON or KML line is refused with the command that converts it (make_track also
+    resamples it to the point spacing point_creator expects).
+    """
     path = os.fspath(path)
+    if os.path.splitext(path)[1].lower() in LINE_FORMATS:
+        raise WaypointError(path, None, 'a GeoJSON/KML file, not a waypoint file: convert it '
+                            f'with scripts/make_track -o track.csv --from {path}')
     try:
         with open(path, 'rb') as f:
             data = f.read()

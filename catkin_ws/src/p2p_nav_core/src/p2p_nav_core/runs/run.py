@@ -15,6 +15,7 @@ exist. :func:`plot_evaluations` draws the paper's Figs. 10-12 for one or several
 """
 from dataclasses import dataclass
 import os
+import shlex
 
 import numpy as np
 
@@ -209,17 +210,27 @@ def evaluate_run(track_latlon, run, max_plausible_error_m=DEFAULT_MAX_PLAUSIBLE_
                          tuple(stations))
 
 
+def scored_label(run):
+    """What a run's positions are: its bag topic, or ``log`` for a position log.
+
+    The topic is e.g. ``/ground_truth`` or ``/fix``."""
+    return run.topic if run.topic else 'log'
+
+
 def markdown_table(evaluations):
-    """A Markdown table, one row per :class:`RunEvaluation`."""
+    """A Markdown table, one row per :class:`RunEvaluation`.
+
+    Its last column, ``scored``, says which positions were scored (:func:`scored_label`)."""
     head = ('| run | max abs (m) | RMS (m) | mean abs (m) | p95 abs (m) | samples | '
-            'track (m) | covered | duration (s) |')
-    rows = [head, '|' + '---|' * 9]
+            'track (m) | covered | duration (s) | scored |')
+    rows = [head, '|' + '---|' * 10]
     for ev in evaluations:
         s = ev.stats
         dur = '-' if ev.duration_s is None else f'{ev.duration_s:.1f}'
         rows.append(f'| {ev.name} | {s.max_abs_error_m:.3f} | {s.rms_error_m:.3f} | '
                     f'{s.mean_abs_error_m:.3f} | {s.p95_abs_error_m:.3f} | {s.n_samples} | '
-                    f'{s.track_length_m:.2f} | {100.0 * s.covered_fraction:.0f}% | {dur} |')
+                    f'{s.track_length_m:.2f} | {100.0 * s.covered_fraction:.0f}% | {dur} | '
+                    f'{scored_label(ev.run)} |')
     return '\n'.join(rows) + '\n'
 
 
@@ -253,9 +264,10 @@ def plot_evaluations(evaluations, path, title=None, dpi=100):
             oe, on_ = utm.forward(ev.track_latlon[:, 0], ev.track_latlon[:, 1])
             ax_a.plot(oe, on_, color=c, lw=1.5, ls=':', alpha=0.7, zorder=1)
         e, n = utm.forward(ev.run.latlon[:, 0], ev.run.latlon[:, 1])
-        label = f'{ev.name} (max {ev.stats.max_abs_error_m:.3f} m, ' \
+        label = f'{ev.name} [{scored_label(ev.run)}] (max {ev.stats.max_abs_error_m:.3f} m, ' \
                 f'RMS {ev.stats.rms_error_m:.3f} m)'
-        ax_a.plot(e, n, '.-', color=c, ms=2.5, lw=0.8, label=ev.name, zorder=2)
+        ax_a.plot(e, n, '.-', color=c, ms=2.5, lw=0.8, label=f'{ev.name} [{scored_label(ev.run)}]',
+                  zorder=2)
         ax_a.plot(e[0], n[0], marker='*', color='red', ms=16, mec='darkred', ls='none',
                   zorder=3, label='start' if i == 0 else None)
         # in the order driven (a log's lines and a bag's messages are in time order)
@@ -352,3 +364,18 @@ def bag_prefix(bag_dir, track, when):
     """
     return os.path.join(os.path.expanduser(os.fspath(bag_dir)),
                         f'{when:%Y-%m-%d-%H-%M-%S}_{safe_name(track)}')
+
+
+def teach_command(prefix, bags, make_track='make_track'):
+    """The make_track command that turns a teach run's bag into a track, as one line.
+
+    ``prefix``: the recording's :func:`bag_prefix`; ``bags``: the bag files written (one,
+    or a split set ``<prefix>_0.bag`` ..., which make_track reads by its prefix). The track
+    goes beside the bag as ``<prefix>_track.csv``, made from ``fix`` (what the GPS saw, on
+    the robot as in the sim). None when no bag was written.
+    """
+    if not bags:
+        return None
+    run = bags[0] if len(bags) == 1 else prefix
+    return (f'{shlex.quote(make_track)} -o {shlex.quote(prefix + "_track.csv")} '
+            f'--from-run {shlex.quote(run)} --topic fix')
