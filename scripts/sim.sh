@@ -50,6 +50,8 @@ if any(a in ('-h', '--help') for a in args):
         print(f'  {name}{shown}: {a.get("doc", "")}')
     sys.exit(3)
 for a in args:
+    if a.startswith('-'):
+        continue                            # roslaunch's own options (--screen, -v, ...)
     name = a.split(':=', 1)[0] if ':=' in a else None
     if name is None or name.startswith('_'):
         print(f'sim.sh: {a!r} is not a name:=value argument (see --help)', file=sys.stderr)
@@ -73,7 +75,7 @@ case $rc in 0) ;; 3) exit 0 ;; *) exit "$rc" ;; esac
 
 summary=""
 for a in "$@"; do
-  case "$a" in summary_file:=*) summary="${a#summary_file:=}" ;; esac
+  case "$a" in summary_file:=none) ;; summary_file:=*) summary="${a#summary_file:=}" ;; esac
 done
 args=("$@")
 tmp=""
@@ -100,7 +102,7 @@ if [ ! -s "$summary" ]; then
   echo "[sim] no summary was written (roslaunch exit status $rc): the run did not end normally" >&2
   # why: the nodes' FATAL lines (a node that exits ends the run, sim.launch)
   sed 's/\x1b\[[0-9;]*m//g' "$launch_log" | grep -a '^\[FATAL\]' \
-    | sed 's/^\[FATAL\] \[[0-9., ]*\]: /[sim] FATAL: /' | tail -n 3 >&2 || true
+    | sed 's/^\[FATAL\] \[[0-9., ]*\]: /[sim] FATAL: /' | head -n 3 >&2 || true
   exit 2
 fi
 [ "$summary" != "$tmp/summary.yaml" ] && echo "[sim] summary written to $summary"

@@ -36,7 +36,10 @@ class DriveControllerTest(ClockedNodeTest):
         self.msgs = []                    # (receipt time on self.clock, (left, right))
         self.cmd = None                   # Twist to keep publishing, or None
         self.last_pub = None              # self.clock time of the last cmd_vel publish
+        self.teleop = None                # teleop Twist to keep publishing, or None
         self.cmd_pub = rospy.Publisher('cmd_vel', Twist, queue_size=1)
+        self.teleop_pub = rospy.Publisher('teleop_cmd_vel', Twist, queue_size=1)
+        self.lock_pub = rospy.Publisher('teleop_lock', Bool, queue_size=1, latch=True)
         self.stop_pub = rospy.Publisher('stop_topic', Bool, queue_size=1, latch=True)
         self.sub = rospy.Subscriber('steering_topic', Int16MultiArray, self._on_steer)
         self._running = True
@@ -44,7 +47,9 @@ class DriveControllerTest(ClockedNodeTest):
         self.thread.start()
         self.wait_for(lambda: self.sub.get_num_connections() > 0
                        and self.cmd_pub.get_num_connections() > 0
-                       and self.stop_pub.get_num_connections() > 0, 'connections')
+                       and self.stop_pub.get_num_connections() > 0
+                       and self.teleop_pub.get_num_connections() > 0
+                       and self.lock_pub.get_num_connections() > 0, 'connections')
         self.stop_pub.publish(Bool(False))
 
     def tearDown(self):
@@ -65,6 +70,8 @@ class DriveControllerTest(ClockedNodeTest):
                 if self.cmd is not None:
                     self.last_pub = self.clock.now_s()
                     self.cmd_pub.publish(self.cmd)
+                if self.teleop is not None:
+                    self.teleop_pub.publish(self.teleop)
             time.sleep(self.clock.wall_for(period))
 
     def _set_cmd(self, twist):
@@ -76,6 +83,19 @@ class DriveControllerTest(ClockedNodeTest):
                 self.last_pub = self.clock.now_s()
                 self.cmd_pub.publish(twist)
             return self.last_pub
+
+    def _set_teleop(self, twist):
+        """Publish the teleop ``twist`` now and keep publishing it (None: stop); its time."""
+        with self.lock:
+            self.teleop = twist
+            if twist is not None:
+                self.teleop_pub.publish(twist)
+            return self.clock.now_s()
+
+    def _lock(self, value):
+        with self.lock:
+            self.lock_pub.publish(Bool(value))
+            return self.clock.now_s()
 
     def _stop(self, value):
         with self.lock:
@@ -191,6 +211,46 @@ class DriveControllerTest(ClockedNodeTest):
         self.record_latencies('stop_topic false -> resumed (not bounded)', release)
         self.assertLess(max(lat), p['stop_bound_s'],
                         f'stop -> zero: worst {max(lat):.4f} s of {lat}')
+
+    def test_6_teleop_over_the_autopilot(self):
+        """While teleop_lock is true the autopilot's non-zero cmd_vel is not heard: no
+        teleop command yet, a teleop zero, a silent teleop all give zero (never the
+        autopilot's pair), a teleop command drives, stop_topic beats it; unlocked, the
+        autopilot drives again. Each switch at once (within stop_bound_s)."""
+        p = self.p
+        autopilot = self._expected()                      # cmd_vel keeps arriving
+        teleop = (p['expected_cap'], p['expected_cap'])  # a pair the autopilot never gives
+        self._drive('the autopilot drives')
+        t = self._lock(True)                              # locked, no teleop command yet
+        t_zero = self._first(t, ZERO, 'zero once teleop holds the lock')
+        at_once = {'lock, no teleop command': t_zero - t}
+        self.clock.sleep_at_rate(p['zero_hold_s'], 1.0)
+        self.assertEqual(set(self._since(t_zero)), {ZERO}, 'the autopilot drove while locked')
+        t = self._set_teleop(self._twist(p['cap_v'], 0.0))
+        self._first(t, teleop, 'the teleop command drives')
+        t = self._set_teleop(self._twist(0.0, 0.0))
+        at_once['teleop zero'] = self._first(t, ZERO, 'teleop zero') - t
+        t = self._set_teleop(self._twist(p['cap_v'], 0.0))
+        self._first(t, teleop, 'teleop drives again')
+        t = self._stop(True)
+        at_once['stop_topic over teleop'] = self._first(t, ZERO, 'stop over teleop') - t
+        t = self._stop(False)
+        self._first(t, teleop, 'teleop after the stop is released')
+        t_last = self._set_teleop(None)                   # teleop goes silent, still locked
+        t_zero = self._first(t_last, ZERO, 'zero when teleop goes silent')
+        self.clock.sleep_at_rate(p['zero_hold_s'], 1.0)
+        self.assertEqual(set(self._since(t_zero)), {ZERO},
+                         'a silent teleop gave control to the autopilot')
+        t = self._lock(False)
+        t_back = self._first(t, autopilot, 'the autopilot drives again after the hand-back')
+        at_once['hand-back'] = t_back - t
+        self._set_cmd(None)
+        print('MEASURED teleop: ' + ', '.join(f'{k} {v:.4f} s' for k, v in at_once.items())
+              + f'; silent teleop -> zero {t_zero - t_last:.3f} s', flush=True)
+        for what, dt in at_once.items():
+            self.assertLess(dt, p['stop_bound_s'], f'{what}: {dt:.4f} s')
+        self.assertGreater(t_zero - t_last, p['timeout_min_s'])
+        self.assertLess(t_zero - t_last, p['timeout_bound_s'])
 
     def test_5_bad_parameters_exit_non_zero(self):
         for k, case in enumerate(self.p['bad_params']):

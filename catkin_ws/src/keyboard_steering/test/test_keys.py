@@ -100,7 +100,12 @@ def test_bad_settings_refused(kwargs):
 def test_control_is_taken_by_a_drive_key_and_given_back_only_by_h():
     t = Teleop()
     assert not t.in_control
-    assert t.handle('h') is False and 'autopilot has control already' in t.note
+    for key in ('q', 'x', '\r', 'b'):                   # no key but h counts as a hand-back
+        u = Teleop(allow_reverse=False)
+        u.handle(key)
+        assert u.hand_backs == 0 and not u.in_control
+    assert t.handle('h') is True and t.hand_backs == 1  # h always hands back: it frees a
+    assert not t.in_control                              # lock an ended instance left held
     press(t, 'a')                                        # any drive key takes control
     assert t.in_control
     assert press(t, 's') == (0.0, 0.0)                   # taking it with s: stopped

@@ -26,12 +26,13 @@
   the first waypoint again and turn the robot back. It is required instead: when it exits
   (a missing or bad waypoint file, a bad parameter) the launch ends, its FATAL message
   saying why, and every node commands zero on the way down. The razor include
-  is not ours and has no respawn. A master that roslaunch started itself is required:
-  when it dies roslaunch shuts everything down; respawn helps with a master run apart
-  (roscore, another machine). A new master has none of this file's parameters, so nodes
-  respawned against it run on their defaults (e.g. motor_driver without dry_run,
-  measure_gps_pos without log_file): relaunch after a master restart. respawn:=false for
-  tests that must see a node die.
+  is not ours and has no respawn. A lost master ends the launch too: a master that
+  roslaunch started itself is required, and with a master run apart (roscore, another
+  machine) point_creator exits on its loss like every node (exit code 3), which, being
+  required, ends the launch. That is on purpose: a new master has none of this file's
+  parameters, so nodes respawned against it would run on their defaults (motor_driver
+  without dry_run); relaunch after a master restart. respawn covers the nodes' own
+  failures. respawn:=false for tests that must see a node die.
 
   /rosout_disable_topics_generation is set (to its default, false) because while it is
   unset every rospy log call asks the master for it, and hangs with a master that accepts

@@ -91,8 +91,9 @@ class SimTeach(unittest.TestCase):
         bags = sorted(glob.glob(glob.escape(prefix) + '*.bag'))
         self.assertTrue(bags, os.listdir(bag_dir))
         command = teach_command(prefix, bags, str(REPO / 'scripts' / 'make_track'))
-        log_dir = os.path.join(os.environ.get('ROS_LOG_DIR') or
-                               os.path.expanduser('~/.ros/log'), rospy.get_param('/run_id'))
+        log_root = os.environ.get('ROS_LOG_DIR') or os.path.join(
+            os.environ.get('ROS_HOME') or os.path.expanduser('~/.ros'), 'log')
+        log_dir = os.path.join(log_root, rospy.get_param('/run_id'))
         logs = ''.join(pathlib.Path(f).read_text(errors='replace')
                        for f in glob.glob(os.path.join(log_dir, 'record_run*.log')))
         self.assertIn(command, logs, 'record_run did not give the make_track command')

@@ -101,14 +101,22 @@ class SimTeleop(unittest.TestCase):
                    'sim time stalled during the hold')
         held = self._truth(t_still, t_still + hold_s)
         moved = float(np.hypot(held[-1, 1] - held[0, 1], held[-1, 2] - held[0, 2]))
-        wheels = [(a, b) for t, a, b in self.steering if t_zero <= t <= t_still + hold_s]
+        # in arrival order from the first zero on: the sim clock steps by 10 ms, so the last
+        # autopilot pair before the zero can carry the zero's receipt time
+        steering = list(self.steering)
+        first = next(i for i, (t, a, b) in enumerate(steering)
+                     if t >= t_key and a == 0 and b == 0)
+        wheels = [(a, b) for t, a, b in steering[first:] if t <= t_still + hold_s]
         print(f'MEASURED s: steering_topic zero {t_zero - t_key:.3f} s after the key, robot '
               f'still (< {STILL_MPS} m/s) {t_still - t_key:.3f} s after; over the '
               f'{hold_s:g} s hold it moved {moved:.4f} m, max |v| '
               f'{float(np.max(np.abs(held[:, 3]))):.4f} m/s, non-zero wheel commands '
               f'{sum(1 for w in wheels if w != (0, 0))} of {len(wheels)}', flush=True)
         self.assertLessEqual(t_zero - t_key, float(param('max_stop_s')))
-        self.assertTrue(all(w == (0, 0) for w in wheels), 'the autopilot won the wheels back')
+        around = [(round(t - t_key, 3), a, b) for t, a, b in self.steering
+                  if t_key - 0.1 <= t <= t_still + hold_s]
+        self.assertTrue(all(w == (0, 0) for w in wheels),
+                        f'the autopilot won the wheels back: {around[:40]}')
         self.assertLess(moved, 0.02, 'the robot crept during the hold')
 
         # h: the autopilot drives again, along the track

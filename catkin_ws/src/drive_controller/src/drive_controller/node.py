@@ -189,6 +189,9 @@ class DriveControllerNode:
             stat.summary(diagnostics.WARN, 'starting')
         elif reason.startswith('no ') and reason.endswith(' received yet'):
             stat.summary(diagnostics.WARN, reason)
+        elif reason and self._locked and not reason.startswith('stop_topic'):
+            stat.summary(diagnostics.ERROR, reason + ' (teleop holds the lock: restart '
+                         'keyboard_steering and press h to give control back)')
         elif reason:
             stat.summary(diagnostics.ERROR, reason)
         elif publishers > 1 and not self._locked:
@@ -197,8 +200,9 @@ class DriveControllerNode:
         else:
             stat.summary(diagnostics.OK, 'driving on teleop_cmd_vel (teleop has control)'
                          if self._locked else 'driving on cmd_vel')
-        stat.add('cmd_vel age (s)', f'{age:.3f}')
-        stat.add('cmd_vel timeout (s)', f'{self.cfg.cmd_timeout_s:g}')
+        topic = 'teleop_cmd_vel' if self._locked else 'cmd_vel'
+        stat.add(f'{topic} age (s)', f'{age:.3f}')
+        stat.add('command timeout (s)', f'{self.cfg.cmd_timeout_s:g}')
         stat.add('timeouts', self._timeouts)
         stat.add('stop latched', self._stopped or self._closing)
         stat.add('source', 'teleop' if self._locked else 'autopilot')

@@ -8,8 +8,9 @@ orientation or angular velocity marked "not provided" by covariance[0] = -1). Th
 ``Angle`` handler answers from the kept reading and fails (rospy.ServiceException on the
 client, so odometry_source commands zero) when there is none or it is older than
 ``~timeout_s`` (0.2 s: ten periods of the Razor's 50 Hz). So an invalid message is a
-missing one, and no valid message for 0.2 s stops the robot. While no valid message has
-come at all, it says so every NO_IMU_WARN_S (with whether anything publishes ``imu``):
+missing one, and no valid message for 0.2 s stops the robot. While no message has come at
+all, it says so every NO_IMU_WARN_S (with whether anything publishes ``imu``; invalid ones
+have their own warning):
 robot.launch with dry_run:=true starts no IMU publisher, and the robot would wait silently.
 """
 import threading
@@ -51,7 +52,8 @@ class ImuDriver:
                       self.config.yaw_offset_rad, self.config.omega_axis, self.timeout_s)
 
     def _check_started(self, _event):
-        """Warn while no valid IMU message has come; quiet (and stopped) once one has."""
+        """Warn while no IMU message has come; quiet (and stopped) once one has, valid or
+        not (an invalid one has its own warning)."""
         with self._lock:
             started = self._heading is not None or self._invalid > 0
         if started:

@@ -12,7 +12,8 @@ from the autopilot (teleop_lock true) at once:
     s          stop (command zero, motion remembered); s again resumes the remembered motion
     a          faster: the next speed step, back to the slowest after max_speed (the
                authors' wrap-around); a moving robot takes the new speed at once
-    h          hand control back to the autopilot (teleop_lock false)
+    h          hand control back to the autopilot (teleop_lock false; also frees the lock
+               a keyboard_steering that ended left held)
     q          quit: zero command, control kept (the robot stays stopped; also Ctrl-C,
                Ctrl-D)
 
@@ -115,6 +116,7 @@ class Teleop:
     stopped: bool = False
     quit: bool = False
     in_control: bool = False       # holds teleop_lock
+    hand_backs: int = 0            # h presses: each one publishes teleop_lock false
     note: str = ''
     _levels: int = field(default=0, repr=False)
 
@@ -150,11 +152,12 @@ class Teleop:
             self.v_mps = self.omega_radps = 0.0
             return True
         if key == HAND_BACK:
-            if not self.in_control:
-                self.note = 'h: the autopilot has control already'
-                return False
+            # always a hand-back, also when this instance never had control: the lock may
+            # be held by a keyboard_steering that ended (the robot stands until h)
             self.in_control, self.stopped = False, False
             self.v_mps = self.omega_radps = 0.0
+            self.hand_backs += 1
+            self.note = 'control handed back to the autopilot'
             return True
         if key not in ('f', 'b', 'l', 'r', STOP, FASTER):
             return False
@@ -205,7 +208,7 @@ class Teleop:
         if self.quit:
             state = 'QUIT (control kept: the robot stays stopped)'
         elif not self.in_control:
-            state = 'AUTOPILOT has control (any drive key takes it)'
+            state = 'AUTOPILOT (a drive key takes control; h frees a lock left held)'
         elif self.stopped:
             state = 'STOPPED (s resumes, h hands back)'
         else:

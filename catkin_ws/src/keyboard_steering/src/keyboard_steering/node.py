@@ -94,14 +94,21 @@ class KeyboardSteeringNode:
         self._closing = False       # set by the shutdown hook: its zero is the last command
         self.pub = rospy.Publisher('teleop_cmd_vel', Twist, queue_size=1)
         self.lock_pub = rospy.Publisher('teleop_lock', Bool, queue_size=1, latch=True)
-        self._locked = None         # what teleop_lock said last
+        self._locked = False        # whether this node published teleop_lock true last
+        self._hand_backs = 0        # the h presses already published
         self.timer = runtime.timer(1.0 / self.rate_hz, self._on_timer)
 
     def _publish_lock(self):
-        """teleop_lock, when it changed. Under the lock."""
-        if self.teleop.in_control != self._locked:
-            self._locked = self.teleop.in_control
-            self.lock_pub.publish(Bool(data=self._locked))
+        """teleop_lock: true when a drive key took control, false on every h and on nothing
+        else (a q, or any key, of a new instance must not free a lock an ended one left
+        held: only h hands back). Under the lock."""
+        if self.teleop.hand_backs != self._hand_backs:
+            self._hand_backs = self.teleop.hand_backs
+            self._locked = False
+            self.lock_pub.publish(Bool(data=False))
+        if self.teleop.in_control and not self._locked:
+            self._locked = True
+            self.lock_pub.publish(Bool(data=True))
 
     def _publish(self, v, omega):
         msg = Twist()
@@ -150,9 +157,10 @@ class KeyboardSteeringNode:
                     self.teleop.handle(tok)
                 quit_now = self.teleop.quit
                 if not self._closing:
-                    # the command first, then the lock: drive_controller switches to a
-                    # command that is already there (a stop key acts at once)
-                    self._publish(*self.teleop.command())
+                    # the command, then the lock (two connections: their order at
+                    # drive_controller is not guaranteed; at worst one zero tick more)
+                    if self.teleop.in_control:
+                        self._publish(*self.teleop.command())
                     self._publish_lock()
             self._show()
             if quit_now:

@@ -32,7 +32,7 @@ class Terminal:
                 return
             self.output += data
 
-    def wait_ready(self, wall_s=30.0, marker=b'AUTOPILOT has control'):
+    def wait_ready(self, wall_s=30.0, marker=b'AUTOPILOT'):
         """Wait until keyboard_steering shows its first status line: from then on its
         terminal is in cbreak mode and a key is read at once (typed earlier, it would wait
         in the line buffer for a newline). False on timeout or when it ended."""
