@@ -27,7 +27,7 @@ export PATH="/usr/bin:/bin:/usr/sbin:/sbin:$PATH"
 LAUNCH="$REPO/catkin_ws/src/p2p_nav/launch/sim.launch"
 # --help: this header and sim.launch's arguments; a name:=value whose name sim.launch does
 # not have (roslaunch would ignore it silently) is refused with the valid names.
-set +e
+check_args() {
 /usr/bin/python3 - "$LAUNCH" "$0" "$@" <<'EOF'
 import difflib
 import sys
@@ -63,12 +63,22 @@ for a in args:
               f'{", ".join(sorted(decl))}', file=sys.stderr)
         sys.exit(2)
 EOF
+}
+wants_help=0
+for a in "$@"; do case "$a" in -h|--help) wants_help=1 ;; esac; done
+if [ "$wants_help" = 1 ] && [ ! -x /usr/bin/python3 ]; then
+  # a machine not set up yet: the header only (no Python to read sim.launch with)
+  sed -n '2,/^[^#]/s/^# \{0,1\}//p' "$0"
+  echo "Run ./scripts/setup.sh, then --help again, for the list of sim.launch's arguments."
+  exit 0
+fi
+[ "$wants_help" = 1 ] || "$REPO/scripts/setup.sh" --if-needed
+set +e
+check_args "$@"
 rc=$?
 set -e
 case $rc in 0) ;; 3) exit 0 ;; *) exit "$rc" ;; esac
 
-# Set up when the workspace is not built yet or its dependencies changed.
-"$REPO/scripts/setup.sh" --if-needed
 # devel/setup.bash, and ROS over loopback unless ROS_IP/ROS_HOSTNAME/ROS_MASTER_URI are yours
 # shellcheck disable=SC1091
 . "$REPO/scripts/ros_env.sh"
