@@ -78,6 +78,11 @@ if [ "$TIER" != unit ]; then
     if rostest "$pkg" "$file" > "$log" 2>&1; then
       printf '  PASS %-45s %4ss\n' "$pkg/$file" "$(( $(date +%s) - start ))"
       passed_total=$((passed_total + 1))
+      # rosunit counts a skipped test as passed: show the reason the checker printed
+      results="${ROS_HOME:-$HOME/.ros}/test_results/$pkg"
+      for n in $(grep -ao "\[$pkg\.rosunit-[^/]*/" "$log" | sed "s/^\[$pkg\.rosunit-//; s/\/\$//" | sort -u); do
+        grep -aho 'SKIPPED: [^]<]*' "$results/rosunit-$n.xml" 2>/dev/null | sed 's/^/         /' || true
+      done
     else
       printf '  FAIL %-45s %4ss  (log: %s)\n' "$pkg/$file" "$(( $(date +%s) - start ))" "$log"
       sed -n '/SUMMARY/,$p' "$log" | head -40

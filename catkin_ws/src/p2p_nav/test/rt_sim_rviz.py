@@ -147,7 +147,9 @@ class SimRviz(unittest.TestCase):
 
     def setUp(self):
         if self.missing:
-            self.skipTest(f'not installed: {", ".join(self.missing)} (P2P_WITH_GUI=0?)')
+            why = f'not installed: {", ".join(self.missing)} (P2P_WITH_GUI=0?)'
+            print(f'SKIPPED: {why}', flush=True)                  # scripts/test.sh shows it
+            self.skipTest(why)
         self.assertIsNone(self.error, self.error)
         self.assertTrue(os.path.exists(self.png), 'no screenshot was taken')
 

@@ -28,7 +28,7 @@ import rostest
 from p2p_nav_core.geo.tracks import read_track
 from p2p_nav_core.runs.run import teach_command
 from p2p_nav_testing.sim_check import SimRecorder, param
-from p2p_nav_testing.terminal import Terminal
+from p2p_nav_testing.terminal import NoTerminal, Terminal
 
 PKG = 'p2p_nav'
 REPO = pathlib.Path(__file__).resolve().parents[4]
@@ -45,11 +45,17 @@ class SimTeach(unittest.TestCase):
     def setUpClass(cls):
         rospy.init_node('sim_teach_check')
         cls.rec = SimRecorder()
-        cls.term = Terminal()
+        cls.term, cls.no_terminal = None, None
+        try:
+            cls.term = Terminal()
+        except NoTerminal as e:
+            # the fresh-machine chroot mounts /dev but not /dev/pts; every real machine has it
+            cls.no_terminal = str(e)
 
     @classmethod
     def tearDownClass(cls):
-        cls.term.close()
+        if getattr(cls, 'term', None) is not None:
+            cls.term.close()
 
     def _sleep_sim(self, seconds, wall_s=60.0):
         end_sim = rospy.get_rostime().to_sec() + seconds
@@ -59,6 +65,9 @@ class SimTeach(unittest.TestCase):
             time.sleep(0.02)
 
     def test_teach_drive_becomes_a_track_the_sim_completes(self):
+        if self.no_terminal:
+            print(f'SKIPPED: {self.no_terminal}', flush=True)     # scripts/test.sh shows it
+            self.skipTest(self.no_terminal)
         wall = float(param('wall_timeout_s'))
         end = time.monotonic() + wall
         while rospy.get_rostime().to_sec() <= 0.0 or not self.rec.truth:

@@ -23,7 +23,7 @@ from std_msgs.msg import Bool, Int16MultiArray
 
 from p2p_nav_core.geo.polyline import Polyline
 from p2p_nav_testing.sim_check import SimRecorder, param
-from p2p_nav_testing.terminal import Terminal
+from p2p_nav_testing.terminal import NoTerminal, Terminal
 
 PKG = 'p2p_nav'
 STILL_MPS = 0.02
@@ -39,11 +39,17 @@ class SimTeleop(unittest.TestCase):
         rospy.Subscriber('steering_topic', Int16MultiArray, cls._on_steering,
                          queue_size=100, tcp_nodelay=True)
         rospy.Subscriber('teleop_lock', Bool, cls._on_lock, queue_size=10)
-        cls.term = Terminal()
+        cls.term, cls.no_terminal = None, None
+        try:
+            cls.term = Terminal()
+        except NoTerminal as e:
+            # the fresh-machine chroot mounts /dev but not /dev/pts; every real machine has it
+            cls.no_terminal = str(e)
 
     @classmethod
     def tearDownClass(cls):
-        cls.term.close()
+        if getattr(cls, 'term', None) is not None:
+            cls.term.close()
 
     @classmethod
     def _on_steering(cls, msg):
@@ -74,6 +80,9 @@ class SimTeleop(unittest.TestCase):
         return Polyline(self.rec.path_xy).project(x, y).along_track_m
 
     def test_stop_key_overrides_and_hand_back_returns_control(self):
+        if self.no_terminal:
+            print(f'SKIPPED: {self.no_terminal}', flush=True)     # scripts/test.sh shows it
+            self.skipTest(self.no_terminal)
         wall = float(param('wall_timeout_s'))
         drive_s = float(param('drive_s'))
         # the autopilot drives the line

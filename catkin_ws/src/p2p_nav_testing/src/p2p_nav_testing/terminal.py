@@ -6,6 +6,10 @@ import threading
 import time
 
 
+class NoTerminal(OSError):
+    """The machine has no pseudo-terminal to give keyboard_steering."""
+
+
 class Terminal:
     """The real keyboard_steering on a pseudo-terminal, typed into with ``type(keys)``.
 
@@ -13,7 +17,11 @@ class Terminal:
     """
 
     def __init__(self):
-        master, slave = pty.openpty()
+        try:
+            master, slave = pty.openpty()
+        except OSError as e:        # a chroot without /dev/pts mounted
+            raise NoTerminal(f'no pseudo-terminal for keyboard_steering: {e} (is /dev/pts '
+                             'mounted?)') from None
         self.master = master
         self.proc = subprocess.Popen(['rosrun', 'keyboard_steering', 'keyboard_steering'],
                                      stdin=slave, stdout=slave, stderr=slave,
