@@ -32,6 +32,9 @@
   <exec_depend>rosbag</exec_depend>
   <exec_depend>rviz</exec_depend>
   <exec_depend>rosgraph</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>rosmaster</exec_depend>
+  <exec_depend>p2p_nav_testing</exec_depend>
   <exec_depend>roslib</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-numpy</exec_depend>

@@ -1,10 +1,13 @@
 cmake_minimum_required(VERSION 3.0.2)
 project(reach_rs_driver)
 
-find_package(catkin REQUIRED)
+find_package(catkin REQUIRED COMPONENTS message_generation std_msgs)
 catkin_python_setup()
+# the receiver's own fix type, satellites, HDOP and age of corrections (gnss_status)
+add_message_files(FILES GnssStatus.msg)
+generate_messages(DEPENDENCIES std_msgs)
 
-catkin_package()
+catkin_package(CATKIN_DEPENDS message_runtime std_msgs)
 catkin_install_python(PROGRAMS scripts/${PROJECT_NAME}
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 

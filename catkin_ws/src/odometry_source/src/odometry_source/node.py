@@ -46,6 +46,7 @@ within :data:`COMPLETE_GRACE_S`, as a service failure otherwise.
 """
 import math
 import threading
+import time
 
 import numpy as np
 import rospy
@@ -168,6 +169,7 @@ class OdometrySourceNode:
                           'the next cycle raise (a test hook)', rospy.resolve_name('~inject_fault'))
         self._config = None         # the dynamic_reconfigure configuration in force
         self._period = diagnostics.PeriodMeter()
+        self._cycle_time = diagnostics.DurationMeter()     # wall time of a cycle's work
         self._snapshot = None       # (x, y, speed, position sigma) of the last estimate
         self._fix_type = 'unknown'
         self._speed_ema = 0.0
@@ -275,6 +277,7 @@ class OdometrySourceNode:
     def _on_timer(self, _event):
         if self._shutting_down or rospy.is_shutdown():
             return
+        start = time.perf_counter()
         try:
             self._run_cycle()
         except Exception:  # noqa: BLE001 -- re-raised unless the node is stopping
@@ -283,6 +286,7 @@ class OdometrySourceNode:
             if self._shutting_down or rospy.is_shutdown():
                 return
             raise
+        self._cycle_time.add(time.perf_counter() - start)
 
     def _run_cycle(self):
         now = rospy.get_rostime()
@@ -516,6 +520,9 @@ class OdometrySourceNode:
         p50, p99, worst = self._period.stats()
         stat.add('loop period p50 / p99 / max (ms)',
                  f'{1e3 * p50:.1f} / {1e3 * p99:.1f} / {1e3 * worst:.1f}')
+        p50, p99, worst = self._cycle_time.stats()
+        stat.add('cycle time p50 / p99 / max (ms)',
+                 f'{1e3 * p50:.2f} / {1e3 * p99:.2f} / {1e3 * worst:.2f}')
         stat.add('zero-command reason', reason)
         stat.add('fixes rejected by the gate', self.gate.rejected_total)
         stat.add('fixes accepted', self.gate.accepted_total)

@@ -70,26 +70,23 @@ class RateMeter:
             return now_s - self._t[-1] if self._t else float('inf')
 
 
-class PeriodMeter:
-    """The intervals between a loop's cycles (s): p50, p99 and max over the last ``n``.
+class DurationMeter:
+    """Durations (s): p50, p99 and max over the last ``n``.
 
-    Thread-safe: the loop ticks it, the diagnostics timer reads it (sorting a deque
+    Thread-safe: the loop adds to it, the diagnostics timer reads it (sorting a deque
     another thread appends to would raise)."""
 
     def __init__(self, n=200):
         self._dt = collections.deque(maxlen=n)
-        self._last = None
         self._lock = threading.Lock()
 
-    def tick(self, t_s):
-        """A cycle at ``t_s`` (s, ROS time)."""
+    def add(self, d_s):
+        """One duration ``d_s`` (s)."""
         with self._lock:
-            if self._last is not None and t_s > self._last:
-                self._dt.append(t_s - self._last)
-            self._last = t_s
+            self._dt.append(d_s)
 
     def stats(self):
-        """(p50, p99, max) of the intervals (s), NaN without two cycles."""
+        """(p50, p99, max) of the durations (s), NaN without one."""
         with self._lock:
             dt = sorted(self._dt)
         if not dt:
@@ -97,3 +94,18 @@ class PeriodMeter:
             return nan, nan, nan
         p99 = dt[min(len(dt) - 1, int(round(0.99 * (len(dt) - 1))))]
         return statistics.median(dt), p99, dt[-1]
+
+
+class PeriodMeter(DurationMeter):
+    """The intervals between a loop's cycles (s): p50, p99 and max over the last ``n``."""
+
+    def __init__(self, n=200):
+        super().__init__(n)
+        self._last = None
+
+    def tick(self, t_s):
+        """A cycle at ``t_s`` (s, ROS time)."""
+        with self._lock:
+            if self._last is not None and t_s > self._last:
+                self._dt.append(t_s - self._last)
+            self._last = t_s
