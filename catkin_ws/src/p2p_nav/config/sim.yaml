@@ -19,8 +19,10 @@
 # command source died is drive_controller's cmd_timeout_s (and motor_driver's watchdog).
 #
 # gps_events (launch arg): a list of windows, timed from the first non-zero motor command:
-#   [{type: float|jump|empty|no_fix|outage|disconnect, start_s: 15.0, duration_s: 5.0}, ...]
-#   float = RTK float (GGA quality 5, gps_float_noise_m); jump = an RTK fix displaced by
+#   [{type: float|flicker|jump|empty|no_fix|outage|disconnect, start_s: 15.0, duration_s: 5.0}, ...]
+#   float = RTK float (GGA quality 5, gps_float_noise_m); flicker = RTK fixed broken by a
+#   float_s (0.3 s) float every min_gap_s..max_gap_s (1-2 s, uniform from seed, default 0),
+#   as under trees; jump = an RTK fix displaced by
 #   dx_m (east) / dy_m (north) metres; empty = sentences with every field empty (valid
 #   checksum); no_fix = sentences without a position (GGA quality 0, RMC status V);
 #   outage = nothing sent, the connection stays open (a silent link); disconnect = the

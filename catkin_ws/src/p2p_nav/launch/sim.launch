@@ -43,7 +43,7 @@
        doc="false: no point_creator, odometry_source nor sim_monitor; keyboard_steering drives (teach.launch)"/>
   <arg name="teach" default="false" doc="true: record_run prints the make_track command for the bag at the end (teach.launch)"/>
   <arg name="gps_events" default="[]"
-       doc="scheduled GPS windows from the first motion: [{type: float|jump|empty|no_fix|outage|disconnect, start_s: s, duration_s: s[, dx_m, dy_m]}]"/>
+       doc="scheduled GPS windows from the first motion: [{type: float|flicker|jump|empty|no_fix|outage|disconnect, start_s: s, duration_s: s[, dx_m, dy_m][, float_s, min_gap_s, max_gap_s, seed]}]"/>
   <arg name="imu_events" default="[]"
        doc="scheduled IMU faults from the first motion: [{type: silence|stale_stamp|zero_quaternion|non_unit_quaternion|no_orientation, start_s: s, duration_s: s}]"/>
   <arg name="motor_driver" default="false"

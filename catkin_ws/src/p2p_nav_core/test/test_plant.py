@@ -371,3 +371,32 @@ def test_yaw_to_quaternion():
     for yaw in (-3.0, -1.0, 0.0, 0.7, 3.1):
         x, y, z, w = yaw_to_quaternion(yaw)
         assert math.atan2(2 * w * z, 1 - 2 * z * z) == pytest.approx(yaw)
+
+
+def test_gps_flicker():
+    # a 0.3 s float every 1-2 s inside the window, the first at its start; RTK fixed between
+    ev = GpsEvent.from_dict({'type': 'flicker', 'start_s': 10.0, 'duration_s': 20.0,
+                             'seed': 4})
+    g = _gps(fix_noise_m=0.0, events=(ev,))
+    t = np.arange(0.0, 40.0, 0.01)
+    st = np.array([g.status(x) for x in t])
+    assert set(st) == {'fix', 'float'}
+    assert (st[t < 10.0] == 'fix').all() and (st[t >= 30.0] == 'fix').all()
+    assert st[np.searchsorted(t, 10.0)] == 'float'
+    on = t[1:][(st[1:] == 'float') & (st[:-1] == 'fix')]        # spell starts
+    off = t[1:][(st[1:] == 'fix') & (st[:-1] == 'float')]
+    starts = on
+    assert starts[0] == pytest.approx(10.0)
+    full = starts + 0.3 <= 30.0                                  # the window cuts the last
+    assert np.allclose(off[:len(starts)][full] - starts[full], 0.3, atol=0.011)
+    gaps = np.diff(starts)
+    assert gaps.min() >= 1.0 - 0.011 and gaps.max() <= 2.0 + 0.011
+    assert 10 <= len(starts) <= 20                              # 20 s / (1..2 s)
+    assert g.measure(PlantState(0.0, 1.0, 2.0, 0.0), 10.1).quality == QUALITY_RTK_FLOAT
+    # the same seed flickers the same way; another seed differently
+    same = GpsEvent('flicker', 10.0, 20.0, seed=4)
+    assert [same.active(x) for x in t] == [ev.active(x) for x in t]
+    other = GpsEvent('flicker', 10.0, 20.0, seed=5)
+    assert [other.active(x) for x in t] != [ev.active(x) for x in t]
+    with pytest.raises(ValueError, match='min_gap_s'):
+        GpsEvent('flicker', 0.0, 5.0, float_s=0.5, min_gap_s=0.4)

@@ -279,10 +279,14 @@ class StateHistory:
 # GPS
 
 
-GPS_EVENT_KINDS = ('float', 'jump', 'empty', 'no_fix', 'outage', 'disconnect')
-# When windows overlap the worst one wins.
+GPS_EVENT_KINDS = ('float', 'flicker', 'jump', 'empty', 'no_fix', 'outage', 'disconnect')
+# When windows overlap the worst one wins (a flicker's float spells count as float).
 _GPS_SEVERITY = {'fix': 0, 'jump': 1, 'float': 2, 'empty': 3, 'no_fix': 4, 'outage': 5,
                  'disconnect': 6}
+# A flicker window's float spells: this long, this far apart (s) unless given.
+FLICKER_FLOAT_S = 0.3
+FLICKER_MIN_GAP_S = 1.0
+FLICKER_MAX_GAP_S = 2.0
 
 
 @dataclass(frozen=True)
@@ -294,7 +298,10 @@ class GpsEvent:
     sentences whose every field is empty (valid checksum); ``no_fix``: sentences keep
     coming but without a position (GGA quality 0, RMC status V); ``outage``: no output at
     all, the connection stays open (a silent link); ``disconnect``: the receiver's server
-    is gone: connections are closed and new ones refused (the caller does the socket part).
+    is gone: connections are closed and new ones refused (the caller does the socket part);
+    ``flicker``: RTK fixed interrupted by spells of float, as under trees: a float of
+    ``float_s`` every ``min_gap_s`` to ``max_gap_s`` (uniform, from ``seed``: the same
+    window flickers the same way every run), the first one at the window's start.
     """
 
     kind: str
@@ -302,6 +309,10 @@ class GpsEvent:
     duration_s: float
     dx_m: float = 0.0
     dy_m: float = 0.0
+    float_s: float = FLICKER_FLOAT_S
+    min_gap_s: float = FLICKER_MIN_GAP_S
+    max_gap_s: float = FLICKER_MAX_GAP_S
+    seed: float = 0.0
 
     def __post_init__(self):
         _check(self.kind in GPS_EVENT_KINDS, 'gps event kind', self.kind,
@@ -311,10 +322,36 @@ class GpsEvent:
         _check(self.duration_s > 0, 'gps event duration_s', self.duration_s, '> 0')
         _finite('gps event dx_m', self.dx_m)
         _finite('gps event dy_m', self.dy_m)
+        _check(self.float_s > 0, 'gps event float_s', self.float_s, '> 0')
+        _check(self.min_gap_s >= self.float_s, 'gps event min_gap_s', self.min_gap_s,
+               f'>= float_s ({self.float_s})')
+        _check(self.max_gap_s >= self.min_gap_s, 'gps event max_gap_s', self.max_gap_s,
+               f'>= min_gap_s ({self.min_gap_s})')
+        spells = ()
+        if self.kind == 'flicker':
+            rng = np.random.default_rng(int(self.seed))
+            t, out = self.start_s, []
+            while t < self.start_s + self.duration_s:
+                out.append(t)
+                t += rng.uniform(self.min_gap_s, self.max_gap_s)
+            spells = tuple(out)
+        object.__setattr__(self, '_spells', spells)
 
     def active(self, t_s):
-        """Whether the window covers ``t_s`` (s, on the event clock): start <= t_s < end."""
-        return self.start_s <= t_s < self.start_s + self.duration_s
+        """Whether the window covers ``t_s`` (s, on the event clock): start <= t_s < end.
+
+        A flicker is active only during its float spells."""
+        if not self.start_s <= t_s < self.start_s + self.duration_s:
+            return False
+        if self.kind != 'flicker':
+            return True
+        i = bisect.bisect_right(self._spells, t_s) - 1
+        return i >= 0 and t_s < self._spells[i] + self.float_s
+
+    @property
+    def effect(self):
+        """What the receiver reports while the window is active (a flicker: float)."""
+        return 'float' if self.kind == 'flicker' else self.kind
 
     @classmethod
     def from_dict(cls, d):
@@ -323,7 +360,8 @@ class GpsEvent:
         ``{type|kind: ..., start_s: ..., duration_s: ...}`` (or ``end_s``), and
         ``dx_m``/``dy_m`` for a jump; ``ValueError`` naming what is wrong.
         """
-        kind, start, duration, extra = _window_from_dict(d, 'gps event', ('dx_m', 'dy_m'))
+        kind, start, duration, extra = _window_from_dict(
+            d, 'gps event', ('dx_m', 'dy_m', 'float_s', 'min_gap_s', 'max_gap_s', 'seed'))
         return cls(kind, start, duration, **extra)
 
 
@@ -426,8 +464,8 @@ class GpsModel:
         if t_run_s is None:
             return worst
         for e in self._active(t_run_s):
-            if _GPS_SEVERITY[e.kind] > _GPS_SEVERITY[worst]:
-                worst = e.kind
+            if _GPS_SEVERITY[e.effect] > _GPS_SEVERITY[worst]:
+                worst = e.effect
         return worst
 
     def jump_offset(self, t_run_s):
