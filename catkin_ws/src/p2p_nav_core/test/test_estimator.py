@@ -293,3 +293,52 @@ def test_time_going_back_is_refused_and_a_stalled_clock_fuses_no_second_heading(
     np.testing.assert_allclose(est.P, p)
     with pytest.raises(ValueError, match='time went back'):
         est.step(0.45, None, False, None, HEADING)
+
+
+def _drive_with_antenna(antenna_true, antenna_model, v, omega, seconds=20.0, theta0=0.3):
+    """A unicycle at (v, omega) from (1, 2, theta0); fixes (sigma 1 cm) and GPS velocity
+    from an antenna at ``antenna_true``; the estimator told ``antenna_model``. Returns the
+    largest error of the estimated centre (m) over the last half."""
+    rng = np.random.default_rng(3)
+    est = PoseEstimator('cv', gate=FixGate(), period_s=PERIOD, antenna=antenna_model)
+    fx, ly = antenna_true
+    x, y, th = 1.0, 2.0, theta0
+    worst = 0.0
+    for k in range(int(seconds / PERIOD) + 1):
+        t = k * PERIOD
+        c, s = math.cos(th), math.sin(th)
+        ax, ay = x + fx * c - ly * s, y + fx * s + ly * c
+        vx = v * c - omega * (fx * s + ly * c)
+        vy = v * s + omega * (fx * c - ly * s)
+        fix = Fix(t, ax + 0.01 * rng.standard_normal(), ay + 0.01 * rng.standard_normal(),
+                  np.eye(2) * 1e-4)
+        heading = Heading(th, 1e-4, omega, 1e-4)
+        est.step(t, fix, k % 2 == 0, Velocity(t, vx, vy, 1e-3), heading)
+        est.set_command(t, (v, omega))
+        if t > seconds / 2:
+            ex, ey, _ = est.pose
+            worst = max(worst, math.hypot(ex - x, ey - y))
+        x += v * math.cos(th) * PERIOD
+        y += v * math.sin(th) * PERIOD
+        th += omega * PERIOD
+    return worst
+
+
+@pytest.mark.parametrize('v, omega', [(0.3, 0.0), (0.3, 0.2), (0.0, 0.5)])
+def test_antenna_lever_arm_is_compensated(v, omega):
+    # an antenna 0.3 m ahead and 0.1 m left of the turning centre: without compensation the
+    # estimate sits at the antenna (0.32 m off); with it, within the fix noise of the centre,
+    # driving straight, on an arc and turning in place
+    off = (0.3, 0.1)
+    assert _drive_with_antenna(off, (0.0, 0.0), v, omega) > 0.25
+    assert _drive_with_antenna(off, off, v, omega) < 0.03
+    assert _drive_with_antenna((0.0, 0.0), (0.0, 0.0), v, omega) < 0.03
+
+
+def test_antenna_offset_at_initialisation():
+    est = PoseEstimator('cv', gate=FixGate(), period_s=PERIOD, antenna=(0.3, 0.0))
+    est.step(0.0, Fix(0.0, 5.0, 5.0, TIGHT), True, None, Heading(math.pi / 2, 1e-6, 0.0, 1e-6))
+    x, y, th = est.pose
+    assert (x, y) == pytest.approx((5.0, 4.7))          # heading north: 0.3 m behind the fix
+    with pytest.raises(ValueError, match='antenna'):
+        PoseEstimator('cv', antenna=(math.nan, 0.0))

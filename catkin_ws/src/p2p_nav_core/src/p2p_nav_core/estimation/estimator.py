@@ -45,6 +45,7 @@ paper's own scheme), not at their stamps.
 """
 from dataclasses import dataclass
 import bisect
+import math
 
 from p2p_nav_core.estimation.fix_gate import FixGate
 from p2p_nav_core.estimation.kalman import DEFAULT_MODEL, PoseKalman
@@ -111,7 +112,7 @@ class PoseEstimator:
 
     def __init__(self, model=DEFAULT_MODEL, q=DEFAULT_PROCESS_NOISE, gate=None,
                  period_s=0.05, history_s=DEFAULT_HISTORY_S,
-                 max_predict_dt_s=DEFAULT_MAX_PREDICT_DT_S):
+                 max_predict_dt_s=DEFAULT_MAX_PREDICT_DT_S, antenna=(0.0, 0.0)):
         if not period_s > 0.0:
             raise ValueError(f'period_s must be > 0, got {period_s}')
         if not history_s >= period_s:
@@ -122,6 +123,11 @@ class PoseEstimator:
         self.history_s = float(history_s)
         self.max_predict_dt_s = float(max_predict_dt_s)
         self.fuse_at_stamps = model != 'paper'
+        # the GNSS antenna's (forward, left) offset from the turning centre (m): fixes are
+        # where the antenna is (PoseKalman.update_position); the state is the centre's
+        self.antenna = (float(antenna[0]), float(antenna[1]))
+        if not all(math.isfinite(a) for a in self.antenna):
+            raise ValueError(f'antenna offset must be finite, got {antenna}')
         self.last_accepted_s = None     # stamp of the last fix the gate accepted
         self._reset_history()
 
@@ -194,8 +200,11 @@ class PoseEstimator:
         standstill)."""
         if not self.kalman.initialized:
             vx, vy = (vel.vx_mps, vel.vy_mps) if vel is not None else (0.0, 0.0)
-            self.kalman.initialize([fix.x_m, vx, fix.y_m, vy, heading.theta_rad,
-                                    heading.omega_radps], INITIAL_COVARIANCE)
+            c, s = math.cos(heading.theta_rad), math.sin(heading.theta_rad)
+            fx, ly = self.antenna
+            self.kalman.initialize([fix.x_m - fx * c + ly * s, vx, fix.y_m - fx * s - ly * c,
+                                    vy, heading.theta_rad, heading.omega_radps],
+                                   INITIAL_COVARIANCE)
             self.gate.initialized_from_fix()
             self.last_accepted_s = fix.stamp_s
             self._snaps = [(now_s, self.kalman.state())]
@@ -260,7 +269,7 @@ class PoseEstimator:
                 self._apply(item)
                 self._meas.append(item)         # still fused: the next replay needs it
             elif kind == 'fix':
-                nis = self.kalman.position_nis(item.x_m, item.y_m, item.cov)
+                nis = self.kalman.position_nis(item.x_m, item.y_m, item.cov, self.antenna)
                 verdict = self.gate.judge(nis, item.stamp_s)
                 result = StepResult(verdict, nis)
                 if verdict == 'reinit':
@@ -293,9 +302,9 @@ class PoseEstimator:
     def _apply(self, m):
         _, _, kind, z, r = m
         if kind == 'pos':
-            self.kalman.update_position(z[0], z[1], r)
+            self.kalman.update_position(z[0], z[1], r, self.antenna)
         elif kind == 'vel':
-            self.kalman.update_velocity(z[0], z[1], r)
+            self.kalman.update_velocity(z[0], z[1], r, self.antenna)
         else:
             self.kalman.update_heading(z[0], r[0], z[1], r[1])
 

@@ -215,30 +215,75 @@ class PoseKalman:
         kf.x, kf.P = kf_update(kf.x, kf.P, z, r, h)
         kf.x[ITH] = wrap_angle(kf.x[ITH])
 
-    def update_position(self, x, y, cov):
-        """GPS fix in the map frame (m) with its 2x2 (or 2 variances) covariance (m^2)."""
-        self._update((IX, IY), (x, y), cov, 'position')
+    def update_position(self, x, y, cov, antenna=(0.0, 0.0)):
+        """GPS fix in the map frame (m) with its 2x2 (or 2 variances) covariance (m^2).
 
-    def position_nis(self, x, y, cov):
-        """Normalised innovation squared of a fix, without using it.
+        ``antenna``: the antenna's (forward, left) offset from the turning centre in the
+        robot frame (m). The fix is then where the antenna is, (X, Y) + R(theta) offset,
+        and the update is the extended filter's: the residual against that prediction and
+        the Jacobian's theta column, so a fix also tells the heading a little."""
+        z, h_x, h = self._antenna_model(x, y, antenna)
+        kf = self._require()
+        r = _as_cov(cov, 2, 'position')
+        kf.x, kf.P = kf_update(kf.x, kf.P, z - h_x + h @ kf.x, r, h)
+        kf.x[ITH] = wrap_angle(kf.x[ITH])
 
-        ``x``, ``y``: the fix in the map frame (m); ``cov``: its covariance R (m^2), as in
-        :meth:`update_position`. d^2 = r' S^-1 r with r = (x, y) - (X, Y) and S = P_xy + R,
-        the squared Mahalanobis distance of the fix from the prediction. Chi-square with 2
-        degrees of freedom when the filter is consistent (mean 2; P(d^2 > 18.4) = 1e-4), so
-        it gates outliers.
-        """
+    def _antenna_model(self, x, y, antenna):
+        """(z, h(x), H) of a fix at the antenna: the measurement, its prediction and the
+        Jacobian (2 x 6)."""
         kf = self._require()
         z = np.asarray((x, y), dtype=float)
         if not np.all(np.isfinite(z)):
             raise ValueError('position: measurement must be finite')
-        r = z - kf.x[[IX, IY]]
-        s = kf.P[np.ix_([IX, IY], [IX, IY])] + _as_cov(cov, 2, 'position')
+        fx, ly = float(antenna[0]), float(antenna[1])
+        c, s = math.cos(kf.x[ITH]), math.sin(kf.x[ITH])
+        h_x = np.array([kf.x[IX] + fx * c - ly * s, kf.x[IY] + fx * s + ly * c])
+        h = np.zeros((2, DIM_X))
+        h[0, IX] = h[1, IY] = 1.0
+        h[0, ITH] = -fx * s - ly * c
+        h[1, ITH] = fx * c - ly * s
+        return z, h_x, h
+
+    def position_nis(self, x, y, cov, antenna=(0.0, 0.0)):
+        """Normalised innovation squared of a fix, without using it.
+
+        ``x``, ``y``: the fix in the map frame (m); ``cov``: its covariance R (m^2), as in
+        :meth:`update_position`; ``antenna`` as there. d^2 = r' S^-1 r with r the fix
+        minus its prediction and S = H P H' + R, the squared Mahalanobis distance of the
+        fix from the prediction. Chi-square with 2 degrees of freedom when the filter is
+        consistent (mean 2; P(d^2 > 18.4) = 1e-4), so it gates outliers.
+        """
+        z, h_x, h = self._antenna_model(x, y, antenna)
+        kf = self._require()
+        r = z - h_x
+        s = h @ kf.P @ h.T + _as_cov(cov, 2, 'position')
         return float(r @ np.linalg.solve(s, r))
 
-    def update_velocity(self, vx, vy, cov):
-        """GPS velocity east/north (m/s) with its covariance ((m/s)^2)."""
-        self._update((IVX, IVY), (vx, vy), cov, 'velocity')
+    def update_velocity(self, vx, vy, cov, antenna=(0.0, 0.0)):
+        """GPS velocity east/north (m/s) with its covariance ((m/s)^2).
+
+        ``antenna`` as in :meth:`update_position`: the antenna moves at the centre's
+        velocity plus omega x R(theta) offset (a turn in place moves it sideways), the
+        extended filter's update again; (0, 0) is the plain update of (vX, vY)."""
+        if antenna[0] == 0.0 and antenna[1] == 0.0:
+            self._update((IVX, IVY), (vx, vy), cov, 'velocity')
+            return
+        kf = self._require()
+        z = np.asarray((vx, vy), dtype=float)
+        if not np.all(np.isfinite(z)):
+            raise ValueError('velocity: measurement must be finite')
+        fx, ly = float(antenna[0]), float(antenna[1])
+        c, s = math.cos(kf.x[ITH]), math.sin(kf.x[ITH])
+        om = kf.x[IOM]
+        ox, oy = fx * c - ly * s, fx * s + ly * c       # the offset in the map frame
+        h_x = np.array([kf.x[IVX] - om * oy, kf.x[IVY] + om * ox])
+        h = np.zeros((2, DIM_X))
+        h[0, IVX] = h[1, IVY] = 1.0
+        h[0, ITH], h[1, ITH] = -om * ox, -om * oy       # d(-om oy)/dth, d(om ox)/dth
+        h[0, IOM], h[1, IOM] = -oy, ox
+        r = _as_cov(cov, 2, 'velocity')
+        kf.x, kf.P = kf_update(kf.x, kf.P, z - h_x + h @ kf.x, r, h)
+        kf.x[ITH] = wrap_angle(kf.x[ITH])
 
     def update_heading(self, theta, var_theta, omega=None, var_omega=None):
         """IMU heading (rad ENU) and, when given, turn rate (rad/s) with their variances.
