@@ -9,10 +9,16 @@ min_covered_fraction (0.9), max_time_s (sim s from the first motion to track_com
 0 = no check), stop_hold_s (sim s to watch after track_complete; 0 = only the monitor's
 check), stop_settle_s (sim s allowed to come to rest, 1.5), stopped_speed_mps (0.01),
 max_drift_m (0.02), max_zero_delay_s (sim s from track_complete to the first zero cmd_vel,
-0.5).
+0.5); the clean end of line, when max_end_offset_m is set: where the robot stands at the
+end against the last point along the track (|offset| <= max_end_offset_m), its speed over
+the last 0.2 s before track_complete (<= max_end_speed_mps: it slowed down) and how far it
+went back along the track after track_complete (<= max_reversal_m, 0.005).
 """
+import math
 import sys
 import unittest
+
+import numpy as np
 
 import rospy
 import rostest
@@ -98,6 +104,29 @@ class SimTrack(unittest.TestCase):
         self.assertEqual(len(bad), 0, f'{len(bad)} non-zero cmd_vel after the end, first '
                                       f'(s after the end, v, omega): '
                                       f'{[(round(t - tc, 3), v, w) for t, v, w in bad[:3]]}')
+
+    def test_4_end_of_line(self):
+        limit = param('max_end_offset_m', None)
+        if limit is None:
+            self.skipTest('max_end_offset_m not set')
+        r = self.rec
+        self.assertTrue(self.ended)
+        tc = r.complete_t
+        a, b = r.path_xy[-2], r.path_xy[-1]
+        u = (b - a) / math.hypot(*(b - a))
+        truth = r.truth_array()
+        along = (truth[:, 1] - b[0]) * u[0] + (truth[:, 2] - b[1]) * u[1]
+        after = along[truth[:, 0] >= tc]
+        offset = float(along[-1])
+        back = float(np.max(np.maximum.accumulate(after) - after)) if len(after) else 0.0
+        v_end = r.max_speed(tc - 0.2, tc)
+        v_before = r.max_speed(tc - 3.0, tc - 2.0)
+        print(f'MEASURED end of line: stopped {offset:+.4f} m from the last point along the '
+              f'track, {v_end:.3f} m/s over the last 0.2 s before the end ({v_before:.3f} '
+              f'm/s 2-3 s before), {back:.4f} m back after it', flush=True)
+        self.assertLessEqual(abs(offset), float(limit))
+        self.assertLessEqual(v_end, float(param('max_end_speed_mps', 0.3)))
+        self.assertLessEqual(back, float(param('max_reversal_m', 0.005)))
 
 
 if __name__ == '__main__':

@@ -185,3 +185,38 @@ def test_points_validation():
         PointTracker(np.zeros((0, 2)))
     with pytest.raises(ValueError):
         PointTracker([(0.0, float('nan'))])
+
+
+def test_end_tolerance_ends_at_the_line_across_the_last_point():
+    # points every 0.1 m east to x = 2.0; d_switch 0.5, end tolerance 0.03 m
+    pts = [(0.1 * i, 0.0) for i in range(21)]
+    t = PointTracker(pts, arrlength=5, d_switch=0.5, end_tolerance_m=0.03)
+    for x in np.arange(0.0, 1.55, 0.05):
+        t.update(x, 0.0, 0.0)
+    e = t.update(1.6, 0.0, 0.0)                 # 0.4 m short: within d_switch, not done
+    assert t.index == 20 and not t.complete
+    assert e.x_e == pytest.approx(0.4) and e.theta_e == pytest.approx(0.0)
+    # close to the end, 2 cm to the left: the heading error aims along the track, not at
+    # the point (atan(0.02 / 0.05) = 22 deg would be the bearing error)
+    e = t.update(1.95, 0.02, 0.0)
+    assert abs(e.theta_e) < math.radians(3.0)
+    assert t.remaining_m(1.95, 0.02) == pytest.approx(0.05)
+    with pytest.raises(TrackComplete, match='end_tolerance_m'):
+        t.update(1.975, 0.02, 0.0)               # 0.025 m before it: reached
+    assert t.complete
+
+
+def test_end_tolerance_past_the_end_or_off_to_the_side_completes():
+    pts = [(0.0, 0.0), (0.0, 1.0), (0.0, 2.0)]  # north
+    t = PointTracker(pts, arrlength=3, d_switch=0.5, end_tolerance_m=0.0)
+    for y in (0.0, 0.4, 0.8, 1.2, 1.6):
+        t.update(0.0, y, math.pi / 2)
+    assert t.index == 2
+    with pytest.raises(TrackComplete):
+        t.update(0.3, 2.01, math.pi / 2)        # 0.3 m to the side, 1 cm past the line
+    with pytest.raises(ValueError, match='end_tolerance_m'):
+        PointTracker(pts, end_tolerance_m=-0.1)
+    # a one-point track keeps the d_switch rule
+    one = PointTracker([(0.0, 0.0)], d_switch=0.5, end_tolerance_m=0.03)
+    with pytest.raises(TrackComplete, match='d_switch'):
+        one.update(0.4, 0.0, 0.0)

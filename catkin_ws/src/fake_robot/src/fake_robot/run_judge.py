@@ -195,6 +195,18 @@ class RunJudge:
         s = error_stats(e, self.line.length_m, covered).as_dict()
         return {k: (round(v, 5) if isinstance(v, float) else v) for k, v in s.items()}
 
+    def end_offset_m(self):
+        """Where the robot is now against the track's last point (m), along the last
+        segment: negative short of it, positive past it; None without a track or a pose."""
+        if self.line is None or not self._x or len(self.line.points) < 2:
+            return None
+        a, b = self.line.points[-2], self.line.points[-1]
+        d = b - a
+        n = math.hypot(d[0], d[1])
+        if n == 0.0:
+            return None
+        return float(((self._x[-1] - b[0]) * d[0] + (self._y[-1] - b[1]) * d[1]) / n)
+
     def summary(self):
         """A plain dict (YAML/JSON-ready) of the run."""
         x, y = np.asarray(self._x), np.asarray(self._y)
@@ -219,6 +231,7 @@ class RunJudge:
             'distance_driven_m': r(driven),
             'progress_m': r(self._best_along) if self._best_along > -math.inf else None,
             'final_speed_mps': r(self._v[-1], 4) if self._v else None,
+            'end_offset_m': r(self.end_offset_m(), 4),
             'n_ground_truth': len(self._t),
             'n_cmd_vel': self.n_cmd,
             'cross_track': self._stats(),
@@ -241,6 +254,10 @@ def format_summary(s, title='p2p_nav sim summary'):
                      f"{s['track_length_m']} m")
     lines.append(f"track length: {s['track_length_m']} m, driven {s['distance_driven_m']} m, "
                  f"sim time {s['sim_duration_s']} s")
+    if s.get('end_offset_m') is not None:
+        e = s['end_offset_m']
+        lines.append(f"stopped {abs(e):.3f} m {'past' if e > 0 else 'short of'} the last point "
+                     "(along the track)")
     for key, label in (('cross_track', 'cross-track error vs ground truth'),
                        ('cross_track_after_settle', 'after the first '
                         f"{s.get('settle_distance_m')} m")):

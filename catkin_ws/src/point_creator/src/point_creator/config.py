@@ -8,6 +8,10 @@ from dataclasses import dataclass
 from p2p_nav_core.control.trajectory import (DEFAULT_ARRLENGTH, DEFAULT_D_E_SWITCH,
                                              DEFAULT_D_SWITCH_M)
 from p2p_nav_core.geo.waypoints import DEFAULT_MAX_GAP_M
+
+#: The last point is reached this far before it along the track [m] (the rest is the
+#: robot's stop: 0.2 m/s for ~0.25 s of cycle, drive and motor lag; docs/interfaces.md)
+DEFAULT_END_TOLERANCE_M = 0.05
 from p2p_nav_runtime.params import REQUIRED, ParamError
 
 
@@ -46,6 +50,7 @@ class PointCreatorConfig:
     frame_id: str               # frame of reference_path and target_point
     datum_lat: object           # map origin (deg), None: the first waypoint
     datum_lon: object
+    end_tolerance_m: float = DEFAULT_END_TOLERANCE_M    # the end: this far before it (m)
 
 
 def read_config(params):
@@ -65,5 +70,8 @@ def read_config(params):
                          'the first waypoint is the datum)')
     datum_lat = params.number('datum_lat', REQUIRED) if has_lat else None
     datum_lon = params.number('datum_lon', REQUIRED) if has_lon else None
+    end_tolerance_m = params.number('end_tolerance_m', DEFAULT_END_TOLERANCE_M,
+                                    nonnegative=True)
     return PointCreatorConfig(waypoint_file, arrlength, d_switch, d_e_switch, d_traject,
-                              max_gap_m, frame_id, datum_lat, datum_lon)
+                              max_gap_m, frame_id, datum_lat, datum_lon,
+                              end_tolerance_m=end_tolerance_m)

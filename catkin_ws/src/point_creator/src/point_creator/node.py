@@ -50,7 +50,7 @@ class PointCreator:
             raise ParamError(f'~waypoint_file {cfg.waypoint_file}: {e}') from None
         self.track = track
         self.tracker = PointTracker(track.points_xy, cfg.arrlength, cfg.d_switch,
-                                    cfg.d_e_switch)
+                                    cfg.d_e_switch, end_tolerance_m=cfg.end_tolerance_m)
         self._lock = threading.Lock()
         self._calls = 0             # point service calls answered
         self._config = None         # the dynamic_reconfigure configuration in force

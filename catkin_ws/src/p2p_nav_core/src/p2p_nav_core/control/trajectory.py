@@ -26,10 +26,12 @@ frame, metres). Each :meth:`PointTracker.update` with the robot pose (x, y, thet
    point; near the end of the track the window shrinks, so that is the track's last point)
    minus theta, wrapped to (-pi, pi]. Bearings are ENU (0 = east, CCW positive).
 
-End of the track: when the robot comes within ``d_switch`` of the track's last point,
-the tracker is complete (:attr:`PointTracker.complete`) and :meth:`update` raises
-:class:`TrackComplete` from then on (also on the call that completes it), until
-:meth:`reset`.
+End of the track: when the robot comes within ``d_switch`` of the track's last point (the
+authors' rule), or, with ``end_tolerance_m`` set, when it is no more than that far before
+the last point along the track's last segment (or past it: the end is a line across the
+track, so a robot off to one side still finishes), the tracker is complete
+(:attr:`PointTracker.complete`) and :meth:`update` raises :class:`TrackComplete` from
+then on (also on the call that completes it), until :meth:`reset`.
 """
 import math
 from typing import NamedTuple
@@ -75,11 +77,14 @@ class PointTracker:
     """A window of the next ``arrlength`` track points (see the module doc).
 
     ``points_xy``: the track, (N, 2) metres in the map frame; ``d_switch`` (m);
-    ``d_e_switch``: a number of calls; ``d_e_tol_m`` (m).
+    ``d_e_switch``: a number of calls; ``d_e_tol_m`` (m); ``end_tolerance_m`` (m, or None
+    for the authors' end within ``d_switch``): why a clean end needs it: within d_switch
+    (0.5 m) the robot stopped 0.4 m short of the end of every line.
     """
 
     def __init__(self, points_xy, arrlength=DEFAULT_ARRLENGTH, d_switch=DEFAULT_D_SWITCH_M,
-                 d_e_switch=DEFAULT_D_E_SWITCH, d_e_tol_m=DEFAULT_D_E_TOL_M):
+                 d_e_switch=DEFAULT_D_E_SWITCH, d_e_tol_m=DEFAULT_D_E_TOL_M,
+                 end_tolerance_m=None):
         pts = np.asarray(points_xy, dtype=float)
         if pts.ndim != 2 or pts.shape[1] != 2 or len(pts) < 1:
             raise ValueError(f'points_xy must be an (N >= 1, 2) array, got shape {pts.shape}')
@@ -93,7 +98,19 @@ class PointTracker:
             raise ValueError(f'd_e_switch must be an integer >= 1 (calls), got {d_e_switch!r}')
         if not (math.isfinite(d_e_tol_m) and d_e_tol_m >= 0.0):
             raise ValueError(f'd_e_tol_m must be a finite number >= 0 (m), got {d_e_tol_m!r}')
+        if end_tolerance_m is not None and not (math.isfinite(end_tolerance_m)
+                                                and end_tolerance_m >= 0.0):
+            raise ValueError(f'end_tolerance_m must be a finite number >= 0 (m) or None, got '
+                             f'{end_tolerance_m!r}')
         self.points = pts
+        self.end_tolerance_m = None if end_tolerance_m is None else float(end_tolerance_m)
+        # the direction of the last segment (the end line is across it); a one-point track
+        # has none and keeps the d_switch rule
+        self._end_dir = None
+        if len(pts) >= 2:
+            seg = pts[-1] - pts[-2]
+            n = math.hypot(seg[0], seg[1])
+            self._end_dir = seg / n if n > 0.0 else None
         self.arrlength = int(arrlength)
         self.d_switch = float(d_switch)
         self.d_e_switch = int(d_e_switch)
@@ -156,6 +173,22 @@ class PointTracker:
     def _is_last(self):
         return self._index == len(self.points) - 1
 
+    def remaining_m(self, x, y):
+        """How far (m) the robot at (x, y) is before the last point, along the track.
+
+        Measured along the last segment's direction, negative once past the point; NaN
+        without a direction (a one-point track)."""
+        if self._end_dir is None:
+            return float('nan')
+        ex, ey = self.points[-1]
+        return -float((x - ex) * self._end_dir[0] + (y - ey) * self._end_dir[1])
+
+    def _reached_end(self, d, x, y):
+        """Whether the target, the last point, counts as reached (module docstring)."""
+        if self.end_tolerance_m is None or self._end_dir is None:
+            return d < self.d_switch
+        return self.remaining_m(x, y) <= self.end_tolerance_m
+
     def update(self, x, y, theta):
         """Advance the window for the pose and return :class:`TrackingErrors`.
 
@@ -177,13 +210,28 @@ class PointTracker:
             if self._same >= self.d_e_switch:
                 self._advance()
                 d = self._distance(x, y)
-        while d < self.d_switch:
+        while True:
             if self._is_last():
+                if not self._reached_end(d, x, y):
+                    break
                 self._complete = True
-                raise TrackComplete('reached the last point of the track '
-                                    f'({d:.3f} m < d_switch {self.d_switch:g} m)')
+                if self.end_tolerance_m is None or self._end_dir is None:
+                    raise TrackComplete('reached the last point of the track '
+                                        f'({d:.3f} m < d_switch {self.d_switch:g} m)')
+                raise TrackComplete(
+                    f'reached the last point of the track ({self.remaining_m(x, y):+.3f} m '
+                    f'before it along the track, end_tolerance_m {self.end_tolerance_m:g}; '
+                    f'{d:.3f} m from it)')
+            if d >= self.d_switch:
+                break
             self._advance()
             d = self._distance(x, y)
         if self._d_prev is None:
             self._d_prev = d
-        return tracking_errors(x, y, theta, self.points[self._index], self.lookahead)
+        lookahead = self.lookahead
+        if self._is_last() and self.end_tolerance_m is not None and self._end_dir is not None:
+            # aiming at the last point itself would swing the heading error as the robot
+            # closes in on it (a 2 cm offset 5 cm short is 22 deg): aim along the track
+            # beyond it instead
+            lookahead = tuple(self.points[-1] + self.d_switch * self._end_dir)
+        return tracking_errors(x, y, theta, self.points[self._index], lookahead)
