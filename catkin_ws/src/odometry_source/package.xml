@@ -23,6 +23,7 @@
   <exec_depend>visualization_msgs</exec_depend>
   <exec_depend>imu_driver</exec_depend>
   <exec_depend>point_creator</exec_depend>
+  <exec_depend>reach_rs_driver</exec_depend>
   <exec_depend>p2p_nav_core</exec_depend>
   <exec_depend>p2p_nav_runtime</exec_depend>
   <exec_depend>python3-numpy</exec_depend>

@@ -42,6 +42,7 @@ point_creator:
   # datum_lat: 50.98         # map origin latitude [deg] (unset = first waypoint; set with datum_lon)
   # datum_lon: 3.78          # map origin longitude [deg] (unset = first waypoint; set with datum_lat)
   frame_id: map              # frame of reference_path and target_point [-]
+  end_tolerance_m: 0.05      # the last point is reached this far before it along the track, or past it [m]; the robot's stop covers the rest (docs/interfaces.md)
 
 odometry_source:
   rate_hz: 20.0              # Kalman prediction and control rate [Hz]
@@ -63,6 +64,18 @@ odometry_source:
   map_frame: map             # parent frame of odom and TF [-]
   base_frame: base_link      # child frame of odom and TF [-]
   publish_tf: true           # publish TF map -> base_link [-]
+  # What to do per GNSS fix type (reach_rs_driver's gnss_status; without it, what the
+  # NavSatFix covariance shows): stop | slow (speed capped at float_speed_mps, the same
+  # curvature) | continue. RTK fixed always continues; no fix always stops.
+  on_float: slow             # on RTK float [-]
+  on_dgps: stop              # on DGPS / SBAS [-]
+  on_single: stop            # on a single (autonomous) fix [-]
+  float_speed_mps: 0.2       # the 'slow' speed cap; above the DAC dead band of 0.17 m/s [m/s]
+  fix_type_hold_s: 2.0       # a worse fix type acts at once; a better one must hold this long (flicker under trees) [s]
+  end_decel_mps2: 0.1        # slow down on the approach to the track's last point at this deceleration [m/s2]
+  end_speed_mps: 0.2         # ... down to this speed at the point (above the dead band) [m/s]
+  antenna_x_m: 0.0           # GNSS antenna ahead of the turning centre, in base_link [m]
+  antenna_y_m: 0.0           # GNSS antenna left of the turning centre, in base_link [m]
 
 drive_controller:
   wheel_track_m: 0.46        # distance between left and right wheels [m]

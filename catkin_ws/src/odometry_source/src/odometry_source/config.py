@@ -11,8 +11,12 @@ that the controller accepts, or the change is refused naming it.
 from dataclasses import dataclass
 
 from p2p_nav_core.control import make_controller
+from p2p_nav_core.control.speed import DEFAULT_END_DECEL_MPS2, DEFAULT_END_SPEED_MPS
 from p2p_nav_core.control.base import controller_class
 from p2p_nav_core.estimation.fix_gate import DEFAULT_GATE_CHI2
+from p2p_nav_core.estimation.fix_policy import (ACTIONS, DEFAULT_FIX_TYPE_HOLD_S,
+                                                DEFAULT_FLOAT_SPEED_MPS, DEFAULT_ON_DGPS,
+                                                DEFAULT_ON_FLOAT, DEFAULT_ON_SINGLE)
 from p2p_nav_core.estimation.kalman import DEFAULT_MODEL, MODELS
 from p2p_nav_core.estimation.measurements import DEFAULT_PROCESS_NOISE, process_noise
 from p2p_nav_runtime.params import ParamError
@@ -38,6 +42,18 @@ class OdometryConfig:
     controller: str             # registered controller name
     gains: dict                 # its parameters
     fault_injection: bool       # test hook: ~inject_fault raises in the next cycle
+    # what to do per fix type (p2p_nav_core.estimation.fix_policy): stop | slow | continue
+    on_float: str = DEFAULT_ON_FLOAT
+    on_dgps: str = DEFAULT_ON_DGPS
+    on_single: str = DEFAULT_ON_SINGLE
+    float_speed_mps: float = DEFAULT_FLOAT_SPEED_MPS     # the 'slow' speed cap (m/s)
+    fix_type_hold_s: float = DEFAULT_FIX_TYPE_HOLD_S     # a better fix type must hold (s)
+    # the approach to the track's last point (p2p_nav_core.control.speed.approach_speed)
+    end_decel_mps2: float = DEFAULT_END_DECEL_MPS2
+    end_speed_mps: float = DEFAULT_END_SPEED_MPS
+    # the GNSS antenna in base_link: forward, left of the turning centre (m)
+    antenna_x_m: float = 0.0
+    antenna_y_m: float = 0.0
 
     @property
     def period_s(self):
@@ -85,6 +101,18 @@ def read_config(params):
     consistent_fixes = params.integer('consistent_fixes', 3, 1, 1000)
     name, gains = read_controller(params)
     fault_injection = params.boolean('fault_injection', False)
-    return OdometryConfig(rate_hz, fix_timeout_s, service_timeout_s, map_frame, base_frame,
-                          publish_tf, model, q, gate_chi2, max_rejected_s, consistent_fixes,
-                          name, gains, fault_injection)
+    policy = {k: params.string(k, d, choices=ACTIONS) for k, d in (
+        ('on_float', DEFAULT_ON_FLOAT), ('on_dgps', DEFAULT_ON_DGPS),
+        ('on_single', DEFAULT_ON_SINGLE))}
+    return OdometryConfig(
+        rate_hz, fix_timeout_s, service_timeout_s, map_frame, base_frame, publish_tf, model, q,
+        gate_chi2, max_rejected_s, consistent_fixes, name, gains, fault_injection,
+        float_speed_mps=params.number('float_speed_mps', DEFAULT_FLOAT_SPEED_MPS,
+                                      positive=True),
+        fix_type_hold_s=params.number('fix_type_hold_s', DEFAULT_FIX_TYPE_HOLD_S,
+                                      nonnegative=True),
+        end_decel_mps2=params.number('end_decel_mps2', DEFAULT_END_DECEL_MPS2, positive=True),
+        end_speed_mps=params.number('end_speed_mps', DEFAULT_END_SPEED_MPS, positive=True),
+        antenna_x_m=params.number('antenna_x_m', 0.0, lo=-5.0, hi=5.0),
+        antenna_y_m=params.number('antenna_y_m', 0.0, lo=-5.0, hi=5.0),
+        **policy)

@@ -58,10 +58,13 @@ from std_msgs.msg import Bool, String
 from visualization_msgs.msg import Marker
 
 from imu_driver.srv import Angle, AngleRequest
+from reach_rs_driver.msg import GnssStatus
 from odometry_source.config import read_config, read_controller
 from p2p_nav_core.control import ControlInput, make_controller
+from p2p_nav_core.control.speed import approach_speed, limit_speed
 from p2p_nav_core.estimation.estimator import Fix, Heading, PoseEstimator, Velocity
 from p2p_nav_core.estimation.fix_gate import FixGate
+from p2p_nav_core.estimation.fix_policy import NAVSAT_FIX_TYPES, FixTypePolicy
 from p2p_nav_core.estimation.measurements import (angle_variances, body_velocity,
                                                   fix_covariance, fix_problem, fix_type,
                                                   odom_covariances)
@@ -127,7 +130,12 @@ class OdometrySourceNode:
         self.period_s = cfg.period_s
         gate = FixGate(cfg.gate_chi2, cfg.max_rejected_s, cfg.consistent_fixes)
         self.estimator = PoseEstimator(cfg.kalman_model, cfg.process_noise, gate, self.period_s,
-                                       history_s=max(1.0, cfg.fix_timeout_s + 2 * self.period_s))
+                                       history_s=max(1.0, cfg.fix_timeout_s + 2 * self.period_s),
+                                       antenna=(cfg.antenna_x_m, cfg.antenna_y_m))
+        self.fix_policy = FixTypePolicy(cfg.on_float, cfg.on_dgps, cfg.on_single,
+                                        cfg.float_speed_mps, cfg.fix_type_hold_s)
+        self._decision = None       # the fix-type policy's last Decision
+        self._speed_cap = (float('inf'), '', '')    # the last cap (m/s), why, what
         self.gate = gate
         self.controller_name, self._gains = cfg.controller, dict(cfg.gains)
         self.controller = make_controller(cfg.controller, **cfg.gains)
@@ -137,6 +145,7 @@ class OdometrySourceNode:
         self._fix_new = False
         self._vel = None
         self._vel_new = False
+        self._gnss = None           # (reach_rs_driver/GnssStatus, receipt time)
         self._frame = None          # LocalFrame of the map datum
         self._datum = None
         self._complete = False
@@ -159,6 +168,8 @@ class OdometrySourceNode:
         # tcp_nodelay: a fix (or its loss) is not held back by Nagle's algorithm
         rospy.Subscriber('fix', NavSatFix, self._on_fix, queue_size=5, tcp_nodelay=True)
         rospy.Subscriber('vel', TwistStamped, self._on_vel, queue_size=5, tcp_nodelay=True)
+        rospy.Subscriber('gnss_status', GnssStatus, self._on_gnss, queue_size=5,
+                         tcp_nodelay=True)
         rospy.Subscriber('map_datum', NavSatFix, self._on_datum, queue_size=1)
         rospy.Subscriber('track_complete', Bool, self._on_complete, queue_size=1)
         rospy.Subscriber('stop_topic', Bool, self._on_stop, queue_size=10, tcp_nodelay=True)
@@ -228,6 +239,10 @@ class OdometrySourceNode:
             self._vel = (msg, rospy.get_rostime())
             self._vel_new = True
 
+    def _on_gnss(self, msg):
+        with self._lock:
+            self._gnss = (msg, rospy.get_rostime())
+
     def _on_datum(self, msg):
         key = (msg.latitude, msg.longitude)
         if key == self._datum:
@@ -294,6 +309,7 @@ class OdometrySourceNode:
         with self._lock:
             fix, fix_new, self._fix_new = self._fix, self._fix_new, False
             vel, vel_new, self._vel_new = self._vel, self._vel_new, False
+            gnss = self._gnss
             frame, complete = self._frame, self._complete
             stopped = ('stop_topic is true' if self._stopped else
                        TELEOP_REASON if self._teleop else '')
@@ -304,7 +320,7 @@ class OdometrySourceNode:
         if datum_changed:
             self.estimator.reset()
         cmd, reason = self._cycle(now, frame, fix, fix_new, vel if vel_new else None,
-                                  complete, stopped)
+                                  complete, stopped, gnss)
         if reason:
             self._reset_controller()
         with self._cmd_lock:
@@ -364,7 +380,38 @@ class OdometrySourceNode:
             self.estimator.reset()
             return None, f'estimation failed ({e}); filter reset'
 
-    def _cycle(self, now, frame, fix, fix_new, vel, complete, stopped):
+    def _policy_fix_type(self, now_s, fix_msg, gnss):
+        """The fix type the policy acts on: the receiver's own (gnss_status) while it comes
+        with the fixes, else what the NavSatFix shows (its covariance tells RTK float)."""
+        if gnss is not None and now_s - gnss[1].to_sec() <= 2.0 * self.cfg.fix_timeout_s:
+            return gnss[0].fix_type
+        shown = fix_type(fix_msg.status.status, fix_msg.position_covariance,
+                         fix_msg.position_covariance_type)
+        return NAVSAT_FIX_TYPES.get(shown, 'other')
+
+    def _cap(self, cmd):
+        """The command under the fix-type policy's cap and the approach to the end; logs
+        when what caps the speed changes."""
+        cap, why, kind = self._decision.speed_limit_mps, self._decision.reason, 'fix type'
+        track = self._track
+        if track is not None:
+            x, y, _ = self.estimator.pose
+            remaining = track.length_m - track.project(x, y).along_track_m
+            end = approach_speed(remaining, self.cfg.end_decel_mps2, self.cfg.end_speed_mps)
+            if end < cap:
+                cap, why, kind = end, f'approaching the end of the track ({remaining:.2f} m)', \
+                    'end'
+        if not cap < abs(cmd[0]):
+            kind = ''                           # no cap, or one above the command
+        if kind != self._speed_cap[2]:
+            if kind:
+                rospy.loginfo(f'odometry_source: speed capped at {cap:.2f} m/s: {why}')
+            else:
+                rospy.loginfo('odometry_source: speed cap lifted')
+        self._speed_cap = (cap, why, kind)
+        return limit_speed(cmd[0], cmd[1], cap)
+
+    def _cycle(self, now, frame, fix, fix_new, vel, complete, stopped, gnss=None):
         """One cycle; returns the (v, omega) to command and why it is zero ('' if not)."""
         now_s = now.to_sec()
         if frame is None:
@@ -441,10 +488,13 @@ class OdometrySourceNode:
         if not self.estimator.trusted:
             return ZERO, (f'waiting for {self.gate.consistent_fixes} consistent GPS fixes '
                           f'in a row')
+        self._decision = self.fix_policy.update(now_s, self._policy_fix_type(now_s, msg, gnss))
         if stopped:
             return ZERO, stopped
         if complete:
             return ZERO, 'track complete'
+        if self._decision.action == 'stop':
+            return ZERO, self._decision.reason
         x, y, theta = self.estimator.pose
         try:
             err = self.point_srv.call(GetPointRequest(x=x, y=y, theta=theta))
@@ -463,7 +513,7 @@ class OdometrySourceNode:
             self._last_control_s = now_s
         if not (math.isfinite(out.v) and math.isfinite(out.omega)):
             return ZERO, f'controller gave a non-finite command {out}'
-        return (out.v, out.omega), ''
+        return self._cap((out.v, out.omega)), ''
 
     # --- output ---------------------------------------------------------------------
     def _publish_cmd(self, cmd):
@@ -524,6 +574,8 @@ class OdometrySourceNode:
         stat.add('cycle time p50 / p99 / max (ms)',
                  f'{1e3 * p50:.2f} / {1e3 * p99:.2f} / {1e3 * worst:.2f}')
         stat.add('zero-command reason', reason)
+        cap, why, _ = self._speed_cap
+        stat.add('speed cap (m/s)', f'{cap:.2f}: {why}' if cap < float('inf') else 'none')
         stat.add('fixes rejected by the gate', self.gate.rejected_total)
         stat.add('fixes accepted', self.gate.accepted_total)
         snap = self._snapshot
