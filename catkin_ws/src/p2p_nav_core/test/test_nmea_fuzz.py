@@ -1,13 +1,16 @@
 """Fuzz test of the Reach driver's parsing path (issue 7, GPS input).
 
 The path is exactly what reach_rs_driver/node.py runs on every received chunk:
-``LineAssembler.feed`` -> ``parse_sentence`` on each line -> ``navsat_from_gga`` for a GGA
-(the NavSatFix it publishes). A seeded mutator (fixed seed: CI is reproducible) derives at
-least 100,000 sentences from a Reach-style seed corpus and the known crash inputs of the
-issue; on half of the mutants the checksum is recomputed so they pass the checksum gate and
-exercise the field checks. Asserted: no exception escapes anything the node calls, the
-parser's own catch-all ("unexpected parse failure") never fires, and no published fix with
-a FIX status (status >= STATUS_FIX) has a non-finite, out-of-range or (0, 0) position.
+``LineAssembler.feed`` -> ``parse_sentence`` on each line -> ``GstPairing`` and
+``navsat_from_gga`` for a GGA (the NavSatFix it publishes, with the GST of the epoch when
+there is one) and ``gnss_status_from_gga`` (its gnss_status). A seeded mutator (fixed
+seed: CI is reproducible) derives at least 100,000 sentences from a Reach-style seed corpus
+and the known crash inputs of the issue; on half of the mutants the checksum is recomputed
+so they pass the checksum gate and exercise the field checks. Asserted: no exception
+escapes anything the node calls, the parser's own catch-all ("unexpected parse failure")
+never fires, and no published fix with a FIX status (status >= STATUS_FIX) has a
+non-finite, out-of-range or (0, 0) position, or a non-finite or negative variance;
+gnss_status fits its uint8 fields.
 
 Longer campaigns: ``P2P_FUZZ_CASES=2000000 P2P_FUZZ_SEED=7 pytest -s test_nmea_fuzz.py``.
 """
@@ -22,7 +25,8 @@ from hypothesis import given, settings, strategies as st
 
 from p2p_nav_core.nmea import write as nmea
 from p2p_nav_core.nmea.parse import (MAX_LINE_CHARS, MAX_SPEED_MPS, STATUS_FIX, STATUS_NO_FIX,
-                                     GgaFix, GroundVelocity, Ignored, LineAssembler, Rejected,
+                                     UINT8_MAX, GgaFix, GroundVelocity, GstErrors, GstPairing,
+                                     Ignored, LineAssembler, Rejected, gnss_status_from_gga,
                                      navsat_from_gga, parse_sentence)
 
 FUZZ_CASES = int(os.environ.get('P2P_FUZZ_CASES', '100000'))
@@ -43,6 +47,11 @@ def reach_log():
                                    hdop=0.5 + 0.1 * i))
         out.append(nmea.format_rmc(t, lat, lon, 0.3, 330.0, valid=q != 0,
                                    mode={4: 'R', 5: 'F', 1: 'A', 0: 'N'}[q]))
+        if q in (4, 5):     # the GST after the epoch's GGA, as a u-blox sends it
+            sigma = 0.012 if q == 4 else 0.4
+            out.append(nmea.format_gst(t, sigma, 0.8 * sigma, 2.0 * sigma, rms_m=0.9,
+                                       semi_major_m=sigma, semi_minor_m=0.8 * sigma,
+                                       orientation_deg=12.5))
     out.append(nmea.format_vtg(0.3, 330.0))
     # southern / western hemisphere, so the sign handling is fuzzed too
     out.append(nmea.format_gga(T0, -33.8688197, -151.2092955, quality=4))
@@ -150,7 +159,7 @@ def _reason_class(reason):
     """Reason text without the varying values (quoted text, numbers), for the counts."""
     r = re.sub(r"'[^']*'|\"[^\"]*\"|\([^)]*\)", '_', reason)
     r = re.sub(r'\b[0-9A-F]{2}\b|[+-]?\d+(\.\d+)?', '#', r)
-    r = re.sub(r'^[^:]{0,12}(GGA|RMC|VTG):', r'\1:', r)
+    r = re.sub(r'^[^:]{0,12}(GGA|RMC|VTG|GST):', r'\1:', r)
     return r.split(':', 1)[0] if r.startswith(('malformed', 'does not', 'missing',
                                                'bad address', 'non-print')) else r[:60]
 
@@ -186,15 +195,28 @@ def check_velocity(v):
     return None
 
 
-def run_driver_path(assembler, data, counts, problems):
+def check_gnss_status(g):
+    """The invariants of a published GnssStatus; returns what is wrong, or None."""
+    if not (0 <= g.quality <= UINT8_MAX and 0 <= g.satellites <= UINT8_MAX):
+        return f'GnssStatus quality {g.quality} / satellites {g.satellites} not uint8'
+    return None
+
+
+def run_driver_path(assembler, data, counts, problems, pairing):
     """What ReachRsDriver does with one received chunk, without ROS."""
     for line in assembler.feed(data):
         counts['lines'] += 1
         r = parse_sentence(line)
         if isinstance(r, GgaFix):
-            content = navsat_from_gga(r)
-            bad = check_fix(content, r)
+            gst = pairing.for_gga(r)
+            content = navsat_from_gga(r, gst=gst)
+            bad = check_fix(content, r) or check_gnss_status(gnss_status_from_gga(r))
             counts['fix (FIX status)' if content.status >= STATUS_FIX else 'fix (NO_FIX)'] += 1
+            counts['fix with a GST covariance'] += content.position_covariance_type == 2
+        elif isinstance(r, GstErrors):
+            pairing.add_gst(r)
+            bad = None
+            counts['GST'] += 1
         elif isinstance(r, GroundVelocity):
             bad = check_velocity(r)
             counts['velocity'] += 1
@@ -216,17 +238,18 @@ def test_fuzz_driver_parsing_path():
     counts = collections.Counter()
     problems = []
     assembler = LineAssembler()            # one, as the node's link reader has
+    pairing = GstPairing(1.1)              # one, as the node has (~gst_max_age_s)
     t0 = time.perf_counter()
     n = 0
     for s in mutants(FUZZ_SEED, FUZZ_CASES, corpus):
         n += 1
         try:
-            run_driver_path(assembler, s + b'\r\n', counts, problems)
+            run_driver_path(assembler, s + b'\r\n', counts, problems, pairing)
         except Exception as e:  # noqa: BLE001 - counting what escapes is the test
             problems.append((s, f'{type(e).__name__}: {e}'))
     # the seeds themselves, unmutated, each once
     for s in corpus:
-        run_driver_path(assembler, s + b'\r\n', counts, problems)
+        run_driver_path(assembler, s + b'\r\n', counts, problems, pairing)
     elapsed = time.perf_counter() - t0
     report = (f'{n} mutants (seed {FUZZ_SEED}) in {elapsed:.1f} s, {assembler.overflows} '
               f'over-long lines dropped by the assembler\n' +
@@ -235,6 +258,7 @@ def test_fuzz_driver_parsing_path():
     assert n >= min(FUZZ_CASES, 100000) and n == FUZZ_CASES
     # the mutator must really get past the gates, or the test proves nothing
     assert counts['fix (FIX status)'] > 1000 and counts['velocity'] > 1000, report
+    assert counts['GST'] > 1000 and counts['fix with a GST covariance'] > 100, report
     assert sum(v for k, v in counts.items() if k.startswith('rejected: GGA:')) > 1000, report
     assert not problems, (f'{len(problems)} problems, first ones:\n' +
                           '\n'.join(f'{p[0]!r}: {p[1]}' for p in problems[:10]) + '\n' + report)

@@ -10,7 +10,7 @@ from p2p_nav_core.nmea.parse import (COVARIANCE_TYPE_APPROXIMATED, COVARIANCE_TY
                                      DEFAULT_EPE_BY_QUALITY, STATUS_FIX, STATUS_GBAS_FIX,
                                      STANDSTILL_MAX_SPEED_MPS, STATUS_NO_FIX,
                                      STATUS_SBAS_FIX, SERVICE_GPS, GgaFix,
-                                     GroundVelocity, Ignored, LineAssembler, Rejected,
+                                     GroundVelocity, GstErrors, Ignored, LineAssembler, Rejected,
                                      gga_unix_time, navsat_from_gga, parse_sentence)
 
 # Reach-style sentences (Emlid Reach streams $GN... talkers). Checksums written here as
@@ -327,7 +327,7 @@ def test_no_fix_report_with_a_defect_is_not_no_fix():
                  st.text(alphabet='$GNAVTRMC,.*0123456789ABCDEFNSEW-\r\n', max_size=120)))
 def test_never_raises(junk):
     r = parse_sentence(junk)
-    assert isinstance(r, (GgaFix, GroundVelocity, Ignored, Rejected))
+    assert isinstance(r, (GgaFix, GroundVelocity, GstErrors, Ignored, Rejected))
 
 
 @settings(max_examples=300, deadline=None)

@@ -1,8 +1,9 @@
 """NMEA 0183 parsing for the Reach driver: ROS-free, strict, never raises.
 
 * :func:`parse_sentence` takes one line (``str`` or ``bytes``) and returns exactly one of
-  :class:`GgaFix`, :class:`GroundVelocity`, :class:`Ignored` (a valid sentence of a type
-  we do not use, e.g. GSV) or :class:`Rejected` (with a human-readable ``reason``). It
+  :class:`GgaFix`, :class:`GroundVelocity`, :class:`GstErrors`, :class:`Ignored` (a valid
+  sentence of a type we do not use, e.g. GSV) or :class:`Rejected` (with a
+  human-readable ``reason``). It
   never raises, whatever the input. A well-formed RMC/VTG that says "no valid fix" (RMC
   status V, FAA mode N), as a receiver sends while it has no fix, is Rejected with
   ``no_fix=True``: nothing to use, but not a defect of the line.
@@ -31,14 +32,37 @@
   with the status mapping and covariance convention of nmea_navsat_driver (noetic):
   per-quality default EPE (``~epe_qualityN``), covariance diagonal
   ``[(hdop*epe)^2, (hdop*epe)^2, (2*hdop*alt_std)^2]`` with ``alt_std = 2*epe`` (so the
-  altitude variance is ``(4*hdop*epe)^2``, exactly what that driver computes).
+  altitude variance is ``(4*hdop*epe)^2``, exactly what that driver computes). Given the
+  epoch's GST (see below) with known sigmas, the covariance is instead the diagonal
+  ``[lon_sigma^2, lat_sigma^2, alt_sigma^2]`` (ENU: east, north, up) with
+  COVARIANCE_TYPE_DIAGONAL_KNOWN: the receiver's own error estimate, not a guess per fix type.
+* :func:`gnss_status_from_gga` keeps what the NavSatFix mapping loses (RTK fixed and float
+  are both STATUS_GBAS_FIX there): the GGA quality as sent, the fix type
+  (:data:`FIX_TYPE_BY_QUALITY`), satellites, HDOP and the age of the corrections
+  (reach_rs_driver/GnssStatus). Quality 3 (PPS, the Precise Positioning Service of the
+  military P(Y) code) is an unaugmented code fix, so its fix type is ``single``: ``dgps``
+  would claim differential corrections it does not have. (nmea_navsat_driver does not
+  know quality 3, so its NavSatFix is NO_FIX, as for 6 and 7.) 9 (WAAS to
+  nmea_navsat_driver, not in NMEA 0183) and 7, 8 are ``other``.
+* GST (``$xxGST,hhmmss.ss,rms,smaj,smin,orient,lat_sigma,lon_sigma,alt_sigma*CS``, any
+  talker) gives :class:`GstErrors`, empty fields NaN. Receivers send it after the GGA of
+  the same epoch, so :class:`GstPairing` gives each GGA the latest GST when it is at most
+  ``max_age_s`` older than the GGA (by their UTC times) and either of the same epoch or
+  sent after a GGA of the same quality: the previous epoch's sigmas, one epoch late,
+  with no added latency, while a change of fix type (0.01 m sigmas when RTK fixed, 0.5 m
+  when float) never puts one type's sigmas on the other's first fix, which gets the HDOP
+  mapping instead. Holding each fix until its GST would add the time from the GGA to the
+  GST on every fix (up to ~0.1 s behind GSV bursts) and a timeout on a stream without GST.
 """
 from dataclasses import dataclass
 import math
 import re
 
-from p2p_nav_core.nmea.navsat import (COVARIANCE_TYPE_APPROXIMATED, COVARIANCE_TYPE_UNKNOWN,
-                                      SERVICE_GPS, STATUS_FIX, STATUS_GBAS_FIX, STATUS_NO_FIX,
+from p2p_nav_core.nmea.navsat import (COVARIANCE_TYPE_APPROXIMATED,
+                                      COVARIANCE_TYPE_DIAGONAL_KNOWN, COVARIANCE_TYPE_UNKNOWN,
+                                      FIX_DEAD_RECKONING, FIX_DGPS, FIX_NONE, FIX_OTHER,
+                                      FIX_RTK_FIXED, FIX_RTK_FLOAT, FIX_SINGLE, SERVICE_GPS,
+                                      STATUS_FIX, STATUS_GBAS_FIX, STATUS_NO_FIX,
                                       STATUS_SBAS_FIX)
 from p2p_nav_core.nmea.write import KNOTS_PER_MPS, checksum
 
@@ -67,6 +91,14 @@ DEFAULT_EPE_BY_QUALITY = {0: 1000000.0, 1: 4.0, 2: 0.1, 4: 0.02, 5: 4.0, 9: 3.0}
 # share STATUS_GBAS_FIX there; they differ in covariance (epe 0.02 m vs 4 m).
 _STATUS_BY_QUALITY = {0: STATUS_NO_FIX, 1: STATUS_FIX, 2: STATUS_SBAS_FIX,
                       4: STATUS_GBAS_FIX, 5: STATUS_GBAS_FIX, 9: STATUS_GBAS_FIX}
+# GGA quality -> reach_rs_driver/GnssStatus.fix_type; any other quality is FIX_OTHER.
+# 3 (PPS) is an unaugmented code fix: single (see the module docstring).
+FIX_TYPE_BY_QUALITY = {0: FIX_NONE, 1: FIX_SINGLE, 2: FIX_DGPS, 3: FIX_SINGLE,
+                       4: FIX_RTK_FIXED, 5: FIX_RTK_FLOAT, 6: FIX_DEAD_RECKONING}
+UINT8_MAX = 255          # GnssStatus.quality and .satellites are uint8
+# Two UTC times this close (s) are the same epoch: receivers write hundredths of a second
+# or finer, and epochs are at least 40 ms apart (25 Hz).
+SAME_EPOCH_TOL_S = 0.001
 
 _NAN = float('nan')
 _ADDRESS = re.compile(r'^\$(?P<addr>[A-Z0-9]{2,10}),')
@@ -98,6 +130,7 @@ class GgaFix:
     hdop: float
     alt_msl_m: float
     geoid_sep_m: float
+    age_s: float = _NAN      # age of the differential corrections (s), NaN if empty
 
     @property
     def has_fix(self):
@@ -135,6 +168,37 @@ class GroundVelocity:
 
 
 @dataclass(frozen=True)
+class GstErrors:
+    """One GST sentence, parsed: the receiver's estimate of its position error.
+
+    Standard deviations in metres (NaN where the field was empty): ``rms_m`` of the range
+    residuals, the error ellipse's semi-major and semi-minor axes and the orientation of
+    the semi-major axis (degrees from true north), then the latitude, longitude and
+    altitude errors. ``utc_s``: the UTC time of day of the epoch (s), None if empty.
+    """
+
+    talker: str
+    utc_s: object
+    rms_m: float
+    semi_major_m: float
+    semi_minor_m: float
+    orientation_deg: float
+    lat_sigma_m: float
+    lon_sigma_m: float
+    alt_sigma_m: float
+
+    @property
+    def sigmas_known(self):
+        """Whether the latitude, longitude and altitude sigmas are all sent and positive.
+
+        A zero sigma is no estimate: as a covariance it would make a filter trust the fix
+        without limit.
+        """
+        return all(math.isfinite(v) and v > 0.0
+                   for v in (self.lat_sigma_m, self.lon_sigma_m, self.alt_sigma_m))
+
+
+@dataclass(frozen=True)
 class Ignored:
     """A well-formed sentence (valid checksum) of a type the driver does not use."""
 
@@ -167,6 +231,17 @@ class NavSatContent:
     altitude: float
     position_covariance: tuple
     position_covariance_type: int
+
+
+@dataclass(frozen=True)
+class GnssStatusContent:
+    """The fields of a reach_rs_driver/GnssStatus (without its header), without ROS."""
+
+    quality: int                # GGA quality as sent (at most UINT8_MAX)
+    fix_type: str               # navsat.FIX_* (FIX_TYPE_BY_QUALITY)
+    satellites: int             # satellites used, 0 when the field was empty
+    hdop: float                 # NaN when not sent
+    age_of_corrections_s: float  # NaN when not sent
 
 
 # ----------------------------------------------------------------------------- helpers
@@ -277,9 +352,12 @@ def _parse_gga(talker, f):
     hdop = _optional_number(f[7], 'HDOP')
     alt = _optional_number(f[8], 'altitude')
     sep = _optional_number(f[10], 'geoid separation')
+    age = _optional_number(f[12], 'age of corrections')
+    if age < 0.0:
+        raise _Bad(f'age of corrections {f[12]!r} is negative')
     if _STATUS_BY_QUALITY.get(quality, STATUS_NO_FIX) == STATUS_NO_FIX:
         # No fix: whatever the position fields hold, they are not a position.
-        return GgaFix(talker, utc, _NAN, _NAN, quality, num_sats, hdop, _NAN, _NAN)
+        return GgaFix(talker, utc, _NAN, _NAN, quality, num_sats, hdop, _NAN, _NAN, age)
     lat = _angle(f[1], f[2], _LAT, 90.0, 'latitude', 'N', 'S')
     lon = _angle(f[3], f[4], _LON, 180.0, 'longitude', 'E', 'W')
     _not_null_island(lat, lon)
@@ -289,7 +367,7 @@ def _parse_gga(talker, f):
         raise _Bad(f'altitude {alt:g} m out of range')
     if math.isfinite(sep) and abs(sep) > 1000.0:
         raise _Bad(f'geoid separation {sep:g} m out of range')
-    return GgaFix(talker, utc, lat, lon, quality, num_sats, hdop, alt, sep)
+    return GgaFix(talker, utc, lat, lon, quality, num_sats, hdop, alt, sep, age)
 
 
 def _parse_rmc(talker, f):
@@ -324,7 +402,20 @@ def _parse_vtg(talker, f):
     return _velocity(talker, 'VTG', speed, f[0])
 
 
-_PARSERS = {'GGA': _parse_gga, 'RMC': _parse_rmc, 'VTG': _parse_vtg}
+def _parse_gst(talker, f):
+    # time, rms, semi-major, semi-minor, orientation, lat sigma, lon sigma, alt sigma
+    f = _fields(f, 8, 'GST')
+    utc = _utc_seconds(f[0])
+    names = ('RMS', 'semi-major axis', 'semi-minor axis', 'orientation', 'latitude sigma',
+             'longitude sigma', 'altitude sigma')
+    values = [_optional_number(text, what) for text, what in zip(f[1:8], names)]
+    for v, what in zip(values, names):
+        if what != 'orientation' and v < 0.0:
+            raise _Bad(f'{what} {v:g} is negative')
+    return GstErrors(talker, utc, *values)
+
+
+_PARSERS = {'GGA': _parse_gga, 'RMC': _parse_rmc, 'VTG': _parse_vtg, 'GST': _parse_gst}
 
 
 def _clip(line):
@@ -334,8 +425,8 @@ def _clip(line):
 def parse_sentence(line):
     """Parse one NMEA line (``str`` or ``bytes``, with or without CR/LF).
 
-    Returns :class:`GgaFix`, :class:`GroundVelocity`, :class:`Ignored` or
-    :class:`Rejected`; never raises."""
+    Returns :class:`GgaFix`, :class:`GroundVelocity`, :class:`GstErrors`, :class:`Ignored`
+    or :class:`Rejected`; never raises."""
     try:
         return _parse(line)
     except Exception as e:  # noqa: BLE001 - the contract is "never raises"
@@ -377,7 +468,7 @@ def _parse(line):
     if any(len(f) > MAX_FIELD_CHARS for f in fields):
         return Rejected(f'field longer than {MAX_FIELD_CHARS} characters: {_clip(line)!r}')
     addr = a.group('addr')
-    # Talker sentences only: two-character talker + GGA/RMC/VTG. Proprietary ones ($P...)
+    # Talker sentences only: two-character talker + GGA/RMC/VTG/GST. Proprietary ones ($P...)
     # lay their fields out as their manufacturer likes, even when the name ends in RMC.
     proprietary = addr.startswith('P')
     parser = _PARSERS.get(addr[2:]) if len(addr) == 5 and not proprietary else None
@@ -445,13 +536,16 @@ class LineAssembler:
 
 # ------------------------------------------------------------------- NavSatFix content
 
-def navsat_from_gga(fix, epe_by_quality=None):
+def navsat_from_gga(fix, epe_by_quality=None, gst=None):
     """NavSatFix content of a :class:`GgaFix`, as nmea_navsat_driver maps it.
 
     ``epe_by_quality``: default estimated position error (m) per GGA quality
     (``DEFAULT_EPE_BY_QUALITY`` for missing keys). Qualities without a fix (0, and any
     quality nmea_navsat_driver does not know) give STATUS_NO_FIX with NaN position and
-    COVARIANCE_TYPE_UNKNOWN."""
+    COVARIANCE_TYPE_UNKNOWN. ``gst``: the :class:`GstErrors` of the epoch
+    (:class:`GstPairing`) or None; with its sigmas known, a fix's covariance is
+    ``diag(lon_sigma^2, lat_sigma^2, alt_sigma^2)`` (east, north, up),
+    COVARIANCE_TYPE_DIAGONAL_KNOWN, else the HDOP mapping above."""
     epe_table = dict(DEFAULT_EPE_BY_QUALITY)
     if epe_by_quality:
         epe_table.update(epe_by_quality)
@@ -464,11 +558,84 @@ def navsat_from_gga(fix, epe_by_quality=None):
         epe = epe_table.get(fix.quality, epe_table[0])
         cov_type = COVARIANCE_TYPE_APPROXIMATED
         lat, lon, alt = fix.lat_deg, fix.lon_deg, fix.alt_ellipsoid_m
+    if status != STATUS_NO_FIX and gst is not None and gst.sigmas_known:
+        cov = (gst.lon_sigma_m ** 2, 0.0, 0.0, 0.0, gst.lat_sigma_m ** 2, 0.0,
+               0.0, 0.0, gst.alt_sigma_m ** 2)
+        return NavSatContent(status, SERVICE_GPS, lat, lon, alt, cov,
+                             COVARIANCE_TYPE_DIAGONAL_KNOWN)
     h = fix.hdop
     horizontal = (h * epe) ** 2
     vertical = (2.0 * h * (2.0 * epe)) ** 2
     cov = (horizontal, 0.0, 0.0, 0.0, horizontal, 0.0, 0.0, 0.0, vertical)
     return NavSatContent(status, SERVICE_GPS, lat, lon, alt, cov, cov_type)
+
+
+def gnss_status_from_gga(fix):
+    """GnssStatus content of a :class:`GgaFix`, with or without a fix.
+
+    ``fix_type`` from :data:`FIX_TYPE_BY_QUALITY` (FIX_OTHER for other qualities); an
+    empty satellite count is 0; quality and satellites above UINT8_MAX (no receiver
+    sends them; the parser takes up to four digits) are UINT8_MAX.
+    """
+    sats = 0 if fix.num_sats is None else min(fix.num_sats, UINT8_MAX)
+    return GnssStatusContent(min(fix.quality, UINT8_MAX),
+                             FIX_TYPE_BY_QUALITY.get(fix.quality, FIX_OTHER), sats,
+                             fix.hdop, fix.age_s)
+
+
+def utc_difference_s(later_s, earlier_s):
+    """``later_s - earlier_s`` of two UTC times of day (s), in [-43200, 43200).
+
+    Across midnight too: 00:00:00.1 is 0.2 s after 23:59:59.9.
+    """
+    day = 86400.0
+    return (later_s - earlier_s + day / 2) % day - day / 2
+
+
+class GstPairing:
+    """Gives each GGA of one stream the GST that describes its error, or None.
+
+    Receivers send an epoch's GST after its GGA, so the GST available when a GGA arrives
+    is normally the previous epoch's. :meth:`for_gga` returns the latest GST when its UTC
+    time is not after the GGA's and at most ``max_age_s`` before it, and either the same
+    epoch (a receiver sending GST first) or recorded just after a GGA of the same epoch
+    and of the same quality as this GGA: at a change of fix type the first fix of the new
+    type gets None (the HDOP mapping), never the other type's sigmas. A GGA or GST without
+    UTC time pairs with nothing. A GST with empty fields replaces the one before, so the
+    fallback to the HDOP mapping follows at once (navsat_from_gga checks the sigmas).
+    """
+
+    def __init__(self, max_age_s):
+        if not (math.isfinite(max_age_s) and max_age_s >= 0.0):
+            raise ValueError(f'max_age_s must be finite and >= 0, got {max_age_s!r}')
+        self.max_age_s = float(max_age_s)
+        self._gst = None            # (GstErrors, quality of its epoch's GGA or None)
+        self._last_gga = None       # (utc_s, quality) of the last GGA
+
+    def add_gst(self, gst):
+        """Record a :class:`GstErrors` (the latest replaces the one before)."""
+        quality = None
+        if gst.utc_s is not None and self._last_gga is not None \
+                and self._last_gga[0] is not None \
+                and abs(utc_difference_s(gst.utc_s, self._last_gga[0])) <= SAME_EPOCH_TOL_S:
+            quality = self._last_gga[1]
+        self._gst = (gst, quality)
+
+    def for_gga(self, gga):
+        """The :class:`GstErrors` for ``gga``'s covariance, or None (the HDOP mapping).
+
+        Then remembers the GGA's epoch and quality for the GST that follows it.
+        """
+        self._last_gga = (gga.utc_s, gga.quality)
+        if self._gst is None or gga.utc_s is None or self._gst[0].utc_s is None:
+            return None
+        gst, quality = self._gst
+        age = utc_difference_s(gga.utc_s, gst.utc_s)
+        if not -SAME_EPOCH_TOL_S <= age <= self.max_age_s + SAME_EPOCH_TOL_S:
+            return None
+        if abs(age) <= SAME_EPOCH_TOL_S or quality == gga.quality:
+            return gst
+        return None
 
 
 def gga_unix_time(utc_s, reference_unix_s):

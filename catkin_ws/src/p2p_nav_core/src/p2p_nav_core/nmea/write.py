@@ -1,4 +1,4 @@
-"""NMEA 0183: checksums and the GGA / RMC sentences a Reach receiver streams.
+"""NMEA 0183: checksums and the GGA / RMC / VTG / GST sentences a Reach receiver streams.
 
 This module holds the sentence *writers* (used by fake_robot and by tests to produce a
 Reach-like stream) and the checksum; the parsing side lives in :mod:`p2p_nav_core.nmea.parse`.
@@ -115,3 +115,23 @@ def format_vtg(speed_mps, course_deg, mode='R', talker='GN'):
     body = (f'{talker}VTG,{course_deg % 360.0:.2f},T,,M,{s * KNOTS_PER_MPS:.3f},N,'
             f'{s * 3.6:.3f},K,{mode}')
     return with_checksum(body)
+
+
+def _optional(value, fmt):
+    return '' if value is None else format(value, fmt)
+
+
+def format_gst(stamp_s, lat_sigma_m, lon_sigma_m, alt_sigma_m, rms_m=None, semi_major_m=None,
+               semi_minor_m=None, orientation_deg=None, talker='GN'):
+    """A GST sentence (with CRLF): the receiver's position error estimate.
+
+    ``stamp_s``: UNIX time (UTC) of the epoch, that of the GGA it describes.
+    Standard deviations (m) of latitude, longitude and altitude, of the range residuals
+    (``rms_m``) and the error ellipse's semi-axes, written in millimetres (3 decimals);
+    ``orientation_deg``: of the semi-major axis, degrees from true north. None leaves a
+    field empty, as receivers do for what they do not estimate.
+    """
+    fields = [_optional(v, '.3f') for v in (rms_m, semi_major_m, semi_minor_m)]
+    fields.append(_optional(orientation_deg, '.1f'))
+    fields += [_optional(v, '.3f') for v in (lat_sigma_m, lon_sigma_m, alt_sigma_m)]
+    return with_checksum(f'{talker}GST,{_hhmmss(stamp_s)},' + ','.join(fields))
