@@ -2,7 +2,7 @@
 <package format="3">
   <name>reach_rs_driver</name>
   <version>0.1.0</version>
-  <description>Emlid Reach RTK-GPS driver: NMEA over TCP or serial to sensor_msgs/NavSatFix (fix), geometry_msgs/TwistStamped (vel) and sensor_msgs/TimeReference (time_reference).</description>
+  <description>Emlid Reach RTK-GPS driver: NMEA over TCP or serial to sensor_msgs/NavSatFix (fix, its covariance from GST when sent), reach_rs_driver/GnssStatus (gnss_status: the fix type RTK fixed / float, satellites, HDOP, age of corrections), geometry_msgs/TwistStamped (vel) and sensor_msgs/TimeReference (time_reference).</description>
   <maintainer email="p2p-nav@example.org">p2p_nav developers</maintainer>
   <license>MIT</license>
   <url type="repository">https://github.com/axelwillekens/Point-to-Point-Navigation</url>

@@ -23,6 +23,7 @@ reach_rs_driver:
   reconnect_max_backoff_s: 2.0   # longest wait between reconnection attempts [s]
   time_ref_source: gps       # source field of time_reference [-]
   stamp_source: receipt      # header.stamp of fix and vel: receipt (arrival) | gnss (the sentence's UTC time; needs a GNSS-synced clock) [-]
+  gst_max_age_s: 1.1         # a fix takes its covariance from the latest GST at most this much older (UTC) than its GGA and sent after a GGA of the same quality (the previous epoch's: GST follows GGA), else the HDOP mapping; 1.0 s at 1 Hz + rounding [s]
 
 imu_driver:
   yaw_offset_rad: 0.0        # added to the IMU yaw to get the ENU heading [rad]

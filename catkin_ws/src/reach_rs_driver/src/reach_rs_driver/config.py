@@ -1,12 +1,13 @@
 """reach_rs_driver's parameters, each with its one code default (ROS-free).
 
-The EPE defaults are nmea_navsat_driver's (p2p_nav_core.nmea.parse), the link's are
+The EPE defaults are nmea_navsat_driver's and gst_max_age_s's is p2p_nav_core.nmea.parse's
+(DEFAULT_GST_MAX_AGE_S, with its reasoning), the link's are
 reach_rs_driver.link's; all equal config/robot.yaml's reach_rs_driver section (a unit test
 compares them).
 """
 from dataclasses import dataclass
 
-from p2p_nav_core.nmea.parse import DEFAULT_EPE_BY_QUALITY
+from p2p_nav_core.nmea.parse import DEFAULT_EPE_BY_QUALITY, DEFAULT_GST_MAX_AGE_S
 from reach_rs_driver.link import DEFAULT_READ_TIMEOUT_S, DEFAULT_RECONNECT_MAX_BACKOFF_S
 
 # receipt: the ROS time the bytes arrived (later than the measurement by the receiver's
@@ -29,6 +30,7 @@ class ReachConfig:
     time_ref_source: str        # source field of time_reference
     stamp_source: str           # header.stamp of fix and vel: receipt | gnss
     epe_by_quality: dict        # GGA quality -> position error estimate (m)
+    gst_max_age_s: float = DEFAULT_GST_MAX_AGE_S   # oldest GST a GGA takes its sigmas from (s)
 
 
 def read_config(params):
@@ -46,4 +48,5 @@ def read_config(params):
         time_ref_source=params.string('time_ref_source', 'gps'),
         stamp_source=params.string('stamp_source', 'receipt', choices=STAMP_SOURCES),
         epe_by_quality={q: params.number(f'epe_quality{q}', d, positive=True)
-                        for q, d in DEFAULT_EPE_BY_QUALITY.items()})
+                        for q, d in DEFAULT_EPE_BY_QUALITY.items()},
+        gst_max_age_s=params.number('gst_max_age_s', DEFAULT_GST_MAX_AGE_S, nonnegative=True))

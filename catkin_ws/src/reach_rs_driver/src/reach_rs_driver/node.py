@@ -1,8 +1,17 @@
-"""reach_rs_driver node: NMEA from an Emlid Reach (TCP or serial) -> fix, vel, time_reference.
+"""reach_rs_driver node: Reach NMEA (TCP or serial) -> fix, gnss_status, vel, time_reference.
 
 Publishes (relative names, docs/interfaces.md):
-  fix             sensor_msgs/NavSatFix     one per GGA; status and covariance as
-                                            nmea_navsat_driver; NO_FIX has NaN lat/lon/alt
+  fix             sensor_msgs/NavSatFix     one per GGA; status as nmea_navsat_driver
+                                            (RTK fixed and float both GBAS_FIX); NO_FIX
+                                            has NaN lat/lon/alt; covariance from the GST
+                                            sigmas when there is one (below), else as
+                                            nmea_navsat_driver (epe_qualityN * HDOP)
+  gnss_status     reach_rs_driver/GnssStatus one per GGA, with or without a fix, same
+                                            header as its fix: the GGA quality as sent,
+                                            the fix type (none, single, dgps, rtk_fixed,
+                                            rtk_float, dead_reckoning, other; quality 3,
+                                            PPS, is single), satellites, HDOP and the age
+                                            of the corrections (NaN when not sent)
   vel             geometry_msgs/TwistStamped from RMC (status A), or from VTG when no RMC
                                             came for VTG_FALLBACK_S; linear.x east,
                                             linear.y north (m/s); zero while standing
@@ -15,11 +24,21 @@ measurement, so that odometry_source fuses it where it belongs; that needs a sys
 synchronised to GNSS time, and a time more than GNSS_MAX_AGE_S before its receipt (or after
 it) falls back to the receipt time with a warning. frame_id is ~frame_id.
 
+GST (any talker) carries the receiver's own position sigmas. A receiver sends it after the
+GGA of its epoch, so a fix takes the latest GST whose UTC time is at most ~gst_max_age_s
+(1.1 s) before the GGA's and that came after a GGA of the same quality (or has the GGA's
+own time): its covariance is diag(lon_sigma^2, lat_sigma^2, alt_sigma^2), east, north, up,
+COVARIANCE_TYPE_DIAGONAL_KNOWN. The sigmas are one epoch old (0.1 s at 10 Hz), and no fix
+waits: holding each fix for its own GST would delay every fix by the GGA-to-GST time and
+need a timeout for streams without GST. The first fix after a change of fix type, a GST
+with empty or zero sigmas, and a stream without GST get the HDOP mapping
+(p2p_nav_core.nmea.parse.GstPairing).
+
 Parameters: ~host (reach.local), ~port (9001), ~serial_port ('' = use TCP), ~baud (115200),
 ~frame_id (gps), ~epe_quality0/1/2/4/5/9 (m; nmea_navsat_driver's defaults 1e6, 4.0, 0.1,
 0.02, 4.0, 3.0), ~read_timeout_s (1.0: a link silent this long is re-opened),
 ~reconnect_max_backoff_s (2.0: longest wait between attempts, so data is back within
-about 2 s of the Reach's return), ~time_ref_source (gps).
+about 2 s of the Reach's return), ~time_ref_source (gps), ~gst_max_age_s (1.1 s).
 
 Lines with a bad or missing checksum, empty or out-of-range position, or any other defect
 are counted and warned about (throttled) and never published; nothing here is fatal. A
@@ -30,17 +49,21 @@ a knot: below p2p_nav_core.nmea.parse.STANDSTILL_MAX_SPEED_MPS (0.05 m/s) that i
 vel, counted ("standstill"), not a rejection; above it the line is rejected.
 """
 import collections
+import math
 import threading
 
 import rospy
 from geometry_msgs.msg import TwistStamped
 from sensor_msgs.msg import NavSatFix, TimeReference
 
-from p2p_nav_core.nmea.parse import (GgaFix, GroundVelocity, Ignored, Rejected, gga_unix_time,
+from p2p_nav_core.nmea.navsat import COVARIANCE_TYPE_DIAGONAL_KNOWN
+from p2p_nav_core.nmea.parse import (GgaFix, GroundVelocity, GstErrors, GstPairing, Ignored,
+                                     Rejected, gga_unix_time, gnss_status_from_gga,
                                      navsat_from_gga, parse_sentence)
 from p2p_nav_runtime import diagnostics
 from reach_rs_driver.config import read_config
 from reach_rs_driver.link import LinkReader, SerialTransport, TcpTransport
+from reach_rs_driver.msg import GnssStatus
 
 VTG_FALLBACK_S = 1.0     # VTG is used for vel only when no RMC velocity came this long
 # A GNSS time more than this before its receipt means a clock that is not synchronised: a
@@ -69,13 +92,17 @@ class ReachRsDriver:
         self.time_ref_source = cfg.time_ref_source
         self.epe_by_quality = cfg.epe_by_quality
         self.stamp_source = cfg.stamp_source
+        self.gst_pairing = GstPairing(cfg.gst_max_age_s)
 
         self.counts = {'lines': 0, 'fixes': 0, 'no_fix': 0, 'vel': 0, 'no_fix_vel': 0,
-                       'standstill': 0, 'time_ref': 0, 'ignored': 0, 'rejected': 0}
+                       'standstill': 0, 'time_ref': 0, 'ignored': 0, 'rejected': 0,
+                       'gst': 0, 'gst_covariance': 0}
+        self._last_covariance_source = ''   # GST | HDOP, of the last fix
         self._last_gga_has_fix = False
         self._last_rmc_vel_stamp = None
 
         self.fix_pub = rospy.Publisher('fix', NavSatFix, queue_size=10)
+        self.status_pub = rospy.Publisher('gnss_status', GnssStatus, queue_size=10)
         self.vel_pub = rospy.Publisher('vel', TwistStamped, queue_size=10)
         self.time_pub = rospy.Publisher('time_reference', TimeReference, queue_size=10)
 
@@ -101,7 +128,8 @@ class ReachRsDriver:
     # ---------------------------------------------------------------------- diagnostics
     def _diagnose_fix(self, stat):
         """GPS fix: the receiver's fix type (OK RTK fixed, WARN float / DGPS / single,
-        ERROR none), ERROR when no GGA came for FIX_AGE_ERROR_S; rate, age, HDOP, satellites."""
+        ERROR none), ERROR when no GGA came for FIX_AGE_ERROR_S; rate, age, HDOP,
+        satellites, age of corrections, covariance source (GST or HDOP)."""
         now = rospy.get_rostime().to_sec()
         last = self._last_gga
         age = now - last[1] if last else float('inf')
@@ -118,6 +146,10 @@ class ReachRsDriver:
         stat.add('age of the last GGA (s)', f'{age:.2f}')
         stat.add('HDOP', f'{gga.hdop:.2f}' if gga else '')
         stat.add('satellites', gga.num_sats if gga and gga.num_sats is not None else '')
+        stat.add('age of corrections (s)',
+                 f'{gga.age_s:.1f}' if gga and math.isfinite(gga.age_s) else '')
+        stat.add('covariance from', self._last_covariance_source)
+        stat.add('GST sentences', self.counts['gst'])
         return stat
 
     def _diagnose_link(self, stat):
@@ -166,6 +198,9 @@ class ReachRsDriver:
             self._publish_fix(result, stamp)
         elif isinstance(result, GroundVelocity):
             self._publish_vel(result, stamp)
+        elif isinstance(result, GstErrors):
+            self.gst_pairing.add_gst(result)
+            self.counts['gst'] += 1
         elif isinstance(result, Ignored):
             self.counts['ignored'] += 1
         elif isinstance(result, Rejected) and result.no_fix:
@@ -199,7 +234,7 @@ class ReachRsDriver:
                 and self.diagnostics is not None:
             self.diagnostics.force_update()     # a change of fix type shows at once
         self._fix_rate.tick(stamp.to_sec())
-        content = navsat_from_gga(gga, self.epe_by_quality)
+        content = navsat_from_gga(gga, self.epe_by_quality, self.gst_pairing.for_gga(gga))
         msg = NavSatFix()
         msg.header.stamp = self._measurement_stamp(gga.utc_s, stamp)
         msg.header.frame_id = self.frame_id
@@ -211,6 +246,13 @@ class ReachRsDriver:
         msg.position_covariance = list(content.position_covariance)
         msg.position_covariance_type = content.position_covariance_type
         self.fix_pub.publish(msg)
+        if gga.has_fix:
+            from_gst = content.position_covariance_type == COVARIANCE_TYPE_DIAGONAL_KNOWN
+            self.counts['gst_covariance'] += from_gst
+            self._last_covariance_source = 'GST' if from_gst else 'HDOP'
+        else:
+            self._last_covariance_source = ''
+        self.status_pub.publish(self._gnss_status(gga, msg.header))
         self._last_gga_has_fix = gga.has_fix
         self.counts['fixes' if gga.has_fix else 'no_fix'] += 1
         t = gga_unix_time(gga.utc_s, stamp.to_sec())
@@ -222,6 +264,19 @@ class ReachRsDriver:
             ref.source = self.time_ref_source
             self.time_pub.publish(ref)
             self.counts['time_ref'] += 1
+
+    @staticmethod
+    def _gnss_status(gga, header):
+        """The GnssStatus of ``gga``, with the header of its NavSatFix."""
+        content = gnss_status_from_gga(gga)
+        status = GnssStatus()
+        status.header = header
+        status.quality = content.quality
+        status.fix_type = content.fix_type
+        status.satellites = content.satellites
+        status.hdop = content.hdop
+        status.age_of_corrections_s = content.age_of_corrections_s
+        return status
 
     def _publish_vel(self, vel, stamp):
         if vel.sentence == 'RMC':
@@ -246,7 +301,8 @@ class ReachRsDriver:
 
     def stats_text(self):
         c = self.counts
-        return (f'{c["lines"]} lines: {c["fixes"]} fixes, {c["no_fix"]} no-fix, '
+        return (f'{c["lines"]} lines: {c["fixes"]} fixes ({c["gst_covariance"]} with the '
+                f'covariance of a GST), {c["no_fix"]} no-fix, {c["gst"]} GST, '
                 f'{c["vel"]} velocities ({c["standstill"]} standing still), '
                 f'{c["no_fix_vel"]} no-fix velocities, {c["ignored"]} ignored, '
                 f'{c["rejected"]} rejected; '

@@ -96,6 +96,11 @@ _STATUS_BY_QUALITY = {0: STATUS_NO_FIX, 1: STATUS_FIX, 2: STATUS_SBAS_FIX,
 FIX_TYPE_BY_QUALITY = {0: FIX_NONE, 1: FIX_SINGLE, 2: FIX_DGPS, 3: FIX_SINGLE,
                        4: FIX_RTK_FIXED, 5: FIX_RTK_FLOAT, 6: FIX_DEAD_RECKONING}
 UINT8_MAX = 255          # GnssStatus.quality and .satellites are uint8
+# Default of GstPairing's max_age_s (reach_rs_driver's ~gst_max_age_s, s). The GST a GGA
+# gets is normally the previous epoch's, 1/rate old: 1.0 s at 1 Hz, the slowest output
+# rate in use; 0.1 s more absorbs the rounding of the hundredths. At 10 Hz it outlives ten
+# lost GSTs of one fix type, whose sigmas change over seconds, not tenths.
+DEFAULT_GST_MAX_AGE_S = 1.1
 # Two UTC times this close (s) are the same epoch: receivers write hundredths of a second
 # or finer, and epochs are at least 40 ms apart (25 Hz).
 SAME_EPOCH_TOL_S = 0.001
