@@ -74,6 +74,7 @@ def test_params_reach_the_models():
     ({'wait_for_subscribers': 'record_run'}, '~wait_for_subscribers'),
     ({'wait_for_subscribers': ['sim_monitor', '']}, '~wait_for_subscribers'),
     ({'wait_for_subscribers_s': 0}, '~wait_for_subscribers_s'),
+    ({'gps_send_gst': 'yes'}, '~gps_send_gst'),
 ])
 def test_invalid_params_are_refused_by_name(params, name):
     with pytest.raises(ConfigError, match=re.escape(name)):
@@ -99,6 +100,9 @@ def test_sim_yaml_lists_every_parameter_with_a_comment():
     # and the file is a valid configuration
     c = cfg(**data)
     assert c.gps.fix_noise_m > 0
+    # GST stays off unless asked for: today's runs (HDOP covariance) do not change
+    assert c.gps_send_gst is False and cfg().gps_send_gst is False
+    assert cfg(gps_send_gst=True).gps_send_gst is True
 
 
 def test_imu_events_and_injected_faults():

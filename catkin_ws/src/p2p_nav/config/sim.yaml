@@ -89,6 +89,11 @@ gps_rate_hz: 10.0
 # Satellites used and HDOP written into GGA (reach_rs_driver scales its covariance by HDOP).
 gps_num_sats: 18
 gps_hdop: 0.6
+# Send a GST after each epoch's GGA and RMC (true/false, default false): the noise sigma
+# above of the fix type (gps_fix_noise_m or gps_float_noise_m, m) for latitude and
+# longitude, twice it for the altitude; reach_rs_driver then takes the fix covariance from
+# it instead of HDOP (false keeps today's runs unchanged).
+gps_send_gst: false
 # Address of the NMEA TCP server (the port comes from sim.launch's gps_port).
 gps_host: 127.0.0.1
 

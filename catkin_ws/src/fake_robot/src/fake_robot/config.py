@@ -49,6 +49,7 @@ NODE_DEFAULTS = {
     'gps_rate_hz': 10.0,
     'gps_num_sats': 18,
     'gps_hdop': 0.6,
+    'gps_send_gst': False,
     'gps_events': [],
     'imu_events': [],
     'imu_rate_hz': 50.0,
@@ -118,6 +119,7 @@ class SimConfig:
     sync_max_lag_s: float
     sync_max_wait_s: float
     imu_events: tuple = ()
+    gps_send_gst: bool = False
     wait_for_subscribers: tuple = ()
     wait_for_subscribers_s: float = 10.0
 
@@ -197,6 +199,7 @@ def read_config(get):
         d[k] = p.number(k, dflt[k], positive=True, hi=max_rate)
     d['gps_num_sats'] = p.integer('gps_num_sats', dflt['gps_num_sats'], 0, 99)
     d['gps_hdop'] = p.number('gps_hdop', dflt['gps_hdop'], positive=True)
+    d['gps_send_gst'] = p.boolean('gps_send_gst', dflt['gps_send_gst'])
     for k in ('map_frame', 'base_frame', 'imu_frame'):
         d[k] = p.string(k, dflt[k])
     topics = p.raw('sync_topics', dflt['sync_topics'])

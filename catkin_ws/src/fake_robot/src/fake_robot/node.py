@@ -8,6 +8,11 @@ runs unchanged (docs/interfaces.md):
   :mod:`p2p_nav_core.sim.plant` at a fixed step ``~step_s`` (0.01 s);
 * serves Reach-like NMEA (GGA + RMC, GN talker, CRLF) at ``~gps_rate_hz`` on a TCP server
   at ``~gps_host:~gps_port`` to every connected client (reach_rs_driver connects to it);
+  with ``~gps_send_gst`` each epoch with a position also gets a GST after its GGA and RMC,
+  as a receiver sends it: the model's own noise sigma (``~gps_fix_noise_m`` in RTK fix,
+  ``~gps_float_noise_m`` in float) for latitude, longitude and both ellipse axes, twice
+  it for the altitude (the Reach RTK spec: 7 mm horizontal, 14 mm vertical); a ``jump``
+  keeps the fix sigma, as a receiver does not know it is displaced;
 * publishes ``imu`` (sensor_msgs/Imu, ``~imu_rate_hz``; yaw in ENU, so imu_driver reads it
   with ``~yaw_offset_rad`` 0), ``ground_truth`` (nav_msgs/Odometry in ``map``, evaluation
   only) and ``sim_gps_event`` (std_msgs/Header, latched: ``frame_id`` = the GPS state
@@ -66,7 +71,7 @@ from std_msgs.msg import Header, Int16MultiArray, String
 from p2p_nav_core.geo.angles import yaw_to_quaternion
 from p2p_nav_core.geo.geodesy import GeodesyError, LocalFrame
 from p2p_nav_core.geo.waypoints import WaypointError, load_waypoints
-from p2p_nav_core.nmea.write import format_gga, format_rmc, with_checksum
+from p2p_nav_core.nmea.write import format_gga, format_gst, format_rmc, with_checksum
 from p2p_nav_core.sim.plant import (DiffDrivePlant, GpsEvent, GpsModel, ImuModel, SimRandom,
                                     StateHistory, start_pose)
 from p2p_nav_runtime.params import ParamError
@@ -366,6 +371,11 @@ class FakeRobot:
                                num_sats=cfg.gps_num_sats, hdop=cfg.gps_hdop)
                     + format_rmc(utc_s, lat, lon, sample.speed_mps, sample.course_deg,
                                  valid=True, mode=mode))
+            if cfg.gps_send_gst:
+                sigma = (cfg.gps.float_noise_m if sample.status == 'float'
+                         else cfg.gps.fix_noise_m)
+                text += format_gst(utc_s, sigma, sigma, 2.0 * sigma, semi_major_m=sigma,
+                                   semi_minor_m=sigma, orientation_deg=0.0)
         self.server.broadcast(text.encode('ascii'))
 
     def _resume_server(self):
