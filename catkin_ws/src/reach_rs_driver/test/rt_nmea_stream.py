@@ -12,6 +12,11 @@ corrupted lines in between, and checks:
     gives no warning, while a corrupted line does; nor does a receiver standing still
     (a u-blox RMC with an empty course and 0.011 kn), which gives a zero vel;
   * time_reference carries the GGA's UTC time;
+  * gnss_status comes with every fix (same header) and tells RTK fixed from float (the
+    quality, satellites, HDOP and age of corrections as sent), while both fixes are
+    GBAS_FIX; with GST the covariance is DIAGONAL_KNOWN with the GST sigmas squared (from
+    the second epoch of a fix type on, while the last GST is at most ~gst_max_age_s old),
+    without it the HDOP mapping;
   * the driver reconnects after the server closes the connection, after a silent link,
     and after the server goes away and comes back on the same port;
   * a server that hangs (silent link) and then restarts: the silence is noticed within
@@ -35,6 +40,7 @@ from rosgraph_msgs.msg import Log
 from sensor_msgs.msg import NavSatFix, NavSatStatus, TimeReference
 
 from p2p_nav_core.nmea import navsat, write as nmea
+from reach_rs_driver.msg import GnssStatus
 
 PKG = 'reach_rs_driver'
 DRIVER_NAME = 'reach_rs_driver_under_test'
@@ -191,14 +197,15 @@ class TestNmeaStream(unittest.TestCase):
         cls.p = {k: rospy.get_param('~' + k) for k in (
             'lat_lon_tol_deg', 'vel_tol_mps', 'epochs', 'frame_id', 'epe_quality4',
             'epe_quality5', 'read_timeout_s', 'reconnect_max_backoff_s', 'wait_s',
-            'silent_notice_max_s', 'resume_max_s')}
+            'silent_notice_max_s', 'resume_max_s', 'gst_max_age_s')}
         cls.lock = threading.Lock()
-        cls.fixes, cls.vels, cls.refs, cls.warnings = [], [], [], []
+        cls.fixes, cls.vels, cls.refs, cls.warnings, cls.statuses = [], [], [], [], []
         cls.rosout = rospy.Subscriber('/rosout', Log, cls._on_log)
         cls.subs = [
             rospy.Subscriber('fix', NavSatFix, cls._store(cls.fixes)),
             rospy.Subscriber('vel', TwistStamped, cls._store(cls.vels)),
-            rospy.Subscriber('time_reference', TimeReference, cls._store(cls.refs))]
+            rospy.Subscriber('time_reference', TimeReference, cls._store(cls.refs)),
+            rospy.Subscriber('gnss_status', GnssStatus, cls._store(cls.statuses))]
         cls.server = Server()
         cls.driver = subprocess.Popen([
             'rosrun', PKG, 'reach_rs_driver', f'__name:={DRIVER_NAME}',
@@ -207,7 +214,8 @@ class TestNmeaStream(unittest.TestCase):
             f'_read_timeout_s:={cls.p["read_timeout_s"]}',
             f'_reconnect_max_backoff_s:={cls.p["reconnect_max_backoff_s"]}',
             f'_epe_quality4:={cls.p["epe_quality4"]}',
-            f'_epe_quality5:={cls.p["epe_quality5"]}'])
+            f'_epe_quality5:={cls.p["epe_quality5"]}',
+            f'_gst_max_age_s:={cls.p["gst_max_age_s"]}'])
         cls.rng = random.Random(20180814)
         cls.stream = Stream()
         # accept at once: from here on the keepalive keeps the link from going silent
@@ -260,6 +268,16 @@ class TestNmeaStream(unittest.TestCase):
             fixes, vels = list(self.fixes), list(self.vels)
         self.assertEqual(len(fixes), n_fix, 'fix count (a corrupted line published?)')
         self.assertEqual(len(vels), n_vel, 'vel count (a corrupted line published?)')
+        self.wait_for(lambda: len(self.statuses) >= n_fix, f'{n_fix} gnss_status')
+        with self.lock:
+            statuses = list(self.statuses)
+        self.assertEqual(len(statuses), n_fix, 'one gnss_status per GGA')
+        for i, (st, msg, (_, _, quality)) in enumerate(zip(statuses, fixes,
+                                                           self.stream.expected_fixes)):
+            self.assertEqual(st.header, msg.header, i)
+            self.assertEqual((st.quality, st.fix_type), (quality, {
+                0: GnssStatus.FIX_NONE, 4: GnssStatus.FIX_RTK_FIXED,
+                5: GnssStatus.FIX_RTK_FLOAT}[quality]), i)
         tol = self.p['lat_lon_tol_deg']
         for i, (msg, (lat, lon, quality)) in enumerate(zip(fixes, self.stream.expected_fixes)):
             self.assertEqual(msg.header.frame_id, self.p['frame_id'])
@@ -298,6 +316,11 @@ class TestNmeaStream(unittest.TestCase):
         self.assertEqual(navsat.COVARIANCE_TYPE_UNKNOWN, NavSatFix.COVARIANCE_TYPE_UNKNOWN)
         self.assertEqual(navsat.COVARIANCE_TYPE_APPROXIMATED,
                          NavSatFix.COVARIANCE_TYPE_APPROXIMATED)
+        self.assertEqual(navsat.COVARIANCE_TYPE_DIAGONAL_KNOWN,
+                         NavSatFix.COVARIANCE_TYPE_DIAGONAL_KNOWN)
+        fix_types = {k: v for k, v in vars(GnssStatus).items() if k.startswith('FIX_')}
+        self.assertEqual(fix_types, {k: v for k, v in vars(navsat).items()
+                                     if k.startswith('FIX_')})
 
     def test_0_invalid_parameter_exits_nonzero(self):
         for i, bad in enumerate(('_port:=70000', '_read_timeout_s:=0', '_epe_quality4:=-1')):
@@ -339,7 +362,7 @@ class TestNmeaStream(unittest.TestCase):
     def _forget_received(self):
         """The following tests count what arrives from an empty record."""
         with self.lock:
-            for received in (self.fixes, self.vels, self.refs):
+            for received in (self.fixes, self.vels, self.refs, self.statuses):
                 received.clear()
         type(self).stream = Stream()
 
@@ -367,6 +390,74 @@ class TestNmeaStream(unittest.TestCase):
         for ref, utc in zip(refs, self.stream.expected_utc):
             self.assertAlmostEqual(ref.time_ref.to_sec(), utc, delta=0.0101)
             self.assertEqual(ref.source, 'gps')
+
+    def test_1b_gst_and_gnss_status(self):
+        """GGA quality 4 then 5, each followed by RMC and GST, then without GST."""
+        self._forget_received()
+        self.addCleanup(self._forget_received)
+        # UTC times written: 0.1 s apart, 5 ms past the hundredth, so the writer's
+        # truncation to hundredths gives exactly t0 + 0.1 k
+        t0 = math.floor(time.time()) + 0.005
+        fixed = dict(quality=4, num_sats=21, hdop=0.6, age_s=1.4)
+        flt = dict(quality=5, num_sats=17, hdop=0.8, age_s=2.6)
+        sig_fixed, sig_float = (0.011, 0.009, 0.023), (0.31, 0.27, 0.65)   # lat, lon, alt
+        max_age = self.p['gst_max_age_s']
+        n_stale = int(round(max_age / 0.1))     # epochs after the last GST still within it
+        # (GGA fields, GST sigmas sent after it or None)
+        plan = ([(fixed, sig_fixed)] * 5 + [(flt, sig_float)] * 5 + [(flt, None)] *
+                (n_stale + 3) + [(fixed, None)] * 3)
+        # what each fix's covariance must come from: None = the HDOP mapping
+        expected, last = [], None     # last = (index, quality, sigmas) of the last GST
+        for k, (gga, sig) in enumerate(plan):
+            usable = (last is not None and last[1] == gga['quality']
+                      and k - last[0] <= n_stale)
+            expected.append(last[2] if usable else None)
+            if sig is not None:
+                last = (k, gga['quality'], sig)
+        self.assertEqual([e is not None for e in expected], [False] + [True] * 4 + [False]
+                         + [True] * (4 + n_stale) + [False] * 6)
+        for k, (gga, sig) in enumerate(plan):
+            t = t0 + 0.1 * k
+            lat, lon = LAT0 + STEP_DEG * k, LON0
+            out = nmea.format_gga(t, lat, lon, **gga) + nmea.format_rmc(
+                t, lat, lon, 0.3, 90.0, mode='R' if gga['quality'] == 4 else 'F')
+            if sig is not None:
+                out += nmea.format_gst(t, *sig, rms_m=0.7, semi_major_m=max(sig[:2]),
+                                       semi_minor_m=min(sig[:2]), orientation_deg=90.0)
+            self.server.send(out.encode('ascii'), self.rng)
+            time.sleep(0.1)
+        n = len(plan)
+        self.wait_for(lambda: len(self.fixes) >= n and len(self.statuses) >= n,
+                      f'{n} fixes and gnss_status')
+        time.sleep(0.3)
+        with self.lock:
+            fixes, statuses = list(self.fixes), list(self.statuses)
+        self.assertEqual((len(fixes), len(statuses)), (n, n))
+        for k, ((gga, _), fix, st, sig) in enumerate(zip(plan, fixes, statuses, expected)):
+            # gnss_status tells fixed from float; NavSatFix does not (nmea_navsat_driver)
+            self.assertEqual(st.header, fix.header, k)
+            self.assertEqual(st.fix_type, GnssStatus.FIX_RTK_FIXED if gga['quality'] == 4
+                             else GnssStatus.FIX_RTK_FLOAT, k)
+            self.assertEqual((st.quality, st.satellites), (gga['quality'], gga['num_sats']))
+            # float32 fields: hdop and age written with one decimal
+            self.assertAlmostEqual(st.hdop, gga['hdop'], delta=1e-6)
+            self.assertAlmostEqual(st.age_of_corrections_s, gga['age_s'], delta=1e-6)
+            self.assertEqual(fix.status.status, NavSatStatus.STATUS_GBAS_FIX, k)
+            c = fix.position_covariance
+            if sig is not None:
+                self.assertEqual(fix.position_covariance_type,
+                                 NavSatFix.COVARIANCE_TYPE_DIAGONAL_KNOWN, k)
+                # ENU: east = lon sigma^2, north = lat sigma^2, up = alt sigma^2
+                for i, s_m in ((0, sig[1]), (4, sig[0]), (8, sig[2])):
+                    self.assertAlmostEqual(c[i], s_m ** 2, delta=1e-12, msg=f'fix {k}')
+            else:
+                self.assertEqual(fix.position_covariance_type,
+                                 NavSatFix.COVARIANCE_TYPE_APPROXIMATED, k)
+                epe = self.p['epe_quality4'] if gga['quality'] == 4 else \
+                    self.p['epe_quality5']
+                self.assertAlmostEqual(c[0], (gga['hdop'] * epe) ** 2, delta=1e-9)
+                self.assertAlmostEqual(c[8], (4 * gga['hdop'] * epe) ** 2, delta=1e-6)
+            self.assertEqual([c[i] for i in (1, 2, 3, 5, 6, 7)], [0.0] * 6)
 
     def test_2_reconnects_after_server_closes(self):
         # A partial sentence is left in the driver's buffer when the link drops; the rest
