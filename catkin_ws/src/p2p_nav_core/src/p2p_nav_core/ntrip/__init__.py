@@ -1,0 +1,1 @@
+"""NTRIP corrections: RTCM 3 framing (rtcm) and the NTRIP client protocol (client)."""
