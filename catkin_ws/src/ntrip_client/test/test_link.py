@@ -1,0 +1,140 @@
+"""Unit tests of ntrip_client.link against the fake caster and receiver (ROS-free).
+
+Each waits with a bound (never an exact timing): at most WAIT_S for what must happen.
+"""
+import threading
+import time
+
+import pytest
+
+from ntrip_client.link import CasterLink, OutputLink, TcpOutput
+from p2p_nav_core.ntrip import client, rtcm
+from p2p_nav_testing.ntrip_fakes import FakeCaster, FakeReceiver
+
+WAIT_S = 10.0
+GGA = client.gga_from_fix(1534241730.2, 50.98244959, 3.77793531, 58.2, 0)
+
+
+def wait_for(pred, what):
+    deadline = time.monotonic() + WAIT_S
+    while time.monotonic() < deadline:
+        if pred():
+            return
+        time.sleep(0.02)
+    pytest.fail(f'timed out waiting for {what}')
+
+
+class Events:
+    def __init__(self):
+        self.lock = threading.Lock()
+        self.items = []
+
+    def __call__(self, kind, text):
+        with self.lock:
+            self.items.append((kind, text))
+
+    def kinds(self):
+        with self.lock:
+            return [k for k, _ in self.items]
+
+    def texts(self, kind):
+        with self.lock:
+            return [t for k, t in self.items if k == kind]
+
+
+@pytest.fixture
+def rig(request):
+    """Caster, receiver, output link and a factory of caster links; all stopped after."""
+    started = []
+
+    def make(version, mount='MOUNT', user='rover', password='secret', wait_for_gga=True,
+             caster_kwargs=None):
+        caster = FakeCaster('MOUNT', 'rover', 'secret', rate_hz=10.0, wait_for_gga=wait_for_gga,
+                            **(caster_kwargs or {})).start()
+        receiver = FakeReceiver().start()
+        out_events, events = Events(), Events()
+        output = OutputLink(TcpOutput('127.0.0.1', receiver.port, 2.0), out_events,
+                            reconnect_max_backoff_s=0.5)
+        frames = []
+        link = CasterLink('127.0.0.1', caster.port, mount, user, password, version,
+                          frames.extend, events, gga_source=lambda: (1, GGA),
+                          connect_timeout_s=2.0, read_timeout_s=2.0,
+                          reconnect_max_backoff_s=0.5)
+        frames_out = frames
+
+        def forward(fs):
+            frames_out.extend(fs)
+            for f in fs:
+                output.write(f.raw)
+        link.on_frames = forward
+        output.start()
+        wait_for(lambda: output.connected, 'the output connection')
+        link.start()
+        started.extend([link, output, caster, receiver])
+        return caster, receiver, link, output, frames, events
+
+    yield make
+    for thing in started:
+        thing.stop()
+
+
+@pytest.mark.parametrize('version', [1, 2])
+def test_frames_reach_the_receiver_and_the_gga_the_caster(rig, version):
+    caster, receiver, link, output, frames, events = rig(version)
+    wait_for(lambda: len(frames) >= 12, '12 frames')
+    assert caster.ggas == [GGA.strip()] and not caster.bad_lines
+    line, headers = caster.requests[0]
+    assert line == f'GET /MOUNT HTTP/1.{version - 1}'
+    assert (headers.get('ntrip-version') == 'Ntrip/2.0') == (version == 2)
+    assert caster.answers[0] == ('ICY 200 OK' if version == 1 else 'HTTP/1.1 200 OK')
+    wait_for(lambda: output.frames_written >= 12, '12 frames written')
+    got = rtcm.RtcmFramer().feed(receiver.data())
+    assert len(got) >= 12 and {f.number for f in got} == {1005, 1077}
+    assert link.framer.bad_crc == 0     # the chunk framing of v2 was removed
+    assert events.kinds()[0] == 'connected'
+
+
+def test_caster_restart_on_the_same_port_reconnects(rig):
+    caster, receiver, link, output, frames, events = rig(2)
+    wait_for(lambda: len(frames) >= 5, '5 frames')
+    caster.stop()
+    wait_for(lambda: 'lost' in events.kinds(), 'the loss of the caster')
+    time.sleep(1.0)                          # a few refused attempts, back-off growing
+    n = len(frames)
+    caster.start()
+    wait_for(lambda: len(frames) >= n + 5, '5 more frames after the restart')
+    assert link.connections == 2 and caster.streams == 2
+    assert max(link.delays) <= 0.5 and 'open_failed' in events.kinds()
+    assert len(caster.ggas) == 2         # one per connection
+
+
+def test_bad_credentials_and_mount_point_are_named(rig):
+    _, _, link, _, frames, events = rig(1, password='wrong')
+    wait_for(lambda: events.texts('refused'), 'the refusal')
+    assert "user 'rover'" in events.texts('refused')[0] and not frames
+    _, _, link, _, frames, events = rig(2, mount='NOPE')
+    wait_for(lambda: events.texts('refused'), 'the refusal')
+    assert "no mount point 'NOPE'" in events.texts('refused')[0]
+    wait_for(lambda: len(events.texts('refused')) >= 2, 'a retry')    # it keeps trying
+
+
+def test_silent_caster_is_reconnected(rig):
+    # wait_for_gga and a link that sends none: the caster accepts and stays silent
+    caster, _, link, _, frames, events = rig(1)
+    link.gga_source = None
+    caster.stop()
+    caster.start()
+    wait_for(lambda: any('no data for 2 s' in t for t in events.texts('lost')),
+             'the silent link to be dropped')
+
+
+def test_receiver_restart_drops_then_writes_again(rig):
+    caster, receiver, link, output, frames, events = rig(1)
+    wait_for(lambda: output.frames_written >= 5, '5 frames written')
+    receiver.stop()
+    wait_for(lambda: not output.connected, 'the output to notice the receiver closed')
+    wait_for(lambda: output.frames_dropped >= 3, 'frames dropped while it is down')
+    before = output.frames_written
+    receiver.start()
+    wait_for(lambda: output.frames_written >= before + 5, 'frames written again')
+    assert output.connections == 2
