@@ -21,6 +21,7 @@
   <exec_depend>motor_driver</exec_depend>
   <exec_depend>keyboard_steering</exec_depend>
   <exec_depend>measure_gps_pos</exec_depend>
+  <exec_depend>ntrip_client</exec_depend>
   <exec_depend>fake_robot</exec_depend>
   <exec_depend>roslaunch</exec_depend>
   <exec_depend>rospy</exec_depend>

@@ -7,7 +7,7 @@ import time
 
 import pytest
 
-from ntrip_client.link import CasterLink, OutputLink, TcpOutput
+from ntrip_client.link import CasterLink, OutputLink, SerialOutput, TcpOutput
 from p2p_nav_core.ntrip import client, rtcm
 from p2p_nav_testing.ntrip_fakes import FakeCaster, FakeReceiver
 
@@ -138,3 +138,27 @@ def test_receiver_restart_drops_then_writes_again(rig):
     receiver.start()
     wait_for(lambda: output.frames_written >= before + 5, 'frames written again')
     assert output.connections == 2
+
+
+def test_serial_output_writes_frames_to_a_pseudo_terminal():
+    import os
+    import tty
+    master, slave = os.openpty()
+    tty.setraw(master)
+    out = SerialOutput(os.ttyname(slave), 115200, 1.0)
+    try:
+        out.open()
+        frames = rtcm.build_message(1005, 19) + rtcm.build_message(1077, 200)
+        out.write(frames)
+        out.poll()                          # never reads: the NMEA is reach_rs_driver's
+        got = b''
+        deadline = time.monotonic() + WAIT_S
+        while len(got) < len(frames) and time.monotonic() < deadline:
+            got += os.read(master, 4096)
+        assert got == frames
+    finally:
+        out.close()
+        os.close(master)
+        os.close(slave)
+    with pytest.raises(OSError, match='cannot open'):
+        SerialOutput('/dev/nonexistent_ntrip_test', 115200, 1.0).open()

@@ -14,7 +14,7 @@ analyzers:
   gps:
     type: diagnostic_aggregator/GenericAnalyzer
     path: GPS
-    contains: ['reach_rs_driver']
+    contains: ['reach_rs_driver', 'ntrip_client']
   imu:
     type: diagnostic_aggregator/GenericAnalyzer
     path: IMU

@@ -96,3 +96,24 @@ motor_driver:
 measure_gps_pos:
   # log_file: required, no default; set by robot.launch's gps_log_file arg [path]
   with_stamp: false          # add a stamp column to each lat,lon line [-]
+
+ntrip_client:
+  # started by robot.launch ntrip:=true, for a receiver that does not fetch its own RTCM
+  # corrections (a u-blox on serial); the Emlid Reach fetches its own (docs/ntrip.md)
+  host: caster.example.org   # NTRIP caster host [-]; from the correction service
+  port: 2101                 # caster TCP port [-]
+  mountpoint: MOUNTPOINT     # mount point (stream) on the caster [-]
+  username: ''               # caster user, '' = no Authorization header [-]
+  password: ''               # caster password [-]
+  ntrip_version: 2           # NTRIP protocol version, 1 | 2 [-]
+  send_gga: false            # send the latest fix as a GGA to the caster (VRS mount points) [-]
+  gga_interval_s: 10.0       # GGA period with send_gga [s]
+  output: serial             # where the RTCM goes (the receiver): serial | tcp [-]
+  output_serial_port: /dev/ttyACM0   # receiver's serial device with output serial [-]
+  output_baud: 115200        # its baud rate [bit/s]
+  output_host: 127.0.0.1     # receiver's RTCM TCP input host with output tcp [-]
+  output_port: 9002          # ... and port [-]
+  connect_timeout_s: 5.0     # TCP connect (caster, receiver); serial write timeout [s]
+  read_timeout_s: 10.0       # a caster silent this long is reconnected [s]
+  reconnect_max_backoff_s: 30.0   # longest wait between reconnection attempts (doubling from 0.25 s) [s]
+  max_correction_age_s: 5.0  # diagnostics WARN when the last RTCM frame is older [s]

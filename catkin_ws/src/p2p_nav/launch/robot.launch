@@ -2,7 +2,8 @@
 <!--
   The whole real robot (paper Fig. 8):
     reach_rs_driver, IMU publisher (razor_imu_9dof, optional), imu_driver, point_creator,
-    odometry_source, drive_controller, motor_driver, measure_gps_pos (optional).
+    odometry_source, drive_controller, motor_driver, measure_gps_pos (optional),
+    ntrip_client (optional, ntrip:=true).
 
     roslaunch p2p_nav robot.launch waypoint_file:=/path/track.csv
     roslaunch p2p_nav robot.launch waypoint_file:=... dry_run:=true     # no SPI/GPIO, no Razor
@@ -19,7 +20,7 @@
   does not move). Default: 'none' with dry_run:=true, else 'razor'.
 
   respawn (default true): reach_rs_driver, imu_driver, odometry_source, drive_controller,
-  motor_driver and measure_gps_pos are restarted 1 s (respawn_delay) after they exit. Every
+  motor_driver, measure_gps_pos and ntrip_client are restarted 1 s (respawn_delay) after they exit. Every
   node exits on its own (exit code 3) when it loses the ROS master: ~master_lost_after_s,
   1.0 s without an answer (docs/interfaces.md); it commands zero first. point_creator is
   NOT respawned: it does not keep its progress along the track, so a new one would aim at
@@ -69,6 +70,8 @@
   <arg name="log_gps" default="false" doc="true: start measure_gps_pos"/>
   <arg name="gps_log_file" default="$(optenv HOME /tmp)/p2p_nav_gps_log.csv"
        doc="measure_gps_pos log file (with log_gps:=true)"/>
+  <arg name="ntrip" default="false"
+       doc="true: start ntrip_client (RTCM from a caster to a receiver that does not fetch its own; docs/ntrip.md)"/>
   <arg name="record" default="false"
        doc="true: record the run with launch/record.launch (named topics, split bags, parameters) into bag_dir"/>
   <arg name="bag_dir" default="$(optenv HOME /tmp)/.ros/p2p_runs" doc="where record:=true puts the bags"/>
@@ -121,6 +124,11 @@
           output="screen" respawn="$(arg respawn)" respawn_delay="1">
       <param name="log_file" type="str" value="$(arg gps_log_file)"/>
     </node>
+
+    <!-- not required: losing the corrections must not end the launch; the fix type drops
+         to float or single and odometry_source acts on that -->
+    <node if="$(arg ntrip)" pkg="ntrip_client" type="ntrip_client" name="ntrip_client"
+          output="screen" respawn="$(arg respawn)" respawn_delay="1"/>
 
     <include if="$(arg record)" file="$(find p2p_nav)/launch/record.launch">
       <arg name="sim" value="false"/>

@@ -54,6 +54,7 @@ def readers():
     from imu_driver.config import read_config as imu_driver
     from measure_gps_pos.config import read_config as measure_gps_pos
     from motor_driver.config import read_config as motor_driver
+    from ntrip_client.config import read_config as ntrip_client
     from odometry_source.config import read_config as odometry_source
     from point_creator.config import read_config as point_creator
     from reach_rs_driver.config import read_config as reach_rs_driver
@@ -65,6 +66,7 @@ def readers():
         'drive_controller': (drive_controller, None),
         'motor_driver': (motor_driver, None),
         'measure_gps_pos': (measure_gps_pos, {'log_file': '/tmp/log.csv'}),
+        'ntrip_client': (ntrip_client, None),
     }
 
 

@@ -13,7 +13,8 @@ connection delivered a valid frame).
 thread opens the port with back-off and writes what :meth:`OutputLink.write` queued; while
 the port is down, frames are dropped and counted (old corrections are worth nothing: the
 receiver wants the newest). Bytes the receiver sends back over TCP are read and discarded,
-which is also how a closed connection is noticed.
+which is also how a closed connection is noticed; a serial port is only written, so that
+reach_rs_driver can read the receiver's NMEA from the same device.
 
 Neither thread ever blocks a ROS callback: the node's callbacks only store, and these
 threads only call the two callbacks, which take a lock for a few counters. The timeouts
@@ -251,14 +252,10 @@ class SerialOutput:
             raise OSError(f'serial port lost: {e}') from None
 
     def poll(self):
-        """Discard what the receiver sent (its NMEA, if it shares the port)."""
-        import serial
-        try:
-            waiting = self._dev.in_waiting
-            if waiting:
-                self._dev.read(waiting)
-        except (serial.SerialException, TypeError) as e:
-            raise OSError(f'serial port lost: {e}') from None
+        """Nothing: the port may be shared with reach_rs_driver reading the receiver's NMEA,
+        and a read here would steal its bytes; a lost device shows on the next write."""
+        if self._dev is None:
+            raise OSError('serial port not open')
 
     def close(self):
         """Close (idempotent)."""
