@@ -9,8 +9,8 @@ fix at 5 Hz. For each NTRIP version it checks that
   * RTCM bytes reach the receiver and parse into 1005 and 1077 frames with a valid CRC,
     and nothing else (the v2 chunk framing is removed);
   * diagnostics say OK, connected; the caster stopped: ERROR within ~diag_max_s; restarted
-    on the same port: the client reconnects, more frames arrive, diagnostics OK again
-    with 1 reconnect;
+    on the same port: the client reconnects, the first frame is at the receiver within
+    ~resume_max_s, more follow, diagnostics OK again with 1 reconnect;
   * SIGINT ends the node with exit code 0.
 and that `ntrip_client --help` prints the parameters. Tolerances are <param>s in ntrip.test.
 """
@@ -42,7 +42,7 @@ class TestNtrip(unittest.TestCase):
         rospy.init_node('rt_ntrip')
         cls.p = {k: rospy.get_param('~' + k) for k in (
             'wait_s', 'diag_max_s', 'lat_lon_tol_deg', 'gga_interval_s',
-            'reconnect_max_backoff_s', 'read_timeout_s', 'min_frames')}
+            'reconnect_max_backoff_s', 'read_timeout_s', 'min_frames', 'resume_max_s')}
         cls.lock = threading.Lock()
         cls.diag = {}          # status name -> latest DiagnosticStatus
         rospy.Subscriber('/diagnostics', DiagnosticArray, cls._on_diag, queue_size=50)
@@ -152,6 +152,7 @@ class TestNtrip(unittest.TestCase):
                       f'{n} more frames after the caster restarted')
         print(f'[timing] ntrip v{version}: ERROR {t - t0:.2f} s after the caster stopped, '
               f'first frame {t_back - t_restart:.2f} s after its restart', file=sys.stderr)
+        self.assertLess(t_back - t_restart, self.p['resume_max_s'])
         frames, framer = self.frames_at(receiver)
         self.assertEqual((framer.bad_crc, framer.skipped_bytes), (0, 0))
         self.assertGreaterEqual(len(caster.ggas), 2)          # one per connection at least

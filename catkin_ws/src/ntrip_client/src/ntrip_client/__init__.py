@@ -1,1 +1,1 @@
-"""NTRIP client: RTCM 3 corrections from a caster to a GNSS receiver that does not fetch its own (serial or TCP)."""
+"""NTRIP client: RTCM 3 corrections from a caster to a receiver on serial or TCP."""
