@@ -5,6 +5,8 @@ that serves the mount point answers ``ICY 200 OK`` followed by the raw stream. N
 (RTCM 10410.1) is HTTP/1.1 with the header ``Ntrip-Version: Ntrip/2.0``: the answer is
 ``HTTP/1.x 200 OK`` with headers, and the body may use chunked transfer encoding, which
 :class:`ChunkedDecoder` removes (the receiver must get the RTCM bytes only).
+An NTRIP 1 caster that writes header lines after ``ICY 200 OK`` passes them on as body:
+the RTCM framer skips them as garbage (counted), which costs nothing.
 
 Every caster answers a request for a mount point it does not have with its source table
 (``SOURCETABLE 200 OK`` in NTRIP 1, ``Content-Type: gnss/sourcetable`` in NTRIP 2), and
