@@ -4,7 +4,8 @@ import math
 import numpy as np
 import pytest
 
-from p2p_nav_core.geo.polyline import Polyline, drop_repeats, resample
+from p2p_nav_core.geo.polyline import (Polyline, chord_directions, drop_repeats, offset_points,
+                                      resample)
 
 
 def test_resample_straight_line_spacing_and_ends():
@@ -88,3 +89,66 @@ def test_project_many_matches_project():
     for i in range(0, 50, 7):
         dmin = np.min(np.hypot(*(dense - q[i]).T))
         assert abs(r['cross_track_m'][i]) == pytest.approx(dmin, abs=1e-3)
+
+
+# --- offset_points: the live sideways shift (point_creator ~line_offset_m) ------------
+
+def test_offset_straight_line_moves_every_point_by_the_offset():
+    # a line heading north-east: its left normal is (-1, 1) / sqrt 2; every point, the
+    # ends included, moves by exactly 0.1 m along it (and by 0.25 m right for -0.25)
+    pts = [(0.0, 0.0), (1.0, 1.0), (2.0, 2.0), (2.5, 2.5)]
+    n = np.array([-1.0, 1.0]) / math.sqrt(2)
+    for off in (0.1, -0.25):
+        moved = offset_points(pts, off)
+        assert moved.shape == (4, 2)
+        assert np.allclose(moved - np.array(pts), off * n, atol=1e-12)
+    assert np.allclose(offset_points(pts, 0.0), pts)
+
+
+def test_offset_l_track_mitres_the_corner():
+    # east 0 -> 2, then north 2 -> 4 (points every 1 m; the 0.2 m chord stays on one
+    # segment). Left of east is north, left of north is west. Offset 0.1 m:
+    # * east leg points (0, 0), (1, 0): +0.1 in y; north leg (2, 1), (2, 2): -0.1 in x;
+    # * the corner (2, 0), a 90 deg turn: along the bisector of north and west,
+    #   (-1, 1) / sqrt 2, by 0.1 / cos(45 deg) = 0.1414 m -> (1.9, 0.1), which is 0.1 m
+    #   from both legs (the mitre rule: no point moves more than offset / cos(turn / 2))
+    pts = [(0.0, 0.0), (1.0, 0.0), (2.0, 0.0), (2.0, 1.0), (2.0, 2.0)]
+    moved = offset_points(pts, 0.1)
+    assert np.allclose(moved, [(0.0, 0.1), (1.0, 0.1), (1.9, 0.1), (1.9, 1.0), (1.9, 2.0)],
+                       atol=1e-12)
+    shift = np.hypot(*(moved - np.array(pts)).T)
+    assert shift.max() == pytest.approx(0.1 / math.cos(math.pi / 4))
+    assert np.all(shift <= 0.1 / math.cos(math.pi / 4) + 1e-12)
+
+
+def test_offset_dense_l_stays_within_the_mitre_bound():
+    # the same L resampled every 0.05 m: points within the chord of the corner see part of
+    # the turn; each moves at least the offset and at most offset / cos(45 deg)
+    pts = resample([(0.0, 0.0), (2.0, 0.0), (2.0, 2.0)], 0.05)
+    shift = np.hypot(*(offset_points(pts, -0.3) - pts).T)
+    assert np.all(shift >= 0.3 - 1e-12)
+    assert np.all(shift <= 0.3 / math.cos(math.pi / 4) + 1e-12)
+    assert shift.max() == pytest.approx(0.3 / math.cos(math.pi / 4))
+
+
+def test_offset_hairpin_is_capped():
+    # east to (1, 0), then straight back west: the normals cancel at the turn point, which
+    # moves by the offset along the normal of the way in (north); a 150 deg turn (cos 15
+    # deg = 0.26) is capped at max_mitre = 2 times the offset
+    moved = offset_points([(0.0, 0.0), (1.0, 0.0), (0.0, 0.0)], 0.1)
+    assert np.allclose(moved[1], (1.0, 0.1))
+    a = math.radians(150)
+    pts = [(0.0, 0.0), (1.0, 0.0), (1.0 + math.cos(a), math.sin(a))]
+    shift = np.hypot(*(offset_points(pts, 0.1) - np.array(pts)).T)
+    assert shift[1] == pytest.approx(0.2)
+
+
+def test_chord_directions_and_errors():
+    back, ahead = chord_directions([(0.0, 0.0), (1.0, 0.0), (1.0, 1.0)])
+    # into (1, 0): east; out of it: north; the ends take their only side
+    assert np.allclose(back, [(1, 0), (1, 0), (0, 1)])
+    assert np.allclose(ahead, [(1, 0), (0, 1), (0, 1)])
+    with pytest.raises(ValueError, match='two distinct points'):
+        offset_points([(1.0, 1.0), (1.0, 1.0)], 0.1)
+    with pytest.raises(ValueError, match='finite'):
+        offset_points([(0.0, 0.0), (1.0, 0.0)], float('nan'))

@@ -4,7 +4,8 @@ import math
 import numpy as np
 import pytest
 
-from p2p_nav_core.control.trajectory import PointTracker, TrackComplete, tracking_errors
+from p2p_nav_core.control.trajectory import (PointTracker, TrackComplete, nearest_ahead,
+                                             tracking_errors)
 
 LINE = [(float(i), 0.0) for i in range(5)]        # (0,0), (1,0), ..., (4,0)
 
@@ -185,3 +186,98 @@ def test_points_validation():
         PointTracker(np.zeros((0, 2)))
     with pytest.raises(ValueError):
         PointTracker([(0.0, float('nan'))])
+
+
+# --- start anywhere: nearest_ahead / lock_on -----------------------------------------
+# A U: out east along y = 0 (points 0-4), up the east side (5: (4, 1)), back west along
+# y = 2 (points 6-10). The chord (0.2 m) is shorter than every segment (1 m), so a point's
+# track direction is that of the segment leaving it: 0-3 east, 4-5 north, 6-9 west, and
+# the last point (10) keeps the way in, west.
+U = ([(float(i), 0.0) for i in range(5)] + [(4.0, 1.0)]
+     + [(float(4 - i), 2.0) for i in range(5)])
+
+
+def test_lock_on_mid_line_starts_ahead_not_at_point_0():
+    # robot (2.3, 0.1) facing east: nearest point 2 (hypot(0.3, 0.1) = 0.316 m) lies
+    # behind it ((2, 0) - (2.3, 0.1) = (-0.3, -0.1), dot east = -0.3 < 0) -> start at 3
+    lock = nearest_ahead(LINE, 2.3, 0.1, 0.0)
+    assert (lock.index, lock.nearest, lock.behind) == (3, 2, True)
+    assert lock.distance_m == pytest.approx(math.hypot(0.3, 0.1))
+    assert lock.heading_diff_rad == pytest.approx(0.0) and lock.candidates == 5
+    t = PointTracker(LINE, arrlength=3, d_switch=0.5)
+    assert t.lock_on(2.3, 0.1, 0.0) == lock
+    # target (3, 0), 0.707 m away (>= d_switch): x_e = 0.7, y_e = -0.1; look-ahead (4, 0):
+    # bearing atan2(-0.1, 1.7)
+    e = t.update(2.3, 0.1, 0.0)
+    assert t.index == 3
+    assert e == pytest.approx((0.7, -0.1, math.atan2(-0.1, 1.7)), abs=1e-12)
+
+
+def test_lock_on_point_ahead_is_kept_and_d_switch_skips_near_points():
+    # robot (1.8, 0) facing east: nearest point 2 (0.2 m) is ahead (dot = +0.2) -> start 2;
+    # the first update skips it (0.2 m < d_switch 0.5): target 3, 1.2 m ahead
+    t = PointTracker(LINE, arrlength=3, d_switch=0.5)
+    lock = t.lock_on(1.8, 0.0, 0.0)
+    assert (lock.index, lock.nearest, lock.behind) == (2, 2, False)
+    assert t.update(1.8, 0.0, 0.0).x_e == pytest.approx(1.2) and t.index == 3
+
+
+def test_lock_on_heading_limit_is_90_degrees():
+    # the line runs east: 68.8 deg (1.2 rad) off is still "ahead", 97.4 deg (1.7 rad) not;
+    # facing west no point is a candidate: None, and the tracker stays on point 0
+    assert nearest_ahead(LINE, 2.3, 0.1, 1.2).heading_diff_rad == pytest.approx(-1.2)
+    assert nearest_ahead(LINE, 2.3, 0.1, 1.7) is None
+    t = PointTracker(LINE)
+    assert t.lock_on(2.3, 0.1, math.pi) is None and t.index == 0
+    # a tighter limit (0.5 rad) refuses the 1.2 rad robot
+    assert nearest_ahead(LINE, 2.3, 0.1, 1.2, max_heading_diff_rad=0.5) is None
+
+
+def test_lock_on_u_track_picks_the_leg_of_the_heading():
+    # robot (2.2, 0.9): 0.922 m from (2, 0) on the outward leg, 1.118 m from (2, 2) on the
+    # return leg. Facing west (pi): the outward leg (east, 180 deg off) is no candidate;
+    # candidates 4 and 5 ((4, 0), (4, 1), heading north: 90 deg off, 1.99 and 1.80 m) and
+    # 6-10 (west); nearest (2, 2) = point 8, ahead ((-0.2, 1.1) dot west = +0.2) -> start 8
+    lock = nearest_ahead(U, 2.2, 0.9, math.pi)
+    assert (lock.index, lock.nearest, lock.behind, lock.candidates) == (8, 8, False, 7)
+    assert lock.distance_m == pytest.approx(math.hypot(0.2, 1.1))
+    t = PointTracker(U, arrlength=2, d_switch=0.5)
+    t.lock_on(2.2, 0.9, math.pi)
+    # target (2, 2): dX = -0.2, dY = 1.1; theta = pi: x_e = 0.2 (ahead), y_e = -1.1 (the
+    # return leg is on the right of a robot facing west)
+    e = t.update(2.2, 0.9, math.pi)
+    assert t.index == 8
+    assert (e.x_e, e.y_e) == pytest.approx((0.2, -1.1), abs=1e-12)
+    # facing east it takes the outward leg: nearest (2, 0) is behind (dot east = -0.2) -> 3
+    # (points 4 and 5, heading north, are 90 deg off: candidates too, but farther)
+    lock = nearest_ahead(U, 2.2, 0.9, 0.0)
+    assert (lock.index, lock.nearest, lock.behind, lock.candidates) == (3, 2, True, 6)
+
+
+def test_lock_on_past_the_end_completes_at_once():
+    # robot (4.3, 0) facing east: nearest is the last point (4, 0), behind, and there is
+    # no point after it: start there; 0.3 m < d_switch completes the track
+    t = PointTracker(LINE, d_switch=0.5)
+    lock = t.lock_on(4.3, 0.0, 0.0)
+    assert (lock.index, lock.nearest, lock.behind) == (4, 4, True)
+    with pytest.raises(TrackComplete):
+        t.update(4.3, 0.0, 0.0)
+
+
+def test_lock_on_refuses_a_non_finite_pose():
+    with pytest.raises(ValueError, match='finite'):
+        nearest_ahead(LINE, float('nan'), 0.0, 0.0)
+
+
+def test_set_points_keeps_the_target_index():
+    t = PointTracker(LINE, arrlength=3, d_switch=0.5)
+    t.update(0.3, 0.0, 0.0)                 # 0.3 m from (0, 0) < d_switch: target (1, 0)
+    assert t.index == 1
+    # the line shifted 0.1 m north: the target is the same point, moved: (1, 0.1);
+    # robot (0.3, 0) facing east: x_e = 0.7, y_e = +0.1 (left)
+    t.set_points([(x, y + 0.1) for x, y in LINE])
+    assert t.index == 1 and t.target == pytest.approx((1.0, 0.1))
+    e = t.update(0.3, 0.0, 0.0)
+    assert t.index == 1 and (e.x_e, e.y_e) == pytest.approx((0.7, 0.1), abs=1e-12)
+    with pytest.raises(ValueError, match='shape'):
+        t.set_points(LINE[:-1])

@@ -26,6 +26,12 @@ frame, metres). Each :meth:`PointTracker.update` with the robot pose (x, y, thet
    point; near the end of the track the window shrinks, so that is the track's last point)
    minus theta, wrapped to (-pi, pi]. Bearings are ENU (0 = east, CCW positive).
 
+Start anywhere (:func:`nearest_ahead`, :meth:`PointTracker.lock_on`): instead of point 0
+the tracker can start from the track point nearest to the robot among those whose track
+direction is within ``max_heading_diff_rad`` (90 deg) of the robot's heading, so a robot
+placed mid-line, or restarted after a stop, drives on instead of back to the start, and a
+robot on the return leg of a U-shaped track picks that leg, not the nearer outward one.
+
 End of the track: when the robot comes within ``d_switch`` of the track's last point,
 the tracker is complete (:attr:`PointTracker.complete`) and :meth:`update` raises
 :class:`TrackComplete` from then on (also on the call that completes it), until
@@ -37,11 +43,13 @@ from typing import NamedTuple
 import numpy as np
 
 from p2p_nav_core.geo.angles import wrap_angle
+from p2p_nav_core.geo.polyline import DEFAULT_CHORD_M, chord_directions
 
 DEFAULT_ARRLENGTH = 30
 DEFAULT_D_SWITCH_M = 0.5
 DEFAULT_D_E_SWITCH = 100
 DEFAULT_D_E_TOL_M = 0.001
+DEFAULT_MAX_HEADING_DIFF_RAD = math.pi / 2
 
 
 class TrackComplete(Exception):
@@ -71,6 +79,61 @@ def tracking_errors(x, y, theta, target_xy, lookahead_xy):
     return TrackingErrors(x_e, y_e, wrap_angle(bearing - theta))
 
 
+class LockOn(NamedTuple):
+    """Where :func:`nearest_ahead` starts the tracker, and why."""
+
+    index: int                  # the point the tracker starts from
+    nearest: int                # the nearest candidate point
+    distance_m: float           # from the robot to ``nearest``
+    heading_diff_rad: float     # track direction at ``nearest`` minus the robot heading
+    behind: bool                # ``nearest`` lay behind the robot: started one further
+    candidates: int             # points whose track direction is within the limit
+
+
+def _check_points(points_xy):
+    pts = np.asarray(points_xy, dtype=float)
+    if pts.ndim != 2 or pts.shape[1] != 2 or len(pts) < 1:
+        raise ValueError(f'points_xy must be an (N >= 1, 2) array, got shape {pts.shape}')
+    if not np.all(np.isfinite(pts)):
+        raise ValueError('points_xy must be finite')
+    return pts
+
+
+def nearest_ahead(points_xy, x, y, theta, max_heading_diff_rad=DEFAULT_MAX_HEADING_DIFF_RAD,
+                  chord_m=DEFAULT_CHORD_M):
+    """The track point to start tracking from for a robot at (x, y, theta); None if none.
+
+    ``points_xy``: (N, 2) m; ``x``, ``y`` (m), ``theta`` (rad, ENU): the robot. The
+    candidates are the points whose track direction (towards the track ``chord_m`` ahead:
+    :func:`p2p_nav_core.geo.polyline.chord_directions`) differs from ``theta`` by at most
+    ``max_heading_diff_rad``: a robot on the return leg of a U does not take the outward
+    leg, however near, and a robot facing against the whole track gets None (no point
+    ahead: the caller keeps point 0). Of the candidates the nearest one is taken; when it
+    lies behind the robot (its offset from the robot points against its track direction)
+    the start is the next point, so the robot is never sent back. The tracker's own
+    d_switch rule then skips every point within d_switch of the robot, so the first target
+    is the first point ahead at least d_switch away, the target it would have had driving
+    there from point 0. Returns :class:`LockOn`.
+    """
+    pts = _check_points(points_xy)
+    if not all(math.isfinite(v) for v in (x, y, theta)):
+        raise ValueError(f'pose must be finite, got x={x}, y={y}, theta={theta}')
+    if len(pts) < 2:
+        return LockOn(0, 0, math.hypot(pts[0, 0] - x, pts[0, 1] - y), 0.0, False, 1)
+    _back, ahead = chord_directions(pts, chord_m)
+    diff = np.arctan2(ahead[:, 1], ahead[:, 0]) - theta
+    diff = np.arctan2(np.sin(diff), np.cos(diff))          # wrapped to [-pi, pi]
+    cand = np.nonzero(np.abs(diff) <= max_heading_diff_rad + 1e-12)[0]
+    if len(cand) == 0:
+        return None
+    dist = np.hypot(pts[cand, 0] - x, pts[cand, 1] - y)
+    k = int(cand[int(np.argmin(dist))])
+    off = pts[k] - (x, y)
+    behind = bool(off[0] * ahead[k, 0] + off[1] * ahead[k, 1] < 0.0)
+    index = min(k + 1, len(pts) - 1) if behind else k
+    return LockOn(index, k, float(np.min(dist)), float(diff[k]), behind, int(len(cand)))
+
+
 class PointTracker:
     """A window of the next ``arrlength`` track points (see the module doc).
 
@@ -80,11 +143,7 @@ class PointTracker:
 
     def __init__(self, points_xy, arrlength=DEFAULT_ARRLENGTH, d_switch=DEFAULT_D_SWITCH_M,
                  d_e_switch=DEFAULT_D_E_SWITCH, d_e_tol_m=DEFAULT_D_E_TOL_M):
-        pts = np.asarray(points_xy, dtype=float)
-        if pts.ndim != 2 or pts.shape[1] != 2 or len(pts) < 1:
-            raise ValueError(f'points_xy must be an (N >= 1, 2) array, got shape {pts.shape}')
-        if not np.all(np.isfinite(pts)):
-            raise ValueError('points_xy must be finite')
+        pts = _check_points(points_xy)
         if isinstance(arrlength, bool) or int(arrlength) != arrlength or arrlength < 1:
             raise ValueError(f'arrlength must be an integer >= 1, got {arrlength!r}')
         if not (math.isfinite(d_switch) and d_switch > 0.0):
@@ -106,6 +165,33 @@ class PointTracker:
         self._complete = False
         self._same = 0
         self._d_prev = None
+
+    def lock_on(self, x, y, theta, max_heading_diff_rad=DEFAULT_MAX_HEADING_DIFF_RAD):
+        """Start from the point :func:`nearest_ahead` gives for the pose instead of point 0.
+
+        ``x``, ``y`` (m), ``theta`` (rad, ENU): the robot. Returns its :class:`LockOn`, or
+        None (no point ahead; the tracker stays where it was). The stagnation count
+        restarts; the next :meth:`update` applies the d_switch rule from there.
+        """
+        lock = nearest_ahead(self.points, x, y, theta, max_heading_diff_rad)
+        if lock is not None and not self._complete:
+            self._index = lock.index
+            self._same = 0
+            self._d_prev = None
+        return lock
+
+    def set_points(self, points_xy):
+        """Replace the track by one of as many points (a shifted copy), keeping the target.
+
+        ``points_xy``: (N, 2) m, N the current number of points. The target index, the
+        stagnation count and completion stay: the target moves with its point, no point is
+        searched again (point_creator's live ``~line_offset_m``).
+        """
+        pts = _check_points(points_xy)
+        if pts.shape != self.points.shape:
+            raise ValueError(f'points_xy must keep the shape {self.points.shape}, got '
+                             f'{pts.shape}')
+        self.points = pts
 
     # --- state -----------------------------------------------------------------------
     @property

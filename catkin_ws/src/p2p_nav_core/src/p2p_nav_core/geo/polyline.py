@@ -146,3 +146,91 @@ class Polyline:
         ``x``, ``y``: the point (m).
         """
         return self.project(x, y).cross_track_m
+
+
+DEFAULT_CHORD_M = 0.2       # chord of the local track direction (m)
+DEFAULT_MAX_MITRE = 2.0     # cap of the corner factor 1 / cos(half turn): turns <= 120 deg
+
+
+def _at_stations(pts, stations, s):
+    """Points at arc lengths ``s`` (clamped to the polyline) by linear interpolation."""
+    s = np.clip(s, 0.0, stations[-1])
+    return np.column_stack([np.interp(s, stations, pts[:, 0]),
+                            np.interp(s, stations, pts[:, 1])])
+
+
+def _unit(v):
+    n = np.hypot(v[:, 0], v[:, 1])
+    out = np.zeros_like(v)
+    ok = n > 1e-12
+    out[ok] = v[ok] / n[ok, None]
+    return out, ok
+
+
+def chord_directions(points, chord_m=DEFAULT_CHORD_M):
+    """Unit directions of the track into and out of each of its points, over a chord.
+
+    ``points``: (N, 2) x, y metres, kept as they are (repeats included). Returns
+    (back, ahead), two (N, 2) arrays: ``back[i]`` points from the track ``chord_m`` before
+    point i to point i, ``ahead[i]`` from point i to the track ``chord_m`` after it (arc
+    length along the polyline). A chord rather than the neighbouring point, so that the
+    digitising noise of a dense taught track (2 cm steps) does not turn the direction; on a
+    track of sparse points (segments longer than the chord) both are the directions of the
+    two segments that meet at the point. At the first point (nothing before) ``back`` is
+    ``ahead``, at the last ``ahead`` is ``back``. Raises ValueError for a track without
+    length (no direction anywhere).
+    """
+    pts = _as_points(points)
+    if not (np.isfinite(chord_m) and chord_m > 0):
+        raise ValueError(f'chord_m must be > 0, got {chord_m}')
+    if len(pts) < 2:
+        raise ValueError('a track needs at least two distinct points to have a direction')
+    stations = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(pts, axis=0).T))])
+    if stations[-1] <= 1e-9:
+        raise ValueError('a track needs at least two distinct points to have a direction')
+    back, ok_b = _unit(pts - _at_stations(pts, stations, stations - chord_m))
+    ahead, ok_a = _unit(_at_stations(pts, stations, stations + chord_m) - pts)
+    back[~ok_b] = ahead[~ok_b]          # the first point(s): nothing before them
+    ahead[~ok_a] = back[~ok_a]          # the last point(s): nothing after them
+    return back, ahead
+
+
+def offset_points(points, offset_m, chord_m=DEFAULT_CHORD_M, max_mitre=DEFAULT_MAX_MITRE):
+    """Every point of a track shifted sideways by ``offset_m`` (LEFT positive), one for one.
+
+    ``points``: (N, 2) x, y metres; returns an (N, 2) array, point i the shift of point i
+    (so an index into the track stays valid: point_creator keeps its target). The rule:
+
+    * each point moves along the bisector of the track's left normals into and out of it
+      (:func:`chord_directions` over ``chord_m``), by ``offset_m / cos(phi / 2)``, phi the
+      turn between those two directions (a mitred corner: each straight part moves by
+      exactly ``offset_m``, and the corner point lies ``offset_m`` from both sides);
+    * on a straight part (phi = 0) that is exactly ``offset_m`` along the left normal;
+    * the factor ``1 / cos(phi / 2)`` is capped at ``max_mitre`` (2: turns up to 120 deg
+      are exact; a sharper one, a hairpin, would throw its corner point far out), so no
+      point moves by more than ``max_mitre * |offset_m|``;
+    * a point where the track reverses (the two normals cancel) moves along the normal of
+      the way in, by ``offset_m``.
+
+    Unlike shapely's ``offset_curve`` (p2p_nav_core.geo.tracks.offset_line, for making
+    parallel tracks), no point is added or dropped and the inside of a tight bend is not
+    cut, so a live shift moves the target by the change of the offset (times the corner
+    factor), never to another place of the track. Raises ValueError for a track without
+    length.
+    """
+    pts = _as_points(points)
+    if not np.isfinite(offset_m):
+        raise ValueError(f'offset_m must be finite, got {offset_m}')
+    if not max_mitre >= 1.0:
+        raise ValueError(f'max_mitre must be >= 1, got {max_mitre}')
+    if offset_m == 0.0:
+        return pts.copy()
+    back, ahead = chord_directions(pts, chord_m)
+    n_in = np.column_stack([-back[:, 1], back[:, 0]])     # left normals
+    n_out = np.column_stack([-ahead[:, 1], ahead[:, 0]])
+    bis, ok = _unit(n_in + n_out)
+    bis[~ok] = n_in[~ok]
+    # cos(phi / 2) = the bisector's projection on either normal
+    cos_half = np.einsum('ij,ij->i', bis, n_in)
+    factor = np.where(ok, 1.0 / np.maximum(cos_half, 1.0 / max_mitre), 1.0)
+    return pts + offset_m * factor[:, None] * bis
