@@ -33,6 +33,7 @@ def test_defaults():
     w = cfg(wait_for_subscribers=[' sim_monitor', 'record_run'], wait_for_subscribers_s=2)
     assert w.wait_for_subscribers == ('sim_monitor', 'record_run')
     assert w.wait_for_subscribers_s == 2.0
+    assert c.start_station_m == 0.0 and cfg(start_station_m=8).start_station_m == 8.0
 
 
 def test_params_reach_the_models():
@@ -56,6 +57,7 @@ def test_params_reach_the_models():
     ({'dac_max': 2000}, 'dac_max'),
     ({'dac_max': 10.5}, '~dac_max'),
     ({'speedup': 0.0}, '~speedup'),
+    ({'start_station_m': -1.0}, '~start_station_m'),
     ({'seed': -3}, '~seed'),
     ({'seed': True}, '~seed'),
     ({'gps_port': 70000}, '~gps_port'),
@@ -87,6 +89,7 @@ def test_sim_yaml_lists_every_parameter_with_a_comment():
     known = set(PLANT_PARAMS) | set(GPS_PARAMS) | set(IMU_PARAMS) | set(NODE_DEFAULTS)
     # track_file, seed, speedup, start pose and datum come from sim.launch's arguments.
     from_launch = {'track_file', 'seed', 'speedup', 'start_offset_m', 'start_yaw_rad',
+                   'start_station_m',
                    'datum_lat', 'datum_lon', 'gps_port', 'input', 'gps_events',
                    'imu_events'}
     assert set(data) <= known, f'unknown keys in sim.yaml: {sorted(set(data) - known)}'

@@ -47,6 +47,7 @@ def test_complete_run_with_a_constant_offset():
     assert s['track_length_m'] == 10.0
     assert s['distance_driven_m'] == pytest.approx(10.0, abs=0.01)   # 0 -> 10 m
     assert any('finished: yes' in line for line in format_summary(s))
+    assert s['start_station_m'] == 0.0
 
 
 def test_sinusoidal_error_statistics():
@@ -164,3 +165,21 @@ def test_progress_line_reads_as_a_status():
         '[sim    20 s]   6.10 m ( 36 %), error +0.040 m, 0.30 m/s, ETA 36 s')
     assert progress_line(20.0, (6.1, 0.36, -0.04, 0.0, None)).endswith('0.00 m/s, ETA -')
     assert progress_line(1.0, None) is None
+
+
+def test_a_run_started_mid_track_finishes_and_says_where_it_began():
+    # a robot placed 6 m along the 10 m line drives the last 4 m at 0.5 m/s (8 s) and
+    # stops: finished (the track is complete), start_station_m 6, the errors cover the
+    # stations 6..10 = 40 % of the track, and it was never stuck
+    j = RunJudge(stop_check_s=3.0, stuck_timeout_s=5.0)
+    j.set_track(LINE)
+    j.start(0.0)
+    drive(j, 0.0, 8.0, 6.0, 0.5)
+    j.set_complete(8.0)
+    drive(j, 8.1, 11.0, 10.0, 0.0)
+    assert j.check(11.0) == 'complete'
+    s = j.summary()
+    assert s['finished'] is True and s['start_station_m'] == 6.0
+    assert s['progress_m'] == 10.0
+    assert s['cross_track']['covered_fraction'] == pytest.approx(0.4)
+    assert any('started at 6.0 m' in line for line in format_summary(s))

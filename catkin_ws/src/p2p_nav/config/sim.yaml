@@ -12,7 +12,9 @@
 #
 # Set by sim.launch's arguments instead of here: track_file, seed, speedup,
 # start_offset_m, start_yaw_rad, gps_port, input ('steering' = DAC values on
-# steering_topic, 'cmd_vel' = a body twist), gps_events, datum_lat/datum_lon.
+# steering_topic, 'cmd_vel' = a body twist), gps_events, datum_lat/datum_lon, and
+# start_station_m (m, default 0: the robot starts on the track this far along it, with the
+# track's heading there; start_offset_m and start_yaw_rad apply relative to that pose).
 #
 # Stale commands: when steering_topic goes silent the simulated motors keep the last DAC
 # values, as the real motor drivers hold their DAC input; what stops a robot whose

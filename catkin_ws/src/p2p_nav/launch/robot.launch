@@ -63,6 +63,7 @@
   <arg name="d_switch" default="yaml" doc="point_creator switch distance [m] (yaml: keep config/robot.yaml's; '' too)"/>
   <arg name="d_e_switch" default="yaml" doc="point_creator stall count [calls] (yaml: keep config/robot.yaml's; '' too)"/>
   <arg name="arrlength" default="yaml" doc="point_creator window length [points] (yaml: keep config/robot.yaml's; '' too)"/>
+  <arg name="start_at" default="yaml" doc="point_creator start: first | nearest (the nearest point ahead) (yaml: keep config/robot.yaml's; '' too)"/>
 
   <arg name="respawn" default="true" doc="restart the nodes (not point_creator) 1 s after they exit (see above)"/>
 
@@ -98,6 +99,7 @@
       <param if="$(eval arg('d_switch') not in ('', 'yaml'))" name="d_switch" type="double" value="$(arg d_switch)"/>
       <param if="$(eval arg('d_e_switch') not in ('', 'yaml'))" name="d_e_switch" type="int" value="$(arg d_e_switch)"/>
       <param if="$(eval arg('arrlength') not in ('', 'yaml'))" name="arrlength" type="int" value="$(arg arrlength)"/>
+      <param if="$(eval arg('start_at') not in ('', 'yaml'))" name="start_at" type="str" value="$(arg start_at)"/>
     </node>
 
     <node if="$(arg autopilot)" pkg="odometry_source" type="odometry_source" name="odometry_source" output="screen"

@@ -35,10 +35,12 @@
   <arg name="d_switch" default="yaml" doc="point_creator switch distance [m] (yaml: keep config/robot.yaml's; '' too)"/>
   <arg name="d_e_switch" default="yaml" doc="point_creator stall count [calls] (yaml: keep config/robot.yaml's; '' too)"/>
   <arg name="arrlength" default="yaml" doc="point_creator window [points] (yaml: keep config/robot.yaml's; '' too)"/>
+  <arg name="start_at" default="yaml" doc="point_creator start: first | nearest (the nearest point ahead) (yaml: keep config/robot.yaml's; '' too)"/>
   <arg name="seed" default="1" doc="seed of every noise source of fake_robot"/>
   <arg name="speedup" default="1.0" doc="sim time runs this many times faster than wall time"/>
-  <arg name="start_offset_m" default="0.0" doc="start this far LEFT of the track's first point [m]"/>
+  <arg name="start_offset_m" default="0.0" doc="start this far LEFT of the track's start point (first point, or start_station_m) [m]"/>
   <arg name="start_yaw_rad" default="0.0" doc="start heading relative to the track's start heading, CCW [rad]"/>
+  <arg name="start_station_m" default="0.0" doc="start this far along the track, with its heading there (0: its first point); start_offset_m, start_yaw_rad apply from there [m]"/>
   <arg name="autopilot" default="true"
        doc="false: no point_creator, odometry_source nor sim_monitor; keyboard_steering drives (teach.launch)"/>
   <arg name="teach" default="false" doc="true: record_run prints the make_track command for the bag at the end (teach.launch)"/>
@@ -90,6 +92,7 @@
       <param name="speedup" type="double" value="$(arg speedup)"/>
       <param name="start_offset_m" type="double" value="$(arg start_offset_m)"/>
       <param name="start_yaw_rad" type="double" value="$(arg start_yaw_rad)"/>
+      <param name="start_station_m" type="double" value="$(arg start_station_m)"/>
       <param name="gps_port" type="int" value="$(arg gps_port)"/>
       <param name="input" type="str" value="$(arg input)"/>
       <rosparam param="gps_events" subst_value="true">$(arg gps_events)</rosparam>
@@ -124,6 +127,7 @@
       <param if="$(eval arg('d_switch') not in ('', 'yaml'))" name="d_switch" type="double" value="$(arg d_switch)"/>
       <param if="$(eval arg('d_e_switch') not in ('', 'yaml'))" name="d_e_switch" type="int" value="$(arg d_e_switch)"/>
       <param if="$(eval arg('arrlength') not in ('', 'yaml'))" name="arrlength" type="int" value="$(arg arrlength)"/>
+      <param if="$(eval arg('start_at') not in ('', 'yaml'))" name="start_at" type="str" value="$(arg start_at)"/>
     </node>
 
     <node if="$(arg autopilot)" pkg="odometry_source" type="odometry_source" name="odometry_source" output="screen"

@@ -12,7 +12,8 @@ from p2p_nav_core.geo.angles import yaw_to_quaternion
 from p2p_nav_core.nmea.write import QUALITY_INVALID, QUALITY_RTK_FIXED, QUALITY_RTK_FLOAT
 from p2p_nav_core.sim.plant import (DiffDrivePlant, GpsEvent, GpsModel, GpsParams, ImuFault,
                                     ImuModel, ImuParams, PlantParams, PlantState, SimRandom,
-                                    StateHistory, start_pose, track_start_heading)
+                                    StateHistory, start_pose, track_heading_at,
+                                    track_start_heading)
 
 V100 = (100 + 71.43) / 421.3      # 0.406907 m/s: wheel speed at DAC 100
 V300 = (300 + 71.43) / 421.3      # 0.881628 m/s: the cap (DAC 300)
@@ -175,6 +176,26 @@ def test_start_pose_relative_to_the_first_segment():
     north = [[5.0, 5.0], [5.0, 6.0], [5.0, 9.0]]
     x, y, th = start_pose(north, start_offset_m=-0.5)   # 0.5 m right of a north line: east
     assert (x, y, th) == (pytest.approx(5.5), pytest.approx(5.0), pytest.approx(math.pi / 2))
+
+
+def test_start_pose_mid_track():
+    # an L: 4 m east, then 4 m north. 2 m along: (2, 0) heading east; 0.5 m left of it is
+    # (2, 0.5). 6 m along: (4, 2) heading north (the chord 6 -> 7 m lies on the north leg);
+    # 0.5 m left of a north heading is west: (3.5, 2); turned 0.1 rad: pi/2 + 0.1.
+    ell = [[0.0, 0.0], [4.0, 0.0], [4.0, 4.0]]
+    assert start_pose(ell, start_offset_m=0.5, start_station_m=2.0) == (
+        pytest.approx(2.0), pytest.approx(0.5), pytest.approx(0.0))
+    assert start_pose(ell, -0.0, 0.1, start_station_m=6.0) == (
+        pytest.approx(4.0), pytest.approx(2.0), pytest.approx(math.pi / 2 + 0.1))
+    x, y, th = start_pose(ell, start_offset_m=0.5, start_station_m=6.0)
+    assert (x, y) == (pytest.approx(3.5), pytest.approx(2.0))
+    # at the very end: the heading of the last 1 m (north); past it: refused by name
+    assert start_pose(ell, start_station_m=8.0) == (
+        pytest.approx(4.0), pytest.approx(4.0), pytest.approx(math.pi / 2))
+    assert track_heading_at(ell, 3.5) == pytest.approx(math.atan2(0.5, 0.5))  # (3.5,0)->(4,.5)
+    for bad in (8.5, -0.1, float('nan')):
+        with pytest.raises(ValueError, match='start_station_m'):
+            start_pose(ell, start_station_m=bad)
 
 
 def test_start_heading_uses_a_chord_not_the_first_tiny_segment():

@@ -41,6 +41,7 @@ NODE_DEFAULTS = {
     'seed': 0,
     'speedup': 1.0,
     'input': 'steering',
+    'start_station_m': 0.0,      # start this far along the track (m); offset, yaw from there
     'start_offset_m': 0.0,
     'start_yaw_rad': 0.0,
     'start_time_unix_s': 1535018400.0,   # 2018-08-23 10:00:00 UTC
@@ -103,6 +104,7 @@ class SimConfig:
     input: str
     start_offset_m: float
     start_yaw_rad: float
+    start_station_m: float
     start_time_unix_s: float
     gps_host: str
     gps_port: int
@@ -187,6 +189,9 @@ def read_config(get):
     d['input'] = p.string('input', dflt['input'], choices=INPUTS)
     for k in ('start_offset_m', 'start_yaw_rad'):
         d[k] = p.number(k, dflt[k])
+    # at most the track's length: checked by the node, which loads the track
+    d['start_station_m'] = p.number('start_station_m', dflt['start_station_m'],
+                                    nonnegative=True)
     # > 0: sim time 0 means "no clock yet" to ROS
     d['start_time_unix_s'] = p.number('start_time_unix_s', dflt['start_time_unix_s'],
                                       positive=True)

@@ -95,7 +95,13 @@ class FakeRobot:
         else:
             self.frame = LocalFrame(*track.first)
         track_xy = self.frame.points_to_local(track.latlon)
-        x0, y0, th0 = start_pose(track_xy, cfg.start_offset_m, cfg.start_yaw_rad)
+        try:
+            x0, y0, th0 = start_pose(track_xy, cfg.start_offset_m, cfg.start_yaw_rad,
+                                     start_station_m=cfg.start_station_m)
+        except ValueError as e:
+            if not str(e).startswith('start_'):
+                raise                           # the track itself (no length)
+            raise ParamError(f'~{e} ({cfg.track_file})') from None
 
         self.use_sim_time = bool(rospy.get_param('/use_sim_time', False))
         self.speedup = cfg.speedup

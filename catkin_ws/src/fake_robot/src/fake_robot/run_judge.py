@@ -13,6 +13,13 @@ The cross-track errors are those of the ground-truth positions of the turning ce
 against the reference track (:mod:`p2p_nav_core.runs.evaluation`: signed, left positive,
 positions projecting before the start or beyond the end dropped), from the first motion
 to the end of the track (or of the run).
+
+A run may start anywhere on the track (fake_robot ``~start_station_m`` with point_creator
+``~start_at: nearest``): "finished" is point_creator's ``track_complete``, i.e. the last
+point reached, wherever the run began; ``start_station_m`` in the summary is the station of
+the first ground-truth sample, and ``covered_fraction`` stays the share of the WHOLE track,
+so a run started at s0 covers at most (length - s0) / length of it. The stuck rule counts
+progress from where the robot started.
 """
 import math
 
@@ -217,6 +224,7 @@ class RunJudge:
             'sim_duration_s': (r(self.t_end - self.t_start)
                                if self.t_end is not None and self.t_start is not None else None),
             'distance_driven_m': r(driven),
+            'start_station_m': r(self._along[0]) if self._along else None,
             'progress_m': r(self._best_along) if self._best_along > -math.inf else None,
             'final_speed_mps': r(self._v[-1], 4) if self._v else None,
             'n_ground_truth': len(self._t),
@@ -239,8 +247,10 @@ def format_summary(s, title='p2p_nav sim summary'):
     else:
         lines.append(f"finished: NO ({s['reason']}); reached {s['progress_m']} m of "
                      f"{s['track_length_m']} m")
-    lines.append(f"track length: {s['track_length_m']} m, driven {s['distance_driven_m']} m, "
-                 f"sim time {s['sim_duration_s']} s")
+    start = s.get('start_station_m')
+    began = f" (started at {start} m)" if start is not None and start > 0.5 else ''
+    lines.append(f"track length: {s['track_length_m']} m{began}, driven "
+                 f"{s['distance_driven_m']} m, sim time {s['sim_duration_s']} s")
     for key, label in (('cross_track', 'cross-track error vs ground truth'),
                        ('cross_track_after_settle', 'after the first '
                         f"{s.get('settle_distance_m')} m")):

@@ -207,34 +207,54 @@ class DiffDrivePlant:
 # Start pose
 
 
+def track_heading_at(track_xy, station_m=0.0, chord_m=1.0):
+    """Heading (rad, ENU) of a track at ``station_m`` metres along it, along a chord.
+
+    ``track_xy``: (N, 2) m, or a :class:`Polyline`. From the point at ``station_m`` to the
+    point ``chord_m`` further along; within ``chord_m`` of the end, along the last
+    ``chord_m`` (the whole track if shorter). A chord rather than one 2 cm segment, so
+    digitising noise of dense tracks does not tilt the heading.
+    """
+    line = track_xy if isinstance(track_xy, Polyline) else Polyline(track_xy)
+    length = line.length_m
+    s0 = min(max(station_m, 0.0), length)
+    s1 = min(s0 + chord_m, length)
+    if s1 - s0 < min(chord_m, length):
+        s0 = max(length - chord_m, 0.0)
+    x = np.interp([s0, s1], line.stations, line.points[:, 0])
+    y = np.interp([s0, s1], line.stations, line.points[:, 1])
+    return math.atan2(y[1] - y[0], x[1] - x[0])
+
+
 def track_start_heading(track_xy, chord_m=1.0):
     """Heading (rad, ENU) of the start of a track, along a chord of ``chord_m`` metres.
 
     ``track_xy``: (N, 2) m, or a :class:`Polyline`. From the first point to the point
-    ``chord_m`` further along (the whole track if shorter). A chord rather than the first
-    2 cm segment, so digitising noise of dense tracks does not tilt the start.
+    ``chord_m`` further along (the whole track if shorter): :func:`track_heading_at` 0.
     """
-    line = track_xy if isinstance(track_xy, Polyline) else Polyline(track_xy)
-    s = min(chord_m, line.length_m)
-    p0 = line.points[0]
-    x = np.interp(s, line.stations, line.points[:, 0])
-    y = np.interp(s, line.stations, line.points[:, 1])
-    return math.atan2(y - p0[1], x - p0[0])
+    return track_heading_at(track_xy, 0.0, chord_m)
 
 
-def start_pose(track_xy, start_offset_m=0.0, start_yaw_rad=0.0, chord_m=1.0):
-    """(x m, y m, theta rad) of a start beside the first track point, turned from its heading.
+def start_pose(track_xy, start_offset_m=0.0, start_yaw_rad=0.0, chord_m=1.0,
+               start_station_m=0.0):
+    """(x m, y m, theta rad) of a start beside a track point, turned from its heading.
 
-    The start is ``start_offset_m`` to the LEFT of the first track point (negative: right)
-    and ``start_yaw_rad`` counter-clockwise from the track's start heading
-    (:func:`track_start_heading` along ``chord_m``). ``track_xy``: (N, 2) m, or a
-    :class:`Polyline`.
+    The start is ``start_offset_m`` to the LEFT (negative: right) of the track's point
+    ``start_station_m`` metres along it (0: the first point; at most the track's length,
+    else ValueError naming it), and ``start_yaw_rad`` counter-clockwise from the track's
+    heading there (:func:`track_heading_at` along ``chord_m``). ``track_xy``: (N, 2) m, or
+    a :class:`Polyline`.
     """
     _finite('start_offset_m', start_offset_m)
     _finite('start_yaw_rad', start_yaw_rad)
+    _finite('start_station_m', start_station_m)
     line = track_xy if isinstance(track_xy, Polyline) else Polyline(track_xy)
-    h = track_start_heading(line, chord_m)
-    x0, y0 = line.points[0]
+    if not 0.0 <= start_station_m <= line.length_m:
+        raise ValueError(f'start_station_m must lie on the track, 0 .. {line.length_m:.3f} m, '
+                         f'got {start_station_m}')
+    h = track_heading_at(line, start_station_m, chord_m)
+    x0 = float(np.interp(start_station_m, line.stations, line.points[:, 0]))
+    y0 = float(np.interp(start_station_m, line.stations, line.points[:, 1]))
     return (float(x0 - start_offset_m * math.sin(h)), float(y0 + start_offset_m * math.cos(h)),
             wrap_angle(h + start_yaw_rad))
 
