@@ -42,6 +42,8 @@ point_creator:
   # datum_lat: 50.98         # map origin latitude [deg] (unset = first waypoint; set with datum_lon)
   # datum_lon: 3.78          # map origin longitude [deg] (unset = first waypoint; set with datum_lat)
   frame_id: map              # frame of reference_path and target_point [-]
+  start_at: first            # first = point 0; nearest = the nearest point ahead of the robot at the first call [-]; arg start_at
+  line_offset_m: 0.0         # shift the whole line sideways, left positive, live (dynamic_reconfigure), within +-2 [m]
 
 odometry_source:
   rate_hz: 20.0              # Kalman prediction and control rate [Hz]

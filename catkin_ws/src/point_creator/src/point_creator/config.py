@@ -10,6 +10,9 @@ from p2p_nav_core.control.trajectory import (DEFAULT_ARRLENGTH, DEFAULT_D_E_SWIT
 from p2p_nav_core.geo.waypoints import DEFAULT_MAX_GAP_M
 from p2p_nav_runtime.params import REQUIRED, ParamError
 
+#: ``~line_offset_m`` bound (m): a nudge corrects a line recorded a little off (an antenna
+#: moved, a drifted base); a line metres away is another track (make_track --parallel).
+MAX_LINE_OFFSET_M = 2.0
 
 #: The parameters that can be changed while running (dynamic_reconfigure,
 #: cfg/PointCreator.cfg): name -> (type, default, lowest, highest, meaning [unit]). The same
@@ -21,7 +24,13 @@ LIVE = {
                  'advance the target when the robot is this close to it [m]'),
     'd_e_switch': (int, DEFAULT_D_E_SWITCH, 1, 100000,
                    '... or when the distance did not change for this many calls [calls]'),
+    'line_offset_m': (float, 0.0, -MAX_LINE_OFFSET_M, MAX_LINE_OFFSET_M,
+                      'shift the whole line sideways, left positive [m]'),
 }
+
+#: ``~start_at``: ``first`` = point 0 (the authors' rule), ``nearest`` = at the first point
+#: call, the nearest point ahead of the robot (p2p_nav_core.control.trajectory.nearest_ahead).
+START_AT = ('first', 'nearest')
 
 
 def read_live(params):
@@ -46,6 +55,8 @@ class PointCreatorConfig:
     frame_id: str               # frame of reference_path and target_point
     datum_lat: object           # map origin (deg), None: the first waypoint
     datum_lon: object
+    start_at: str               # first | nearest
+    line_offset_m: float        # the line shifted this far left (m; live)
 
 
 def read_config(params):
@@ -65,5 +76,7 @@ def read_config(params):
                          'the first waypoint is the datum)')
     datum_lat = params.number('datum_lat', REQUIRED) if has_lat else None
     datum_lon = params.number('datum_lon', REQUIRED) if has_lon else None
+    start_at = params.string('start_at', 'first', choices=START_AT, lower=True)
     return PointCreatorConfig(waypoint_file, arrlength, d_switch, d_e_switch, d_traject,
-                              max_gap_m, frame_id, datum_lat, datum_lon)
+                              max_gap_m, frame_id, datum_lat, datum_lon, start_at,
+                              live['line_offset_m'])

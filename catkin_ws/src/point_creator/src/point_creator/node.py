@@ -8,6 +8,16 @@ Loads ``~waypoint_file`` (required), converts it to the ``map`` frame (datum
 authors' window algorithm (:class:`p2p_nav_core.control.trajectory.PointTracker`) for the request
 pose, publishes the target on ``target_point`` and returns x_e, y_e (paper eq. 1) and
 theta_e. At the end of the track the service fails and ``track_complete`` becomes true.
+
+``~start_at``: ``first`` (default) starts at point 0; ``nearest`` locks on, at the first
+point call, to the nearest track point ahead of the request pose (track direction within
+90 deg of its heading: :func:`p2p_nav_core.control.trajectory.nearest_ahead`), so a robot
+placed mid-line or restarted after a stop drives on; the log says which point and why.
+
+``~line_offset_m`` (live, dynamic_reconfigure): the whole track shifted that far to its
+left (negative: right), point for point (:func:`p2p_nav_core.geo.polyline.offset_points`,
+mitred corners); the target keeps its index, so it moves by the change of the offset (on a
+straight part exactly), and ``reference_path`` and ``target_point`` are republished shifted.
 """
 import math
 import threading
@@ -21,6 +31,7 @@ from std_msgs.msg import Bool
 from p2p_nav_core.control.trajectory import PointTracker, TrackComplete
 from p2p_nav_core.geo.angles import yaw_to_quaternion
 from p2p_nav_core.geo.geodesy import GeodesyError
+from p2p_nav_core.geo.polyline import offset_points
 from p2p_nav_core.geo.waypoints import WaypointError
 from p2p_nav_runtime import diagnostics
 from p2p_nav_runtime.params import ParamError, Params
@@ -49,8 +60,14 @@ class PointCreator:
         except ValueError as e:      # resampling of a track without length
             raise ParamError(f'~waypoint_file {cfg.waypoint_file}: {e}') from None
         self.track = track
-        self.tracker = PointTracker(track.points_xy, cfg.arrlength, cfg.d_switch,
-                                    cfg.d_e_switch)
+        self.start_at = cfg.start_at
+        self.line_offset_m = cfg.line_offset_m
+        try:
+            points = offset_points(track.points_xy, cfg.line_offset_m)
+        except ValueError as e:      # a track without length has no side
+            raise ParamError(f'~line_offset_m {cfg.line_offset_m:g}: {e}') from None
+        self.tracker = PointTracker(points, cfg.arrlength, cfg.d_switch, cfg.d_e_switch)
+        self._locked = cfg.start_at == 'first'     # nearest: at the first point call
         self._lock = threading.Lock()
         self._calls = 0             # point service calls answered
         self._config = None         # the dynamic_reconfigure configuration in force
@@ -70,10 +87,11 @@ class PointCreator:
         # last: a call may come the moment it is advertised, and its handler uses the above
         self.service = rospy.Service('point', GetPoint, self._handle_point)
         rospy.loginfo('point_creator: %d points from %s (%d in the file, d_traject %g m), '
-                      'datum %.9f, %.9f; arrlength %d, d_switch %g m, d_e_switch %d',
+                      'datum %.9f, %.9f; arrlength %d, d_switch %g m, d_e_switch %d; '
+                      'start at %s point, line offset %+.3f m',
                       len(track.points_xy), track.source, track.n_file_points, cfg.d_traject,
                       track.frame.datum_lat, track.frame.datum_lon, cfg.arrlength,
-                      cfg.d_switch, cfg.d_e_switch)
+                      cfg.d_switch, cfg.d_e_switch, cfg.start_at, cfg.line_offset_m)
 
     def _diagnose(self, stat):
         """track: always OK (point_creator has no fault of its own: a bad file stops it at
@@ -81,6 +99,7 @@ class PointCreator:
         with self._lock:
             index, n = self.tracker.index, len(self.track.points_xy)
             complete, calls = self._complete_published, self._calls
+            offset = self.line_offset_m
         done = index / max(1, n - 1)
         stat.summary(diagnostics.OK, 'track complete' if complete else
                      f'target point {index + 1} of {n} ({100.0 * done:.0f} %)')
@@ -88,17 +107,25 @@ class PointCreator:
         stat.add('points', n)
         stat.add('fraction done', f'{done:.3f}')
         stat.add('point calls', calls)
+        stat.add('start at', self.start_at)
+        stat.add('line offset [m]', f'{offset:+.3f}')
         stat.add('file', self.track.source)
         return stat
 
     def _on_reconfigure(self, config, _level):
         """dynamic_reconfigure: arrlength, d_switch, d_e_switch from the next call on (the
-        server refused values out of range)."""
+        server refused values out of range); line_offset_m at once (:meth:`_shift`)."""
         try:
             live = read_live(Params(lambda n, d: config.get(n, d)))
         except ParamError as e:
             rospy.logwarn(f'point_creator: refused: {e}')
             return self._config if self._config is not None else config
+        if live['line_offset_m'] != self.line_offset_m:
+            try:
+                self._shift(live['line_offset_m'])
+            except ValueError as e:
+                rospy.logwarn(f'point_creator: line_offset_m refused: {e}')
+                return self._config if self._config is not None else config
         with self._lock:
             t = self.tracker
             changed = (t.arrlength, t.d_switch, t.d_e_switch) != (
@@ -111,11 +138,41 @@ class PointCreator:
         self._config = config
         return config
 
-    def _path_msg(self, stamp):
+    def _shift(self, offset_m):
+        """The whole track ``offset_m`` to its left, now: the tracker keeps its target index
+        (no point is searched again), so the target moves sideways by the change of the
+        offset (times the corner factor at a corner); reference_path and, once there is a
+        target, target_point are republished. Raises ValueError (a track without length)."""
+        points = offset_points(self.track.points_xy, offset_m)
+        with self._lock:
+            before = self.tracker.target
+            self.tracker.set_points(points)
+            old, self.line_offset_m = self.line_offset_m, offset_m
+            index, target = self.tracker.index, self.tracker.target
+            aiming = self._calls > 0 and not self._complete_published
+        now = rospy.get_rostime()
+        self.path_pub.publish(self._path_msg(now, points))
+        if aiming:
+            self._publish_target(now, target)
+        rospy.loginfo('point_creator: line offset now %+.3f m (was %+.3f m): target %d moved '
+                      '%.3f m, reference_path republished', offset_m, old, index,
+                      math.hypot(target[0] - before[0], target[1] - before[1]))
+
+    def _publish_target(self, stamp, target):
+        msg = PointStamped()
+        msg.header.stamp = stamp
+        msg.header.frame_id = self.frame_id
+        msg.point.x, msg.point.y = target
+        self.target_pub.publish(msg)
+
+    def _path_msg(self, stamp, points=None):
+        """The track (``points``, default the tracker's: shifted by the line offset)."""
         msg = Path()
         msg.header.stamp = stamp
         msg.header.frame_id = self.frame_id
-        for (x, y), yaw in zip(self.track.points_xy, path_yaws(self.track.points_xy)):
+        if points is None:
+            points = self.tracker.points
+        for (x, y), yaw in zip(points, path_yaws(points)):
             pose = PoseStamped()
             pose.header = msg.header
             pose.pose.position.x = float(x)
@@ -137,6 +194,23 @@ class PointCreator:
         msg.position_covariance_type = NavSatFix.COVARIANCE_TYPE_UNKNOWN
         return msg
 
+    def _log_lock_on(self, lock, req):
+        """Which point start_at nearest locked on to, and why (once, at the first call)."""
+        n = len(self.tracker.points)
+        if lock is None:
+            rospy.logwarn('point_creator: start_at nearest: no track point ahead of the robot '
+                          '(x %.3f, y %.3f, heading %.1f deg): every point\'s track direction '
+                          'is more than 90 deg off; starting at point 0 as start_at first',
+                          req.x, req.y, math.degrees(req.theta))
+            return
+        rospy.loginfo('point_creator: start_at nearest: locked on to point %d of %d: the '
+                      'nearest (%.3f m) of the %d points whose track direction is within 90 '
+                      'deg of the robot heading (x %.3f, y %.3f, heading %.1f deg; %.1f deg '
+                      'off there)%s', lock.index, n, lock.distance_m, lock.candidates,
+                      req.x, req.y, math.degrees(req.theta),
+                      math.degrees(lock.heading_diff_rad),
+                      f', point {lock.nearest} lay behind the robot' if lock.behind else '')
+
     def _handle_point(self, req):
         if not all(math.isfinite(v) for v in (req.x, req.y, req.theta)):
             rospy.logwarn_throttle(5.0, 'point: request pose is not finite (x=%s, y=%s, '
@@ -145,6 +219,11 @@ class PointCreator:
                 f'request pose must be finite, got x={req.x}, y={req.y}, theta={req.theta}')
         with self._lock:
             self._calls += 1
+            lock = None
+            if not self._locked:
+                self._locked = True
+                lock = self.tracker.lock_on(req.x, req.y, req.theta)
+                self._log_lock_on(lock, req)
             before = self.tracker.index
             try:
                 e = self.tracker.update(req.x, req.y, req.theta)
@@ -159,10 +238,9 @@ class PointCreator:
         if index != before:
             rospy.logdebug('point_creator: target %d/%d (%.3f, %.3f)', index,
                            len(self.track.points_xy) - 1, tx, ty)
-        msg = PointStamped()
-        msg.header.stamp = rospy.get_rostime()
-        msg.header.frame_id = self.frame_id
-        msg.point.x, msg.point.y = tx, ty
-        self.target_pub.publish(msg)
+        if lock is not None:
+            rospy.loginfo('point_creator: start_at nearest: first target point %d (%.3f, '
+                          '%.3f) after the d_switch rule', index, tx, ty)
+        self._publish_target(rospy.get_rostime(), (tx, ty))
         return GetPointResponse(x_e=e.x_e, y_e=e.y_e, theta_e=e.theta_e)
 
