@@ -1,0 +1,32 @@
+"""point_creator.config: start_at and the live line_offset_m (no ROS master needed)."""
+import pytest
+
+from p2p_nav_runtime.params import ParamError, Params
+from point_creator.config import LIVE, MAX_LINE_OFFSET_M, read_config
+
+
+def cfg(**params):
+    params.setdefault('waypoint_file', 'track.csv')
+    return read_config(Params(lambda name, default: params.get(name, default)))
+
+
+def test_start_at_and_line_offset_defaults_and_values():
+    c = cfg()
+    assert c.start_at == 'first' and c.line_offset_m == 0.0
+    c = cfg(start_at='Nearest', line_offset_m=-0.25)
+    assert c.start_at == 'nearest' and c.line_offset_m == -0.25
+    # the live bound is the start-up bound: +-2 m
+    assert LIVE['line_offset_m'][2:4] == (-MAX_LINE_OFFSET_M, MAX_LINE_OFFSET_M) == (-2.0, 2.0)
+    assert cfg(line_offset_m=2.0).line_offset_m == 2.0
+
+
+@pytest.mark.parametrize('params, name', [
+    ({'start_at': 'middle'}, '~start_at'),
+    ({'start_at': 3}, '~start_at'),
+    ({'line_offset_m': 2.5}, '~line_offset_m'),
+    ({'line_offset_m': float('nan')}, '~line_offset_m'),
+    ({'line_offset_m': 'left'}, '~line_offset_m'),
+])
+def test_bad_values_are_refused_by_name(params, name):
+    with pytest.raises(ParamError, match=name):
+        cfg(**params)
