@@ -14,6 +14,9 @@ from p2p_nav_core.geo.waypoints import DEFAULT_MAX_GAP_M
 DEFAULT_END_TOLERANCE_M = 0.05
 from p2p_nav_runtime.params import REQUIRED, ParamError
 
+#: ``~line_offset_m`` bound (m): a nudge corrects a line recorded a little off (an antenna
+#: moved, a drifted base); a line metres away is another track (make_track --parallel).
+MAX_LINE_OFFSET_M = 2.0
 
 #: The parameters that can be changed while running (dynamic_reconfigure,
 #: cfg/PointCreator.cfg): name -> (type, default, lowest, highest, meaning [unit]). The same
@@ -25,7 +28,13 @@ LIVE = {
                  'advance the target when the robot is this close to it [m]'),
     'd_e_switch': (int, DEFAULT_D_E_SWITCH, 1, 100000,
                    '... or when the distance did not change for this many calls [calls]'),
+    'line_offset_m': (float, 0.0, -MAX_LINE_OFFSET_M, MAX_LINE_OFFSET_M,
+                      'shift the whole line sideways, left positive [m]'),
 }
+
+#: ``~start_at``: ``first`` = point 0 (the authors' rule), ``nearest`` = at the first point
+#: call, the nearest point ahead of the robot (p2p_nav_core.control.trajectory.nearest_ahead).
+START_AT = ('first', 'nearest')
 
 
 def read_live(params):
@@ -50,6 +59,8 @@ class PointCreatorConfig:
     frame_id: str               # frame of reference_path and target_point
     datum_lat: object           # map origin (deg), None: the first waypoint
     datum_lon: object
+    start_at: str               # first | nearest
+    line_offset_m: float        # the line shifted this far left (m; live)
     end_tolerance_m: float = DEFAULT_END_TOLERANCE_M    # the end: this far before it (m)
 
 
@@ -72,6 +83,7 @@ def read_config(params):
     datum_lon = params.number('datum_lon', REQUIRED) if has_lon else None
     end_tolerance_m = params.number('end_tolerance_m', DEFAULT_END_TOLERANCE_M,
                                     nonnegative=True)
+    start_at = params.string('start_at', 'first', choices=START_AT, lower=True)
     return PointCreatorConfig(waypoint_file, arrlength, d_switch, d_e_switch, d_traject,
-                              max_gap_m, frame_id, datum_lat, datum_lon,
-                              end_tolerance_m=end_tolerance_m)
+                              max_gap_m, frame_id, datum_lat, datum_lon, start_at,
+                              live['line_offset_m'], end_tolerance_m)
