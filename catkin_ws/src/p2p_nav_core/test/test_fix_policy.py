@@ -86,6 +86,7 @@ def test_bad_parameters():
 def test_navsat_fix_types_map_to_policy_types():
     assert NAVSAT_FIX_TYPES['RTK float'] == 'rtk_float'
     assert NAVSAT_FIX_TYPES['SBAS'] == 'dgps'
+    assert NAVSAT_FIX_TYPES['GBAS'] == 'rtk_float'         # RTK, fixed or float unknown
     assert set(NAVSAT_FIX_TYPES.values()) <= {'none', 'single', 'dgps', 'rtk_fixed',
                                               'rtk_float'}
 
@@ -122,3 +123,20 @@ def test_relaxing_in_steps():
     assert p.update(2.6, 'rtk_fixed').action == 'slow'
     assert p.update(2.95, 'rtk_fixed').action == 'slow'
     assert p.update(3.0, 'rtk_fixed').action == 'continue'
+
+
+def test_time_going_back_forgets_the_hold():
+    p = FixTypePolicy(on_float='slow', hold_s=2.0)
+    p.update(10.0, 'rtk_float')
+    p.update(10.5, 'rtk_fixed')
+    # the clock went back (a restarted sim): the old hold does not count; the first fix
+    # type acts at once
+    assert p.update(1.0, 'rtk_fixed').action == 'continue'
+
+
+def test_stricter_of_two_types():
+    p = FixTypePolicy(on_float='slow', on_single='stop')
+    assert p.stricter('rtk_fixed', 'rtk_float') == 'rtk_float'
+    assert p.stricter('rtk_float', 'rtk_fixed') == 'rtk_float'
+    assert p.stricter('single', 'rtk_float') == 'single'
+    assert p.stricter('rtk_fixed', 'rtk_fixed') == 'rtk_fixed'

@@ -212,7 +212,7 @@ def test_record_topic_list():
     robot = record_topics(sim=False)
     for t in ('fix', 'vel', 'imu', 'cmd_vel', 'steering_topic', 'odom', 'reference_path',
               'target_point', 'map_datum', 'track_complete', '/tf', '/diagnostics',
-              'run_status'):
+              'run_status', 'gnss_status'):
         assert t in robot
     for node in ('odometry_source', 'point_creator', 'drive_controller'):   # live tuning
         assert f'{node}/parameter_descriptions' in robot

@@ -345,3 +345,17 @@ def test_a_long_track_names_its_only_crossing():
     i, j = segments_cross(crossed)
     assert j == len(crossed) - 2
     assert i < j - 1
+
+
+def test_antenna_to_base_moves_a_taught_line_under_the_centre():
+    # a line taught northwards with the antenna 0.3 m ahead and 0.2 m left of the centre:
+    # the centre was 0.3 m south and 0.2 m east (right of a robot facing north)
+    from p2p_nav_core.geo.tracks import antenna_to_base
+    f = LocalFrame(50.98, 3.78)
+    lat, lon = f.to_geodetic(np.zeros(21), np.arange(21) * 0.5)
+    base = antenna_to_base(np.column_stack([lat, lon]), 0.3, 0.2)
+    xy = f.points_to_local(base)
+    assert np.allclose(xy[:, 0], 0.2, atol=1e-6)
+    assert np.allclose(xy[:, 1], np.arange(21) * 0.5 - 0.3, atol=1e-6)
+    same = antenna_to_base(np.column_stack([lat, lon]), 0.0, 0.0)
+    assert np.allclose(same, np.column_stack([lat, lon]))

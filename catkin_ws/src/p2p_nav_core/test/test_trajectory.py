@@ -290,11 +290,12 @@ def test_lock_on_u_track_picks_the_leg_of_the_heading():
 
 
 def test_lock_on_past_the_end_completes_at_once():
-    # robot (4.3, 0) facing east: nearest is the last point (4, 0), behind, and there is
-    # no point after it: start there; 0.3 m < d_switch completes the track
+    # robot (4.3, 0) facing east: the last point is no candidate while others are (a
+    # closed loop); the nearest, (3, 0), is behind: start at the last point; 0.3 m <
+    # d_switch completes the track
     t = PointTracker(LINE, d_switch=0.5)
     lock = t.lock_on(4.3, 0.0, 0.0)
-    assert (lock.index, lock.nearest, lock.behind) == (4, 4, True)
+    assert (lock.index, lock.nearest, lock.behind) == (4, 3, True)
     with pytest.raises(TrackComplete):
         t.update(4.3, 0.0, 0.0)
 
@@ -316,3 +317,44 @@ def test_set_points_keeps_the_target_index():
     assert t.index == 1 and (e.x_e, e.y_e) == pytest.approx((0.7, 0.1), abs=1e-12)
     with pytest.raises(ValueError, match='shape'):
         t.set_points(LINE[:-1])
+
+
+def test_end_line_over_a_chord_not_a_noisy_last_segment():
+    # a dense taught line east (2 cm steps) whose last point wiggles 3 cm north: the end
+    # line stays across the track (the chord is 0.2 m), and a repeated last point is fine
+    pts = [(0.02 * i, 0.0) for i in range(101)]
+    pts[-1] = (2.0, 0.03)
+    t = PointTracker(pts, d_switch=0.5, end_tolerance_m=0.05)
+    assert t.remaining_m(1.9, 0.0) == pytest.approx(0.1, abs=0.01)
+    rep = PointTracker([(0.02 * i, 0.0) for i in range(101)] + [(2.0, 0.0)],
+                       d_switch=0.5, end_tolerance_m=0.05)
+    assert rep.remaining_m(1.9, 0.0) == pytest.approx(0.1)
+
+
+def test_a_stall_within_d_switch_of_the_end_completes():
+    # the robot stops 0.2 m short of the end line (a speed cap in the dead band): after
+    # d_e_switch calls without progress the track is complete, not stuck for ever
+    pts = [(0.1 * i, 0.0) for i in range(21)]
+    t = PointTracker(pts, arrlength=5, d_switch=0.5, d_e_switch=5, end_tolerance_m=0.05)
+    for x in np.arange(0.0, 1.8, 0.05):
+        t.update(x, 0.0, 0.0)
+    for _ in range(5):
+        t.update(1.8, 0.0, 0.0)
+    with pytest.raises(TrackComplete, match='stalled'):
+        t.update(1.8, 0.0, 0.0)
+
+
+def test_lock_on_a_closed_loop_at_its_start_does_not_end_it():
+    # 100 points on a circle of radius 5 m, CCW; the last point is 0.31 m before the first;
+    # a robot 1 cm before the start, heading along the loop, starts at point 0 or 1, not 99
+    a = np.linspace(0.0, 2 * math.pi, 100, endpoint=False)
+    loop = np.c_[5 * np.cos(a), 5 * np.sin(a)]
+    lock = nearest_ahead(loop, 5.0, -0.01, math.pi / 2)
+    assert lock.index in (0, 1)
+    t = PointTracker(loop, d_switch=0.5, end_tolerance_m=0.05)
+    t.lock_on(5.0, -0.01, math.pi / 2)
+    t.update(5.0, -0.01, math.pi / 2)
+    assert not t.complete
+    # an open line: a robot past its end still ends it at once
+    line = [(float(i), 0.0) for i in range(5)]
+    assert nearest_ahead(line, 4.3, 0.0, 0.0).index == 4

@@ -58,6 +58,7 @@ class NtripClient:
         self._latest_fix = None                 # NavSatFix, stored by the callback
         self._gga = None                        # (sequence, sentence), built by the timer
         self._gga_seq = 0
+        self._gga_built_s = None                # ROS time the last GGA was built
         self.diagnostics = None
         if cfg.output == 'serial':
             transport = SerialOutput(cfg.output_serial_port, cfg.output_baud,
@@ -74,7 +75,9 @@ class NtripClient:
             reconnect_max_backoff_s=cfg.reconnect_max_backoff_s)
         if cfg.send_gga:
             self.fix_sub = rospy.Subscriber('fix', NavSatFix, self._on_fix, queue_size=1)
-            self.gga_timer = runtime.timer(cfg.gga_interval_s, self._on_gga_timer)
+            # ticks at most 1 s apart, so the first GGA goes out within 1 s of the first fix
+            # (a VRS caster sends nothing before it), later ones every ~gga_interval_s
+            self.gga_timer = runtime.timer(min(1.0, cfg.gga_interval_s), self._on_gga_timer)
         rospy.loginfo('ntrip_client: %s (NTRIP %d, user %r%s) -> %s, back-off up to %.1f s',
                       self.caster.describe(), cfg.ntrip_version, cfg.username,
                       f', GGA every {cfg.gga_interval_s:g} s' if cfg.send_gga else '',
@@ -93,12 +96,17 @@ class NtripClient:
         fix = self._latest_fix
         if fix is None:
             return
+        now_s = rospy.get_rostime().to_sec()
+        if self._gga is not None and self._gga_built_s is not None and \
+                0.0 <= now_s - self._gga_built_s < self.cfg.gga_interval_s - 1e-3:
+            return
         gga = gga_from_fix(fix.header.stamp.to_sec(), fix.latitude, fix.longitude,
                            fix.altitude, fix.status.status)
         if gga is None:
             return
         self._gga_seq += 1
         self._gga = (self._gga_seq, gga)
+        self._gga_built_s = now_s
 
     def _current_gga(self):
         """The latest GGA for the caster thread: (sequence, sentence) or None."""

@@ -51,7 +51,7 @@ import time
 import numpy as np
 import rospy
 import tf2_ros
-from geometry_msgs.msg import TransformStamped, Twist, TwistStamped
+from geometry_msgs.msg import PointStamped, TransformStamped, Twist, TwistStamped
 from nav_msgs.msg import Odometry, Path
 from sensor_msgs.msg import NavSatFix
 from std_msgs.msg import Bool, String
@@ -61,6 +61,7 @@ from imu_driver.srv import Angle, AngleRequest
 from reach_rs_driver.msg import GnssStatus
 from odometry_source.config import read_config, read_controller
 from p2p_nav_core.control import ControlInput, make_controller
+from p2p_nav_core.control.kinematics import DAC_GAIN_PER_MPS, DAC_OFFSET
 from p2p_nav_core.control.speed import approach_speed, limit_speed
 from p2p_nav_core.estimation.estimator import Fix, Heading, PoseEstimator, Velocity
 from p2p_nav_core.estimation.fix_gate import FixGate
@@ -118,6 +119,13 @@ def status_marker(status, x, y):
     return m
 
 
+NO_CAP = (float('inf'), '', '')     # no speed cap: (m/s, why, what caps it)
+# the policy's fix types as the operator reads them (run_status, diagnostics)
+FIX_TYPE_NAMES = {'rtk_fixed': 'RTK fixed', 'rtk_float': 'RTK float', 'dgps': 'DGPS',
+                  'single': 'single', 'none': 'none', 'dead_reckoning': 'dead reckoning',
+                  'other': 'other'}
+
+
 class InjectedFault(Exception):
     """The test hook's error (``~fault_injection``): a bug the runner must catch."""
 
@@ -135,7 +143,14 @@ class OdometrySourceNode:
         self.fix_policy = FixTypePolicy(cfg.on_float, cfg.on_dgps, cfg.on_single,
                                         cfg.float_speed_mps, cfg.fix_type_hold_s)
         self._decision = None       # the fix-type policy's last Decision
-        self._speed_cap = (float('inf'), '', '')    # the last cap (m/s), why, what
+        self._speed_cap = NO_CAP        # the last cycle's cap (m/s), why, what
+        self._target = None             # point_creator's target_point (x, y), map frame
+        dead_band_mps = -DAC_OFFSET / DAC_GAIN_PER_MPS
+        for name in ('float_speed_mps', 'end_speed_mps'):
+            if getattr(cfg, name) <= dead_band_mps:
+                rospy.logwarn(f'odometry_source: ~{name} {getattr(cfg, name):g} m/s is in the '
+                              f'DAC dead band of the authors\' fit ({dead_band_mps:.2f} m/s): '
+                              f'a straight wheel command that slow does not turn the wheels')
         self.gate = gate
         self.controller_name, self._gains = cfg.controller, dict(cfg.gains)
         self.controller = make_controller(cfg.controller, **cfg.gains)
@@ -183,11 +198,13 @@ class OdometrySourceNode:
         self._cycle_time = diagnostics.DurationMeter()     # wall time of a cycle's work
         self._snapshot = None       # (x, y, speed, position sigma) of the last estimate
         self._fix_type = 'unknown'
+        self._policy_type = None    # the fix type the policy acted on in the last cycle
         self._speed_ema = 0.0
         self._track = None          # Polyline of reference_path
         self.status_pub = rospy.Publisher('run_status', RunStatus, queue_size=1, latch=True)
         self.marker_pub = rospy.Publisher('run_status_marker', Marker, queue_size=1)
         rospy.Subscriber('reference_path', Path, self._on_path, queue_size=1)
+        rospy.Subscriber('target_point', PointStamped, self._on_target, queue_size=1)
         self.diagnostics = diagnostics.start(runtime, rospy.resolve_name('cmd_vel'),
                                              [('control', self._diagnose)])
         self.timer = runtime.timer(self.period_s, self._on_timer)
@@ -238,6 +255,9 @@ class OdometrySourceNode:
         with self._lock:
             self._vel = (msg, rospy.get_rostime())
             self._vel_new = True
+
+    def _on_target(self, msg):
+        self._target = (msg.point.x, msg.point.y)
 
     def _on_gnss(self, msg):
         with self._lock:
@@ -323,12 +343,15 @@ class OdometrySourceNode:
                                   complete, stopped, gnss)
         if reason:
             self._reset_controller()
+            self._speed_cap = NO_CAP
         with self._cmd_lock:
             if self._shutting_down:
                 return
             self._publish_cmd(cmd)
         self.estimator.set_command(now.to_sec(), cmd)
-        if fix is not None:
+        if self._policy_type is not None:
+            self._fix_type = FIX_TYPE_NAMES.get(self._policy_type, self._policy_type)
+        elif fix is not None:
             m = fix[0]
             self._fix_type = fix_type(m.status.status, m.position_covariance,
                                       m.position_covariance_type)
@@ -381,20 +404,25 @@ class OdometrySourceNode:
             return None, f'estimation failed ({e}); filter reset'
 
     def _policy_fix_type(self, now_s, fix_msg, gnss):
-        """The fix type the policy acts on: the receiver's own (gnss_status) while it comes
-        with the fixes, else what the NavSatFix shows (its covariance tells RTK float)."""
+        """The fix type the policy acts on: the stricter of the receiver's own (gnss_status,
+        while it comes with the fixes) and what the NavSatFix shows (RTK fixed or float by
+        its covariance). The stricter, because the two can be one epoch apart (a new float
+        fix with the last fixed status) and a NavSatFix from another driver has no status."""
+        shown = NAVSAT_FIX_TYPES.get(fix_type(fix_msg.status.status, fix_msg.position_covariance,
+                                              fix_msg.position_covariance_type), 'other')
         if gnss is not None and now_s - gnss[1].to_sec() <= 2.0 * self.cfg.fix_timeout_s:
-            return gnss[0].fix_type
-        shown = fix_type(fix_msg.status.status, fix_msg.position_covariance,
-                         fix_msg.position_covariance_type)
-        return NAVSAT_FIX_TYPES.get(shown, 'other')
+            return self.fix_policy.stricter(gnss[0].fix_type, shown)
+        return shown
 
     def _cap(self, cmd):
         """The command under the fix-type policy's cap and the approach to the end; logs
         when what caps the speed changes."""
         cap, why, kind = self._decision.speed_limit_mps, self._decision.reason, 'fix type'
-        track = self._track
-        if track is not None:
+        track, target = self._track, self._target
+        # the approach: only while the target is the track's last point, so that a closed
+        # loop, whose start is as near to its end, does not start capped
+        if track is not None and target is not None and math.hypot(
+                target[0] - track.points[-1][0], target[1] - track.points[-1][1]) < 1e-3:
             x, y, _ = self.estimator.pose
             remaining = track.length_m - track.project(x, y).along_track_m
             end = approach_speed(remaining, self.cfg.end_decel_mps2, self.cfg.end_speed_mps)
@@ -431,6 +459,9 @@ class OdometrySourceNode:
         problem = fix_problem(msg.status.status, msg.latitude, msg.longitude,
                               now_s - stamp_s + self.period_s, self.cfg.fix_timeout_s)
         if problem:
+            # no usable fix is the worst fix type: coming back needs the policy's hold
+            self._decision = self.fix_policy.update(now_s, 'none')
+            self._policy_type = 'none'
             if self.estimator.initialized:
                 self.estimator.reset()
                 problem += '; filter reset'
@@ -488,7 +519,8 @@ class OdometrySourceNode:
         if not self.estimator.trusted:
             return ZERO, (f'waiting for {self.gate.consistent_fixes} consistent GPS fixes '
                           f'in a row')
-        self._decision = self.fix_policy.update(now_s, self._policy_fix_type(now_s, msg, gnss))
+        self._policy_type = self._policy_fix_type(now_s, msg, gnss)
+        self._decision = self.fix_policy.update(now_s, self._policy_type)
         if stopped:
             return ZERO, stopped
         if complete:

@@ -12,7 +12,8 @@ theta_e. At the end of the track the service fails and ``track_complete`` become
 ``~start_at``: ``first`` (default) starts at point 0; ``nearest`` locks on, at the first
 point call, to the nearest track point ahead of the request pose (track direction within
 90 deg of its heading: :func:`p2p_nav_core.control.trajectory.nearest_ahead`), so a robot
-placed mid-line or restarted after a stop drives on; the log says which point and why.
+placed mid-line, or this node restarted mid-run, drives on (the lock-on is at the first
+call only: a stop or teleop does not redo it); the log says which point and why.
 
 ``~line_offset_m`` (live, dynamic_reconfigure): the whole track shifted that far to its
 left (negative: right), point for point (:func:`p2p_nav_core.geo.polyline.offset_points`,

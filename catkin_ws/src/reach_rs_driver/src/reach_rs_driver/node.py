@@ -245,6 +245,9 @@ class ReachRsDriver:
         msg.altitude = content.altitude
         msg.position_covariance = list(content.position_covariance)
         msg.position_covariance_type = content.position_covariance_type
+        # the status first: a consumer that takes the latest status with each fix (as
+        # odometry_source does) never pairs a new fix with the epoch before's status
+        self.status_pub.publish(self._gnss_status(gga, msg.header))
         self.fix_pub.publish(msg)
         if gga.has_fix:
             from_gst = content.position_covariance_type == COVARIANCE_TYPE_DIAGONAL_KNOWN
@@ -252,7 +255,6 @@ class ReachRsDriver:
             self._last_covariance_source = 'GST' if from_gst else 'HDOP'
         else:
             self._last_covariance_source = ''
-        self.status_pub.publish(self._gnss_status(gga, msg.header))
         self._last_gga_has_fix = gga.has_fix
         self.counts['fixes' if gga.has_fix else 'no_fix'] += 1
         t = gga_unix_time(gga.utc_s, stamp.to_sec())

@@ -15,7 +15,8 @@ frame, metres). Each :meth:`PointTracker.update` with the robot pose (x, y, thet
      robot is stuck or not moving). The first call on a target (also the call that advanced
      to it) gives the reference distance; the ``d_e_switch``-th consecutive unchanged call
      after it advances, and the count restarts. Stagnation never drops the LAST point of the
-     track: only reaching it completes the track.
+     track: only reaching it completes the track (with ``end_tolerance_m``, a stall within
+     ``d_switch`` of it, short of its end line, does: the robot cannot get any closer).
 
 3. The errors of paper eq. 1, the world offset to the target rotated into the robot frame::
 
@@ -29,7 +30,7 @@ frame, metres). Each :meth:`PointTracker.update` with the robot pose (x, y, thet
 Start anywhere (:func:`nearest_ahead`, :meth:`PointTracker.lock_on`): instead of point 0
 the tracker can start from the track point nearest to the robot among those whose track
 direction is within ``max_heading_diff_rad`` (90 deg) of the robot's heading, so a robot
-placed mid-line, or restarted after a stop, drives on instead of back to the start, and a
+placed mid-line, or a point_creator restarted mid-run, drives on instead of back to the start, and a
 robot on the return leg of a U-shaped track picks that leg, not the nearer outward one.
 
 End of the track: when the robot comes within ``d_switch`` of the track's last point (the
@@ -126,6 +127,12 @@ def nearest_ahead(points_xy, x, y, theta, max_heading_diff_rad=DEFAULT_MAX_HEADI
     diff = np.arctan2(ahead[:, 1], ahead[:, 0]) - theta
     diff = np.arctan2(np.sin(diff), np.cos(diff))          # wrapped to [-pi, pi]
     cand = np.nonzero(np.abs(diff) <= max_heading_diff_rad + 1e-12)[0]
+    n_cand = int(len(cand))
+    if len(cand) > 1:
+        # the last point only when it is the one candidate: on a closed loop a robot at
+        # the start is as near to the end, and locking on to it would end the run at once;
+        # a robot past the end of an open line still ends it (the point before is behind)
+        cand = cand[cand != len(pts) - 1]
     if len(cand) == 0:
         return None
     dist = np.hypot(pts[cand, 0] - x, pts[cand, 1] - y)
@@ -133,16 +140,23 @@ def nearest_ahead(points_xy, x, y, theta, max_heading_diff_rad=DEFAULT_MAX_HEADI
     off = pts[k] - (x, y)
     behind = bool(off[0] * ahead[k, 0] + off[1] * ahead[k, 1] < 0.0)
     index = min(k + 1, len(pts) - 1) if behind else k
-    return LockOn(index, k, float(np.min(dist)), float(diff[k]), behind, int(len(cand)))
+    return LockOn(index, k, float(np.min(dist)), float(diff[k]), behind, n_cand)
 
 
 def _end_direction(pts):
-    """The unit direction of a track's last segment, None without one."""
+    """The unit direction of a track into its last point, None without one.
+
+    Over a chord (:func:`p2p_nav_core.geo.polyline.chord_directions`), not the last
+    segment: on a dense taught track a 2 cm wiggle of the last point would tilt a
+    one-segment end line by tens of degrees, and a repeated last point has no segment."""
     if len(pts) < 2:
         return None
-    seg = pts[-1] - pts[-2]
-    n = math.hypot(seg[0], seg[1])
-    return seg / n if n > 0.0 else None
+    try:
+        back, _ahead = chord_directions(pts)
+    except ValueError:                      # a track without length
+        return None
+    d = back[-1]
+    return d if np.all(np.isfinite(d)) and math.hypot(d[0], d[1]) > 0.5 else None
 
 
 class PointTracker:
@@ -302,6 +316,21 @@ class PointTracker:
             if self._same >= self.d_e_switch:
                 self._advance()
                 d = self._distance(x, y)
+        if self._is_last() and self.end_tolerance_m is not None and d < self.d_switch:
+            # within d_switch of the end but short of the end line: a robot that cannot
+            # move any more (its speed cap in the DAC dead band) completes after d_e_switch
+            # calls without progress, as the authors' rule would have completed it
+            if self._d_prev is not None and abs(d - self._d_prev) <= self.d_e_tol_m:
+                self._same += 1
+            else:
+                self._same = 0
+            self._d_prev = d
+            if self._same >= self.d_e_switch and not self._reached_end(d, x, y):
+                self._complete = True
+                raise TrackComplete(
+                    f'stalled {d:.3f} m from the last point of the track (within d_switch '
+                    f'{self.d_switch:g} m, {self.d_e_switch} calls without progress), '
+                    f'{self.remaining_m(x, y):.3f} m short of its end line')
         while True:
             if self._is_last():
                 if not self._reached_end(d, x, y):

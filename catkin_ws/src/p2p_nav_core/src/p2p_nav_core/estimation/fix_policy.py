@@ -28,10 +28,11 @@ DEFAULT_FLOAT_SPEED_MPS = 0.2       # above the DAC dead band (71.43 / 421.3 = 0
 DEFAULT_FIX_TYPE_HOLD_S = 2.0
 
 # what sensor_msgs/NavSatFix alone shows (p2p_nav_core.estimation.measurements.fix_type),
-# for a receiver without gnss_status: GBAS is RTK without a usable covariance, taken as fixed
-# (what the robot did before the policy existed)
+# for a receiver without gnss_status. GBAS is RTK without a usable covariance: fixed or
+# float cannot be told, so it counts as float (the robot stops when it is not sure, or
+# slows: on_float)
 NAVSAT_FIX_TYPES = {'none': 'none', 'single': 'single', 'SBAS': 'dgps',
-                    'RTK fixed': 'rtk_fixed', 'RTK float': 'rtk_float', 'GBAS': 'rtk_fixed'}
+                    'RTK fixed': 'rtk_fixed', 'RTK float': 'rtk_float', 'GBAS': 'rtk_float'}
 
 
 @dataclass(frozen=True)
@@ -74,6 +75,7 @@ class FixTypePolicy:
         """Forget the history: the next update acts on its fix type at once."""
         self._action = None         # the action in force
         self._cause = ''            # the fix type that set it
+        self._last_t = None         # the last update's time
         # per action: since when every fix type seen asked for that action or a laxer one
         self._since = dict.fromkeys(ACTIONS)
 
@@ -81,12 +83,21 @@ class FixTypePolicy:
         """The configured action of one fix type (stop for none and unknown types)."""
         return self.actions.get(fix_type, 'stop')
 
+    def stricter(self, type_a, type_b):
+        """Of two fix types, the one whose action is stricter (``type_a`` on a tie)."""
+        rank = ACTIONS.index
+        return type_b if rank(self.action_for(type_b)) > rank(self.action_for(type_a)) \
+            else type_a
+
     def update(self, t_s, fix_type):
         """The :class:`Decision` at ``t_s`` (s) for the fix type seen now.
 
         A laxer action takes over once the fix types have asked for it, or a laxer one,
         for ``hold_s`` without a break: after stop (single), a float at 0.6 s and RTK fixed
         from 1.0 s give slow at 2.6 s and continue at 3.0 s (hold 2 s)."""
+        if self._last_t is not None and t_s < self._last_t:
+            self.reset()                        # time went back: the history means nothing
+        self._last_t = t_s
         wanted = self.action_for(fix_type)
         rank = ACTIONS.index(wanted)
         for i, a in enumerate(ACTIONS):

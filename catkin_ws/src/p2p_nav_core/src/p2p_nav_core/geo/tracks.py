@@ -23,7 +23,7 @@ from shapely.geometry import LineString
 from shapely.strtree import STRtree
 
 from p2p_nav_core.geo.geodesy import GeodesyError, LocalFrame, check_latlon
-from p2p_nav_core.geo.polyline import drop_repeats, resample
+from p2p_nav_core.geo.polyline import chord_directions, drop_repeats, resample
 from p2p_nav_core.geo.waypoints import (WaypointError, format_waypoints, load_waypoints,
                                         parse_waypoints)
 
@@ -352,6 +352,30 @@ def teach_line(latlon, min_step_m=DEFAULT_TEACH_STEP_M, what='taught run'):
     if len(keep) < 2:
         raise TrackError(f'{what}: the robot moved less than {min_step_m} m: zero-length line')
     return pts[keep]
+
+
+def antenna_to_base(latlon, antenna_x_m, antenna_y_m, what='taught run'):
+    """A taught line of antenna positions moved to the turning centre under them.
+
+    The robot drives a taught line forwards, so its heading at each point is the line's
+    own direction there (over a chord: p2p_nav_core.geo.polyline.chord_directions), and
+    the centre is antenna - R(heading) (``antenna_x_m`` forward, ``antenna_y_m`` left). A
+    track is followed by the centre (odometry_source fuses the antenna offset), so a line
+    taught at the antenna would be repeated ``antenna_y_m`` to the side. Degrees in, out.
+    """
+    pts = check_points(latlon, what)
+    if antenna_x_m == 0.0 and antenna_y_m == 0.0:
+        return pts
+    frame = LocalFrame.from_points(pts)
+    xy = frame.points_to_local(pts)
+    try:
+        _back, ahead = chord_directions(xy)
+    except ValueError as e:
+        raise TrackError(f'{what}: {e}') from None
+    c, s_ = ahead[:, 0], ahead[:, 1]
+    lat, lon = frame.to_geodetic(xy[:, 0] - (antenna_x_m * c - antenna_y_m * s_),
+                                 xy[:, 1] - (antenna_x_m * s_ + antenna_y_m * c))
+    return np.column_stack([lat, lon])
 
 
 # ----------------------------------------------------------------------------- building

@@ -303,8 +303,9 @@ def plot_evaluations(evaluations, path, title=None, dpi=100):
 # ----------------------------------------------------------------------------- recording
 
 #: Topics of a run, relative to the robot's namespace (docs/interfaces.md).
-RECORD_TOPICS = ('fix', 'vel', 'imu', 'cmd_vel', 'steering_topic', 'odom', 'reference_path',
-                 'target_point', 'map_datum', 'track_complete', 'stop_topic', 'run_status')
+RECORD_TOPICS = ('fix', 'gnss_status', 'vel', 'imu', 'cmd_vel', 'steering_topic', 'odom',
+                 'reference_path', 'target_point', 'map_datum', 'track_complete', 'stop_topic',
+                 'run_status')
 #: The live parameter changes (dynamic_reconfigure), so that evaluate_run shows where along
 #: the track the gains changed.
 RECONFIGURE_NODES = ('odometry_source', 'point_creator', 'drive_controller')
