@@ -106,9 +106,9 @@ class SimTrack(unittest.TestCase):
                                       f'{[(round(t - tc, 3), v, w) for t, v, w in bad[:3]]}')
 
     def test_4_end_of_line(self):
-        limit = param('max_end_offset_m', None)
-        if limit is None:
+        if not rospy.has_param('~max_end_offset_m'):
             self.skipTest('max_end_offset_m not set')
+        limit = param('max_end_offset_m')
         r = self.rec
         self.assertTrue(self.ended)
         tc = r.complete_t
