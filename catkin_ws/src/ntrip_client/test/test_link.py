@@ -143,7 +143,10 @@ def test_receiver_restart_drops_then_writes_again(rig):
 def test_serial_output_writes_frames_to_a_pseudo_terminal():
     import os
     import tty
-    master, slave = os.openpty()
+    try:
+        master, slave = os.openpty()
+    except OSError as e:        # a chroot without /dev/pts (fresh_debian.sh); a machine has it
+        pytest.skip(f'no pseudo-terminal: {e} (is /dev/pts mounted?)')
     tty.setraw(master)
     out = SerialOutput(os.ttyname(slave), 115200, 1.0)
     try:
