@@ -6,7 +6,7 @@ from hypothesis import assume, given, strategies as st
 
 from p2p_nav_core.control.kinematics import DacFit, wheel_speeds, wheel_speeds_paper
 
-from drive_controller.mapping import dac_pair, select_command
+from drive_controller.mapping import dac_pair, is_pivot, select_command
 
 FIT = DacFit()          # 421.3 * v - 71.43, cap 300
 TRACK = 0.46            # a = 0.23
@@ -82,3 +82,24 @@ def test_select_command_last_tick_before_the_deadline():
     first_zero = next(a for a in ages if select_command((0.5, 0.1), a, 0.5, False, 0.05)[0]
                       is None)
     assert first_zero == pytest.approx(0.463)
+
+
+def test_pivot_reverses_one_wheel_without_allow_reverse():
+    # v = 0, omega = 1 rad/s: wheels -/+ 0.23 m/s -> DAC 421.3 * 0.23 - 71.43 = 25.47 -> 25
+    assert dac_pair(0.0, 1.0, FIT, TRACK, allow_reverse=False, allow_pivot=True) == (-25, 25)
+    assert dac_pair(0.0, -1.0, FIT, TRACK, allow_reverse=False, allow_pivot=True) == (25, -25)
+    # without allow_pivot the authors' rule: the backward wheel gets 0
+    assert dac_pair(0.0, 1.0, FIT, TRACK, allow_reverse=False, allow_pivot=False) == (0, 25)
+    # not a pivot (v > 0): no reverse without allow_reverse, whatever allow_pivot says;
+    # the right wheel 0.24 m/s -> 421.3 * 0.24 - 71.43 = 29.68 -> 30
+    assert dac_pair(0.01, 1.0, FIT, TRACK, allow_reverse=False, allow_pivot=True) == (0, 30)
+
+
+def test_a_slow_pivot_stays_in_the_dead_band():
+    # 0.5 rad/s: wheels -/+ 0.115 m/s, below the fit's 0.1695 m/s: both 0
+    assert dac_pair(0.0, 0.5, FIT, TRACK, allow_pivot=True) == (0, 0)
+
+
+def test_is_pivot():
+    assert is_pivot(0.0, 0.3) and is_pivot(0.0, -2.0)
+    assert not is_pivot(0.0, 0.0) and not is_pivot(0.1, 1.0) and not is_pivot(-0.1, 1.0)

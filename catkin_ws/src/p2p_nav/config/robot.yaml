@@ -46,6 +46,8 @@ point_creator:
   start_at: first            # first = point 0; nearest = the nearest point ahead of the robot at the first call [-]; arg start_at
   line_offset_m: 0.0         # shift the whole line sideways, left positive, live (dynamic_reconfigure), within +-2 [m]
   end_tolerance_m: 0.05      # the last point is reached this far before it along the track, or past it [m]; the robot's stop covers the rest (docs/interfaces.md)
+  corner_angle_rad: 0.785    # a track vertex turning more than this is a corner: the robot stops there and turns in place (odometry_source pivot_*); 0 = no corners, the window cuts them by an arc as the authors' did [rad] (45 deg)
+  corner_simplify_m: 0.05    # corners are found on the track simplified by Douglas-Peucker at this tolerance: only curves tighter than ~0.65 m radius have one [m]
 
 odometry_source:
   rate_hz: 20.0              # Kalman prediction and control rate [Hz]
@@ -79,6 +81,12 @@ odometry_source:
   end_speed_mps: 0.2         # ... down to this speed at the point (above the dead band) [m/s]
   antenna_x_m: 0.0           # GNSS antenna ahead of the turning centre, in base_link [m]
   antenna_y_m: 0.0           # GNSS antenna left of the turning centre, in base_link [m]
+  # Turning in place (p2p_nav_core/control/pivot.py): v = 0, the wheels in opposite
+  # directions (drive_controller allow_pivot), at a start far off the line and at the
+  # track's corners (point_creator corner_angle_rad).
+  pivot_enter_rad: 1.0       # turn in place when |theta_e| exceeds this; 0 = never [rad] (57 deg)
+  pivot_exit_rad: 0.15       # ... until |theta_e| is below this; the rest is the controller's [rad] (8.6 deg)
+  pivot_omega_radps: 1.0     # the pivot's turn rate: wheels -/+ 0.23 m/s on the 0.46 m track, above the dead band of 0.17 m/s [rad/s]
 
 drive_controller:
   wheel_track_m: 0.46        # distance between left and right wheels [m]
@@ -86,6 +94,7 @@ drive_controller:
   dac_offset: -71.43         # ... offset [counts]
   dac_max: 300               # cap of the DAC value [counts, 1..1023]
   allow_reverse: false       # negative wheel speeds reverse (else 0) [-]
+  allow_pivot: true          # a command with v = 0 turns in place, one wheel reversed, even without allow_reverse (odometry_source pivot_*) [-]
   cmd_timeout_s: 0.5         # no cmd_vel this long -> zero output [s]
   rate_hz: 20.0              # steering_topic publish rate [Hz]
 

@@ -66,6 +66,10 @@ slip_frac: 0.03
 # four-wheel skid-steer robot turns as if its track were wider (often 1.2-1.5x); 0.2 =
 # a 1.25x effective track.
 turn_slip_frac: 0.2
+# A pivot (wheels in opposite directions, issue 15) scrubs all four tyres sideways on grass:
+# a further fraction of the turn rate lost, in proportion to how opposite the wheels turn
+# (sim/plant.py). 0.15: a 1 rad/s pivot command turns at 0.66 rad/s with turn_slip_frac.
+pivot_slip_frac: 0.15
 
 # ---------------------------------------------------------------- GPS (Reach RTK)
 # Per-axis (east, north) position noise in RTK fix (m). Reach RTK spec: 7 mm + 1 ppm of

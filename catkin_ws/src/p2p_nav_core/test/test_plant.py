@@ -96,6 +96,30 @@ def test_slip_reduces_speed_and_turn_rate():
     assert run(q, 0.1).v_mps == pytest.approx(0.366216, abs=1e-6)
 
 
+def test_pivot_slip_only_when_the_wheels_turn_in_opposite_directions():
+    # pivot_slip 0.25 on top of turn slip 0.2: a pure pivot (-100, +100) turns at
+    # 0.75 * 0.8 * 1.769161 = 1.061497 rad/s; one wheel still (0, 100): no pivot loss,
+    # 0.8 * 0.406907 / 0.46 = 0.707665; both forward (50 %, 100): none either.
+    prm = PlantParams(motor_time_constant_s=0.0, turn_slip_frac=0.2, pivot_slip_frac=0.25)
+    p = DiffDrivePlant(prm)
+    p.set_dac(-100, 100)
+    assert run(p, 0.1).omega_radps == pytest.approx(1.061497, abs=1e-5)
+    q = DiffDrivePlant(prm)
+    q.set_dac(0, 100)
+    assert run(q, 0.1).omega_radps == pytest.approx(0.707665, abs=1e-5)
+    # half opposite: wheels -w/2, +w: loss 0.25 * (w^2 / 2) / w^2 = 0.125 of omega
+    r = DiffDrivePlant(prm)
+    wl, wr = -0.5 * V100, V100
+    r._set_wheels(wl, wr)
+    expected = 0.8 * (wr - wl) / 0.46 * (1 - 0.125)
+    assert run(r, 0.1).omega_radps == pytest.approx(expected, rel=1e-9)
+
+
+def test_pivot_slip_bounds():
+    with pytest.raises(ValueError, match='pivot_slip_frac'):
+        PlantParams(pivot_slip_frac=1.0)
+
+
 def test_lag_step_response_reaches_63_percent_at_one_time_constant():
     p = DiffDrivePlant(PlantParams(motor_time_constant_s=0.5, step_s=0.01))
     p.set_dac(100, 100)

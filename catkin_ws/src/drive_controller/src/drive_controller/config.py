@@ -16,6 +16,8 @@ LIVE = {
     'dac_max': (int, DAC_MAX, 1, DAC_FULL_SCALE,
                 'speed limit: the largest DAC value written [counts]'),
     'allow_reverse': (bool, False, False, True, 'a negative wheel speed reverses [-]'),
+    'allow_pivot': (bool, True, False, True,
+                    'v = 0 turns in place, the wheels in opposite directions [-]'),
     'cmd_timeout_s': (float, 0.5, 0.1, 5.0, 'cmd_vel silent this long: zero output [s]'),
 }
 
@@ -42,6 +44,7 @@ class DriveControllerConfig:
     allow_reverse: bool         # a negative wheel speed reverses (else it gives 0)
     cmd_timeout_s: float        # cmd_vel silent this long -> zero output (s)
     rate_hz: float              # steering_topic rate (Hz)
+    allow_pivot: bool = True    # v = 0: the wheels in opposite directions, even without reverse
 
     @property
     def period_s(self):
@@ -60,4 +63,4 @@ def read_config(params):
     rate_hz = params.number('rate_hz', 20.0, positive=True)
     params.timeout_longer_than_period('cmd_timeout_s', cmd_timeout_s, 'rate_hz', 1.0 / rate_hz)
     return DriveControllerConfig(wheel_track_m, DacFit(gain, offset, dac_max), allow_reverse,
-                                 cmd_timeout_s, rate_hz)
+                                 cmd_timeout_s, rate_hz, live['allow_pivot'])

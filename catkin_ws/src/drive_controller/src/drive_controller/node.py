@@ -23,7 +23,8 @@ from std_msgs.msg import Bool, Int16MultiArray
 
 from drive_controller.cfg import DriveControllerConfig
 from drive_controller.config import read_config, read_live
-from drive_controller.mapping import TELEOP, ZERO, dac_pair, select_command, select_source
+from drive_controller.mapping import (TELEOP, ZERO, dac_pair, is_pivot, select_command,
+                                      select_source)
 from p2p_nav_core.control.kinematics import DacFit
 from p2p_nav_runtime import diagnostics
 from p2p_nav_runtime.params import ParamError, Params
@@ -75,7 +76,7 @@ class DriveControllerNode:
                       cfg.rate_hz)
 
     def _on_reconfigure(self, config, _level):
-        """dynamic_reconfigure: dac_max (the speed limit), allow_reverse, cmd_timeout_s,
+        """dynamic_reconfigure: dac_max (the speed limit), allow_reverse, allow_pivot, cmd_timeout_s,
         from the next tick on (the server refused values out of range)."""
         try:
             live = read_live(Params(lambda n, d: config.get(n, d)))
@@ -89,7 +90,8 @@ class DriveControllerNode:
             fit = self.cfg.fit
             new = dataclasses.replace(
                 self.cfg, fit=DacFit(fit.gain_per_mps, fit.offset, live['dac_max']),
-                allow_reverse=live['allow_reverse'], cmd_timeout_s=live['cmd_timeout_s'])
+                allow_reverse=live['allow_reverse'], cmd_timeout_s=live['cmd_timeout_s'],
+                allow_pivot=live['allow_pivot'])
             changed = new != self.cfg
             self.cfg = new
         if changed and self._config is not None:
@@ -157,8 +159,14 @@ class DriveControllerNode:
         if cmd is None:
             self._publish(ZERO)
         else:
-            self._publish(dac_pair(cmd[0], cmd[1], self.cfg.fit, self.cfg.wheel_track_m,
-                                   self.cfg.allow_reverse))
+            pair = dac_pair(cmd[0], cmd[1], self.cfg.fit, self.cfg.wheel_track_m,
+                            self.cfg.allow_reverse, self.cfg.allow_pivot)
+            if pair == ZERO and is_pivot(cmd[0], cmd[1]):
+                rospy.logwarn_throttle(
+                    10.0, f'drive_controller: a turn in place at {cmd[1]:+.2f} rad/s gives '
+                          f'both wheels a speed in the DAC dead band (or allow_pivot is off): '
+                          f'the robot does not turn')
+            self._publish(pair)
         return reason, age
 
     def _on_timer(self, _event):

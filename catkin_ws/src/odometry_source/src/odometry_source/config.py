@@ -11,6 +11,8 @@ that the controller accepts, or the change is refused naming it.
 from dataclasses import dataclass
 
 from p2p_nav_core.control import make_controller
+from p2p_nav_core.control.pivot import (DEFAULT_ENTER_RAD, DEFAULT_EXIT_RAD,
+                                        DEFAULT_OMEGA_RADPS, PivotTurn)
 from p2p_nav_core.control.speed import DEFAULT_END_DECEL_MPS2, DEFAULT_END_SPEED_MPS
 from p2p_nav_core.control.base import controller_class
 from p2p_nav_core.estimation.fix_gate import DEFAULT_GATE_CHI2
@@ -54,6 +56,11 @@ class OdometryConfig:
     # the GNSS antenna in base_link: forward, left of the turning centre (m)
     antenna_x_m: float = 0.0
     antenna_y_m: float = 0.0
+    # turning in place (p2p_nav_core.control.pivot): above this |theta_e| (rad, 0 = never),
+    # down to this one, at this rate (rad/s)
+    pivot_enter_rad: float = DEFAULT_ENTER_RAD
+    pivot_exit_rad: float = DEFAULT_EXIT_RAD
+    pivot_omega_radps: float = DEFAULT_OMEGA_RADPS
 
     @property
     def period_s(self):
@@ -101,6 +108,13 @@ def read_config(params):
     consistent_fixes = params.integer('consistent_fixes', 3, 1, 1000)
     name, gains = read_controller(params)
     fault_injection = params.boolean('fault_injection', False)
+    pivot = {k: params.number(k, d) for k, d in (
+        ('pivot_enter_rad', DEFAULT_ENTER_RAD), ('pivot_exit_rad', DEFAULT_EXIT_RAD),
+        ('pivot_omega_radps', DEFAULT_OMEGA_RADPS))}
+    try:
+        PivotTurn(pivot['pivot_enter_rad'], pivot['pivot_exit_rad'], pivot['pivot_omega_radps'])
+    except ValueError as e:
+        raise ParamError(f'~{e}') from None
     policy = {k: params.string(k, d, choices=ACTIONS) for k, d in (
         ('on_float', DEFAULT_ON_FLOAT), ('on_dgps', DEFAULT_ON_DGPS),
         ('on_single', DEFAULT_ON_SINGLE))}
@@ -115,4 +129,4 @@ def read_config(params):
         end_speed_mps=params.number('end_speed_mps', DEFAULT_END_SPEED_MPS, positive=True),
         antenna_x_m=params.number('antenna_x_m', 0.0, lo=-5.0, hi=5.0),
         antenna_y_m=params.number('antenna_y_m', 0.0, lo=-5.0, hi=5.0),
-        **policy)
+        **pivot, **policy)

@@ -62,10 +62,13 @@ from reach_rs_driver.msg import GnssStatus
 from odometry_source.config import read_config, read_controller
 from p2p_nav_core.control import ControlInput, make_controller
 from p2p_nav_core.control.kinematics import DAC_GAIN_PER_MPS, DAC_OFFSET
+from p2p_nav_core.control.pivot import PivotTurn
 from p2p_nav_core.control.speed import approach_speed, limit_speed
+from p2p_nav_core.control.trajectory import end_direction
 from p2p_nav_core.estimation.estimator import Fix, Heading, PoseEstimator, Velocity
 from p2p_nav_core.estimation.fix_gate import FixGate
 from p2p_nav_core.estimation.fix_policy import NAVSAT_FIX_TYPES, FixTypePolicy
+from p2p_nav_core.estimation.imu import ImuInvalid, yaw_from_quaternion
 from p2p_nav_core.estimation.measurements import (angle_variances, body_velocity,
                                                   fix_covariance, fix_problem, fix_type,
                                                   odom_covariances)
@@ -152,6 +155,7 @@ class OdometrySourceNode:
                               f'DAC dead band of the authors\' fit ({dead_band_mps:.2f} m/s): '
                               f'a straight wheel command that slow does not turn the wheels')
         self.gate = gate
+        self.pivot = PivotTurn(cfg.pivot_enter_rad, cfg.pivot_exit_rad, cfg.pivot_omega_radps)
         self.controller_name, self._gains = cfg.controller, dict(cfg.gains)
         self.controller = make_controller(cfg.controller, **cfg.gains)
 
@@ -201,10 +205,12 @@ class OdometrySourceNode:
         self._policy_type = None    # the fix type the policy acted on in the last cycle
         self._speed_ema = 0.0
         self._track = None          # Polyline of reference_path
+        self._stops = None          # point_creator's stop_points: [(x, y, dir x, dir y)]
         self.status_pub = rospy.Publisher('run_status', RunStatus, queue_size=1, latch=True)
         self.marker_pub = rospy.Publisher('run_status_marker', Marker, queue_size=1)
         rospy.Subscriber('reference_path', Path, self._on_path, queue_size=1)
         rospy.Subscriber('target_point', PointStamped, self._on_target, queue_size=1)
+        rospy.Subscriber('stop_points', Path, self._on_stops, queue_size=1)
         self.diagnostics = diagnostics.start(runtime, rospy.resolve_name('cmd_vel'),
                                              [('control', self._diagnose)])
         self.timer = runtime.timer(self.period_s, self._on_timer)
@@ -296,6 +302,18 @@ class OdometrySourceNode:
             return
         self._track = track
 
+    def _on_stops(self, msg):
+        stops = []
+        for p in msg.poses:
+            o = p.pose.orientation
+            try:
+                yaw = yaw_from_quaternion(o.w, o.x, o.y, o.z)
+            except ImuInvalid as e:
+                rospy.logwarn(f'odometry_source: stop_points unusable, ignored: {e}')
+                return
+            stops.append((p.pose.position.x, p.pose.position.y, math.cos(yaw), math.sin(yaw)))
+        self._stops = stops
+
     def _on_stop(self, msg):
         with self._lock:
             self._stopped = bool(msg.data)
@@ -382,6 +400,9 @@ class OdometrySourceNode:
         with self._lock:
             self.controller.reset()
             self._last_control_s = None
+        if self.pivot.active:
+            rospy.loginfo('odometry_source: turn in place interrupted')
+        self.pivot.reset()
 
     def _without_heading(self, now_s, fix, fix_new, velocity):
         """A cycle without a heading: the fix and the velocity are still fused at their
@@ -414,21 +435,42 @@ class OdometrySourceNode:
             return self.fix_policy.stricter(gnss[0].fix_type, shown)
         return shown
 
+    def _stop_ahead(self):
+        """(x, y, direction x, y, is the last) of the stop the target is at, or None.
+
+        point_creator's stop_points (each corner and the last point, facing into it); before
+        they come, the last point of reference_path with its end direction."""
+        target, stops = self._target, self._stops
+        if target is None:
+            return None
+        if stops is None:
+            track = self._track
+            if track is None:
+                return None
+            d = end_direction(track.points)
+            if d is None:
+                return None
+            stops = [(track.points[-1][0], track.points[-1][1], d[0], d[1])]
+        for i, (sx, sy, dx, dy) in enumerate(stops):
+            if math.hypot(target[0] - sx, target[1] - sy) < 1e-3:
+                return sx, sy, dx, dy, i == len(stops) - 1
+        return None
+
     def _cap(self, cmd):
         """The command under the fix-type policy's cap and the approach to the end; logs
         when what caps the speed changes."""
         cap, why, kind = self._decision.speed_limit_mps, self._decision.reason, 'fix type'
-        track, target = self._track, self._target
-        # the approach: only while the target is the track's last point, so that a closed
-        # loop, whose start is as near to its end, does not start capped
-        if track is not None and target is not None and math.hypot(
-                target[0] - track.points[-1][0], target[1] - track.points[-1][1]) < 1e-3:
+        stop = self._stop_ahead()
+        if stop is not None:
+            # the approach: only while the target is a stop (a corner or the last point),
+            # so that a closed loop, whose start is as near to its end, does not start capped
             x, y, _ = self.estimator.pose
-            remaining = track.length_m - track.project(x, y).along_track_m
+            sx, sy, dx, dy, last = stop
+            remaining = -((x - sx) * dx + (y - sy) * dy)
             end = approach_speed(remaining, self.cfg.end_decel_mps2, self.cfg.end_speed_mps)
             if end < cap:
-                cap, why, kind = end, f'approaching the end of the track ({remaining:.2f} m)', \
-                    'end'
+                what = 'the end of the track' if last else 'a corner'
+                cap, why, kind = end, f'approaching {what} ({remaining:.2f} m)', 'end'
         if not cap < abs(cmd[0]):
             kind = ''                           # no cap, or one above the command
         if kind != self._speed_cap[2]:
@@ -534,6 +576,21 @@ class OdometrySourceNode:
             if self._complete_event.wait(COMPLETE_GRACE_S):
                 return ZERO, 'track complete'
             return ZERO, f'point service failed: {e}'
+        was_pivoting = self.pivot.active
+        turn = self.pivot.update(err.theta_e)
+        if turn is not None:
+            if not was_pivoting:
+                rospy.loginfo('odometry_source: turning in place at %+.2f rad/s: heading error '
+                              '%+.0f deg (> %.0f deg)', turn, math.degrees(err.theta_e),
+                              math.degrees(self.pivot.enter_rad))
+            with self._lock:
+                self.controller.reset()          # it takes over afresh after the turn
+                self._last_control_s = None
+            self._speed_cap = NO_CAP
+            return (0.0, turn), ''
+        if was_pivoting:
+            rospy.loginfo('odometry_source: turn in place done: heading error %+.1f deg',
+                          math.degrees(err.theta_e))
         state = self.estimator.x
         with self._lock:
             dt = (self.period_s if self._last_control_s is None else

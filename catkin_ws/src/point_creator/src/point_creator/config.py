@@ -5,7 +5,8 @@ config/robot.yaml's point_creator section (a unit test compares them).
 """
 from dataclasses import dataclass
 
-from p2p_nav_core.control.trajectory import (DEFAULT_ARRLENGTH, DEFAULT_D_E_SWITCH,
+from p2p_nav_core.control.trajectory import (DEFAULT_ARRLENGTH, DEFAULT_CORNER_ANGLE_RAD,
+                                             DEFAULT_CORNER_SIMPLIFY_M, DEFAULT_D_E_SWITCH,
                                              DEFAULT_D_SWITCH_M)
 from p2p_nav_core.geo.waypoints import DEFAULT_MAX_GAP_M
 
@@ -62,6 +63,8 @@ class PointCreatorConfig:
     start_at: str               # first | nearest
     line_offset_m: float        # the line shifted this far left (m; live)
     end_tolerance_m: float = DEFAULT_END_TOLERANCE_M    # the end: this far before it (m)
+    corner_angle_rad: float = DEFAULT_CORNER_ANGLE_RAD  # a stop-and-turn corner (rad; 0 off)
+    corner_simplify_m: float = DEFAULT_CORNER_SIMPLIFY_M    # corner finding tolerance (m)
 
 
 def read_config(params):
@@ -84,6 +87,11 @@ def read_config(params):
     end_tolerance_m = params.number('end_tolerance_m', DEFAULT_END_TOLERANCE_M,
                                     nonnegative=True)
     start_at = params.string('start_at', 'first', choices=START_AT, lower=True)
+    corner_angle_rad = params.number('corner_angle_rad', DEFAULT_CORNER_ANGLE_RAD, lo=0.0,
+                                     hi=3.0)
+    corner_simplify_m = params.number('corner_simplify_m', DEFAULT_CORNER_SIMPLIFY_M,
+                                      positive=True)
     return PointCreatorConfig(waypoint_file, arrlength, d_switch, d_e_switch, d_traject,
                               max_gap_m, frame_id, datum_lat, datum_lon, start_at,
-                              live['line_offset_m'], end_tolerance_m)
+                              live['line_offset_m'], end_tolerance_m, corner_angle_rad,
+                              corner_simplify_m)

@@ -68,7 +68,9 @@ class PointCreator:
         except ValueError as e:      # a track without length has no side
             raise ParamError(f'~line_offset_m {cfg.line_offset_m:g}: {e}') from None
         self.tracker = PointTracker(points, cfg.arrlength, cfg.d_switch, cfg.d_e_switch,
-                                    end_tolerance_m=cfg.end_tolerance_m)
+                                    end_tolerance_m=cfg.end_tolerance_m,
+                                    corner_angle_rad=cfg.corner_angle_rad,
+                                    corner_simplify_m=cfg.corner_simplify_m)
         self._locked = cfg.start_at == 'first'     # nearest: at the first point call
         self._lock = threading.Lock()
         self._calls = 0             # point service calls answered
@@ -79,8 +81,12 @@ class PointCreator:
         self.datum_pub = rospy.Publisher('map_datum', NavSatFix, queue_size=1, latch=True)
         self.complete_pub = rospy.Publisher('track_complete', Bool, queue_size=1, latch=True)
         self.target_pub = rospy.Publisher('target_point', PointStamped, queue_size=10)
+        # where the robot must stop (each corner, then the last point), each with the
+        # direction into it: odometry_source slows down on the approach
+        self.stops_pub = rospy.Publisher('stop_points', Path, queue_size=1, latch=True)
         now = rospy.get_rostime()
         self.path_pub.publish(self._path_msg(now))
+        self.stops_pub.publish(self._stops_msg(now))
         self.datum_pub.publish(self._datum_msg(now))
         self.complete_pub.publish(Bool(data=False))
         # live: rosrun dynamic_reconfigure dynparam set /point_creator d_switch 0.3
@@ -94,6 +100,14 @@ class PointCreator:
                       len(track.points_xy), track.source, track.n_file_points, cfg.d_traject,
                       track.frame.datum_lat, track.frame.datum_lon, cfg.arrlength,
                       cfg.d_switch, cfg.d_e_switch, cfg.start_at, cfg.line_offset_m)
+        corners = self.tracker.corners
+        if corners:
+            rospy.loginfo('point_creator: %d corner%s where the robot stops and turns '
+                          '(> %.0f deg): %s', len(corners), '' if len(corners) == 1 else 's',
+                          math.degrees(cfg.corner_angle_rad),
+                          ', '.join(f'point {c.index} ({math.degrees(c.turn_rad):+.0f} deg)'
+                                    for c in corners[:10])
+                          + (', ...' if len(corners) > 10 else ''))
 
     def _diagnose(self, stat):
         """track: always OK (point_creator has no fault of its own: a bad file stops it at
@@ -154,6 +168,7 @@ class PointCreator:
             aiming = self._calls > 0 and not self._complete_published
         now = rospy.get_rostime()
         self.path_pub.publish(self._path_msg(now, points))
+        self.stops_pub.publish(self._stops_msg(now))
         if aiming:
             self._publish_target(now, target)
         rospy.loginfo('point_creator: line offset now %+.3f m (was %+.3f m): target %d moved '
@@ -179,6 +194,22 @@ class PointCreator:
             pose.header = msg.header
             pose.pose.position.x = float(x)
             pose.pose.position.y = float(y)
+            o = pose.pose.orientation
+            o.x, o.y, o.z, o.w = yaw_to_quaternion(yaw)
+            msg.poses.append(pose)
+        return msg
+
+    def _stops_msg(self, stamp):
+        """The stops (corners, then the last point): a Path whose poses face into them."""
+        msg = Path()
+        msg.header.stamp = stamp
+        msg.header.frame_id = self.frame_id
+        for index, direction in self.tracker.stops:
+            pose = PoseStamped()
+            pose.header = msg.header
+            x, y = self.tracker.points[index]
+            pose.pose.position.x, pose.pose.position.y = float(x), float(y)
+            yaw = 0.0 if direction is None else math.atan2(direction[1], direction[0])
             o = pose.pose.orientation
             o.x, o.y, o.z, o.w = yaw_to_quaternion(yaw)
             msg.poses.append(pose)

@@ -39,11 +39,23 @@ the last point along the track's last segment (or past it: the end is a line acr
 track, so a robot off to one side still finishes), the tracker is complete
 (:attr:`PointTracker.complete`) and :meth:`update` raises :class:`TrackComplete` from
 then on (also on the call that completes it), until :meth:`reset`.
+
+Corners (``corner_angle_rad`` set): a corner is a vertex of the track simplified by
+Douglas-Peucker (shapely, tolerance ``corner_simplify_m``) where the direction turns by more
+than ``corner_angle_rad`` (:func:`find_corners`): a 90 deg corner, or each end of the short
+link between two parallel lines. A corner is a stop, like the last point: the window ends at
+it (the look-ahead does not cut it), it is reached by the same end-line rule across its
+incoming direction (or the stall rule), and then the target moves on to the next leg, so
+the heading error jumps by the corner's angle and the robot turns in place
+(:class:`p2p_nav_core.control.pivot.PivotTurn`, odometry_source) before it drives on. Without
+``corner_angle_rad`` the window runs through corners, cutting them by an arc as the
+authors' tracker did.
 """
 import math
 from typing import NamedTuple
 
 import numpy as np
+from shapely.geometry import LineString
 
 from p2p_nav_core.geo.angles import wrap_angle
 from p2p_nav_core.geo.polyline import DEFAULT_CHORD_M, chord_directions
@@ -53,6 +65,8 @@ DEFAULT_D_SWITCH_M = 0.5
 DEFAULT_D_E_SWITCH = 100
 DEFAULT_D_E_TOL_M = 0.001
 DEFAULT_MAX_HEADING_DIFF_RAD = math.pi / 2
+DEFAULT_CORNER_ANGLE_RAD = 0.785          # 45 deg
+DEFAULT_CORNER_SIMPLIFY_M = 0.05
 
 
 class TrackComplete(Exception):
@@ -143,7 +157,7 @@ def nearest_ahead(points_xy, x, y, theta, max_heading_diff_rad=DEFAULT_MAX_HEADI
     return LockOn(index, k, float(np.min(dist)), float(diff[k]), behind, n_cand)
 
 
-def _end_direction(pts):
+def end_direction(pts):
     """The unit direction of a track into its last point, None without one.
 
     Over a chord (:func:`p2p_nav_core.geo.polyline.chord_directions`), not the last
@@ -159,18 +173,70 @@ def _end_direction(pts):
     return d if np.all(np.isfinite(d)) and math.hypot(d[0], d[1]) > 0.5 else None
 
 
+class Corner(NamedTuple):
+    """A corner of a track (:func:`find_corners`)."""
+
+    index: int                  # the corner's point in the track
+    turn_rad: float             # the direction change there, CCW positive
+    direction_in: tuple         # unit (x, y) direction of the leg into the corner
+
+
+def find_corners(points_xy, angle_rad=DEFAULT_CORNER_ANGLE_RAD,
+                 simplify_m=DEFAULT_CORNER_SIMPLIFY_M):
+    """The corners of a track: where its direction turns by more than ``angle_rad``.
+
+    ``points_xy``: (N, 2) m; ``angle_rad`` in (0, pi); ``simplify_m`` (m) > 0. The track is
+    simplified by Douglas-Peucker (shapely's ``simplify``, which keeps a subset of the
+    original points), so the digitising noise of a taught track and the many small steps
+    of a smooth curve merge into straight legs; a vertex of the simplified track where the
+    legs turn by more than ``angle_rad`` is a corner. A curve of radius R simplifies to
+    legs turning by about 2 sqrt(2 simplify_m / R) each: with 0.05 m and 45 deg only curves
+    tighter than about 0.65 m become corners, so the authors' slinger tracks have none.
+    Returns a list of :class:`Corner` in track order.
+    """
+    pts = _check_points(points_xy)
+    if not (math.isfinite(angle_rad) and 0.0 < angle_rad < math.pi):
+        raise ValueError(f'angle_rad must be in (0, pi), got {angle_rad!r}')
+    if not (math.isfinite(simplify_m) and simplify_m > 0.0):
+        raise ValueError(f'simplify_m must be a finite number > 0 (m), got {simplify_m!r}')
+    if len(pts) < 3:
+        return []
+    simple = np.asarray(LineString(pts).simplify(simplify_m, preserve_topology=False).coords)
+    # the simplified vertices are original points, in order: find their indices
+    index, j = [], 0
+    for c in simple:
+        while j < len(pts) and not (pts[j, 0] == c[0] and pts[j, 1] == c[1]):
+            j += 1
+        if j == len(pts):               # cannot happen with shapely's Douglas-Peucker
+            raise ValueError('simplified track vertex not among the track points')
+        index.append(j)
+    corners = []
+    for k in range(1, len(simple) - 1):
+        a, b = simple[k] - simple[k - 1], simple[k + 1] - simple[k]
+        na, nb = math.hypot(a[0], a[1]), math.hypot(b[0], b[1])
+        if na < 1e-9 or nb < 1e-9:
+            continue
+        turn = math.atan2(a[0] * b[1] - a[1] * b[0], a[0] * b[0] + a[1] * b[1])
+        if abs(turn) > angle_rad and 0 < index[k] < len(pts) - 1:
+            corners.append(Corner(index[k], turn, (float(a[0] / na), float(a[1] / na))))
+    return corners
+
+
 class PointTracker:
     """A window of the next ``arrlength`` track points (see the module doc).
 
     ``points_xy``: the track, (N, 2) metres in the map frame; ``d_switch`` (m);
     ``d_e_switch``: a number of calls; ``d_e_tol_m`` (m); ``end_tolerance_m`` (m, or None
     for the authors' end within ``d_switch``): why a clean end needs it: within d_switch
-    (0.5 m) the robot stopped 0.4 m short of the end of every line.
+    (0.5 m) the robot stopped 0.4 m short of the end of every line. ``corner_angle_rad``
+    (rad, or None: no corners, the authors' tracker) and ``corner_simplify_m`` (m): the
+    corners where the robot stops and turns (module doc, :func:`find_corners`).
     """
 
     def __init__(self, points_xy, arrlength=DEFAULT_ARRLENGTH, d_switch=DEFAULT_D_SWITCH_M,
                  d_e_switch=DEFAULT_D_E_SWITCH, d_e_tol_m=DEFAULT_D_E_TOL_M,
-                 end_tolerance_m=None):
+                 end_tolerance_m=None, corner_angle_rad=None,
+                 corner_simplify_m=DEFAULT_CORNER_SIMPLIFY_M):
         pts = _check_points(points_xy)
         if isinstance(arrlength, bool) or int(arrlength) != arrlength or arrlength < 1:
             raise ValueError(f'arrlength must be an integer >= 1, got {arrlength!r}')
@@ -188,7 +254,13 @@ class PointTracker:
         self.end_tolerance_m = None if end_tolerance_m is None else float(end_tolerance_m)
         # the direction of the last segment (the end line is across it); a one-point track
         # has none and keeps the d_switch rule
-        self._end_dir = _end_direction(pts)
+        self._end_dir = end_direction(pts)
+        self.corner_angle_rad = None if not corner_angle_rad else float(corner_angle_rad)
+        self.corners = ([] if self.corner_angle_rad is None else
+                        find_corners(pts, self.corner_angle_rad, corner_simplify_m))
+        # the stops: every corner, then the last point (its index is len - 1)
+        self._stops = np.array([c.index for c in self.corners] + [len(pts) - 1])
+        self._corner_dirs = {c.index: np.array(c.direction_in) for c in self.corners}
         self.arrlength = int(arrlength)
         self.d_switch = float(d_switch)
         self.d_e_switch = int(d_e_switch)
@@ -228,7 +300,8 @@ class PointTracker:
             raise ValueError(f'points_xy must keep the shape {self.points.shape}, got '
                              f'{pts.shape}')
         self.points = pts
-        self._end_dir = _end_direction(pts)
+        # the corners stay where they were: a sideways shift keeps the legs' directions
+        self._end_dir = end_direction(pts)
 
     # --- state -----------------------------------------------------------------------
     @property
@@ -247,9 +320,29 @@ class PointTracker:
         return tuple(float(c) for c in self.points[self._index])
 
     @property
+    def next_stop_index(self):
+        """Index of the next stop at or after the target: a corner or the last point."""
+        return int(self._stops[np.searchsorted(self._stops, self._index)])
+
+    def stop_direction(self, index):
+        """Unit (x, y) direction into the stop at ``index``; its end line is across it.
+
+        None for the last point of a track without a direction."""
+        d = self._corner_dirs.get(index)
+        if d is None and index == len(self.points) - 1:
+            d = self._end_dir
+        return None if d is None else (float(d[0]), float(d[1]))
+
+    @property
+    def stops(self):
+        """Every stop, [(index, direction or None)], the last point last."""
+        return [(int(i), self.stop_direction(int(i))) for i in self._stops]
+
+    @property
     def lookahead_index(self):
-        """Index of the window's last point."""
-        return min(self._index + self.arrlength, len(self.points)) - 1
+        """Index of the window's last point (the window ends at the next stop)."""
+        return min(self._index + self.arrlength - 1, len(self.points) - 1,
+                   self.next_stop_index)
 
     @property
     def lookahead(self):
@@ -279,6 +372,20 @@ class PointTracker:
     def _is_last(self):
         return self._index == len(self.points) - 1
 
+    def _at_stop(self):
+        return self._index == self.next_stop_index
+
+    def remaining_to_stop_m(self, x, y):
+        """How far (m) the robot at (x, y) is before the next stop, along its direction.
+
+        Negative once past it, NaN without a direction."""
+        i = self.next_stop_index
+        d = self.stop_direction(i)
+        if d is None:
+            return float('nan')
+        sx, sy = self.points[i]
+        return -float((x - sx) * d[0] + (y - sy) * d[1])
+
     def remaining_m(self, x, y):
         """How far (m) the robot at (x, y) is before the last point, along the track.
 
@@ -289,11 +396,12 @@ class PointTracker:
         ex, ey = self.points[-1]
         return -float((x - ex) * self._end_dir[0] + (y - ey) * self._end_dir[1])
 
-    def _reached_end(self, d, x, y):
-        """Whether the target, the last point, counts as reached (module docstring)."""
-        if self.end_tolerance_m is None or self._end_dir is None:
+    def _reached_stop(self, d, x, y):
+        """Whether the target, a stop (a corner or the last point), counts as reached
+        (module docstring)."""
+        if self.end_tolerance_m is None or self.stop_direction(self._index) is None:
             return d < self.d_switch
-        return self.remaining_m(x, y) <= self.end_tolerance_m
+        return self.remaining_to_stop_m(x, y) <= self.end_tolerance_m
 
     def update(self, x, y, theta):
         """Advance the window for the pose and return :class:`TrackingErrors`.
@@ -307,7 +415,7 @@ class PointTracker:
         if self._complete:
             raise TrackComplete('the last point of the track was already reached')
         d = self._distance(x, y)
-        if d >= self.d_switch and not self._is_last():
+        if d >= self.d_switch and not self._at_stop():
             if self._d_prev is not None and abs(d - self._d_prev) <= self.d_e_tol_m:
                 self._same += 1
             else:
@@ -316,25 +424,32 @@ class PointTracker:
             if self._same >= self.d_e_switch:
                 self._advance()
                 d = self._distance(x, y)
-        if self._is_last() and self.end_tolerance_m is not None and d < self.d_switch:
-            # within d_switch of the end but short of the end line: a robot that cannot
-            # move any more (its speed cap in the DAC dead band) completes after d_e_switch
-            # calls without progress, as the authors' rule would have completed it
+        if self._at_stop() and self.end_tolerance_m is not None and d < self.d_switch:
+            # within d_switch of a stop but short of its end line: a robot that cannot
+            # move any more (its speed cap in the DAC dead band) gets past it after
+            # d_e_switch calls without progress, as the authors' rule would have
             if self._d_prev is not None and abs(d - self._d_prev) <= self.d_e_tol_m:
                 self._same += 1
             else:
                 self._same = 0
             self._d_prev = d
-            if self._same >= self.d_e_switch and not self._reached_end(d, x, y):
-                self._complete = True
-                raise TrackComplete(
-                    f'stalled {d:.3f} m from the last point of the track (within d_switch '
-                    f'{self.d_switch:g} m, {self.d_e_switch} calls without progress), '
-                    f'{self.remaining_m(x, y):.3f} m short of its end line')
+            if self._same >= self.d_e_switch and not self._reached_stop(d, x, y):
+                if self._is_last():
+                    self._complete = True
+                    raise TrackComplete(
+                        f'stalled {d:.3f} m from the last point of the track (within '
+                        f'd_switch {self.d_switch:g} m, {self.d_e_switch} calls without '
+                        f'progress), {self.remaining_m(x, y):.3f} m short of its end line')
+                self._advance()                 # past the corner it cannot reach
+                d = self._distance(x, y)
         while True:
-            if self._is_last():
-                if not self._reached_end(d, x, y):
+            if self._at_stop():
+                if not self._reached_stop(d, x, y):
                     break
+                if not self._is_last():         # a corner: on to the next leg
+                    self._advance()
+                    d = self._distance(x, y)
+                    continue
                 self._complete = True
                 if self.end_tolerance_m is None or self._end_dir is None:
                     raise TrackComplete('reached the last point of the track '
@@ -350,9 +465,11 @@ class PointTracker:
         if self._d_prev is None:
             self._d_prev = d
         lookahead = self.lookahead
-        if self._is_last() and self.end_tolerance_m is not None and self._end_dir is not None:
-            # aiming at the last point itself would swing the heading error as the robot
-            # closes in on it (a 2 cm offset 5 cm short is 22 deg): aim along the track
-            # beyond it instead
-            lookahead = tuple(self.points[-1] + self.d_switch * self._end_dir)
+        direction = self.stop_direction(self._index) if self._at_stop() else None
+        if direction is not None and (self.end_tolerance_m is not None
+                                      or not self._is_last()):
+            # aiming at the stop itself would swing the heading error as the robot closes
+            # in on it (a 2 cm offset 5 cm short is 22 deg): aim along the track beyond it
+            lookahead = (float(self.points[self._index][0] + self.d_switch * direction[0]),
+                         float(self.points[self._index][1] + self.d_switch * direction[1]))
         return tracking_errors(x, y, theta, self.points[self._index], lookahead)

@@ -19,7 +19,11 @@ Plant (:class:`DiffDrivePlant`), integrated at a fixed step ``step_s``:
 4. slip: the ground moves at ``(1 - slip_frac)`` of the wheel surface speed, and skid
    steering loses a further ``turn_slip_frac`` of the wheel-speed difference (the
    effective track of a skid-steer robot is wider than the geometric one):
-   ``v = (1 - slip) (w_l + w_r) / 2``, ``omega = (1 - slip) (1 - turn_slip) (w_r - w_l) / track``.
+   ``v = (1 - slip) (w_l + w_r) / 2``, ``omega = (1 - slip) (1 - turn_slip) (w_r - w_l) / track``;
+   a pivot on grass (the wheels turning in opposite directions, all four tyres scrubbing
+   sideways) loses a further ``pivot_slip_frac`` of omega, in proportion to how opposite
+   the wheels are: ``omega *= 1 - pivot_slip_frac * max(0, -w_l w_r) / max(w_l^2, w_r^2)``
+   (the whole of it for w_l = -w_r, none with one wheel still or both forward).
 5. pose of the turning centre integrated along the exact arc of each step.
 
 Sensors: :class:`GpsModel` (antenna offset, Gauss-Markov position noise per fix quality,
@@ -89,11 +93,12 @@ class PlantParams:
     motor_gain_mismatch_frac: float = 0.0
     slip_frac: float = 0.0
     turn_slip_frac: float = 0.0
+    pivot_slip_frac: float = 0.0
 
     def __post_init__(self):
         for name in ('step_s', 'wheel_track_m', 'dac_gain_per_mps', 'dac_offset',
                      'dac_deadband', 'motor_time_constant_s', 'motor_gain_mismatch_frac',
-                     'slip_frac', 'turn_slip_frac'):
+                     'slip_frac', 'turn_slip_frac', 'pivot_slip_frac'):
             _finite(name, getattr(self, name))
         _check(self.step_s > 0, 'step_s', self.step_s, '> 0')
         _check(self.wheel_track_m > 0, 'wheel_track_m', self.wheel_track_m, '> 0')
@@ -104,6 +109,8 @@ class PlantParams:
                self.motor_gain_mismatch_frac, 'in (-1, 1)')
         _check(0.0 <= self.slip_frac < 1.0, 'slip_frac', self.slip_frac, 'in [0, 1)')
         _check(0.0 <= self.turn_slip_frac < 1.0, 'turn_slip_frac', self.turn_slip_frac,
+               'in [0, 1)')
+        _check(0.0 <= self.pivot_slip_frac < 1.0, 'pivot_slip_frac', self.pivot_slip_frac,
                'in [0, 1)')
         self.fit()  # validates gain and dac_max
 
@@ -189,7 +196,10 @@ class DiffDrivePlant:
         self._w = [w + (u - w) * a for w, u in zip(self._w, self._u)]
         keep = 1.0 - self.p.slip_frac
         v = keep * 0.5 * (self._w[0] + self._w[1])
-        om = keep * (1.0 - self.p.turn_slip_frac) * (self._w[1] - self._w[0]) / self.p.wheel_track_m
+        wl, wr = self._w
+        om = keep * (1.0 - self.p.turn_slip_frac) * (wr - wl) / self.p.wheel_track_m
+        if self.p.pivot_slip_frac and wl * wr < 0.0:
+            om *= 1.0 - self.p.pivot_slip_frac * (-wl * wr) / max(wl * wl, wr * wr)
         self._x, self._y, th1 = unicycle_arc(self._x, self._y, self._th, v, om, dt)
         self._th = wrap_angle(th1)
         self._v, self._om = v, om

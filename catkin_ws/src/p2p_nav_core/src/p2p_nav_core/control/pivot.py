@@ -1,0 +1,85 @@
+"""Turning in place: when the heading error is large, rotate on the spot, then track again.
+
+The authors' robot could not take a 90 deg turn: the SMC asks for v ~ 0 and a small omega,
+both wheels' speeds fall in the DAC dead band (about 0.17 m/s) and the robot stands still.
+A skid-steer robot can turn on the spot, its wheels in opposite directions, if the wheels
+are driven fast enough to leave the dead band. :class:`PivotTurn` decides that:
+
+* it starts a pivot when |theta_e| exceeds ``enter_rad`` (a start 90 deg off the line, a
+  corner of the track: point_creator's stops), and ends it when |theta_e| falls below
+  ``exit_rad``: the hysteresis keeps it from toggling, and the gap covers the overshoot
+  of the motors' lag, so the controller takes over with a small heading error;
+* while pivoting the command is v = 0 and omega = ``omega_radps`` towards the target: the
+  wheels run at -/+ omega * track / 2 (0.23 m/s at 1 rad/s on the 0.46 m track, above the
+  dead band; p2p_nav/test/test_defaults.py checks the configured value against the fit);
+* the turn direction is chosen when the pivot starts and kept, so a heading error near
+  180 deg, whose sign flips with noise, does not reverse the turn half way; a pivot that
+  overshoots (the error changed sign, within 90 deg) ends too.
+
+The controller is reset at the start and at the end of a pivot (its integrators must not
+wind up while it is not in charge). ``enter_rad`` = 0 turns the behaviour off.
+"""
+import math
+
+DEFAULT_ENTER_RAD = 1.0         # 57 deg
+DEFAULT_EXIT_RAD = 0.15         # 8.6 deg
+DEFAULT_OMEGA_RADPS = 1.0
+
+
+class PivotTurn:
+    """The turn-in-place decision of one robot (see the module doc).
+
+    ``enter_rad``: start a pivot above this |heading error| (rad, 0 = never pivot);
+    ``exit_rad``: end it below this (rad, < enter_rad); ``omega_radps``: the pivot's turn
+    rate (rad/s, > 0).
+    """
+
+    def __init__(self, enter_rad=DEFAULT_ENTER_RAD, exit_rad=DEFAULT_EXIT_RAD,
+                 omega_radps=DEFAULT_OMEGA_RADPS):
+        self.set_params(enter_rad, exit_rad, omega_radps)
+        self.reset()
+
+    def set_params(self, enter_rad, exit_rad, omega_radps):
+        """Change the thresholds and the rate; the state stays.
+
+        ValueError naming a bad one."""
+        for name, v in (('pivot_enter_rad', enter_rad), ('pivot_exit_rad', exit_rad),
+                        ('pivot_omega_radps', omega_radps)):
+            if not (isinstance(v, (int, float)) and math.isfinite(v)):
+                raise ValueError(f'{name} must be a finite number, got {v!r}')
+        if not 0.0 <= enter_rad <= math.pi:
+            raise ValueError(f'pivot_enter_rad must be in [0, pi] (0 = off), got {enter_rad}')
+        if enter_rad > 0.0 and not 0.0 < exit_rad < enter_rad:
+            raise ValueError(f'pivot_exit_rad must be in (0, pivot_enter_rad {enter_rad:g}), '
+                             f'got {exit_rad}')
+        if not omega_radps > 0.0:
+            raise ValueError(f'pivot_omega_radps must be > 0, got {omega_radps}')
+        self.enter_rad, self.exit_rad = float(enter_rad), float(exit_rad)
+        self.omega_radps = float(omega_radps)
+
+    def reset(self):
+        """No pivot in progress (a stop, a new start)."""
+        self._direction = 0.0
+
+    @property
+    def active(self):
+        """True while a pivot is in progress."""
+        return self._direction != 0.0
+
+    def update(self, theta_e_rad):
+        """The pivot's turn rate (rad/s, CCW positive) for this heading error, or None.
+
+        None when the controller drives; also for a non-finite error (no pivot then)."""
+        if self.enter_rad == 0.0 or not math.isfinite(theta_e_rad):
+            self._direction = 0.0
+            return None
+        if self.active:
+            overshot = theta_e_rad * self._direction < 0.0 and abs(theta_e_rad) < math.pi / 2
+            if abs(theta_e_rad) < self.exit_rad or overshot:
+                self._direction = 0.0
+                return None
+        elif abs(theta_e_rad) > self.enter_rad:
+            self._direction = 1.0 if theta_e_rad > 0.0 else -1.0
+        else:
+            return None
+        return self._direction * self.omega_radps
