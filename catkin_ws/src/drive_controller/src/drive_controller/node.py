@@ -76,8 +76,8 @@ class DriveControllerNode:
                       cfg.rate_hz)
 
     def _on_reconfigure(self, config, _level):
-        """dynamic_reconfigure: dac_max (the speed limit), allow_reverse, allow_pivot, cmd_timeout_s,
-        from the next tick on (the server refused values out of range)."""
+        """dynamic_reconfigure: dac_max (the speed limit), allow_reverse, allow_pivot,
+        cmd_timeout_s, from the next tick on (the server refused values out of range)."""
         try:
             live = read_live(Params(lambda n, d: config.get(n, d)))
             if not live['cmd_timeout_s'] > self.period_s:
