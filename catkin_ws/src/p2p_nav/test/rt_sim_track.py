@@ -12,7 +12,9 @@ max_drift_m (0.02), max_zero_delay_s (sim s from track_complete to the first zer
 0.5); the clean end of line, when max_end_offset_m is set: where the robot stands at the
 end against the last point along the track (|offset| <= max_end_offset_m), its speed over
 the last 0.2 s before track_complete (<= max_end_speed_mps: it slowed down) and how far it
-went back along the track after track_complete (<= max_reversal_m, 0.005).
+went back along the track after track_complete (<= max_reversal_m, 0.005); turning in
+place, when min_pivots or max_pivots is set: the number of pivots (runs of cmd_vel with
+v = 0 and |omega| >= 0.5 rad/s) lies within them.
 """
 import math
 import sys
@@ -127,6 +129,25 @@ class SimTrack(unittest.TestCase):
         self.assertLessEqual(abs(offset), float(limit))
         self.assertLessEqual(v_end, float(param('max_end_speed_mps', 0.3)))
         self.assertLessEqual(back, float(param('max_reversal_m', 0.005)))
+
+    def test_5_pivots(self):
+        if not (rospy.has_param('~min_pivots') or rospy.has_param('~max_pivots')):
+            self.skipTest('min_pivots / max_pivots not set')
+        c = self.rec.cmd_array()
+        pivot = (c[:, 1] == 0.0) & (np.abs(c[:, 2]) >= 0.5)
+        starts = np.nonzero(pivot & ~np.concatenate([[False], pivot[:-1]]))[0]
+        lengths = []
+        for i in starts:
+            j = i
+            while j + 1 < len(c) and pivot[j + 1]:
+                j += 1
+            lengths.append(c[j, 0] - c[i, 0])
+        print(f'MEASURED pivots: {len(starts)}, durations (sim s) '
+              f'{[round(x, 2) for x in lengths]}', flush=True)
+        lo = int(param('min_pivots', 0)) if rospy.has_param('~min_pivots') else 0
+        hi = int(param('max_pivots')) if rospy.has_param('~max_pivots') else len(starts)
+        self.assertGreaterEqual(len(starts), lo)
+        self.assertLessEqual(len(starts), hi)
 
 
 if __name__ == '__main__':
