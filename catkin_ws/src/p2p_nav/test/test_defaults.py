@@ -162,3 +162,17 @@ def test_sim_launch_without_arguments_runs_on_robot_yaml(tmp_path):
     path = tmp_path / 'robot.yaml'
     path.write_text(yaml.safe_dump(edited))
     check_sim_runs_on(edited, sim_launch_params([f'robot_config:={path}']))
+
+
+def test_the_configured_pivot_leaves_the_dac_dead_band():
+    # a turn in place runs the wheels at -/+ pivot_omega_radps * wheel_track_m / 2; each
+    # must be faster than the fit's zero, -offset / gain (0.1695 m/s for the authors' fit),
+    # or both get DAC 0 and the robot does not turn (the authors' 90 deg problem). The
+    # margin: the sim's turn slip and pivot slip do not change the wheel speeds, only what
+    # they achieve.
+    cfg = robot_yaml()
+    drive, odo = cfg['drive_controller'], cfg['odometry_source']
+    wheel_mps = odo['pivot_omega_radps'] * drive['wheel_track_m'] / 2
+    dead_band_mps = -drive['dac_offset'] / drive['dac_gain_per_mps']
+    assert wheel_mps > 1.2 * dead_band_mps, (wheel_mps, dead_band_mps)
+    assert drive['allow_pivot'] or drive['allow_reverse']
