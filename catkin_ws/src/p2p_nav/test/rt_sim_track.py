@@ -14,7 +14,12 @@ end against the last point along the track (|offset| <= max_end_offset_m), its s
 the last 0.2 s before track_complete (<= max_end_speed_mps: it slowed down) and how far it
 went back along the track after track_complete (<= max_reversal_m, 0.005); turning in
 place, when min_pivots or max_pivots is set: the number of pivots (runs of cmd_vel with
-v = 0 and |omega| >= 0.5 rad/s) lies within them.
+v = 0 and |omega| >= 0.5 rad/s) lies within them; a field (a track made by make_track
+--field), when field_track_file is set: the coverage of the inner field by the ground-truth
+path swept at the implement width (p2p_nav_core.geo.field.coverage, the same as
+evaluate_run --field) is at least min_coverage, every swath and turn was driven (the
+path's sections reach the last one), and every swath's cross-track error after 1 m of
+settling is at most max_swath_error_m.
 """
 import math
 import sys
@@ -25,6 +30,10 @@ import numpy as np
 import rospy
 import rostest
 
+from sensor_msgs.msg import NavSatFix
+
+from p2p_nav_core.geo.field import coverage, parse_field_header, track_sections
+from p2p_nav_core.geo.geodesy import LocalFrame
 from p2p_nav_testing.sim_check import SimRecorder, param
 
 PKG = 'p2p_nav'
@@ -148,6 +157,37 @@ class SimTrack(unittest.TestCase):
         hi = int(param('max_pivots')) if rospy.has_param('~max_pivots') else len(starts)
         self.assertGreaterEqual(len(starts), lo)
         self.assertLessEqual(len(starts), hi)
+
+    def test_6_field(self):
+        if not rospy.has_param('~field_track_file'):
+            self.skipTest('field_track_file not set')
+        self.assertTrue(self.ended)
+        with open(param('field_track_file'), encoding='utf-8') as f:
+            text = f.read()
+        boundary, headland_m, width_m = parse_field_header(text)
+        self.assertIsNotNone(boundary, 'the track has no # field header')
+        sections = track_sections(text)
+        datum = rospy.wait_for_message('map_datum', NavSatFix, timeout=10.0)
+        frame = LocalFrame(datum.latitude, datum.longitude)
+        bx, by = frame.to_local(boundary[:, 0], boundary[:, 1])
+        truth = self.rec.truth_array()
+        moving = np.nonzero(np.abs(truth[:, 3]) > 0.01)[0]
+        driven = truth[moving[0]:, 1:3] if len(moving) else truth[:, 1:3]
+        track = self.rec.path_xy
+        self.assertEqual(len(track), sections[-1].stop, 'reference_path is not the file')
+        cov = coverage(np.column_stack([bx, by]), headland_m, width_m, driven, sections, track)
+        reached = int(np.max(cov.assigned)) if len(cov.assigned) else -1
+        worst = max(s.max_abs_error_m for s in cov.swaths)
+        print(f'MEASURED field: covered {100 * cov.covered_fraction:.2f} % of the inner '
+              f'field ({cov.skipped_area_m2:.3f} m2 skipped, {cov.overlap_area_m2:.3f} m2 '
+              f'overlap), {len(cov.swaths)} swaths, {cov.n_turns} turns, last section '
+              f'reached {reached + 1} of {len(sections)}; swath max after settling '
+              + ', '.join(f'{s.max_abs_error_m:.3f}' for s in cov.swaths)
+              + ' m (RMS ' + ', '.join(f'{s.rms_error_m:.3f}' for s in cov.swaths) + ')',
+              flush=True)
+        self.assertEqual(reached, len(sections) - 1, 'not every swath and turn was driven')
+        self.assertGreaterEqual(cov.covered_fraction, float(param('min_coverage')))
+        self.assertLessEqual(worst, float(param('max_swath_error_m')))
 
 
 if __name__ == '__main__':

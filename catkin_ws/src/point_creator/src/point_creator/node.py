@@ -24,10 +24,11 @@ import math
 import threading
 
 import rospy
-from geometry_msgs.msg import PointStamped, PoseStamped
+from geometry_msgs.msg import Point, PointStamped, PoseStamped
 from nav_msgs.msg import Path
 from sensor_msgs.msg import NavSatFix, NavSatStatus
-from std_msgs.msg import Bool
+from std_msgs.msg import Bool, ColorRGBA
+from visualization_msgs.msg import Marker, MarkerArray
 
 from p2p_nav_core.control.trajectory import PointTracker, TrackComplete
 from p2p_nav_core.geo.angles import yaw_to_quaternion
@@ -40,7 +41,11 @@ from p2p_nav_runtime.reconfigure import StrictServer
 from point_creator.cfg import PointCreatorConfig
 from point_creator.config import read_config, read_live
 from point_creator.srv import GetPoint, GetPointResponse
-from point_creator.track import load_map_track, path_yaws
+from point_creator.track import field_drawing, load_map_track, path_yaws
+
+#: rviz colours (r, g, b, a) and line widths (m) of a field track's drawing
+FIELD_STYLE = {'field': ((1.0, 1.0, 0.2, 1.0), 0.08), 'inner': ((0.2, 0.8, 1.0, 0.8), 0.04),
+               'turn': ((1.0, 0.5, 0.0, 1.0), 0.06)}
 
 
 class PointCreator:
@@ -87,6 +92,10 @@ class PointCreator:
         now = rospy.get_rostime()
         self.path_pub.publish(self._path_msg(now))
         self.stops_pub.publish(self._stops_msg(now))
+        # a field (make_track --field): its outline, inner field and turns for rviz
+        self.field_pub = rospy.Publisher('field_markers', MarkerArray, queue_size=1,
+                                         latch=True)
+        self.field_pub.publish(self._field_msg(now, cfg.waypoint_file))
         self.datum_pub.publish(self._datum_msg(now))
         self.complete_pub.publish(Bool(data=False))
         # live: rosrun dynamic_reconfigure dynparam set /point_creator d_switch 0.3
@@ -213,6 +222,32 @@ class PointCreator:
             o = pose.pose.orientation
             o.x, o.y, o.z, o.w = yaw_to_quaternion(yaw)
             msg.poses.append(pose)
+        return msg
+
+    def _field_msg(self, stamp, path):
+        """The drawing of a field track (rviz); an empty MarkerArray for any other track."""
+        msg = MarkerArray()
+        try:
+            with open(path, encoding='utf-8', errors='replace') as f:
+                drawing = field_drawing(f.read(), self.track.frame, self.tracker.points)
+        except (OSError, ValueError) as e:
+            rospy.logwarn(f'point_creator: {path}: the field header cannot be drawn: {e}')
+            return msg
+        for i, (kind, xy) in enumerate(drawing):
+            m = Marker()
+            m.header.stamp = stamp
+            m.header.frame_id = self.frame_id
+            m.ns, m.id = kind, i
+            m.type, m.action = Marker.LINE_STRIP, Marker.ADD
+            m.pose.orientation.w = 1.0
+            rgba, width = FIELD_STYLE[kind]
+            m.scale.x = width
+            m.color = ColorRGBA(*rgba)
+            m.points = [Point(float(x), float(y), 0.0) for x, y in xy]
+            msg.markers.append(m)
+        if drawing:
+            rospy.loginfo('point_creator: field track: drawing %s on field_markers',
+                          ', '.join(sorted({k for k, _ in drawing})))
         return msg
 
     def _datum_msg(self, stamp):
