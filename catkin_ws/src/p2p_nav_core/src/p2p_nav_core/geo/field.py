@@ -276,7 +276,8 @@ def swath_lines(inner, width_m, angle_rad):
     if extent <= width_m:
         offsets = [lo + 0.5 * extent]
     else:
-        count = int(math.ceil(extent / width_m - 1e-9))
+        # a micrometre of projection round-off is not another swath
+        count = int(math.ceil((extent - 1e-6) / width_m))
         offsets = [min(lo + 0.5 * width_m + i * width_m, hi - 0.5 * width_m)
                    for i in range(count)]
     a0, a1 = float(od.min()) - 1.0, float(od.max()) + 1.0
@@ -322,8 +323,8 @@ def best_angle(field):
             cands.append((math.atan2(dy, dx) % math.pi, length))
     cands += [(math.radians(k), 0.0) for k in range(180)]
     scored = [(swath_count(field.inner, field.width_m, a), -length, a) for a, length in cands]
-    best = min(scored)
-    return best[2] % math.pi
+    best = min(scored)[2] % math.pi
+    return 0.0 if math.pi - best < 1e-9 else best      # an edge a rounding error below pi
 
 
 def _blocks(lines, angle_rad):
@@ -710,7 +711,8 @@ class SwathError:
 class Coverage:
     """How well a driven path covered the inner field (areas m^2, fractions 0..1).
 
-    ``skipped_polygons``: list of (N, 2) exterior rings of the unworked parts;
+    ``skipped_polygons``: list of (N, 2) exterior rings of the unworked parts (those of
+    more than 1 mm^2: union round-off leaves zero-area slivers along touching strips);
     ``swaths``: :class:`SwathError` per swath section; ``assigned``: (M,) the section
     index (into the ``sections`` given) of every driven point, -1 without sections.
     """
@@ -875,6 +877,6 @@ def coverage(boundary_xy, headland_m, width_m, driven_xy, sections=None, track_x
     overlap = max(0.0, float(sum(s.area for s in inside)) - covered)
     skipped = inner.difference(union)
     polys = [np.asarray(g.exterior.coords) for g in getattr(skipped, 'geoms', [skipped])
-             if g.geom_type == 'Polygon' and not g.is_empty]
+             if g.geom_type == 'Polygon' and g.area > 1e-6]     # not the zero-area slivers
     return Coverage(float(inner.area), covered, covered / float(inner.area), overlap,
                     float(skipped.area), polys, tuple(stats), n_turns, assigned)
