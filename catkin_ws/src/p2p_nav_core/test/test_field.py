@@ -159,14 +159,17 @@ def test_concave_field_splits_lines_into_blocks():
     # 24 lines cut in two = 48 swaths of 6 m
     assert len(p.swaths) == 56 and sorted(lengths) == [6.0] * 48 + [26.0] * 8
     notch = Polygon([[10, 8], [20, 8], [20, 20], [10, 20]])
-    long_turns = 0
+    long_turns = []
     for k, t in enumerate(p.turns):
         path = LineString(np.vstack([p.swaths[k][-1], t, p.swaths[k + 1][0]]))
         assert not notch.buffer(-1e-6).intersects(path), k      # never across the notch
         assert f.outer.buffer(1e-6).covers(path), k
-        long_turns += path.length > 1.0
-    # two block changes (bottom -> one arm, that arm -> the other, round the notch)
-    assert long_turns == 2
+        if path.length > 1.0:
+            long_turns.append(path.length)
+    # the bottom's 8th swath ends west at x 2, next to the left arm's first (0.5 m); the
+    # left arm's 24th ends at (2, 17.75), and the right arm is entered at (22, 6.25) round
+    # the notch: 0.25 up + 6 east + 12 down + 14 east + 0.25 up = 32.5 m
+    assert long_turns == pytest.approx([32.5], abs=1e-6)
     # each arm is driven as one block: its 24 swaths follow each other
     arm = [k for k, s in enumerate(p.swaths) if s[0, 0] > 20.0 or s[-1, 0] > 20.0]
     arm = [k for k in arm if F._length(p.swaths[k]) < 7]
