@@ -168,7 +168,9 @@ def test_concave_field_splits_lines_into_blocks():
             long_turns.append(path.length)
     # the bottom's 8th swath ends west at x 2, next to the left arm's first (0.5 m); the
     # left arm's 24th ends at (2, 17.75), and the right arm is entered at (22, 6.25) round
-    # the notch: 0.25 up + 6 east + 12 down + 14 east + 0.25 up = 32.5 m
+    # the notch: 0.25 up + 6 east + 12 down + 14 east + 0.25 up = 32.5 m (exactly: the
+    # corners are kept as points, where the robot pivots; resampled as one line they
+    # would be cut, 0.006 m shorter each)
     assert long_turns == pytest.approx([32.5], abs=1e-6)
     # each arm is driven as one block: its 24 swaths follow each other
     arm = [k for k, s in enumerate(p.swaths) if s[0, 0] > 20.0 or s[-1, 0] > 20.0]

@@ -508,6 +508,17 @@ def _resampled(xy, spacing_m):
     return pts
 
 
+def _resampled_by_segment(xy, spacing_m):
+    """Each straight segment resampled on its own: the corners stay points of the path.
+
+    A pivot connector's corners are where the robot turns in place; resampled as one
+    polyline a corner between two samples would become a chord, two 45 degree bends.
+    """
+    pts = drop_repeats(xy, tol_m=1e-9)
+    parts = [_resampled(pts[i:i + 2], spacing_m)[:-1] for i in range(len(pts) - 1)]
+    return np.vstack(parts + [pts[-1:]])
+
+
 def plan_field(field, angle='auto', turn='pivot', min_turn_radius_m=DEFAULT_MIN_TURN_RADIUS_M,
                spacing_m=DEFAULT_SPACING_M, what='field'):
     """Plan a field: swaths at ``angle`` (degrees, or 'auto': :func:`best_angle`) and turns.
@@ -555,7 +566,12 @@ def plan_field(field, angle='auto', turn='pivot', min_turn_radius_m=DEFAULT_MIN_
             path = arc_turn(a, heading, b, min_turn_radius_m)
         else:
             path = pivot_turn(ring, a, b)
-        dense = _resampled(path, spacing_m) if len(drop_repeats(path, 1e-9)) >= 2 else path
+        if len(drop_repeats(path, 1e-9)) < 2:
+            dense = path
+        elif turn == 'arc' and adjacent:
+            dense = _resampled(path, spacing_m)
+        else:
+            dense = _resampled_by_segment(path, spacing_m)
         inside = shapely.covers(outer, shapely.points(dense))
         if not np.all(inside):
             i = int(np.argmin(inside))
