@@ -5,6 +5,9 @@ field is 26 m x 16 m (x 2..28, y 2..18 east/north of the first corner) = 416 m^2
 """
 import json
 import math
+import pathlib
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -308,3 +311,39 @@ def test_points_are_assigned_in_driving_order(rect_pivot):
     assert c.swaths[0].max_abs_error_m == pytest.approx(0.3, abs=1e-9)
     assert c.swaths[1].max_abs_error_m == pytest.approx(0.0, abs=1e-9)
     assert np.all(np.diff(c.assigned) >= 0)
+
+
+# ----------------------------------------------------------------------------- make_track
+
+REPO = pathlib.Path(__file__).resolve().parents[4]
+
+
+def run(script, *args):
+    return subprocess.run([sys.executable, str(REPO / 'scripts' / script), *map(str, args)],
+                          capture_output=True, text=True, timeout=120)
+
+
+def test_make_track_field_from_corners_and_geojson(tmp_path):
+    ll = latlon(RECT)
+    out = tmp_path / 'field.waypoint'
+    r = run('make_track', '--field', *[f'{lat!r},{lon!r}' for lat, lon in ll],
+            '--width', 0.5, '--headland', 2, '-o', out)
+    assert r.returncode == 0, r.stderr
+    # 847.5 m at 0.3 m/s = 2825 s
+    assert '32 swaths at 0.0 deg' in r.stdout and '31 pivot turns' in r.stdout
+    assert 'path 847.5 m' in r.stdout and '2825 s' in r.stdout
+    text = out.read_text()
+    assert len(load_waypoints(out)) == sum(s.stop - s.start for s in F.track_sections(text))
+    gj = tmp_path / 'f.geojson'
+    gj.write_text(json.dumps({'type': 'Feature', 'geometry': {
+        'type': 'Polygon', 'coordinates': [[[lon, lat] for lat, lon in ll]]}}))
+    r = run('make_track', '--field', gj, '--width', 0.5, '--headland', 2, '--angle', 90,
+            '--turn', 'arc', '--min-turn-radius-m', 0.25, '-o', tmp_path / 'f90.waypoint')
+    assert r.returncode == 0, r.stderr
+    assert '52 swaths at 90.0 deg' in r.stdout and '51 arc turns' in r.stdout
+    r = run('make_track', '--field', gj, '--width', 0.5, '-o', tmp_path / 'x.waypoint')
+    assert r.returncode == 1 and '--headland' in r.stderr
+    r = run('make_track', '--field', gj, '--width', 0.5, '--headland', 1, '--turn', 'arc',
+            '-o', tmp_path / 'x.waypoint')
+    assert r.returncode == 1 and 'f.geojson: the turn from swath 1 to swath 2' in r.stderr
+    assert not (tmp_path / 'x.waypoint').exists()

@@ -10,7 +10,8 @@ import pytest
 
 from p2p_nav_core.geo.geodesy import LocalFrame
 from p2p_nav_core.geo.polyline import Polyline
-from p2p_nav_core.geo.tracks import (TrackError, ab_line, build_lines, check_line_xy, format_track,
+from p2p_nav_core.geo.tracks import (TrackError, ab_line, build_lines, check_line_xy, connectors,
+                                     format_track,
                                      geojson_text, offset_line, parse_csv, parse_geojson, parse_kml,
                                      read_track, save_track, segments_cross, teach_line)
 from p2p_nav_core.geo.waypoints import load_waypoints
@@ -30,15 +31,19 @@ def point_at(frame, east_m, north_m):
     return frame.to_geodetic(east_m, north_m)
 
 
-def blocks(path):
-    """The lines of a make_track file: lists of (lat, lon) per '# line K' block."""
+def blocks(path, kind='line'):
+    """The lines of a make_track file: lists of (lat, lon) per '# line K' block.
+
+    ``kind='turn'``: the connectors instead, the '# turn K' blocks."""
     out, cur = [], None
     for raw in pathlib.Path(path).read_text().splitlines():
-        if raw.startswith('# line '):
+        if raw.startswith(f'# {kind} '):
             assert int(raw.split()[2]) == len(out) + 1
             cur = []
             out.append(cur)
-        elif raw.strip():
+        elif raw.startswith('#'):
+            cur = None
+        elif raw.strip() and cur is not None:
             cur.append([float(v) for v in raw.split()])
     return [np.array(b) for b in out]
 
@@ -179,8 +184,12 @@ def test_parallel_4_width_half_metre(tmp_path):
     r = make('-o', out, '--ab', *A, *b, '--parallel', 4, '--width', 0.5)
     assert r.returncode == 0, r.stderr
     lines = blocks(out)
-    assert len(lines) == 4
-    assert len(load_waypoints(out)) == sum(len(x) for x in lines)   # the loader skips '#'
+    turns = blocks(out, 'turn')
+    assert len(lines) == 4 and len(turns) == 3
+    # the loader skips '#'; the 0.5 m connectors at 0.02 m have 24 interior points each
+    assert [len(t) for t in turns] == [24, 24, 24]
+    assert len(load_waypoints(out)) == sum(len(x) for x in lines) + 3 * 24
+    assert 'turns in place' in r.stderr
     base = Polyline(f.points_to_local(lines[0]))
     for k, line in enumerate(lines):
         xy = f.points_to_local(line)
@@ -196,6 +205,12 @@ def test_parallel_4_width_half_metre(tmp_path):
             pytest.approx(0.5, abs=1e-3)
     north = [f.to_local(*ln[-1])[1] - f.to_local(*ln[0])[1] for ln in lines]
     assert north == pytest.approx([20.0, -20.0, 20.0, -20.0], abs=1e-3)
+    # each connector runs straight east from line k's end to line k+1's start, 0.02 m steps
+    for k, t in enumerate(turns):
+        xy = f.points_to_local(t)
+        end_prev = f.to_local(*lines[k][-1])
+        assert np.allclose(xy[:, 1], end_prev[1], atol=1e-3)
+        assert np.allclose(xy[:, 0] - end_prev[0], 0.02 * np.arange(1, 25), atol=1e-3)
 
 
 def test_parallel_to_the_left_and_on_a_curve(field_data):
@@ -326,6 +341,14 @@ def test_format_marks_each_line():
     lines = [np.array([[50.0, 3.0], [50.001, 3.0]]), np.array([[50.001, 3.0001], [50.0, 3.0001]])]
     text = format_track(lines)
     assert text.splitlines()[0] == '# line 1' and text.splitlines()[3] == '# line 2'
+    # the connector: line 1's end to line 2's start, 0.0001 deg of longitude = 7.0 m at
+    # 50 deg N, at 2 m: 3 interior points
+    turns = connectors(lines, 2.0)
+    assert [len(t) for t in turns] == [3]
+    assert np.allclose(turns[0][:, 0], 50.001, atol=1e-9)
+    text = format_track(lines, turns)
+    assert text.splitlines()[3] == '# turn 1' and text.splitlines()[7] == '# line 2'
+    assert connectors(lines, 0)[0].shape == (0, 2)      # spacing 0: the bare jump
     assert format_track(lines[:1]) == '50.0000000000 3.0000000000\n50.0010000000 3.0000000000\n'
 
 

@@ -7,7 +7,8 @@ Lines are (N, 2) arrays of WGS84 lat/lon degrees, latitude first (GeoJSON and KM
 longitude first; they are swapped on reading and writing).
 
 The output file is the authors' waypoint format, ``lat lon`` per line; with several
-parallel lines each line is introduced by a ``# line K`` comment (the loader skips
+parallel lines each line is introduced by a ``# line K`` comment, and the straight connector
+to the next one by ``# turn K`` (the loader skips
 comments, point_creator follows the whole file as one serpentine track).
 """
 import csv
@@ -447,20 +448,55 @@ def build_lines(latlon, spacing_m=DEFAULT_SPACING_M, parallel=1, width_m=None,
     return lines
 
 
-def format_track(lines):
-    """Waypoint-file text: ``lat lon`` per line; ``# line K`` before each of several lines."""
+def connectors(lines, spacing_m=DEFAULT_SPACING_M):
+    """The straight connectors between consecutive lines (lat/lon), their ends excluded.
+
+    Connector K runs from the end of line K to the start of line K+1, resampled at
+    ``spacing_m`` in the local frame at line 1's first point; only its interior points
+    (the ends are the lines'). The robot drives it with a turn in place at each end: two
+    90 degree pivots per U-turn of serpentine lines. ``spacing_m`` 0: no points (the bare
+    jump, the points kept as given). A list of (M, 2) arrays, M may be 0.
+    """
+    out = []
+    if len(lines) < 2:
+        return out
+    frame = LocalFrame.from_points(lines[0])
+    for a, b in zip(lines[:-1], lines[1:]):
+        ends = frame.points_to_local(np.array([a[-1], b[0]]))
+        if spacing_m == 0 or math.hypot(*(ends[1] - ends[0])) < 1e-6:
+            out.append(np.zeros((0, 2)))
+            continue
+        xy = resample(ends, spacing_m)[1:-1]
+        if len(xy) and math.hypot(*(ends[1] - xy[-1])) < 1e-6:
+            xy = xy[:-1]
+        lat, lon = frame.to_geodetic(xy[:, 0], xy[:, 1])
+        out.append(np.column_stack([lat, lon]).reshape(-1, 2))
+    return out
+
+
+def format_track(lines, turns=None):
+    """Waypoint-file text: ``lat lon`` per line; ``# line K`` before each of several lines.
+
+    ``turns``: the connector points after line K (:func:`connectors`), written under
+    ``# turn K`` when there are any, so the file says what the robot will drive.
+    """
     if len(lines) == 1:
         return format_waypoints(lines[0])
-    return ''.join(f'# line {k}\n' + format_waypoints(line)
-                   for k, line in enumerate(lines, start=1))
+    out = []
+    for k, line in enumerate(lines, start=1):
+        out.append(f'# line {k}\n' + format_waypoints(line))
+        if turns is not None and k <= len(turns) and len(turns[k - 1]):
+            out.append(f'# turn {k}\n' + format_waypoints(turns[k - 1]))
+    return ''.join(out)
 
 
-def save_track(path, lines, fmt='auto'):
+def save_track(path, lines, fmt='auto', turns=None):
     """Write lat/lon lines as a waypoint file or as GeoJSON; returns the text written.
 
-    GeoJSON for ``.geojson``/``.json`` (or ``fmt='geojson'``), else a waypoint file. A
-    waypoint file is read back with the loader point_creator uses first, so a file it would
-    refuse (e.g. points further apart than its gap limit) is never written.
+    GeoJSON for ``.geojson``/``.json`` (or ``fmt='geojson'``), else a waypoint file (with
+    the ``turns`` connectors of :func:`format_track`). A waypoint file is read back with
+    the loader point_creator uses first, so a file it would refuse (e.g. points further
+    apart than its gap limit) is never written.
     """
     path = os.fspath(path)
     if fmt == 'auto':
@@ -469,7 +505,7 @@ def save_track(path, lines, fmt='auto'):
     if fmt == 'geojson':
         text = geojson_text(lines)
     elif fmt == 'waypoints':
-        text = format_track(lines)
+        text = format_track(lines, turns)
         try:
             parse_waypoints(text, path)
         except WaypointError as e:
