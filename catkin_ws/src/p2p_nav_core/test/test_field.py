@@ -347,3 +347,58 @@ def test_make_track_field_from_corners_and_geojson(tmp_path):
             '-o', tmp_path / 'x.waypoint')
     assert r.returncode == 1 and 'f.geojson: the turn from swath 1 to swath 2' in r.stderr
     assert not (tmp_path / 'x.waypoint').exists()
+
+
+# ----------------------------------------------------------------------------- evaluate_run
+
+def test_evaluate_run_field_on_a_synthetic_log(tmp_path):
+    """A 10 m x 6 m field, 0.5 m swaths, 2 m headland: inner 6 m x 2 m = 12 m^2, 4 swaths
+    of 6 m and 3 pivot turns of 0.5 m = 25.5 m. The log drives the track 0.1 m north of it
+    at 0.3 m/s (0.02 m / 0.3 m/s between positions): the bottom 6 m x 0.1 m strip is
+    skipped (0.6 m^2, 95 % covered), the strips still touch (no overlap), every swath is
+    0.1 m off; 1276 positions over 85 s = 25.5 m / 0.3 m/s."""
+    ll = latlon([[0, 0], [10, 0], [10, 6], [0, 6]])
+    track = tmp_path / 'small.waypoint'
+    r = run('make_track', '--field', *[f'{lat!r},{lon!r}' for lat, lon in ll],
+            '--width', 0.5, '--headland', 2, '-o', track)
+    assert r.returncode == 0, r.stderr
+    xy = FRAME.points_to_local(load_waypoints(track).latlon) + [0.0, 0.1]
+    lat, lon = FRAME.to_geodetic(xy[:, 0], xy[:, 1])
+    stamps = 1000.0 + np.arange(len(xy)) * 0.02 / 0.3
+    log = tmp_path / 'small.log'
+    log.write_text(''.join(f'{a:.10f},{b:.10f},{s:.4f}\n' for a, b, s in zip(lat, lon, stamps)))
+    # the boundary and the widths from the track's header
+    r = run('evaluate_run', '--track', track, '--log', log, '--json')
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)['field']
+    # the written lat/lon round positions to ~10 um: areas within 1e-3 m^2
+    assert d['inner_area_m2'] == pytest.approx(12.0, abs=1e-3)
+    assert d['skipped_area_m2'] == pytest.approx(0.6, abs=1e-3)
+    assert d['covered_fraction'] == pytest.approx(0.95, abs=1e-4)
+    assert d['overlap_area_m2'] == pytest.approx(0.0, abs=1e-3)
+    assert d['n_turns'] == 3 and len(d['swaths']) == 4
+    assert d['total_time_s'] == pytest.approx(85.0, abs=1e-3)
+    assert d['path_length_m'] == pytest.approx(25.5, abs=1e-3)
+    for s in d['swaths']:
+        assert s['max_abs_error_m'] == pytest.approx(0.1, abs=1e-4)
+        # 6 m at 0.02 m = 301 points, 251 from 1 m on (250 when 1 m lands a hair short)
+        assert s['n_samples'] in (250, 251)
+    # given on the command line, a 1 m headland: inner 8 m x 4 m; the same 4 swaths cover
+    # y 2.1..4.1 of y 1..5 over x 2..8: 32 - 6 x 2 = 20 m^2 skipped
+    plot = tmp_path / 'run.png'
+    r = run('evaluate_run', '--track', track, '--log', log, '--field',
+            *[f'{a!r},{b!r}' for a, b in ll], '--headland', 1, '--plot', plot)
+    assert r.returncode == 0, r.stderr
+    assert 'covered 37.50% of the inner field' in r.stdout and 'skipped 20.00 m^2' in r.stdout
+    assert '| 4 | 0.100 | 0.100 |' in r.stdout and '3 turns; total time 85.0 s' in r.stdout
+    field_png = tmp_path / 'run_field.png'
+    assert field_png.stat().st_size > 10000 and field_png.read_bytes()[:4] == b'\x89PNG'
+    # no field: the plain keys only
+    plain = tmp_path / 'plain.waypoint'
+    plain.write_text(''.join(line + '\n' for line in track.read_text().splitlines()
+                             if not line.startswith(('# field', '# headland_m'))))
+    r = run('evaluate_run', '--track', plain, '--log', log, '--json')
+    assert r.returncode == 0 and 'field' not in json.loads(r.stdout)
+    r = run('evaluate_run', '--track', plain, '--log', log, '--field', *[f'{a!r},{b!r}' for
+                                                                         a, b in ll])
+    assert r.returncode == 1 and '--headland' in r.stderr

@@ -805,7 +805,7 @@ def _pass(q, assigned, k, centre):
     d = (c[-1] - c[0]) / np.hypot(*(c[-1] - c[0]))
     length = float((c[-1] - c[0]) @ d)
     s = (q - c[0]) @ d
-    eps = 1e-9
+    eps = 1e-3     # 1 mm: a lat/lon file rounds positions to ~10 um; progress is more
     j, head = int(mine[0]), []
     while j > 0 and assigned[j - 1] == k - 1 and s[j - 1] < s[j] - eps and s[j] > 0.0:
         if s[j - 1] <= 0.0:

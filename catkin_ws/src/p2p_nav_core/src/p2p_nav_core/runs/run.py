@@ -380,3 +380,131 @@ def teach_command(prefix, bags, make_track='make_track'):
     run = bags[0] if len(bags) == 1 else prefix
     return (f'{shlex.quote(make_track)} -o {shlex.quote(prefix + "_track.csv")} '
             f'--from-run {shlex.quote(run)} --topic fix')
+
+
+# ----------------------------------------------------------------------------- fields
+
+@dataclass(frozen=True)
+class FieldEvaluation:
+    """A run over a whole field: coverage, per-swath errors, time (the arrays for plots).
+
+    ``field``: the :class:`p2p_nav_core.geo.field.Field`; ``coverage``: its
+    :class:`p2p_nav_core.geo.field.Coverage`; ``total_time_s``: first to last stamp of the
+    run (None without stamps); ``path_length_m``: of the track; ``n_turns``: ``# turn``
+    sections of the track; ``driven_xy``/``track_xy``: metres in the field's frame.
+    """
+
+    name: str
+    field: object
+    coverage: object
+    total_time_s: object
+    path_length_m: float
+    n_turns: int
+    driven_xy: np.ndarray
+    track_xy: np.ndarray
+    sections: tuple
+
+    def as_json_dict(self):
+        """The coverage figures, the turn count, total time and path length (JSON types)."""
+        d = self.coverage.as_dict()
+        d['n_turns'] = self.n_turns
+        d['total_time_s'] = self.total_time_s
+        d['path_length_m'] = self.path_length_m
+        d['headland_m'] = self.field.headland_m
+        d['width_m'] = self.field.width_m
+        return d
+
+
+def evaluate_field(run, track_latlon, track_text, boundary_latlon, headland_m, width_m,
+                   settle_m=1.0):
+    """Score a :class:`Run` over a whole field; returns a :class:`FieldEvaluation`.
+
+    ``track_latlon``: the loaded track (degrees); ``track_text``: its file's text, for the
+    ``# swath K`` / ``# turn K`` sections (None or without sections: the run is one pass,
+    no per-swath statistics); ``boundary_latlon``, ``headland_m``, ``width_m``: the field
+    (:func:`p2p_nav_core.geo.field.coverage` does the rest, ``settle_m`` after each turn).
+    """
+    from p2p_nav_core.geo import field as fieldlib
+    try:
+        fld = fieldlib.make_field(boundary_latlon, headland_m, width_m, f'{run.name}: field')
+        track_xy = fld.frame.points_to_local(np.asarray(track_latlon, dtype=float))
+        driven = fld.frame.points_to_local(run.latlon)
+    except (fieldlib.TrackError, GeodesyError) as e:
+        raise RunError(str(e)) from None
+    sections = tuple(fieldlib.track_sections(track_text)) if track_text else ()
+    if sections and sections[-1].stop != len(track_xy):
+        raise RunError(f'{run.name}: the track file has {sections[-1].stop} points in its '
+                       f'sections but {len(track_xy)} were loaded')
+    cov = fieldlib.coverage(fld.boundary_xy, headland_m, width_m, driven,
+                            list(sections) or None, track_xy if sections else None, settle_m)
+    total = None
+    if run.stamps_s is not None and len(run.stamps_s):
+        total = float(run.stamps_s[-1] - run.stamps_s[0])
+    length = float(np.sum(np.hypot(*np.diff(track_xy, axis=0).T)))
+    n_turns = sum(1 for s in sections if s.kind == 'turn')
+    return FieldEvaluation(run.name, fld, cov, total, length, n_turns, driven, track_xy,
+                           sections)
+
+
+def field_markdown(fe, vr_mps=None):
+    """Markdown of a :class:`FieldEvaluation`: a summary line and a per-swath table."""
+    c = fe.coverage
+    t = '-' if fe.total_time_s is None else f'{fe.total_time_s:.1f} s'
+    ref = f' (path {fe.path_length_m:.1f} m'
+    ref += f' / v_r {vr_mps:g} m/s = {fe.path_length_m / vr_mps:.1f} s)' if vr_mps else ')'
+    out = [f'Field, {fe.name}: covered {100 * c.covered_fraction:.2f}% of the inner field '
+           f'({c.covered_area_m2:.2f} of {c.inner_area_m2:.2f} m^2, headland '
+           f'{fe.field.headland_m:g} m, width {fe.field.width_m:g} m); overlap '
+           f'{c.overlap_area_m2:.2f} m^2; skipped {c.skipped_area_m2:.2f} m^2 in '
+           f'{len(c.skipped_polygons)} area(s); {fe.n_turns} turns; total time {t}{ref}', '']
+    if c.swaths:
+        out += ['| swath | max abs (m) | RMS (m) | samples |', '|---|---|---|---|']
+        out += [f'| {s.number} | {s.max_abs_error_m:.3f} | {s.rms_error_m:.3f} | '
+                f'{s.n_samples} |' for s in c.swaths]
+        worst = max((s for s in c.swaths if s.n_samples), key=lambda s: s.max_abs_error_m,
+                    default=None)
+        if worst is not None:
+            out += ['', f'worst swath: {worst.number}, max abs {worst.max_abs_error_m:.3f} m '
+                    '(after settling from its turn)']
+    return '\n'.join(out) + '\n'
+
+
+def plot_field(fe, path, title=None, dpi=100):
+    """Draw a :class:`FieldEvaluation` as a PNG: field, inner field, swaths, path, gaps.
+
+    Local metres east/north of the field's first corner: the boundary (black), the inner
+    field (dashed), the planned swaths (grey) and turns (light), the driven path (blue)
+    and the skipped areas (red). Needs matplotlib (Agg backend).
+    """
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(9, 7))
+    b = np.vstack([fe.field.boundary_xy, fe.field.boundary_xy[:1]])
+    ax.plot(b[:, 0], b[:, 1], color='k', lw=1.5, label='field')
+    inner = np.asarray(fe.field.inner.exterior.coords)
+    ax.plot(inner[:, 0], inner[:, 1], color='k', lw=1.0, ls='--', label='inner field')
+    for i, s in enumerate(fe.sections):
+        seg = fe.track_xy[s.start:s.stop]
+        if len(seg) < 2:
+            continue
+        swath = s.kind != 'turn'
+        ax.plot(seg[:, 0], seg[:, 1], color='0.55' if swath else '0.8', lw=1.0,
+                label=('swaths' if swath else 'turns') if i < 2 else None)
+    if not fe.sections:
+        ax.plot(fe.track_xy[:, 0], fe.track_xy[:, 1], color='0.55', lw=1.0, label='track')
+    for j, g in enumerate(fe.coverage.skipped_polygons):
+        ax.fill(g[:, 0], g[:, 1], color='red', alpha=0.6, lw=0,
+                label='skipped' if j == 0 else None)
+    ax.plot(fe.driven_xy[:, 0], fe.driven_xy[:, 1], color='tab:blue', lw=0.7,
+            label=f'{fe.name} (covered {100 * fe.coverage.covered_fraction:.1f}%)')
+    ax.set_aspect('equal', adjustable='datalim')
+    ax.set_xlabel('east of the first corner (m)')
+    ax.set_ylabel('north (m)')
+    ax.set_title(title or f'field coverage: {fe.name}')
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc='best', fontsize=8)
+    fig.tight_layout()
+    fig.savefig(os.fspath(path), dpi=dpi)
+    plt.close(fig)
