@@ -347,6 +347,9 @@ def test_make_track_field_from_corners_and_geojson(tmp_path):
             '-o', tmp_path / 'x.waypoint')
     assert r.returncode == 1 and 'f.geojson: the turn from swath 1 to swath 2' in r.stderr
     assert not (tmp_path / 'x.waypoint').exists()
+    r = run('make_track', '--field', gj, '--width', 0.5, '--headland', 2, '--spacing', 0,
+            '-o', tmp_path / 'x.waypoint')
+    assert r.returncode == 1 and '--spacing > 0' in r.stderr
 
 
 # ----------------------------------------------------------------------------- evaluate_run

@@ -549,10 +549,6 @@ def plan_field(field, angle='auto', turn='pivot', min_turn_radius_m=DEFAULT_MIN_
     blocks = _blocks(lines, angle_rad)
     ring = field.inner.exterior
     order = _route(blocks, ring)
-    neighbours = {}
-    for block in blocks:
-        for p, q in zip(block[:-1], block[1:]):
-            neighbours[(id(p), id(q))] = True
     outer = field.outer.buffer(_INSIDE_TOL_M)
     turns = []
     for k in range(len(order) - 1):
@@ -560,6 +556,7 @@ def plan_field(field, angle='auto', turn='pivot', min_turn_radius_m=DEFAULT_MIN_
         heading = math.atan2(*(order[k][1] - order[k][0])[::-1])
         v = b - a
         lateral = abs(-math.sin(heading) * v[0] + math.cos(heading) * v[1])
+        # neighbours in a block: at most 1.5 W apart, driven in opposite directions
         adjacent = lateral <= 1.5 * field.width_m and \
             math.cos(math.atan2(*(order[k + 1][1] - order[k + 1][0])[::-1]) - heading) < -0.99
         if turn == 'arc' and adjacent:
