@@ -301,6 +301,22 @@ def test_overlap_of_two_passes_left_of_travel():
     assert sum(Polygon(g).area > 0.01 for g in c.skipped_polygons) == 2   # the two strips
 
 
+def test_slanted_headland_sides_leave_triangles_at_the_strip_ends():
+    # a trapezoid, sides slanted 5 m in 20 m (1/4): with a 3 m headland the inner field is
+    # y 3..17, 14 / 0.5 = 28 swaths. A strip's flat end is square to the swath, the inner
+    # side slanted: each end leaves a triangle of legs W/2 = 0.25 m and 0.25 / 4 m,
+    # 0.5 x 0.25 x 0.0625 = 0.0078125 m^2, 56 ends = 0.4375 m^2; measured 0.43870 (the
+    # pivot connector runs along the slanted side, and a pass may start on its last
+    # 0.02 m step): within 0.002 m^2
+    p = F.plan_field(field([[0, 0], [30, 0], [25, 20], [5, 20]], headland_m=3.0), 'auto')
+    assert len(p.swaths) == 28
+    c = _coverage(p, p.xy())
+    assert c.skipped_area_m2 == pytest.approx(0.4375, abs=0.002)
+    assert c.overlap_area_m2 == pytest.approx(0.0, abs=1e-6)
+    outer = p.field.outer.buffer(1e-6)
+    assert all(outer.covers(Point(q)) for t in p.turns for q in t)
+
+
 def test_points_are_assigned_in_driving_order(rect_pivot):
     """A wobble 0.3 m towards the next swath stays on its swath (its nearest track point
     would be swath 2's, 0.2 m away, against 0.3 m from its own)."""
