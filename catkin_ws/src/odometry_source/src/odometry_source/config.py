@@ -14,6 +14,7 @@ from p2p_nav_core.control import make_controller
 from p2p_nav_core.control.pivot import (DEFAULT_ENTER_RAD, DEFAULT_EXIT_RAD,
                                         DEFAULT_OMEGA_RADPS, PivotTurn)
 from p2p_nav_core.control.speed import DEFAULT_END_DECEL_MPS2, DEFAULT_END_SPEED_MPS
+from p2p_nav_core.estimation.heading_bias import DEFAULT_MAX_BIAS_RAD, DEFAULT_TIME_CONSTANT_S
 from p2p_nav_core.control.base import controller_class
 from p2p_nav_core.estimation.fix_gate import DEFAULT_GATE_CHI2
 from p2p_nav_core.estimation.fix_policy import (ACTIONS, DEFAULT_FIX_TYPE_HOLD_S,
@@ -61,6 +62,10 @@ class OdometryConfig:
     pivot_enter_rad: float = DEFAULT_ENTER_RAD
     pivot_exit_rad: float = DEFAULT_EXIT_RAD
     pivot_omega_radps: float = DEFAULT_OMEGA_RADPS
+    # the IMU heading bias from the GPS course (p2p_nav_core.estimation.heading_bias):
+    # its time constant (s, 0 = not estimated) and its cap (rad)
+    heading_bias_time_constant_s: float = DEFAULT_TIME_CONSTANT_S
+    heading_bias_max_rad: float = DEFAULT_MAX_BIAS_RAD
 
     @property
     def period_s(self):
@@ -129,4 +134,8 @@ def read_config(params):
         end_speed_mps=params.number('end_speed_mps', DEFAULT_END_SPEED_MPS, positive=True),
         antenna_x_m=params.number('antenna_x_m', 0.0, lo=-5.0, hi=5.0),
         antenna_y_m=params.number('antenna_y_m', 0.0, lo=-5.0, hi=5.0),
+        heading_bias_time_constant_s=params.number(
+            'heading_bias_time_constant_s', DEFAULT_TIME_CONSTANT_S, nonnegative=True),
+        heading_bias_max_rad=params.number('heading_bias_max_rad', DEFAULT_MAX_BIAS_RAD,
+                                           lo=0.001, hi=1.0),
         **pivot, **policy)

@@ -68,6 +68,7 @@ from p2p_nav_core.control.trajectory import end_direction
 from p2p_nav_core.estimation.estimator import Fix, Heading, PoseEstimator, Velocity
 from p2p_nav_core.estimation.fix_gate import FixGate
 from p2p_nav_core.estimation.fix_policy import NAVSAT_FIX_TYPES, FixTypePolicy
+from p2p_nav_core.estimation.heading_bias import HeadingBiasEstimator
 from p2p_nav_core.estimation.imu import ImuInvalid, yaw_from_quaternion
 from p2p_nav_core.estimation.measurements import (angle_variances, body_velocity,
                                                   fix_covariance, fix_problem, fix_type,
@@ -156,6 +157,10 @@ class OdometrySourceNode:
                               f'a straight wheel command that slow does not turn the wheels')
         self.gate = gate
         self.pivot = PivotTurn(cfg.pivot_enter_rad, cfg.pivot_exit_rad, cfg.pivot_omega_radps)
+        self.heading_bias = (HeadingBiasEstimator(cfg.heading_bias_time_constant_s,
+                                                  max_bias_rad=cfg.heading_bias_max_rad)
+                             if cfg.heading_bias_time_constant_s > 0.0 else None)
+        self._bias_logged_rad = 0.0
         self.controller_name, self._gains = cfg.controller, dict(cfg.gains)
         self.controller = make_controller(cfg.controller, **cfg.gains)
 
@@ -357,6 +362,8 @@ class OdometrySourceNode:
             raise InjectedFault(f'injected by ~inject_fault: {inject}')
         if datum_changed:
             self.estimator.reset()
+            if self.heading_bias is not None:
+                self.heading_bias.reset_history()     # its fixes were in the old frame
         cmd, reason = self._cycle(now, frame, fix, fix_new, vel if vel_new else None,
                                   complete, stopped, gnss)
         if reason:
@@ -434,6 +441,21 @@ class OdometrySourceNode:
         if gnss is not None and now_s - gnss[1].to_sec() <= 2.0 * self.cfg.fix_timeout_s:
             return self.fix_policy.stricter(gnss[0].fix_type, shown)
         return shown
+
+    def _unbiased(self, now_s, yaw_rad, new_fix):
+        """The IMU heading less the bias estimated from the GPS course (heading_bias), which
+        the heading and the new fix (or None) update; the heading as it is when off."""
+        est = self.heading_bias
+        if est is None:
+            return yaw_rad
+        est.add_heading(now_s, yaw_rad)
+        if new_fix is not None:
+            est.add_fix(new_fix.stamp_s, new_fix.x_m, new_fix.y_m)
+        if abs(est.bias_rad - self._bias_logged_rad) >= math.radians(0.5):
+            self._bias_logged_rad = est.bias_rad
+            rospy.loginfo('odometry_source: IMU heading bias estimated at %+.2f deg from the '
+                          'GPS course (%d chords)', math.degrees(est.bias_rad), est.updates)
+        return est.corrected(yaw_rad)
 
     def _stop_ahead(self):
         """(x, y, direction x, y, is the last) of the stop the target is at, or None.
@@ -536,10 +558,11 @@ class OdometrySourceNode:
             return ZERO, self._without_heading(now_s, fix_now, fix_new, velocity) or \
                 'Angle returned a non-finite heading or turn rate'
         var_ang, var_om = angle_variances(ang.std_dev_ang, ang.std_dev_omega)
+        heading = self._unbiased(now_s, ang.angle, fix_now if fix_new else None)
 
         result, failed = self._estimate(
             self.estimator.step, now_s, fix_now, fix_new, velocity,
-            Heading(ang.angle, var_ang, ang.omega, var_om))
+            Heading(heading, var_ang, ang.omega, var_om))
         if failed:
             return ZERO, failed
         if result.verdict == 'init':
@@ -670,6 +693,11 @@ class OdometrySourceNode:
         snap = self._snapshot
         stat.add('position sigma (m)', f'{snap[3]:.3f}' if snap is not None else '')
         stat.add('fix type', self._fix_type)
+        est = self.heading_bias
+        stat.add('IMU heading bias (deg, from the GPS course)',
+                 f'{math.degrees(est.bias_rad):+.2f} ({est.updates} chords)' if est is not None
+                 else 'not estimated')
+        stat.add('turning in place', 'yes' if self.pivot.active else 'no')
         stat.add('controller', f'{self.controller_name} {self._gains}')
         return stat
 

@@ -276,8 +276,10 @@ def swath_lines(inner, width_m, angle_rad):
     if extent <= width_m:
         offsets = [lo + 0.5 * extent]
     else:
-        # a micrometre of projection round-off is not another swath
-        count = int(math.ceil((extent - 1e-6) / width_m))
+        # a millimetre is not another swath: corners written to 10 decimals of a degree
+        # and read back through the local frame come out a few micrometres wider (a
+        # 10 x 6 m field 6.000002 m across: 5 swaths of 0.5 m instead of 4)
+        count = int(math.ceil((extent - 1e-3) / width_m))
         offsets = [min(lo + 0.5 * width_m + i * width_m, hi - 0.5 * width_m)
                    for i in range(count)]
     a0, a1 = float(od.min()) - 1.0, float(od.max()) + 1.0

@@ -1,0 +1,176 @@
+"""The IMU heading bias, estimated online from the GPS course while the robot drives.
+
+A magnetometer heading is off by a degree or more (declination, motor currents, the
+battery); imu_driver's ``yaw_offset_rad`` cancels what is known (``scripts/heading_check``
+measures it from a bag), and what is left stays: with SMC a heading bias b leaves a
+standing cross-track offset of tan(b) / v_r (5.8 cm for 1 deg at 0.3 m/s), with PID on the
+heading error about the look-ahead distance times tan(b). On a field covered swath by swath
+an offset to one side of the direction of travel opens a gap of twice it between every
+second pair of swaths. The GPS course does not have that bias, so the filter need not trust
+the magnetometer's absolute heading, only its changes.
+
+:class:`HeadingBiasEstimator`: each new fix closes a chord with the latest earlier fix at
+least ``min_baseline_m`` away (at most ``max_chord_s`` older). The chord's direction is the
+mean heading over it (to first order in the heading's swings, at a steady speed; on an arc
+of constant curvature exactly), so the IMU yaw averaged over the chord's interval, minus the
+chord's direction, measures the bias, also while a controller wiggles the heading by a few
+degrees (PID does, at +-1.4 rad/s). A chord counts when the robot moved at
+``min_speed_mps`` or more, its NET turn rate over the chord (the yaw change over its
+duration) stayed within ``max_turn_rate_radps`` (a pivot or a curve is left out), and the
+measurement lies within ``gate_rad`` of the estimate (a reversing robot, a GPS glitch; for
+the first :data:`GATE_AFTER` chords within ``max_bias_rad`` + ``gate_rad`` of 0). The estimate is the running mean of the
+measurements for the first ``time_constant_s`` / fix period of them, then a first-order
+low-pass with that time constant, in time (the chords overlap: one per fix, not one per
+baseline), capped at ``max_bias_rad``.
+
+Fix stamps: a fix stamped at its receipt (reach_rs_driver's default) is late by the GPS
+latency, which moves the chord's middle in time and so costs turn rate x latency on a
+curve; hence the low net turn-rate limit (0.05 rad/s: 0.3 deg for 0.1 s), as
+``scripts/heading_check`` uses. The fixes are positions of the antenna; a lever arm turns the antenna's chord on an arc
+by about atan(lever * curvature), below 0.3 deg for 0.3 m on a 60 m radius; the turn-rate
+limit keeps tighter curves out.
+"""
+from collections import deque
+import math
+
+from p2p_nav_core.geo.angles import wrap_angle
+
+DEFAULT_TIME_CONSTANT_S = 20.0
+DEFAULT_MIN_BASELINE_M = 1.0
+DEFAULT_MAX_CHORD_S = 10.0
+DEFAULT_MIN_SPEED_MPS = 0.15
+DEFAULT_MAX_TURN_RATE_RADPS = 0.05      # net, 2.9 deg/s: x 0.1 s of fix latency = 0.3 deg
+DEFAULT_GATE_RAD = 0.3
+DEFAULT_MAX_BIAS_RAD = 0.35
+GATE_AFTER = 20                         # chords before the gate is around the estimate
+
+
+class HeadingBiasEstimator:
+    """IMU yaw minus GPS course, averaged over the chords of the fixes (module doc).
+
+    ``time_constant_s`` (s, > 0), ``min_baseline_m`` (m), ``max_chord_s`` (s),
+    ``min_speed_mps`` (m/s), ``max_turn_rate_radps`` (rad/s), ``gate_rad`` (rad),
+    ``max_bias_rad`` (rad): see the module doc. Feed :meth:`add_heading` with the raw IMU
+    heading (before any correction) and :meth:`add_fix` with each new fix; :attr:`bias_rad`
+    is the estimate, :meth:`corrected` applies it.
+    """
+
+    def __init__(self, time_constant_s=DEFAULT_TIME_CONSTANT_S,
+                 min_baseline_m=DEFAULT_MIN_BASELINE_M, max_chord_s=DEFAULT_MAX_CHORD_S,
+                 min_speed_mps=DEFAULT_MIN_SPEED_MPS,
+                 max_turn_rate_radps=DEFAULT_MAX_TURN_RATE_RADPS, gate_rad=DEFAULT_GATE_RAD,
+                 max_bias_rad=DEFAULT_MAX_BIAS_RAD):
+        for name, v in (('time_constant_s', time_constant_s),
+                        ('min_baseline_m', min_baseline_m), ('max_chord_s', max_chord_s),
+                        ('min_speed_mps', min_speed_mps),
+                        ('max_turn_rate_radps', max_turn_rate_radps), ('gate_rad', gate_rad),
+                        ('max_bias_rad', max_bias_rad)):
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0.0):
+                raise ValueError(f'{name} must be a finite number > 0, got {v!r}')
+        self.time_constant_s = float(time_constant_s)
+        self.min_baseline_m = float(min_baseline_m)
+        self.max_chord_s = float(max_chord_s)
+        self.min_speed_mps = float(min_speed_mps)
+        self.max_turn_rate_radps = float(max_turn_rate_radps)
+        self.gate_rad = float(gate_rad)
+        self.max_bias_rad = float(max_bias_rad)
+        self.bias_rad = 0.0
+        self.updates = 0            # chords taken
+        self.rejected = 0           # chords outside the gate
+        self._last_update_s = None
+        self._fixes = deque()       # (t, x, y)
+        self._headings = deque()    # (t, unwrapped yaw)
+
+    def reset_history(self):
+        """Forget the fixes and headings (a new map frame, a filter reset); the estimate,
+        the IMU's, stays."""
+        self._fixes.clear()
+        self._headings.clear()
+
+    def corrected(self, yaw_rad):
+        """The heading with the estimated bias removed, wrapped to (-pi, pi]."""
+        return wrap_angle(yaw_rad - self.bias_rad)
+
+    def add_heading(self, t_s, yaw_rad):
+        """A raw IMU heading (rad, ENU) at ROS time ``t_s``."""
+        if not all(math.isfinite(v) for v in (t_s, yaw_rad)):
+            return
+        h = self._headings
+        if h and t_s <= h[-1][0]:
+            if t_s < h[-1][0]:          # time went back: start again
+                h.clear()
+            else:
+                return
+        if h:
+            yaw_rad = h[-1][1] + wrap_angle(yaw_rad - h[-1][1])     # unwrapped
+        h.append((t_s, yaw_rad))
+        while h and h[0][0] < t_s - 2.0 * self.max_chord_s:
+            h.popleft()
+
+    def _heading_at(self, t_s):
+        """The unwrapped yaw interpolated at ``t_s``, None outside the history."""
+        h = self._headings
+        if not h or t_s < h[0][0] or t_s > h[-1][0]:
+            return None
+        lo, hi = 0, len(h) - 1
+        while hi - lo > 1:
+            mid = (lo + hi) // 2
+            if h[mid][0] <= t_s:
+                lo = mid
+            else:
+                hi = mid
+        (t0, y0), (t1, y1) = h[lo], h[hi]
+        return y0 if t1 == t0 else y0 + (y1 - y0) * (t_s - t0) / (t1 - t0)
+
+    def _mean_heading(self, t0, t1):
+        """The unwrapped yaw averaged over [t0, t1] (trapezoids), None outside the history."""
+        y0, y1 = self._heading_at(t0), self._heading_at(t1)
+        if y0 is None or y1 is None:
+            return None
+        pts = [(t0, y0)] + [(t, y) for t, y in self._headings if t0 < t < t1] + [(t1, y1)]
+        area = sum(0.5 * (ya + yb) * (tb - ta) for (ta, ya), (tb, yb) in zip(pts, pts[1:]))
+        return area / (t1 - t0)
+
+    def add_fix(self, t_s, x_m, y_m):
+        """A new fix (its stamp, map-frame position m); returns the bias measurement (rad)
+        it gave, or None when it closed no chord that counts."""
+        if not all(math.isfinite(v) for v in (t_s, x_m, y_m)):
+            return None
+        f = self._fixes
+        if f and t_s <= f[-1][0]:
+            if t_s < f[-1][0]:
+                f.clear()
+            else:
+                return None
+        f.append((t_s, x_m, y_m))
+        while f and f[0][0] < t_s - self.max_chord_s:
+            f.popleft()
+        start = None
+        for t0, x0, y0 in reversed(list(f)[:-1]):
+            if math.hypot(x_m - x0, y_m - y0) >= self.min_baseline_m:
+                start = (t0, x0, y0)
+                break
+        if start is None:
+            return None
+        t0, x0, y0 = start
+        dist, dt = math.hypot(x_m - x0, y_m - y0), t_s - t0
+        if dist / dt < self.min_speed_mps:
+            return None
+        ya, yb = self._heading_at(t0), self._heading_at(t_s)
+        if ya is None or yb is None or abs(yb - ya) / dt > self.max_turn_rate_radps:
+            return None
+        measured = wrap_angle(self._mean_heading(t0, t_s) - math.atan2(y_m - y0, x_m - x0))
+        innovation = wrap_angle(measured - self.bias_rad)
+        # the gate around the estimate once it has GATE_AFTER chords; before, around 0 with
+        # the cap's margin (a large bias must be learnable from an estimate of 0)
+        if (abs(innovation) > self.gate_rad if self.updates >= GATE_AFTER else
+                abs(measured) > self.max_bias_rad + self.gate_rad):
+            self.rejected += 1
+            return None
+        step = (t_s - self._last_update_s) if self._last_update_s is not None else 0.0
+        gain = max(1.0 / (self.updates + 1), min(1.0, step / self.time_constant_s))
+        bias = wrap_angle(self.bias_rad + gain * innovation)
+        self.bias_rad = max(-self.max_bias_rad, min(self.max_bias_rad, bias))
+        self.updates += 1
+        self._last_update_s = t_s
+        return measured

@@ -1,0 +1,99 @@
+"""The online IMU heading bias (p2p_nav_core.estimation.heading_bias), on synthetic drives."""
+import math
+
+import numpy as np
+import pytest
+
+from p2p_nav_core.estimation.heading_bias import HeadingBiasEstimator
+
+
+def drive(est, heading_fn, t_end_s, speed_mps=0.3, bias_rad=0.0, dt_s=0.05, fix_every=2,
+          start=(0.0, 0.0)):
+    """Integrate a unicycle at ``speed_mps`` with true heading ``heading_fn(t)``; the IMU
+    reads heading + bias at 20 Hz, a fix comes every ``fix_every`` cycles (10 Hz)."""
+    x, y = start
+    for k in range(int(round(t_end_s / dt_s)) + 1):
+        t = k * dt_s
+        est.add_heading(t, heading_fn(t) + bias_rad)
+        if k % fix_every == 0:
+            est.add_fix(t, x, y)
+        # midpoint rule: the position follows the true heading
+        h = heading_fn(t + 0.5 * dt_s)
+        x += speed_mps * dt_s * math.cos(h)
+        y += speed_mps * dt_s * math.sin(h)
+    return est
+
+
+def test_a_straight_line_gives_the_bias():
+    est = drive(HeadingBiasEstimator(), lambda t: 0.7, 40.0, bias_rad=math.radians(2.0))
+    # a chord is 1 m = 3.33 s at 0.3 m/s: updates from t ~3.4 s on, one per fix
+    assert est.updates > 300
+    assert est.bias_rad == pytest.approx(math.radians(2.0), abs=1e-6)
+    assert est.corrected(0.7 + math.radians(2.0)) == pytest.approx(0.7, abs=1e-6)
+
+
+def test_a_gentle_arc_gives_the_bias_too():
+    # 0.04 rad/s (a 7.5 m radius): the chord's direction is the mean heading over it
+    est = drive(HeadingBiasEstimator(), lambda t: -1.0 + 0.04 * t, 40.0,
+                bias_rad=math.radians(-3.0))
+    assert est.updates > 300
+    assert est.bias_rad == pytest.approx(math.radians(-3.0), abs=2e-4)
+
+
+def test_a_wiggling_heading_averages_out():
+    # PID's chatter: +-3 deg at 1 Hz around the line; the midpoint yaw alone would be off
+    est = drive(HeadingBiasEstimator(),
+                lambda t: 0.2 + math.radians(3.0) * math.sin(2 * math.pi * t), 60.0,
+                bias_rad=math.radians(1.0))
+    assert est.bias_rad == pytest.approx(math.radians(1.0), abs=math.radians(0.05))
+
+
+def test_turning_standing_and_reversing_give_nothing():
+    pivot = drive(HeadingBiasEstimator(), lambda t: 0.3 * t, 20.0, speed_mps=0.0)
+    assert pivot.updates == 0                          # no chord of 1 m
+    curve = drive(HeadingBiasEstimator(), lambda t: 0.2 * t, 30.0)
+    assert curve.updates == 0                          # net 0.2 rad/s > 0.05
+    slow = drive(HeadingBiasEstimator(), lambda t: 0.0, 30.0, speed_mps=0.1)
+    assert slow.updates == 0                           # 0.1 m/s < 0.15
+    # driving backwards: the course is opposite the heading, pi off: never taken
+    back = drive(HeadingBiasEstimator(), lambda t: 0.0, 30.0, speed_mps=-0.3)
+    assert back.updates == 0 and back.rejected > 0 and back.bias_rad == 0.0
+
+
+def test_a_large_bias_is_learned_and_capped():
+    est = drive(HeadingBiasEstimator(max_bias_rad=0.35), lambda t: 0.0, 30.0, bias_rad=0.3)
+    assert est.bias_rad == pytest.approx(0.3, abs=1e-6)
+    capped = drive(HeadingBiasEstimator(max_bias_rad=0.1), lambda t: 0.0, 30.0, bias_rad=0.3)
+    assert capped.bias_rad == pytest.approx(0.1)
+
+
+def test_outliers_are_gated_after_the_first_chords():
+    est = drive(HeadingBiasEstimator(), lambda t: 0.0, 20.0, bias_rad=0.02)
+    n = est.updates
+    assert n >= 20
+    # a fix 0.5 m to the side: the chords ending there turn by ~30 deg: rejected
+    est.add_heading(20.2, 0.02)
+    assert est.add_fix(20.2, 6.1, 0.5) is None and est.rejected >= 1
+    assert est.bias_rad == pytest.approx(0.02, abs=1e-6)
+
+
+def test_time_going_back_starts_again_and_history_reset_keeps_the_estimate():
+    est = drive(HeadingBiasEstimator(), lambda t: 0.0, 20.0, bias_rad=0.02)
+    est.add_fix(1.0, 0.0, 0.0)          # ROS time went back: the fixes start again
+    assert est.add_fix(1.1, 0.03, 0.0) is None
+    est.reset_history()
+    assert est.bias_rad == pytest.approx(0.02, abs=1e-6)
+
+
+@pytest.mark.parametrize('kw', [{'time_constant_s': 0.0}, {'min_baseline_m': -1.0},
+                                {'gate_rad': float('nan')}, {'max_bias_rad': 0.0}])
+def test_validation(kw):
+    with pytest.raises(ValueError, match=next(iter(kw))):
+        HeadingBiasEstimator(**kw)
+
+
+def test_non_finite_input_is_ignored():
+    est = HeadingBiasEstimator()
+    est.add_heading(0.0, float('nan'))
+    assert est.add_fix(0.0, float('inf'), 0.0) is None
+    assert np.isfinite(est.bias_rad)
