@@ -1,12 +1,13 @@
 """point_creator.track: waypoint file -> map points (no ROS master needed)."""
 import math
+import pathlib
 
 import numpy as np
 import pytest
 
 from p2p_nav_core.geo.geodesy import LocalFrame
 from p2p_nav_core.geo.waypoints import WaypointError, save_waypoints
-from point_creator.track import load_map_track, path_yaws
+from point_creator.track import field_drawing, load_map_track, path_yaws
 
 DATUM = (51.0, 3.7)
 LOCAL = [(0.0, 0.0), (2.0, 0.0), (4.0, 0.0), (4.0, 2.0), (4.0, 4.0)]
@@ -62,3 +63,34 @@ def test_path_yaws():
     # a repeated point keeps the previous heading
     assert path_yaws([(0, 0), (0, 1), (0, 1), (-1, 1)]) == pytest.approx(
         [math.pi / 2, math.pi / 2, math.pi, math.pi])
+
+
+FIELD_TRACK = pathlib.Path(__file__).resolve().parents[2] / 'p2p_nav' / 'test' / 'tracks' / \
+    'field_10x6.txt'
+
+
+def test_field_drawing_of_a_field_track():
+    # the 10 x 6 m field, 2 m headland (p2p_nav/test/sim_field.test): in the frame of its
+    # first corner the inner field is x 2..8, y 2..4 and swath 1 starts at (8, 3.75),
+    # going west; the map frame's origin is that first waypoint, so the inner field is
+    # x -6..0, y -1.75..0.25 there, and the outline x -8..2, y -3.75..2.25
+    t = load_map_track(FIELD_TRACK)
+    drawing = field_drawing(FIELD_TRACK.read_text(), t.frame, t.points_xy)
+    kinds = [k for k, _ in drawing]
+    assert kinds == ['field', 'inner', 'turn', 'turn', 'turn']
+    outline, inner = drawing[0][1], drawing[1][1]
+    assert np.allclose(outline[0], outline[-1])           # closed
+    assert outline[:, 0].min() == pytest.approx(-8.0, abs=1e-3)
+    assert outline[:, 1].max() == pytest.approx(2.25, abs=1e-3)
+    assert (inner[:, 0].min(), inner[:, 0].max()) == (pytest.approx(-6.0, abs=1e-3),
+                                                      pytest.approx(0.0, abs=1e-3))
+    assert (inner[:, 1].min(), inner[:, 1].max()) == (pytest.approx(-1.75, abs=1e-3),
+                                                      pytest.approx(0.25, abs=1e-3))
+    # each turn: 0.5 m along the headland side, from a swath's end to the next one's start
+    for _kind, xy in drawing[2:]:
+        assert np.hypot(*(xy[-1] - xy[0])) == pytest.approx(0.5, abs=1e-3)
+
+
+def test_no_drawing_without_a_field_header(square_file):
+    t = load_map_track(square_file)
+    assert field_drawing(square_file.read_text(), t.frame, t.points_xy) == []
