@@ -97,3 +97,14 @@ def test_non_finite_input_is_ignored():
     est.add_heading(0.0, float('nan'))
     assert est.add_fix(0.0, float('inf'), 0.0) is None
     assert np.isfinite(est.bias_rad)
+
+
+def test_an_uncertain_fix_closes_no_chord_and_breaks_the_chain():
+    est = drive(HeadingBiasEstimator(), lambda t: 0.0, 20.0, bias_rad=0.02)
+    n = est.updates
+    est.add_heading(20.1, 0.02)
+    # an RTK float fix (0.5 m sigma): not taken, and the chords start again after it
+    assert est.add_fix(20.1, 6.03, 0.0, sigma_m=0.5) is None and est.updates == n
+    est.add_heading(20.2, 0.02)
+    assert est.add_fix(20.2, 6.06, 0.0, sigma_m=0.01) is None      # no fix 1 m before
+    assert est.updates == n

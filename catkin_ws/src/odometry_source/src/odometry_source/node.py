@@ -450,7 +450,8 @@ class OdometrySourceNode:
             return yaw_rad
         est.add_heading(now_s, yaw_rad)
         if new_fix is not None:
-            est.add_fix(new_fix.stamp_s, new_fix.x_m, new_fix.y_m)
+            sigma_m = math.sqrt(max(new_fix.cov[0][0], new_fix.cov[1][1]))
+            est.add_fix(new_fix.stamp_s, new_fix.x_m, new_fix.y_m, sigma_m)
         if abs(est.bias_rad - self._bias_logged_rad) >= math.radians(0.5):
             self._bias_logged_rad = est.bias_rad
             rospy.loginfo('odometry_source: IMU heading bias estimated at %+.2f deg from the '

@@ -43,6 +43,9 @@ DEFAULT_MAX_TURN_RATE_RADPS = 0.05      # net, 2.9 deg/s: x 0.1 s of fix latency
 DEFAULT_GATE_RAD = 0.3
 DEFAULT_MAX_BIAS_RAD = 0.35
 GATE_AFTER = 20                         # chords before the gate is around the estimate
+#: A fix less certain than this (its larger standard deviation, m) closes no chord and
+#: starts none: an RTK float fix (decimetres) would turn a 1 m chord by ten degrees.
+MAX_FIX_SIGMA_M = 0.1
 
 
 class HeadingBiasEstimator:
@@ -131,12 +134,18 @@ class HeadingBiasEstimator:
         area = sum(0.5 * (ya + yb) * (tb - ta) for (ta, ya), (tb, yb) in zip(pts, pts[1:]))
         return area / (t1 - t0)
 
-    def add_fix(self, t_s, x_m, y_m):
-        """A new fix (its stamp, map-frame position m); returns the bias measurement (rad)
-        it gave, or None when it closed no chord that counts."""
+    def add_fix(self, t_s, x_m, y_m, sigma_m=0.0):
+        """A new fix (its stamp, map-frame position m, its standard deviation m); returns
+        the bias measurement (rad) it gave, or None when it closed no chord that counts.
+
+        A fix with ``sigma_m`` above :data:`MAX_FIX_SIGMA_M` (not RTK fixed) also drops
+        the fixes before it: no chord spans it."""
         if not all(math.isfinite(v) for v in (t_s, x_m, y_m)):
             return None
         f = self._fixes
+        if not sigma_m <= MAX_FIX_SIGMA_M:
+            f.clear()
+            return None
         if f and t_s <= f[-1][0]:
             if t_s < f[-1][0]:
                 f.clear()
