@@ -64,3 +64,24 @@ def test_reset_stops_a_pivot():
 def test_validation_names_the_parameter(kwargs, match):
     with pytest.raises(ValueError, match=match):
         PivotTurn(**kwargs)
+
+
+def test_a_pivot_interrupted_by_a_stop_resumes_down_to_the_exit():
+    # stopped 60 deg into a 90 deg turn: 30 deg (0.52 rad) left, below enter (1.0 rad)
+    p = PivotTurn(1.0, 0.15, 1.0)
+    assert p.update(1.57) == 1.0
+    p.interrupt()
+    p.interrupt()                       # every stopped cycle interrupts again
+    assert not p.active
+    assert p.update(0.52) == 1.0        # resumed, though below enter
+    assert p.update(0.1) is None        # and ends at exit as any pivot
+    # without a pivot in progress an interruption changes nothing
+    q = PivotTurn(1.0, 0.15, 1.0)
+    q.interrupt()
+    assert q.update(0.52) is None
+    # a resumption is for the first cycle after the stop only; reset forgets it
+    r = PivotTurn(1.0, 0.15, 1.0)
+    r.update(1.57)
+    r.interrupt()
+    r.reset()
+    assert r.update(0.52) is None

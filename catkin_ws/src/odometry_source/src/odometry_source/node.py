@@ -408,8 +408,9 @@ class OdometrySourceNode:
             self.controller.reset()
             self._last_control_s = None
         if self.pivot.active:
-            rospy.loginfo('odometry_source: turn in place interrupted')
-        self.pivot.reset()
+            rospy.loginfo('odometry_source: turn in place interrupted; it resumes when the '
+                          'robot may move again')
+        self.pivot.interrupt()
 
     def _without_heading(self, now_s, fix, fix_new, velocity):
         """A cycle without a heading: the fix and the velocity are still fused at their

@@ -17,7 +17,12 @@ are driven fast enough to leave the dead band. :class:`PivotTurn` decides that:
   overshoots (the error changed sign, within 90 deg) ends too.
 
 The controller is reset at the start and at the end of a pivot (its integrators must not
-wind up while it is not in charge). ``enter_rad`` = 0 turns the behaviour off.
+wind up while it is not in charge). A stop in the middle of a pivot (a lost fix,
+stop_topic, teleop) :meth:`interrupt` s it: when the robot may move again, the pivot
+resumes while |theta_e| is above ``exit_rad``, not only above ``enter_rad``: stopped 60 deg
+into a 90 deg turn, the 30 deg left would otherwise go to the controller, which drives off
+the corner with it (0.43 m off the line in the mid-pivot fault campaign, docs/safety.md).
+``enter_rad`` = 0 turns the behaviour off.
 """
 import math
 
@@ -58,7 +63,13 @@ class PivotTurn:
         self.omega_radps = float(omega_radps)
 
     def reset(self):
-        """No pivot in progress (a stop, a new start)."""
+        """No pivot in progress, none to resume (a new start)."""
+        self._direction = 0.0
+        self._resume = False
+
+    def interrupt(self):
+        """A stop: no pivot now, but one in progress resumes after it (module doc)."""
+        self._resume = self._resume or self.active
         self._direction = 0.0
 
     @property
@@ -71,14 +82,15 @@ class PivotTurn:
 
         None when the controller drives; also for a non-finite error (no pivot then)."""
         if self.enter_rad == 0.0 or not math.isfinite(theta_e_rad):
-            self._direction = 0.0
+            self.reset()
             return None
+        resume, self._resume = self._resume, False
         if self.active:
             overshot = theta_e_rad * self._direction < 0.0 and abs(theta_e_rad) < math.pi / 2
             if abs(theta_e_rad) < self.exit_rad or overshot:
                 self._direction = 0.0
                 return None
-        elif abs(theta_e_rad) > self.enter_rad:
+        elif abs(theta_e_rad) > (self.exit_rad if resume else self.enter_rad):
             self._direction = 1.0 if theta_e_rad > 0.0 else -1.0
         else:
             return None
