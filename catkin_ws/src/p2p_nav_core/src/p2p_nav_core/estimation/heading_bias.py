@@ -85,8 +85,9 @@ class HeadingBiasEstimator:
         self._headings = deque()    # (t, unwrapped yaw)
 
     def reset_history(self):
-        """Forget the fixes and headings (a new map frame, a filter reset); the estimate,
-        the IMU's, stays."""
+        """Forget the fixes and headings (a new map frame, a filter reset).
+
+        The estimate, the IMU's, stays."""
         self._fixes.clear()
         self._headings.clear()
 
@@ -135,10 +136,10 @@ class HeadingBiasEstimator:
         return area / (t1 - t0)
 
     def add_fix(self, t_s, x_m, y_m, sigma_m=0.0):
-        """A new fix (its stamp, map-frame position m, its standard deviation m); returns
-        the bias measurement (rad) it gave, or None when it closed no chord that counts.
+        """A new fix: its stamp, map-frame position (m) and standard deviation (m).
 
-        A fix with ``sigma_m`` above :data:`MAX_FIX_SIGMA_M` (not RTK fixed) also drops
+        Returns the bias measurement (rad) it gave, or None when it closed no chord that
+        counts. A fix with ``sigma_m`` above :data:`MAX_FIX_SIGMA_M` (not RTK fixed) also drops
         the fixes before it: no chord spans it."""
         if not all(math.isfinite(v) for v in (t_s, x_m, y_m)):
             return None
