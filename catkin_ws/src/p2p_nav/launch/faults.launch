@@ -8,6 +8,8 @@
     ./scripts/fault_report                       (every fault once, prints the table)
     roslaunch p2p_nav faults.launch trials:=20 results_file:=/tmp/faults.yaml
     roslaunch p2p_nav faults.launch faults:="[gps_silent, stop_topic]" trials:=5
+    roslaunch p2p_nav faults.launch inject_when:=pivoting trials:=20 faults:="[stop_topic]"
+      (mid-pivot, on data/tracks/corners_comb.csv; docs/safety.md "Mid-pivot")
 
   test/sim_faults.test includes this file with trials 20 and checks the bounds.
 -->
@@ -23,7 +25,11 @@
   <arg name="seed" default="3" doc="seed of fake_robot's noise"/>
   <arg name="results_file" default="" doc="write the results (YAML) here"/>
   <arg name="required" default="true" doc="end the launch when the campaign ends (false in rostests)"/>
-  <arg name="track" default="$(find p2p_nav)/data/tracks/line_120m.csv" doc="a track long enough for the campaign"/>
+  <arg name="inject_when" default="driving" doc="inject while the robot drives (driving) or turns in place at a track corner (pivoting)"/>
+  <arg name="pivot_for_s" default="0.3" doc="pivoting: inject once the turn in place has lasted this long (sim time) [s]"/>
+  <!-- pivoting needs corners: the comb track (159 corners of 90 deg) unless track is given -->
+  <arg name="track" default="$(eval find('p2p_nav') + '/data/tracks/' + ('corners_comb.csv' if arg('inject_when') == 'pivoting' else 'line_120m.csv'))"
+       doc="a track long enough for the campaign (line_120m.csv; corners_comb.csv when pivoting)"/>
   <!-- the gains: config/robot.yaml's unless given -->
   <arg name="k1" default="" doc="SMC gain k1 [m/s] ('' = robot.yaml)"/>
   <arg name="k2" default="" doc="SMC gain k2 [rad/s] ('' = robot.yaml)"/>
@@ -51,6 +57,8 @@
     <rosparam param="faults" subst_value="true">$(arg faults)</rosparam>
     <rosparam param="trials_of" subst_value="true">$(arg trials_of)</rosparam>
     <param name="results_file" type="str" value="$(arg results_file)"/>
+    <param name="inject_when" type="str" value="$(arg inject_when)"/>
+    <param name="pivot_for_s" type="double" value="$(arg pivot_for_s)"/>
     <!-- fake_robot's gps_rate_hz 10 -->
     <param name="gps_period_s" type="double" value="0.1"/>
   </node>
