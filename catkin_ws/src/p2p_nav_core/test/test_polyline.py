@@ -152,3 +152,25 @@ def test_chord_directions_and_errors():
         offset_points([(1.0, 1.0), (1.0, 1.0)], 0.1)
     with pytest.raises(ValueError, match='finite'):
         offset_points([(0.0, 0.0), (1.0, 0.0)], float('nan'))
+
+
+def test_long_polylines_project_through_the_r_tree_as_by_brute_force(monkeypatch):
+    # a wandering 3000-segment track (above BRUTE_FORCE_MAX_SEGMENTS) and points around it:
+    # the R-tree path must give what comparing every segment gives
+    import p2p_nav_core.geo.polyline as pl
+    rng = np.random.default_rng(7)
+    heading = np.cumsum(rng.normal(0.0, 0.05, 3001))
+    pts = np.cumsum(np.column_stack([0.1 * np.cos(heading), 0.1 * np.sin(heading)]), axis=0)
+    q = pts[rng.integers(0, len(pts), 500)] + rng.normal(0.0, 0.3, (500, 2))
+    first, last = pts[1] - pts[0], pts[-1] - pts[-2]
+    q = np.vstack([q, pts[0] - 10.0 * first, pts[-1] + 10.0 * last])    # beyond both ends
+    line = pl.Polyline(pts)
+    assert len(line.points) - 1 > pl.BRUTE_FORCE_MAX_SEGMENTS
+    fast = line.project_many(q)
+    monkeypatch.setattr(pl, 'BRUTE_FORCE_MAX_SEGMENTS', 10 ** 9)
+    slow = pl.Polyline(pts).project_many(q)
+    for k in ('cross_track_m', 'along_track_m', 'closest_x', 'closest_y'):
+        assert np.allclose(fast[k], slow[k], atol=1e-9), k
+    assert np.array_equal(fast['before_start'], slow['before_start'])
+    assert np.array_equal(fast['after_end'], slow['after_end'])
+    assert fast['after_end'][-1] and fast['before_start'][-2]

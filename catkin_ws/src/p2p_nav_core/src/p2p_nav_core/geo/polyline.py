@@ -7,6 +7,13 @@ cross-track distance (REP 103: x forward, y left), as in the paper's error plots
 from dataclasses import dataclass
 
 import numpy as np
+import shapely
+from shapely.strtree import STRtree
+
+#: Above this many segments :meth:`Polyline.project_many` finds each point's nearest
+#: segment with an R-tree (shapely's STRtree) instead of against every segment: a whole
+#: field (850 m at 2 cm, 42,000 segments) against a run's 180,000 positions took minutes.
+BRUTE_FORCE_MAX_SEGMENTS = 2000
 
 
 def _as_points(points):
@@ -80,6 +87,7 @@ class Polyline:
         self._d = np.diff(pts, axis=0)
         self._len = np.hypot(self._d[:, 0], self._d[:, 1])
         self.stations = np.concatenate([[0.0], np.cumsum(self._len)])
+        self._tree = None           # STRtree of the segments, built on first need
 
     @property
     def length_m(self):
@@ -99,6 +107,8 @@ class Polyline:
         ``after_end``.
         """
         q = np.atleast_2d(np.asarray(xy, dtype=float))
+        if len(self._len) > BRUTE_FORCE_MAX_SEGMENTS and len(q):
+            return self._project_indexed(q)
         a = self.points[:-1]                              # (S, 2)
         d = self._d                                       # (S, 2)
         l2 = self._len ** 2
@@ -110,24 +120,44 @@ class Polyline:
         dist2 = (q[:, None, 0] - cx) ** 2 + (q[:, None, 1] - cy) ** 2
         seg = np.argmin(dist2, axis=1)
         rows = np.arange(len(q))
-        ts = t[rows, seg]
-        dist = np.sqrt(dist2[rows, seg])
-        ws = w[rows, seg]
-        ds = d[seg]
+        return self._result(q, seg, w[rows, seg], t_raw[rows, seg])
+
+    def _project_indexed(self, q):
+        """:meth:`project_many` through an R-tree of the segments (long polylines): the
+        nearest segment of each point, the lowest index of exactly equidistant ones, as
+        the brute force's argmin takes."""
+        if self._tree is None:
+            self._tree = STRtree(shapely.linestrings(
+                np.stack([self.points[:-1], self.points[1:]], axis=1)))
+        pairs = self._tree.query_nearest(shapely.points(q), all_matches=True)
+        seg = np.full(len(q), len(self._len), dtype=np.intp)
+        np.minimum.at(seg, pairs[0], pairs[1])
+        w = q - self.points[:-1][seg]
+        d = self._d[seg]
+        t_raw = (w[:, 0] * d[:, 0] + w[:, 1] * d[:, 1]) / self._len[seg] ** 2
+        return self._result(q, seg, w, t_raw)
+
+    def _result(self, q, seg, ws, tr):
+        """The projection's arrays from each point's segment, offset from its start and
+        raw parameter along it."""
+        ts = np.clip(tr, 0.0, 1.0)
+        ds = self._d[seg]
+        cx = self.points[seg, 0] + ts * ds[:, 0]
+        cy = self.points[seg, 1] + ts * ds[:, 1]
+        dist = np.hypot(q[:, 0] - cx, q[:, 1] - cy)
         cross = ds[:, 0] * ws[:, 1] - ds[:, 1] * ws[:, 0]
         # At a vertex the closest point is shared by two segments; the sign is that of the
         # side of the polyline the point is on, taken from the segment found closest.
         sign = np.where(cross >= 0.0, 1.0, -1.0)
         along = self.stations[seg] + ts * self._len[seg]
-        tr = t_raw[rows, seg]
         before = (seg == 0) & (tr < 0.0)
         after = (seg == len(self._len) - 1) & (tr > 1.0)
         return {
             'cross_track_m': sign * dist,
             'along_track_m': along,
             'segment': seg,
-            'closest_x': cx[rows, seg],
-            'closest_y': cy[rows, seg],
+            'closest_x': cx,
+            'closest_y': cy,
             'before_start': before,
             'after_end': after,
         }
