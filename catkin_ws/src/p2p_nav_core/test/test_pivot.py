@@ -73,7 +73,7 @@ def test_a_pivot_interrupted_by_a_stop_resumes_down_to_the_exit():
     p.interrupt()
     p.interrupt()                       # every stopped cycle interrupts again
     assert not p.active
-    assert p.update(0.52) == 1.0        # resumed, though below enter
+    assert p.update(0.52) == 1.0 and p.resumed      # resumed, though below enter
     assert p.update(0.1) is None        # and ends at exit as any pivot
     # without a pivot in progress an interruption changes nothing
     q = PivotTurn(1.0, 0.15, 1.0)

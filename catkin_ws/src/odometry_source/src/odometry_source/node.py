@@ -606,8 +606,9 @@ class OdometrySourceNode:
         if turn is not None:
             if not was_pivoting:
                 rospy.loginfo('odometry_source: turning in place at %+.2f rad/s: heading error '
-                              '%+.0f deg (> %.0f deg)', turn, math.degrees(err.theta_e),
-                              math.degrees(self.pivot.enter_rad))
+                              '%+.0f deg (%s)', turn, math.degrees(err.theta_e),
+                              'the turn resumed after a stop' if self.pivot.resumed else
+                              f'> {math.degrees(self.pivot.enter_rad):.0f} deg')
             with self._lock:
                 self.controller.reset()          # it takes over afresh after the turn
                 self._last_control_s = None

@@ -66,6 +66,7 @@ class PivotTurn:
         """No pivot in progress, none to resume (a new start)."""
         self._direction = 0.0
         self._resume = False
+        self.resumed = False        # the last update resumed an interrupted pivot
 
     def interrupt(self):
         """A stop: no pivot now, but one in progress resumes after it (module doc)."""
@@ -85,6 +86,7 @@ class PivotTurn:
             self.reset()
             return None
         resume, self._resume = self._resume, False
+        self.resumed = False
         if self.active:
             overshot = theta_e_rad * self._direction < 0.0 and abs(theta_e_rad) < math.pi / 2
             if abs(theta_e_rad) < self.exit_rad or overshot:
@@ -92,6 +94,7 @@ class PivotTurn:
                 return None
         elif abs(theta_e_rad) > (self.exit_rad if resume else self.enter_rad):
             self._direction = 1.0 if theta_e_rad > 0.0 else -1.0
+            self.resumed = resume
         else:
             return None
         return self._direction * self.omega_radps
