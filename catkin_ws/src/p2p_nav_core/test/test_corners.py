@@ -117,3 +117,18 @@ def test_the_last_point_still_completes_the_track():
 def test_no_corners_without_corner_angle_rad():
     t = PointTracker(L_TRACK, arrlength=30, d_switch=0.5, end_tolerance_m=0.05)
     assert t.corners == [] and t.stops == [(80, pytest.approx((0.0, 1.0)))]
+
+
+def test_turning_in_place_at_a_corner_is_not_stagnation():
+    # the robot at the corner's end line turns in place for many calls (distance to the
+    # next target unchanged, heading changing): the target is not dropped
+    t = tracker(d_e_switch=3)
+    drive_east(t, 3.92)
+    t.update(3.97, 0.0, 0.0)
+    assert t.index == 45
+    for k in range(20):
+        t.update(3.97, 0.0, 0.05 * (k + 1))          # 0.05 rad per call: turning
+    assert t.index == 45
+    for _ in range(4):
+        t.update(3.97, 0.0, 1.0)                     # standing still: stagnation again
+    assert t.index == 46

@@ -108,3 +108,35 @@ def test_an_uncertain_fix_closes_no_chord_and_breaks_the_chain():
     est.add_heading(20.2, 0.02)
     assert est.add_fix(20.2, 6.06, 0.0, sigma_m=0.01) is None      # no fix 1 m before
     assert est.updates == n
+
+
+def test_the_first_chord_after_a_stop_weighs_as_any_other():
+    # 30 s straight with a bias of 1 deg, a 60 s stop, then one chord measuring 3 deg
+    # (a GPS wander): the estimate moves by the chord's share, fix period / time constant
+    # (0.1 / 20), not by the 60 s since the last chord
+    est = drive(HeadingBiasEstimator(), lambda t: 0.0, 30.0, bias_rad=math.radians(1.0))
+    before = est.bias_rad
+    est.reset_history()
+    est2 = drive(est, lambda t: 0.0 if t < 4.0 else 0.0, 4.0, bias_rad=math.radians(3.0),
+                 start=(100.0, 0.0))
+    assert est2 is est
+    assert abs(est.bias_rad - before) < 0.05 * math.radians(2.0)
+
+
+def test_chords_weigh_the_heading_by_distance():
+    # accelerating from standstill with the heading still settling: 0.1 rad off for the
+    # first 2 s at 0.02 m/s, then on the line at 0.3 m/s; the distance-weighted mean is the
+    # course (the time-weighted mean would read ~0.05 rad); bias 0
+    est = HeadingBiasEstimator()
+    x, dt, first = 0.0, 0.05, None
+    for k in range(int(8.0 / dt) + 1):
+        t = k * dt
+        slow = t < 2.0
+        est.add_heading(t, 0.1 if slow else 0.0)
+        if k % 2 == 0:
+            m = est.add_fix(t, x, 0.0)
+            first = m if first is None else first
+        x += (0.02 if slow else 0.3) * dt
+    # the first chord: 0.04 m at 0.1 rad and 0.96 m at 0: 0.004 rad by distance, against
+    # 0.1 * 2.0 / 4.1 = 0.049 rad by time
+    assert first is not None and abs(first) < 0.01

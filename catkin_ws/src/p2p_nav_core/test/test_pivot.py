@@ -85,3 +85,16 @@ def test_a_pivot_interrupted_by_a_stop_resumes_down_to_the_exit():
     r.interrupt()
     r.reset()
     assert r.update(0.52) is None
+
+
+def test_leaving_a_corner_arms_a_pivot_above_the_exit():
+    # a 50 deg corner: below enter (57 deg), so without arm() the controller would take it
+    p = PivotTurn(1.0, 0.15, 1.0)
+    assert p.update(math.radians(50)) is None
+    p.arm()
+    assert p.update(math.radians(50)) == 1.0 and p.resumed
+    # armed, but already within the exit: nothing, and the arming is used up
+    q = PivotTurn(1.0, 0.15, 1.0)
+    q.arm()
+    assert q.update(0.1) is None
+    assert q.update(0.5) is None

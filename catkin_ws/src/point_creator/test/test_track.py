@@ -75,7 +75,7 @@ def test_field_drawing_of_a_field_track():
     # going west; the map frame's origin is that first waypoint, so the inner field is
     # x -6..0, y -1.75..0.25 there, and the outline x -8..2, y -3.75..2.25
     t = load_map_track(FIELD_TRACK)
-    drawing = field_drawing(FIELD_TRACK.read_text(), t.frame, t.points_xy)
+    drawing = field_drawing(FIELD_TRACK.read_text(), t.frame)
     kinds = [k for k, _ in drawing]
     assert kinds == ['field', 'inner', 'turn', 'turn', 'turn']
     outline, inner = drawing[0][1], drawing[1][1]
@@ -93,4 +93,4 @@ def test_field_drawing_of_a_field_track():
 
 def test_no_drawing_without_a_field_header(square_file):
     t = load_map_track(square_file)
-    assert field_drawing(square_file.read_text(), t.frame, t.points_xy) == []
+    assert field_drawing(square_file.read_text(), t.frame) == []

@@ -149,10 +149,14 @@ class DriveControllerNode:
 
     def _drive(self, now):
         """Select the source and its command, publish; (reason, age). Under the lock."""
+        # allow_pivot is the autopilot's turn in place; teleop keeps allow_reverse alone,
+        # which keyboard_steering shows on its wheel display
         if select_source(self._locked) == TELEOP:
             latest, stamp, topic = self._teleop, self._teleop_stamp, 'teleop_cmd_vel'
+            pivot = False
         else:
             latest, stamp, topic = self._cmd, self._cmd_stamp, 'cmd_vel'
+            pivot = self.cfg.allow_pivot
         age = (now - stamp).to_sec() if stamp is not None else float('inf')
         cmd, reason = select_command(latest, age, self.cfg.cmd_timeout_s,
                                      self._stopped or self._closing, self.period_s, topic)
@@ -160,11 +164,11 @@ class DriveControllerNode:
             self._publish(ZERO)
         else:
             pair = dac_pair(cmd[0], cmd[1], self.cfg.fit, self.cfg.wheel_track_m,
-                            self.cfg.allow_reverse, self.cfg.allow_pivot)
-            if pair == ZERO and is_pivot(cmd[0], cmd[1]):
+                            self.cfg.allow_reverse, pivot)
+            if pair == ZERO and pivot and is_pivot(cmd[0], cmd[1]):
                 rospy.logwarn_throttle(
                     10.0, f'drive_controller: a turn in place at {cmd[1]:+.2f} rad/s gives '
-                          f'both wheels a speed in the DAC dead band (or allow_pivot is off): '
+                          f'both wheels a speed in the DAC dead band: '
                           f'the robot does not turn')
             self._publish(pair)
         return reason, age

@@ -161,6 +161,7 @@ class OdometrySourceNode:
                                                   max_bias_rad=cfg.heading_bias_max_rad)
                              if cfg.heading_bias_time_constant_s > 0.0 else None)
         self._bias_logged_rad = 0.0
+        self._last_corner = None        # (x, y) of the corner the target was at last cycle
         self.controller_name, self._gains = cfg.controller, dict(cfg.gains)
         self.controller = make_controller(cfg.controller, **cfg.gains)
 
@@ -367,7 +368,9 @@ class OdometrySourceNode:
         cmd, reason = self._cycle(now, frame, fix, fix_new, vel if vel_new else None,
                                   complete, stopped, gnss)
         if reason:
-            self._reset_controller()
+            # a pivot stopped by a fault resumes after it; one stopped by teleop does not
+            # (the operator may have driven elsewhere)
+            self._reset_controller(resume_pivot=reason != TELEOP_REASON)
             self._speed_cap = NO_CAP
         with self._cmd_lock:
             if self._shutting_down:
@@ -403,14 +406,18 @@ class OdometrySourceNode:
         if changed:
             self.diagnostics.force_update()     # why it stopped shows at once
 
-    def _reset_controller(self):
+    def _reset_controller(self, resume_pivot=True):
         with self._lock:
             self.controller.reset()
             self._last_control_s = None
         if self.pivot.active:
-            rospy.loginfo('odometry_source: turn in place interrupted; it resumes when the '
-                          'robot may move again')
-        self.pivot.interrupt()
+            rospy.loginfo('odometry_source: turn in place interrupted%s',
+                          '; it resumes when the robot may move again' if resume_pivot else '')
+        if resume_pivot:
+            self.pivot.interrupt()
+        else:
+            self.pivot.reset()
+        self._last_corner = None
 
     def _without_heading(self, now_s, fix, fix_new, velocity):
         """A cycle without a heading: the fix and the velocity are still fused at their
@@ -443,21 +450,26 @@ class OdometrySourceNode:
             return self.fix_policy.stricter(gnss[0].fix_type, shown)
         return shown
 
-    def _unbiased(self, now_s, yaw_rad, new_fix):
+    def _unbiased(self, now_s, yaw_rad):
         """The IMU heading less the bias estimated from the GPS course (heading_bias), which
-        the heading and the new fix (or None) update; the heading as it is when off."""
+        the heading updates; the heading as it is when off."""
         est = self.heading_bias
         if est is None:
             return yaw_rad
         est.add_heading(now_s, yaw_rad)
-        if new_fix is not None:
-            sigma_m = math.sqrt(max(new_fix.cov[0][0], new_fix.cov[1][1]))
-            est.add_fix(new_fix.stamp_s, new_fix.x_m, new_fix.y_m, sigma_m)
+        return est.corrected(yaw_rad)
+
+    def _bias_fix(self, fix):
+        """A fix the filter accepted, for the heading bias: RTK fixed (its sigma) only."""
+        est = self.heading_bias
+        if est is None:
+            return
+        sigma_m = math.sqrt(max(fix.cov[0][0], fix.cov[1][1]))
+        est.add_fix(fix.stamp_s, fix.x_m, fix.y_m, sigma_m)
         if abs(est.bias_rad - self._bias_logged_rad) >= math.radians(0.5):
             self._bias_logged_rad = est.bias_rad
             rospy.loginfo('odometry_source: IMU heading bias estimated at %+.2f deg from the '
                           'GPS course (%d chords)', math.degrees(est.bias_rad), est.updates)
-        return est.corrected(yaw_rad)
 
     def _stop_ahead(self):
         """(x, y, direction x, y, is the last) of the stop the target is at, or None.
@@ -560,13 +572,15 @@ class OdometrySourceNode:
             return ZERO, self._without_heading(now_s, fix_now, fix_new, velocity) or \
                 'Angle returned a non-finite heading or turn rate'
         var_ang, var_om = angle_variances(ang.std_dev_ang, ang.std_dev_omega)
-        heading = self._unbiased(now_s, ang.angle, fix_now if fix_new else None)
+        heading = self._unbiased(now_s, ang.angle)
 
         result, failed = self._estimate(
             self.estimator.step, now_s, fix_now, fix_new, velocity,
             Heading(heading, var_ang, ang.omega, var_om))
         if failed:
             return ZERO, failed
+        if fix_new and result.verdict == 'accept':
+            self._bias_fix(fix_now)
         if result.verdict == 'init':
             rospy.loginfo('odometry_source: filter initialised at x %.3f y %.3f theta %.3f',
                           pos[0], pos[1], ang.angle)
@@ -601,6 +615,13 @@ class OdometrySourceNode:
             if self._complete_event.wait(COMPLETE_GRACE_S):
                 return ZERO, 'track complete'
             return ZERO, f'point service failed: {e}'
+        # the target just left a corner (point_creator's stop): turn in place down to the
+        # exit threshold, also for a corner below pivot_enter_rad (PivotTurn.arm)
+        stop = self._stop_ahead()
+        corner = (stop[0], stop[1]) if stop is not None and not stop[4] else None
+        if self._last_corner is not None and corner != self._last_corner:
+            self.pivot.arm()                    # (also from one corner straight to the next)
+        self._last_corner = corner
         was_pivoting = self.pivot.active
         turn = self.pivot.update(err.theta_e)
         if turn is not None:

@@ -214,11 +214,13 @@ class PointCreator:
         msg.header.stamp = stamp
         msg.header.frame_id = self.frame_id
         for index, direction in self.tracker.stops:
+            if direction is None:       # a one-point track: no end line, no approach cap
+                continue
             pose = PoseStamped()
             pose.header = msg.header
             x, y = self.tracker.points[index]
             pose.pose.position.x, pose.pose.position.y = float(x), float(y)
-            yaw = 0.0 if direction is None else math.atan2(direction[1], direction[0])
+            yaw = math.atan2(direction[1], direction[0])
             o = pose.pose.orientation
             o.x, o.y, o.z, o.w = yaw_to_quaternion(yaw)
             msg.poses.append(pose)
@@ -229,7 +231,7 @@ class PointCreator:
         msg = MarkerArray()
         try:
             with open(path, encoding='utf-8', errors='replace') as f:
-                drawing = field_drawing(f.read(), self.track.frame, self.tracker.points)
+                drawing = field_drawing(f.read(), self.track.frame)
         except (OSError, ValueError) as e:
             rospy.logwarn(f'point_creator: {path}: the field header cannot be drawn: {e}')
             return msg

@@ -7,7 +7,7 @@ import numpy as np
 from p2p_nav_core.geo.field import inner_field, parse_field_header, track_sections
 from p2p_nav_core.geo.geodesy import LocalFrame
 from p2p_nav_core.geo.polyline import resample
-from p2p_nav_core.geo.waypoints import DEFAULT_MAX_GAP_M, load_waypoints
+from p2p_nav_core.geo.waypoints import DEFAULT_MAX_GAP_M, load_waypoints, parse_waypoints
 
 
 @dataclass(frozen=True)
@@ -58,14 +58,15 @@ def path_yaws(points_xy):
     return yaws
 
 
-def field_drawing(text, frame, points_xy):
+def field_drawing(text, frame):
     """What rviz draws of a field track (make_track --field), in the map frame.
 
-    ``text``: the track file; ``frame``: the map's LocalFrame; ``points_xy``: the loaded
-    track. Returns a list of (kind, (N, 2) array): 'field' (the boundary, closed),
-    'inner' (the inner field: the swaths' area, inside the headland) and one 'turn' per
-    ``# turn K`` section; [] for a track without a ``# field`` header. A header that
-    cannot be drawn raises ValueError (TrackError) naming it.
+    ``text``: the track file; ``frame``: the map's LocalFrame. Returns a list of (kind,
+    (N, 2) array): 'field' (the boundary, closed), 'inner' (the inner field: the swaths'
+    area, inside the headland) and one 'turn' per ``# turn K`` section, from the file's own
+    points (the sections count those, before any resampling); [] for a track without a
+    ``# field`` header. A header that cannot be drawn raises ValueError (TrackError)
+    naming it.
     """
     boundary, headland_m, _width = parse_field_header(text)
     if boundary is None:
@@ -76,9 +77,12 @@ def field_drawing(text, frame, points_xy):
     if headland_m is not None:
         inner = inner_field(ring, float(headland_m))
         out.append(('inner', np.asarray(inner.exterior.coords)))
+    latlon = parse_waypoints(text).latlon
+    px, py = frame.to_local(latlon[:, 0], latlon[:, 1])
+    points_xy = np.column_stack([px, py])
     for sec in track_sections(text):
         if sec.kind == 'turn' and sec.stop <= len(points_xy):
             # the turn joins the swaths: from the swath's last point to the next one's first
             lo, hi = max(sec.start - 1, 0), min(sec.stop + 1, len(points_xy))
-            out.append(('turn', np.asarray(points_xy[lo:hi])))
+            out.append(('turn', points_xy[lo:hi]))
     return out

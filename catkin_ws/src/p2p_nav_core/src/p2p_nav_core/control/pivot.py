@@ -22,6 +22,7 @@ stop_topic, teleop) :meth:`interrupt` s it: when the robot may move again, the p
 resumes while |theta_e| is above ``exit_rad``, not only above ``enter_rad``: stopped 60 deg
 into a 90 deg turn, the 30 deg left would otherwise go to the controller, which drives off
 the corner with it (0.43 m off the line in the mid-pivot fault campaign, docs/safety.md).
+The same lower threshold holds once after the target leaves a corner (:meth:`arm`).
 ``enter_rad`` = 0 turns the behaviour off.
 """
 import math
@@ -72,6 +73,14 @@ class PivotTurn:
         """A stop: no pivot now, but one in progress resumes after it (module doc)."""
         self._resume = self._resume or self.active
         self._direction = 0.0
+
+    def arm(self):
+        """The target just left a corner: the next update pivots above ``exit_rad``.
+
+        A corner of 45-57 deg (point_creator's corner_angle_rad to pivot_enter_rad) stops
+        the robot like any other; from standing, the controller would take that heading
+        error with wheel speeds in the dead band, so the turn is made in place too."""
+        self._resume = True
 
     @property
     def active(self):

@@ -12,8 +12,10 @@ frame, metres). Each :meth:`PointTracker.update` with the robot pose (x, y, thet
      target fall inside the circle on dense tracks);
    * once, when the distance has "not changed" for ``d_e_switch`` consecutive calls: a call
      counts as unchanged when |d - d_previous| <= ``d_e_tol_m`` (1 mm by default: the
-     robot is stuck or not moving). The first call on a target (also the call that advanced
-     to it) gives the reference distance; the ``d_e_switch``-th consecutive unchanged call
+     robot is stuck or not moving) and the heading did not change by more than
+     :data:`STAGNANT_TURN_RAD` either (a robot turning in place at a corner is not
+     stuck). The first call on a target (also the call that advanced to it) gives the
+     reference distance; the ``d_e_switch``-th consecutive unchanged call
      after it advances, and the count restarts. Stagnation never drops the LAST point of the
      track: only reaching it completes the track (with ``end_tolerance_m``, a stall within
      ``d_switch`` of it, short of its end line, does: the robot cannot get any closer).
@@ -67,6 +69,8 @@ DEFAULT_D_E_TOL_M = 0.001
 DEFAULT_MAX_HEADING_DIFF_RAD = math.pi / 2
 DEFAULT_CORNER_ANGLE_RAD = 0.785          # 45 deg
 DEFAULT_CORNER_SIMPLIFY_M = 0.05
+#: A call whose heading changed by more than this (rad) is progress, not stagnation.
+STAGNANT_TURN_RAD = 0.01
 
 
 class TrackComplete(Exception):
@@ -273,6 +277,7 @@ class PointTracker:
         self._complete = False
         self._same = 0
         self._d_prev = None
+        self._theta_prev = None
 
     def lock_on(self, x, y, theta, max_heading_diff_rad=DEFAULT_MAX_HEADING_DIFF_RAD):
         """Start from the point :func:`nearest_ahead` gives for the pose instead of point 0.
@@ -415,8 +420,12 @@ class PointTracker:
         if self._complete:
             raise TrackComplete('the last point of the track was already reached')
         d = self._distance(x, y)
+        turned = (self._theta_prev is not None
+                  and abs(wrap_angle(theta - self._theta_prev)) > STAGNANT_TURN_RAD)
+        self._theta_prev = theta
         if d >= self.d_switch and not self._at_stop():
-            if self._d_prev is not None and abs(d - self._d_prev) <= self.d_e_tol_m:
+            if self._d_prev is not None and abs(d - self._d_prev) <= self.d_e_tol_m \
+                    and not turned:
                 self._same += 1
             else:
                 self._same = 0
@@ -428,7 +437,8 @@ class PointTracker:
             # within d_switch of a stop but short of its end line: a robot that cannot
             # move any more (its speed cap in the DAC dead band) gets past it after
             # d_e_switch calls without progress, as the authors' rule would have
-            if self._d_prev is not None and abs(d - self._d_prev) <= self.d_e_tol_m:
+            if self._d_prev is not None and abs(d - self._d_prev) <= self.d_e_tol_m \
+                    and not turned:
                 self._same += 1
             else:
                 self._same = 0

@@ -11,24 +11,28 @@ the magnetometer's absolute heading, only its changes.
 
 :class:`HeadingBiasEstimator`: each new fix closes a chord with the latest earlier fix at
 least ``min_baseline_m`` away (at most ``max_chord_s`` older). The chord's direction is the
-mean heading over it (to first order in the heading's swings, at a steady speed; on an arc
-of constant curvature exactly), so the IMU yaw averaged over the chord's interval, minus the
-chord's direction, measures the bias, also while a controller wiggles the heading by a few
-degrees (PID does, at +-1.4 rad/s). A chord counts when the robot moved at
-``min_speed_mps`` or more, its NET turn rate over the chord (the yaw change over its
-duration) stayed within ``max_turn_rate_radps`` (a pivot or a curve is left out), and the
-measurement lies within ``gate_rad`` of the estimate (a reversing robot, a GPS glitch; for
-the first :data:`GATE_AFTER` chords within ``max_bias_rad`` + ``gate_rad`` of 0). The estimate is the running mean of the
+mean heading over it, weighted by distance (to first order in the heading's swings; on an
+arc of constant curvature exactly). So the IMU yaw averaged over the chord, each interval
+between two fixes weighted by the distance driven in it, minus the chord's direction,
+measures the bias: also while a controller wiggles the heading by a few degrees (PID does,
+at +-1.4 rad/s), and a robot accelerating after a turn weighs its first slow centimetres
+little. A chord counts when the robot moved at ``min_speed_mps`` or more, its NET turn rate
+over the chord (the yaw change over its duration) stayed within ``max_turn_rate_radps`` (a
+pivot or a curve is left out), and the measurement lies within ``gate_rad`` of the
+estimate (a reversing robot, a GPS glitch; for the first :data:`GATE_AFTER` chords within
+``max_bias_rad`` + ``gate_rad`` of 0). The estimate is the running mean of the
 measurements for the first ``time_constant_s`` / fix period of them, then a first-order
-low-pass with that time constant, in time (the chords overlap: one per fix, not one per
-baseline), capped at ``max_bias_rad``.
+low-pass: each chord's gain is its fix's period over ``time_constant_s`` (the chords
+overlap: one per fix, not one per baseline), so the first chord after a turn or a stop
+weighs as much as any other; capped at ``max_bias_rad``.
 
 Fix stamps: a fix stamped at its receipt (reach_rs_driver's default) is late by the GPS
-latency, which moves the chord's middle in time and so costs turn rate x latency on a
-curve; hence the low net turn-rate limit (0.05 rad/s: 0.3 deg for 0.1 s), as
-``scripts/heading_check`` uses. The fixes are positions of the antenna; a lever arm turns the antenna's chord on an arc
-by about atan(lever * curvature), below 0.3 deg for 0.3 m on a 60 m radius; the turn-rate
-limit keeps tighter curves out.
+latency, which shifts the chord in time and so costs turn rate x latency on a curve; hence
+the low net turn-rate limit (0.05 rad/s: 0.3 deg for 0.1 s), as ``scripts/heading_check``
+uses. The fixes are positions of the antenna; a lever arm turns the antenna's chord on an
+arc by about atan(lever * curvature), below 0.3 deg for 0.3 m on a 60 m radius; the
+turn-rate limit keeps tighter curves out. odometry_source feeds only the fixes its filter
+accepted.
 """
 from collections import deque
 import math
@@ -80,7 +84,6 @@ class HeadingBiasEstimator:
         self.bias_rad = 0.0
         self.updates = 0            # chords taken
         self.rejected = 0           # chords outside the gate
-        self._last_update_s = None
         self._fixes = deque()       # (t, x, y)
         self._headings = deque()    # (t, unwrapped yaw)
 
@@ -126,6 +129,18 @@ class HeadingBiasEstimator:
         (t0, y0), (t1, y1) = h[lo], h[hi]
         return y0 if t1 == t0 else y0 + (y1 - y0) * (t_s - t0) / (t1 - t0)
 
+    def _chord_heading(self, fixes):
+        """The distance-weighted mean unwrapped yaw over a chord's fixes, or None."""
+        total, weight = 0.0, 0.0
+        for (ta, xa, ya), (tb, xb, yb) in zip(fixes, fixes[1:]):
+            yaw = self._mean_heading(ta, tb)
+            if yaw is None:
+                return None
+            step = math.hypot(xb - xa, yb - ya)
+            total += yaw * step
+            weight += step
+        return total / weight if weight > 0.0 else None
+
     def _mean_heading(self, t0, t1):
         """The unwrapped yaw averaged over [t0, t1] (trapezoids), None outside the history."""
         y0, y1 = self._heading_at(t0), self._heading_at(t1)
@@ -155,21 +170,26 @@ class HeadingBiasEstimator:
         f.append((t_s, x_m, y_m))
         while f and f[0][0] < t_s - self.max_chord_s:
             f.popleft()
+        fixes = list(f)
         start = None
-        for t0, x0, y0 in reversed(list(f)[:-1]):
-            if math.hypot(x_m - x0, y_m - y0) >= self.min_baseline_m:
-                start = (t0, x0, y0)
+        for k in range(len(fixes) - 2, -1, -1):
+            if math.hypot(x_m - fixes[k][1], y_m - fixes[k][2]) >= self.min_baseline_m:
+                start = k
                 break
         if start is None:
             return None
-        t0, x0, y0 = start
+        chord = fixes[start:]
+        t0, x0, y0 = chord[0]
         dist, dt = math.hypot(x_m - x0, y_m - y0), t_s - t0
         if dist / dt < self.min_speed_mps:
             return None
         ya, yb = self._heading_at(t0), self._heading_at(t_s)
         if ya is None or yb is None or abs(yb - ya) / dt > self.max_turn_rate_radps:
             return None
-        measured = wrap_angle(self._mean_heading(t0, t_s) - math.atan2(y_m - y0, x_m - x0))
+        yaw = self._chord_heading(chord)
+        if yaw is None:
+            return None
+        measured = wrap_angle(yaw - math.atan2(y_m - y0, x_m - x0))
         innovation = wrap_angle(measured - self.bias_rad)
         # the gate around the estimate once it has GATE_AFTER chords; before, around 0 with
         # the cap's margin (a large bias must be learnable from an estimate of 0)
@@ -177,10 +197,9 @@ class HeadingBiasEstimator:
                 abs(measured) > self.max_bias_rad + self.gate_rad):
             self.rejected += 1
             return None
-        step = (t_s - self._last_update_s) if self._last_update_s is not None else 0.0
-        gain = max(1.0 / (self.updates + 1), min(1.0, step / self.time_constant_s))
+        period = t_s - chord[-2][0]                 # this fix's period
+        gain = max(1.0 / (self.updates + 1), min(1.0, period / self.time_constant_s))
         bias = wrap_angle(self.bias_rad + gain * innovation)
         self.bias_rad = max(-self.max_bias_rad, min(self.max_bias_rad, bias))
         self.updates += 1
-        self._last_update_s = t_s
         return measured

@@ -50,7 +50,9 @@ from p2p_nav_core.geo.tracks import (DEFAULT_SPACING_M, MIN_LENGTH_M, TrackError
                                      _read_text, check_points)
 from p2p_nav_core.geo.waypoints import WaypointError, format_waypoints, parse_waypoints
 
-DEFAULT_MIN_TURN_RADIUS_M = 0.5   # the tightest arc the robot drives (arc turns)
+DEFAULT_MIN_TURN_RADIUS_M = 0.7   # the tightest arc the robot drives (arc turns): above
+# the ~0.65 m below which point_creator's corner finding (Douglas-Peucker at 5 cm, 45 deg)
+# cuts an arc into stop-and-turn corners
 DEFAULT_SETTLE_M = 1.0            # cross-track statistics start this far into a swath
 TURN_TYPES = ('pivot', 'arc')
 _INSIDE_TOL_M = 1e-6              # a turn point this close outside the boundary is on it

@@ -107,7 +107,7 @@ class Polyline:
         ``after_end``.
         """
         q = np.atleast_2d(np.asarray(xy, dtype=float))
-        if len(self._len) > BRUTE_FORCE_MAX_SEGMENTS and len(q):
+        if len(self._len) > BRUTE_FORCE_MAX_SEGMENTS and len(q) and np.all(np.isfinite(q)):
             return self._project_indexed(q)
         a = self.points[:-1]                              # (S, 2)
         d = self._d                                       # (S, 2)
