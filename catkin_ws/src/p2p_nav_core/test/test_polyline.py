@@ -174,3 +174,11 @@ def test_long_polylines_project_through_the_r_tree_as_by_brute_force(monkeypatch
     assert np.array_equal(fast['before_start'], slow['before_start'])
     assert np.array_equal(fast['after_end'], slow['after_end'])
     assert fast['after_end'][-1] and fast['before_start'][-2]
+
+
+def test_a_non_finite_point_on_a_long_polyline_does_not_crash():
+    import p2p_nav_core.geo.polyline as pl
+    pts = np.column_stack([np.arange(3000) * 0.1, np.zeros(3000)])
+    r = pl.Polyline(pts).project_many([[1.0, 0.5], [float('nan'), 0.0]])
+    assert r['cross_track_m'][0] == pytest.approx(0.5)
+    assert not np.isfinite(r['cross_track_m'][1])
