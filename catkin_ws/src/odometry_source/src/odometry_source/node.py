@@ -212,6 +212,7 @@ class OdometrySourceNode:
         self._speed_ema = 0.0
         self._track = None          # Polyline of reference_path
         self._stops = None          # point_creator's stop_points: [(x, y, dir x, dir y)]
+        self._path_stops = None     # until they come: reference_path's end (_on_path)
         self.status_pub = rospy.Publisher('run_status', RunStatus, queue_size=1, latch=True)
         self.marker_pub = rospy.Publisher('run_status_marker', Marker, queue_size=1)
         rospy.Subscriber('reference_path', Path, self._on_path, queue_size=1)
@@ -306,6 +307,11 @@ class OdometrySourceNode:
         except ValueError as e:
             rospy.logwarn(f'odometry_source: reference_path unusable for the run status: {e}')
             return
+        # the stop to slow down for until point_creator's stop_points come (_stop_ahead):
+        # the last point, facing along the track's end direction
+        d = end_direction(track.points)
+        end = track.points[-1]
+        self._path_stops = None if d is None else [(end[0], end[1], d[0], d[1])]
         self._track = track
 
     def _on_stops(self, msg):
@@ -476,17 +482,10 @@ class OdometrySourceNode:
 
         point_creator's stop_points (each corner and the last point, facing into it); before
         they come, the last point of reference_path with its end direction."""
-        target, stops = self._target, self._stops
-        if target is None:
+        target = self._target
+        stops = self._stops if self._stops is not None else self._path_stops
+        if target is None or stops is None:
             return None
-        if stops is None:
-            track = self._track
-            if track is None:
-                return None
-            d = end_direction(track.points)
-            if d is None:
-                return None
-            stops = [(track.points[-1][0], track.points[-1][1], d[0], d[1])]
         for i, (sx, sy, dx, dy) in enumerate(stops):
             if math.hypot(target[0] - sx, target[1] - sy) < 1e-3:
                 return sx, sy, dx, dy, i == len(stops) - 1

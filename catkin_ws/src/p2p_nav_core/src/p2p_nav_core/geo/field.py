@@ -33,7 +33,6 @@ The track file is the authors' ``lat lon`` per line, with comments point_creator
 :func:`parse_field_header` and :func:`track_sections` read them back (evaluator, rviz).
 """
 from dataclasses import dataclass
-import json
 import math
 import os
 import re
@@ -47,7 +46,8 @@ from shapely.ops import substring
 from p2p_nav_core.geo.geodesy import LocalFrame
 from p2p_nav_core.geo.polyline import Polyline, drop_repeats, resample
 from p2p_nav_core.geo.tracks import (DEFAULT_SPACING_M, MIN_LENGTH_M, TrackError, _lonlat_to_latlon,
-                                     _read_text, check_points)
+                                     _read_text, check_points, geojson_coordinates,
+                                     geojson_geometries)
 from p2p_nav_core.geo.waypoints import WaypointError, format_waypoints, parse_waypoints
 
 DEFAULT_MIN_TURN_RADIUS_M = 0.7   # the tightest arc the robot drives (arc turns): above
@@ -61,22 +61,6 @@ _SECTION = re.compile(r'^#\s*(swath|turn|line)\s+(\d+)\s*$')
 
 
 # ----------------------------------------------------------------------------- boundary
-
-def _polygons_from_geometry(geom, where):
-    if not isinstance(geom, dict) or 'type' not in geom:
-        raise TrackError(f'{where}: not a GeoJSON geometry')
-    t = geom['type']
-    if t == 'Polygon':
-        return [geom.get('coordinates') or []]
-    if t == 'MultiPolygon':
-        return list(geom.get('coordinates') or [])
-    if t == 'GeometryCollection':
-        out = []
-        for g in geom.get('geometries') or []:
-            out += _polygons_from_geometry(g, where)
-        return out
-    return []
-
 
 def _one_polygon(polys, where):
     if not polys:
@@ -92,22 +76,7 @@ def parse_geojson_boundary(text, where='<geojson>'):
     A geometry, a Feature or a FeatureCollection; holes are refused (drive around an
     obstacle by splitting the field), as are several polygons. ``where`` names the input.
     """
-    try:
-        obj = json.loads(text)
-    except json.JSONDecodeError as e:
-        raise TrackError(f'{where}: not valid JSON ({e.msg}, line {e.lineno})') from None
-    if not isinstance(obj, dict):
-        raise TrackError(f'{where}: not a GeoJSON object')
-    if obj.get('type') == 'FeatureCollection':
-        geoms = [f.get('geometry') for f in obj.get('features') or [] if isinstance(f, dict)]
-    elif obj.get('type') == 'Feature':
-        geoms = [obj.get('geometry')]
-    else:
-        geoms = [obj]
-    polys = []
-    for g in geoms:
-        if g is not None:
-            polys += _polygons_from_geometry(g, where)
+    polys = geojson_coordinates(geojson_geometries(text, where), 'Polygon', where)
     rings = _one_polygon(polys, where)
     if not rings:
         raise TrackError(f'{where}: a Polygon without coordinates')

@@ -137,20 +137,40 @@ def ab_line(lat_a, lon_a, lat_b, lon_b, extend_m=0.0):
     return np.array([[pts[0, 0], pts[0, 1]], [lat, lon]])
 
 
-def _lines_from_geometry(geom, where):
-    if not isinstance(geom, dict) or 'type' not in geom:
-        raise TrackError(f'{where}: not a GeoJSON geometry')
-    t = geom['type']
-    if t == 'LineString':
-        return [geom.get('coordinates')]
-    if t == 'MultiLineString':
-        return list(geom.get('coordinates') or [])
-    if t == 'GeometryCollection':
-        out = []
-        for g in geom.get('geometries') or []:
-            out += _lines_from_geometry(g, where)
-        return out
-    return []
+def geojson_geometries(text, where):
+    """The geometries of GeoJSON text: of a FeatureCollection's features, a Feature's, or
+    the geometry itself; ``where`` names the input in errors (invalid JSON, not an object)."""
+    try:
+        obj = json.loads(text)
+    except json.JSONDecodeError as e:
+        raise TrackError(f'{where}: not valid JSON ({e.msg}, line {e.lineno})') from None
+    if not isinstance(obj, dict):
+        raise TrackError(f'{where}: not a GeoJSON object')
+    if obj.get('type') == 'FeatureCollection':
+        geoms = [f.get('geometry') for f in obj.get('features') or [] if isinstance(f, dict)]
+    elif obj.get('type') == 'Feature':
+        geoms = [obj.get('geometry')]
+    else:
+        geoms = [obj]
+    return [g for g in geoms if g is not None]
+
+
+def geojson_coordinates(geoms, kind, where):
+    """The coordinate arrays of every ``kind`` geometry (``LineString``, ``Polygon``) among
+    ``geoms``, its ``Multi`` form's members and those inside GeometryCollections; other
+    geometry types are skipped, a value that is no geometry raises TrackError."""
+    out = []
+    for geom in geoms:
+        if not isinstance(geom, dict) or 'type' not in geom:
+            raise TrackError(f'{where}: not a GeoJSON geometry')
+        t = geom['type']
+        if t == kind:
+            out.append(geom.get('coordinates') or [])
+        elif t == 'Multi' + kind:
+            out += list(geom.get('coordinates') or [])
+        elif t == 'GeometryCollection':
+            out += geojson_coordinates(geom.get('geometries') or [], kind, where)
+    return out
 
 
 def _lonlat_to_latlon(coords, where):
@@ -183,23 +203,7 @@ def parse_geojson(text, where='<geojson>', index=None):
     geometries (``index``: which line, 1-based, when there are several); ``where`` names
     the input in errors.
     """
-    try:
-        obj = json.loads(text)
-    except json.JSONDecodeError as e:
-        raise TrackError(f'{where}: not valid JSON ({e.msg}, line {e.lineno})') from None
-    geoms = []
-    if isinstance(obj, dict) and obj.get('type') == 'FeatureCollection':
-        geoms = [f.get('geometry') for f in obj.get('features') or [] if isinstance(f, dict)]
-    elif isinstance(obj, dict) and obj.get('type') == 'Feature':
-        geoms = [obj.get('geometry')]
-    elif isinstance(obj, dict):
-        geoms = [obj]
-    else:
-        raise TrackError(f'{where}: not a GeoJSON object')
-    lines = []
-    for g in geoms:
-        if g is not None:
-            lines += _lines_from_geometry(g, where)
+    lines = geojson_coordinates(geojson_geometries(text, where), 'LineString', where)
     coords = _pick(lines, where, index, 'LineString')
     return check_points(_lonlat_to_latlon(coords or [], where), where)
 
