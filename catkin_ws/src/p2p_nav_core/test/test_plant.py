@@ -84,16 +84,19 @@ def test_equal_and_opposite_wheels_turn_in_place():
     assert (s.x_m, s.y_m) == (pytest.approx(3.0, abs=1e-9), pytest.approx(-2.0, abs=1e-9))
 
 
+def steady(prm, left, right, t_s=0.1):
+    """The state of a fresh plant with ``prm`` after ``t_s`` at DAC values (left, right)."""
+    p = DiffDrivePlant(prm)
+    p.set_dac(left, right)
+    return run(p, t_s)
+
+
 def test_slip_reduces_speed_and_turn_rate():
     # slip 0.1, turn slip 0.2: omega = 0.9 * 0.8 * 1.769161 = 1.273796 rad/s;
     # straight speed 0.9 * 0.406907 = 0.366216 m/s.
     prm = PlantParams(motor_time_constant_s=0.0, slip_frac=0.1, turn_slip_frac=0.2)
-    p = DiffDrivePlant(prm)
-    p.set_dac(-100, 100)
-    assert run(p, 0.1).omega_radps == pytest.approx(1.273796, abs=1e-5)
-    q = DiffDrivePlant(prm)
-    q.set_dac(100, 100)
-    assert run(q, 0.1).v_mps == pytest.approx(0.366216, abs=1e-6)
+    assert steady(prm, -100, 100).omega_radps == pytest.approx(1.273796, abs=1e-5)
+    assert steady(prm, 100, 100).v_mps == pytest.approx(0.366216, abs=1e-6)
 
 
 def test_pivot_slip_only_when_the_wheels_turn_in_opposite_directions():
@@ -101,12 +104,12 @@ def test_pivot_slip_only_when_the_wheels_turn_in_opposite_directions():
     # 0.75 * 0.8 * 1.769161 = 1.061497 rad/s; one wheel still (0, 100): no pivot loss,
     # 0.8 * 0.406907 / 0.46 = 0.707665; both forward (50 %, 100): none either.
     prm = PlantParams(motor_time_constant_s=0.0, turn_slip_frac=0.2, pivot_slip_frac=0.25)
-    p = DiffDrivePlant(prm)
-    p.set_dac(-100, 100)
-    assert run(p, 0.1).omega_radps == pytest.approx(1.061497, abs=1e-5)
-    q = DiffDrivePlant(prm)
-    q.set_dac(0, 100)
-    assert run(q, 0.1).omega_radps == pytest.approx(0.707665, abs=1e-5)
+    assert steady(prm, -100, 100).omega_radps == pytest.approx(1.061497, abs=1e-5)
+    assert steady(prm, 0, 100).omega_radps == pytest.approx(0.707665, abs=1e-5)
+    no_pivot = PlantParams(motor_time_constant_s=0.0, turn_slip_frac=0.2)
+    assert steady(prm, 50, 100).omega_radps == pytest.approx(
+        steady(no_pivot, 50, 100).omega_radps, rel=1e-12)
+    assert steady(no_pivot, 50, 100).omega_radps > 0.1
     # half opposite: wheels -w/2, +w: loss 0.25 * (w^2 / 2) / w^2 = 0.125 of omega
     r = DiffDrivePlant(prm)
     wl, wr = -0.5 * V100, V100
