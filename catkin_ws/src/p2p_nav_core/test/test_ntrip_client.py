@@ -118,15 +118,6 @@ def test_other_answers_are_errors():
         client.ResponseReader('M').feed(b'x' * 9000)
 
 
-def test_backoff_doubles_caps_and_resets():
-    b = client.Backoff(0.25, 2.0)
-    assert [b.next() for _ in range(6)] == [0.25, 0.5, 1.0, 2.0, 2.0, 2.0]
-    b.reset()
-    assert b.next() == 0.25
-    with pytest.raises(ValueError):
-        client.Backoff(3.0, 2.0)
-
-
 def test_gga_from_fix_round_trips_through_the_parser():
     stamp = 1534241730.2          # 2018-08-14 10:15:30.20 UTC
     gga = client.gga_from_fix(stamp, 50.98244959, 3.77793531, 58.2, 0)

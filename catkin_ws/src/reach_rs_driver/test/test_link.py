@@ -6,7 +6,7 @@ import time
 
 import pytest
 
-from reach_rs_driver.link import (Backoff, LinkClosed, LinkReader, LinkSilent,
+from reach_rs_driver.link import (LinkClosed, LinkReader, LinkSilent,
                                   SerialTransport, TcpTransport)
 
 WAIT_S = 10.0   # upper bound of every wait; never a timing assertion
@@ -19,18 +19,6 @@ def wait_until(pred, what):
             return
         time.sleep(0.01)
     raise AssertionError(f'timed out waiting for {what}')
-
-
-def test_backoff_doubles_capped_and_resets():
-    b = Backoff(0.25, 5.0)
-    # 0.25, 0.5, 1, 2, 4, then capped at 5
-    assert [b.next() for _ in range(7)] == [0.25, 0.5, 1.0, 2.0, 4.0, 5.0, 5.0]
-    b.reset()
-    assert b.next() == 0.25
-    with pytest.raises(ValueError):
-        Backoff(0.0, 1.0)
-    with pytest.raises(ValueError):
-        Backoff(2.0, 1.0)
 
 
 class ScriptedTransport:

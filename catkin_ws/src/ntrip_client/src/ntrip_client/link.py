@@ -6,7 +6,7 @@ stream (:mod:`p2p_nav_core.ntrip.client`), frames the RTCM 3
 the latest GGA it is given (``gga_source()`` returns ``(sequence, sentence)`` or None) once
 after each connection and again whenever the sequence changes. Any failure (refused,
 closed, silent for ``read_timeout_s``, a refusal of the caster) closes the socket and it
-reconnects after the back-off (:class:`p2p_nav_core.ntrip.client.Backoff`, reset once a
+reconnects after the back-off (:class:`p2p_nav_core.backoff.Backoff`, reset once a
 connection delivered a valid frame).
 
 :class:`OutputLink` writes the frames to the receiver: a TCP client or a serial port. Its
@@ -27,8 +27,9 @@ import struct
 import threading
 import time
 
+from p2p_nav_core.backoff import Backoff
 from p2p_nav_core.ntrip import rtcm
-from p2p_nav_core.ntrip.client import Backoff, NtripError, ResponseReader, build_request
+from p2p_nav_core.ntrip.client import NtripError, ResponseReader, build_request
 
 POLL_S = 0.1                     # socket poll: GGA sends and stop requests wait at most this
 INITIAL_BACKOFF_S = 0.25

@@ -21,6 +21,7 @@ import socket
 import struct
 import threading
 
+from p2p_nav_core.backoff import Backoff
 from p2p_nav_core.nmea.parse import LineAssembler
 
 READ_CHUNK_BYTES = 4096
@@ -145,26 +146,6 @@ class SerialTransport:
                 dev.close()
             except OSError:
                 pass
-
-
-class Backoff:
-    """Exponential back-off: ``initial_s``, doubling, capped at ``max_s``; ``reset()``
-    after a link that delivered data."""
-
-    def __init__(self, initial_s, max_s):
-        if not 0 < initial_s <= max_s:
-            raise ValueError('need 0 < initial_s <= max_s')
-        self.initial_s = float(initial_s)
-        self.max_s = float(max_s)
-        self._next = self.initial_s
-
-    def next(self):
-        delay = self._next
-        self._next = min(self._next * 2.0, self.max_s)
-        return delay
-
-    def reset(self):
-        self._next = self.initial_s
 
 
 class LinkReader:

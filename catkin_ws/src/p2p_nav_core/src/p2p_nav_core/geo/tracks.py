@@ -138,8 +138,10 @@ def ab_line(lat_a, lon_a, lat_b, lon_b, extend_m=0.0):
 
 
 def geojson_geometries(text, where):
-    """The geometries of GeoJSON text: of a FeatureCollection's features, a Feature's, or
-    the geometry itself; ``where`` names the input in errors (invalid JSON, not an object)."""
+    """The geometries of GeoJSON text.
+
+    Those of a FeatureCollection's features, a Feature's, or the geometry itself; ``where``
+    names the input in errors (invalid JSON, not an object)."""
     try:
         obj = json.loads(text)
     except json.JSONDecodeError as e:
@@ -156,9 +158,11 @@ def geojson_geometries(text, where):
 
 
 def geojson_coordinates(geoms, kind, where):
-    """The coordinate arrays of every ``kind`` geometry (``LineString``, ``Polygon``) among
-    ``geoms``, its ``Multi`` form's members and those inside GeometryCollections; other
-    geometry types are skipped, a value that is no geometry raises TrackError."""
+    """The coordinate arrays of every ``kind`` geometry among ``geoms``.
+
+    ``kind``: ``LineString`` or ``Polygon``; the members of its ``Multi`` form and those
+    inside GeometryCollections count too; other geometry types are skipped, a value that is
+    no geometry raises TrackError."""
     out = []
     for geom in geoms:
         if not isinstance(geom, dict) or 'type' not in geom:

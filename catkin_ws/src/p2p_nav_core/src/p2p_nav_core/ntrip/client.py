@@ -15,9 +15,10 @@ message names the mount point or the user, since retrying will not help until th
 configuration changes (the client keeps retrying at the back-off's cap anyway: a caster
 being reconfigured comes back).
 
-:class:`Backoff` is the reconnect policy: exponential from ``initial_s``, capped at
-``max_s`` (the node's ``reconnect_max_backoff_s``), reset after a good connection, one that
-delivered a valid RTCM frame; a caster that accepts and closes at once (too many users)
+:class:`p2p_nav_core.backoff.Backoff` is the reconnect policy of ntrip_client's link:
+exponential from ``initial_s``, capped at ``max_s`` (the node's
+``reconnect_max_backoff_s``), reset after a good connection, one that delivered a valid
+RTCM frame; a caster that accepts and closes at once (too many users)
 is therefore not hammered.
 
 :func:`gga_from_fix` builds the GGA a VRS (virtual reference station) mount point needs
@@ -226,31 +227,6 @@ class ResponseReader:
             raise NtripError(f'no NTRIP response head in the first {MAX_HEAD_BYTES} bytes '
                              f'(starts {bytes(self._head[:40])!r})')
         return b''
-
-
-class Backoff:
-    """Exponential reconnect back-off: ``initial_s``, doubling, capped at ``max_s``.
-
-    ``next()`` is the wait before the next attempt; ``reset()`` after a good connection.
-    """
-
-    def __init__(self, initial_s, max_s):
-        if not 0 < initial_s <= max_s:
-            raise ValueError(f'back-off needs 0 < initial_s <= max_s, got {initial_s!r}, '
-                             f'{max_s!r}')
-        self.initial_s = float(initial_s)
-        self.max_s = float(max_s)
-        self._next = self.initial_s
-
-    def next(self):
-        """The wait (s) before the next attempt; the one after it doubles, up to the cap."""
-        delay = self._next
-        self._next = min(self._next * 2.0, self.max_s)
-        return delay
-
-    def reset(self):
-        """After a good connection: the next wait is ``initial_s`` again."""
-        self._next = self.initial_s
 
 
 # NavSatStatus.status -> GGA quality: a VRS caster needs the position, and uses the
