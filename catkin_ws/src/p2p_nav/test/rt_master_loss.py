@@ -27,7 +27,6 @@ moving_tolerance, startup_timeout_s.
 import os
 import re
 import signal
-import socket
 import subprocess
 import sys
 import tempfile
@@ -40,6 +39,8 @@ import rosgraph
 import roslib.packages
 import rospy
 import rostest
+
+from p2p_nav_testing.sim_runs import free_port
 
 PKG = 'p2p_nav'
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -54,12 +55,6 @@ NODES = [
 RESULTS = []                       # (trial, kind, node, noticed_s, exit_s, rc) for the summary
 # the watch's error line: "[ERROR] [<wall time>]: /<node>: ROS master at <uri> lost: ..."
 LOST_LINE = re.compile(r'\[ERROR\] \[(\d+\.\d+)\]: /\w+: ROS master at \S+ (lost|was restarted)')
-
-
-def free_port():
-    with socket.socket() as s:
-        s.bind(('127.0.0.1', 0))
-        return s.getsockname()[1]
 
 
 class LineReader:

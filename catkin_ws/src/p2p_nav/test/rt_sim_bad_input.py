@@ -9,7 +9,6 @@ argument is replaced by a small GeoJSON track written for the test.
 import os
 import pathlib
 import shutil
-import socket
 import subprocess
 import sys
 import tempfile
@@ -20,16 +19,11 @@ import rospy
 import rostest
 
 from p2p_nav_testing.sim_check import param
+from p2p_nav_testing.sim_runs import free_port
 
 PKG = 'p2p_nav'
 REPO = pathlib.Path(__file__).resolve().parents[4]
 GEOJSON = '{"type": "LineString", "coordinates": [[3.7, 51.0], [3.7001, 51.0]]}'
-
-
-def free_port():
-    with socket.socket() as s:
-        s.bind(('127.0.0.1', 0))
-        return s.getsockname()[1]
 
 
 class SimBadInput(unittest.TestCase):

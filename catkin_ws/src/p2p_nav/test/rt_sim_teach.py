@@ -15,7 +15,6 @@ import os
 import pathlib
 import shlex
 import shutil
-import socket
 import subprocess
 import sys
 import time
@@ -28,16 +27,11 @@ import rostest
 from p2p_nav_core.geo.tracks import read_track
 from p2p_nav_core.runs.run import teach_command
 from p2p_nav_testing.sim_check import SimRecorder, param
+from p2p_nav_testing.sim_runs import free_port
 from p2p_nav_testing.terminal import NoTerminal, Terminal
 
 PKG = 'p2p_nav'
 REPO = pathlib.Path(__file__).resolve().parents[4]
-
-
-def free_port():
-    with socket.socket() as s:
-        s.bind(('127.0.0.1', 0))
-        return s.getsockname()[1]
 
 
 class SimTeach(unittest.TestCase):
