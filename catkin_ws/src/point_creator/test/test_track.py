@@ -5,6 +5,7 @@ import pathlib
 import numpy as np
 import pytest
 
+from p2p_nav_core.control.trajectory import find_corners
 from p2p_nav_core.geo.geodesy import LocalFrame
 from p2p_nav_core.geo.waypoints import WaypointError, save_waypoints
 from point_creator.track import field_drawing, load_map_track, path_yaws
@@ -44,6 +45,27 @@ def test_resampling(square_file):
     assert len(t.points_xy) == 17
     assert np.allclose(t.points_xy[1], (0.5, 0.0), atol=1e-4)
     assert np.allclose(t.points_xy[-1], (4.0, 4.0), atol=1e-4)
+
+
+def test_resampling_keeps_the_corners(square_file):
+    # every 0.3 m: a plain resample has stations 3.9 and 4.2, so the corner (4, 0) becomes
+    # the chord (3.9, 0)-(4, 0.2): bends of atan2(0.2, 0.1) = 63 deg and 27 deg; the robot
+    # would stop for the first and cut the rest (at a station 0.15 m before the corner,
+    # two bends of 45 deg, and the 45 deg rule misses both)
+    plain = load_map_track(square_file, d_traject=0.3).points_xy
+    assert not np.any(np.all(np.abs(plain - (4.0, 0.0)) < 1e-4, axis=1))
+    assert [round(math.degrees(c.turn_rad)) for c in find_corners(plain, math.radians(45))] \
+        == [63]
+    t = load_map_track(square_file, d_traject=0.3, corner_angle_rad=math.radians(45))
+    k = int(np.argmin(np.hypot(*(t.points_xy - (4.0, 0.0)).T)))
+    assert np.allclose(t.points_xy[k], (4.0, 0.0), atol=1e-4)
+    # each 4 m leg on its own: 0, 0.3, ..., 3.9, 4.0 -> 15 points, twice, the corner shared
+    assert len(t.points_xy) == 29
+    assert np.allclose(t.points_xy[k - 1], (3.9, 0.0), atol=1e-4)
+    assert np.allclose(t.points_xy[k + 1], (4.0, 0.3), atol=1e-4)
+    corners = find_corners(t.points_xy, math.radians(45))
+    assert [c.index for c in corners] == [k]
+    assert corners[0].turn_rad == pytest.approx(math.pi / 2, abs=1e-3)
 
 
 def test_errors(square_file, tmp_path):

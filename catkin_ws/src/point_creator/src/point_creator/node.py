@@ -58,7 +58,8 @@ class PointCreator:
         self.frame_id = cfg.frame_id
         try:
             track = load_map_track(cfg.waypoint_file, cfg.datum_lat, cfg.datum_lon,
-                                   cfg.d_traject, cfg.max_gap_m)
+                                   cfg.d_traject, cfg.max_gap_m, cfg.corner_angle_rad,
+                                   cfg.corner_simplify_m)
         except GeodesyError as e:
             raise ParamError(f'~datum_lat/~datum_lon: {e}') from None
         except WaypointError:

@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 
+from p2p_nav_core.control.trajectory import DEFAULT_CORNER_SIMPLIFY_M, find_corners
 from p2p_nav_core.geo.field import inner_field, parse_field_header, track_sections
 from p2p_nav_core.geo.geodesy import LocalFrame
 from p2p_nav_core.geo.polyline import resample
@@ -21,11 +22,16 @@ class MapTrack:
 
 
 def load_map_track(path, datum_lat=None, datum_lon=None, d_traject=0.0,
-                   max_gap_m=DEFAULT_MAX_GAP_M):
+                   max_gap_m=DEFAULT_MAX_GAP_M, corner_angle_rad=0.0,
+                   corner_simplify_m=DEFAULT_CORNER_SIMPLIFY_M):
     """Load ``path`` (raises WaypointError), convert to the map frame, optionally resample.
 
     The datum is (datum_lat, datum_lon) when both are given, else the file's first point.
     ``d_traject`` > 0 resamples the track to that spacing (m); 0 keeps the file's points.
+    With ``corner_angle_rad`` > 0 the corners of the file's track
+    (:func:`~p2p_nav_core.control.trajectory.find_corners` with ``corner_simplify_m``) stay
+    points of the resampled track: resampled through, a 90 deg corner would become two
+    45 deg bends, which the corner rule misses, and the robot would cut it.
     """
     if (datum_lat is None) != (datum_lon is None):
         raise ValueError('datum_lat and datum_lon must be given together (or neither)')
@@ -38,7 +44,10 @@ def load_map_track(path, datum_lat=None, datum_lon=None, d_traject=0.0,
         frame = LocalFrame(datum_lat, datum_lon)
     xy = frame.points_to_local(track.latlon)
     if d_traject > 0.0:
-        xy = resample(xy, d_traject)
+        keep = ()
+        if corner_angle_rad > 0.0 and len(xy) >= 3:
+            keep = [c.index for c in find_corners(xy, corner_angle_rad, corner_simplify_m)]
+        xy = resample(xy, d_traject, keep)
     return MapTrack(frame, xy, track.source, len(track))
 
 

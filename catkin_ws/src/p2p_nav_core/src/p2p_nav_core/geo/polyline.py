@@ -38,14 +38,34 @@ def drop_repeats(points, tol_m=1e-9):
     return pts[keep]
 
 
-def resample(points, spacing_m):
+def resample(points, spacing_m, keep=()):
     """Points every ``spacing_m`` metres along the polyline (the paper's ``d_traject``).
 
     ``points``: (N, 2) x, y metres. The first and the last point of the input are kept;
-    the last interval may be shorter.
+    the last interval may be shorter. ``keep``: indices of input points that must stay
+    points of the result too (a track's corners: resampled through, a corner becomes a
+    chord); each piece between two kept points is resampled on its own, so the interval
+    before a kept point may be shorter as well.
     """
     if not spacing_m > 0:
         raise ValueError(f'spacing_m must be > 0, got {spacing_m}')
+    pts_in = np.asarray(points, dtype=float)
+    cuts = sorted({int(i) for i in keep if 0 < int(i) < len(pts_in) - 1})
+    if cuts:
+        pieces = []
+        for a, b in zip([0] + cuts, cuts + [len(pts_in) - 1]):
+            piece = pts_in[a:b + 1]
+            if len(drop_repeats(piece)) < 2:
+                continue                    # a kept point repeated: nothing between
+            r = _resample_one(piece, spacing_m)
+            pieces.append(r if not pieces else r[1:])
+        if not pieces:
+            raise ValueError('a polyline needs at least two distinct points')
+        return np.vstack(pieces)
+    return _resample_one(pts_in, spacing_m)
+
+
+def _resample_one(points, spacing_m):
     pts = drop_repeats(points)
     if len(pts) < 2:
         raise ValueError('a polyline needs at least two distinct points')
