@@ -33,7 +33,7 @@ from p2p_nav_core.runs.run import ParameterChange, RunError, make_run, run_name
 
 DEFAULT_POSITION_TOPICS = ('ground_truth', 'fix')
 _MAP_TYPES = ('nav_msgs/Odometry', 'geometry_msgs/PoseStamped', 'geometry_msgs/PointStamped')
-_FIX_TYPE = 'sensor_msgs/NavSatFix'
+FIX_TYPE = 'sensor_msgs/NavSatFix'        # the message type of fix and map_datum
 _CONFIG_TYPE = 'dynamic_reconfigure/Config'
 _SPLIT_RE = re.compile(r'_(\d+)\.bag$')
 MOVING_MPS = 0.01        # an Odometry twist above this counts as motion (as sim_monitor)
@@ -80,7 +80,11 @@ def expand_bag_paths(spec):
     raise RunError(f'{spec}: no such bag file, nor a split set {spec}_0.bag, ...')
 
 
-def _open_bags(paths):
+def open_bags(paths):
+    """The rosbag.Bag of each path, opened for reading.
+
+    Raises RunError naming the file that is unindexed, unreadable or missing (and leaves
+    none of the others open)."""
     rosbag = _rosbag()
     bags = []
     try:
@@ -101,7 +105,7 @@ def _open_bags(paths):
     return bags
 
 
-def _topics(bags):
+def bag_topics(bags):
     """{topic: (type, message count)} over all bags."""
     out = {}
     for b in bags:
@@ -133,7 +137,8 @@ def _sibling(topics, topic, name):
     return full if full in topics else None
 
 
-def _stamp(msg, t):
+def message_stamp(msg, t):
+    """A message's header stamp (s), or its bag time ``t`` when it has none (or zero)."""
     h = getattr(msg, 'header', None)
     if h is not None and (h.stamp.secs or h.stamp.nsecs):
         return h.stamp.to_sec()
@@ -157,7 +162,8 @@ def _check_frame(frame_id, map_frame, topic, path):
                        'be placed with map_datum (use --topic fix)')
 
 
-def _valid_fix(msg):
+def valid_fix(msg):
+    """Whether a NavSatFix holds a position: a fix status, finite and in range, not 0, 0."""
     lat, lon = msg.latitude, msg.longitude
     return (msg.status.status >= 0 and math.isfinite(lat) and math.isfinite(lon)
             and abs(lat) <= 90.0 and abs(lon) <= 180.0 and not (lat == 0.0 and lon == 0.0))
@@ -167,7 +173,7 @@ def _read_datum(bags, topic, path):
     datum = None
     for b in bags:
         for _, msg, _ in b.read_messages(topics=[topic]):
-            if not _valid_fix(msg):
+            if not valid_fix(msg):
                 continue
             d = (msg.latitude, msg.longitude)
             if datum is None:
@@ -219,9 +225,9 @@ def read_bag_run(paths, topic=None, name=None, datum=None, trim_at_complete=True
         paths = expand_bag_paths(paths)
     paths = [os.fspath(p) for p in paths]
     where = paths[0] if len(paths) == 1 else f'{paths[0]} (+{len(paths) - 1} split files)'
-    bags = _open_bags(paths)
+    bags = open_bags(paths)
     try:
-        topics = _topics(bags)
+        topics = bag_topics(bags)
         if sum(n for _, n in topics.values()) == 0:
             raise RunError(f'{where}: empty bag (no messages at all)')
         listing = ', '.join(sorted(topics)) or 'none'
@@ -243,9 +249,9 @@ def read_bag_run(paths, topic=None, name=None, datum=None, trim_at_complete=True
         mtype, count = topics[chosen]
         if count == 0:
             raise RunError(f'{where}: topic {chosen} is in the bag but has no messages')
-        if mtype != _FIX_TYPE and mtype not in _MAP_TYPES:
+        if mtype != FIX_TYPE and mtype not in _MAP_TYPES:
             raise RunError(f'{where}: topic {chosen} is {mtype}; positions must be '
-                           f'{_FIX_TYPE} or one of {", ".join(_MAP_TYPES)}')
+                           f'{FIX_TYPE} or one of {", ".join(_MAP_TYPES)}')
 
         frame = None
         datum_topic = _sibling(topics, chosen, 'map_datum')
@@ -272,8 +278,8 @@ def read_bag_run(paths, topic=None, name=None, datum=None, trim_at_complete=True
         pts, stamps, recv, moving = [], [], [], []
         for b in bags:
             for _, msg, t in b.read_messages(topics=[chosen]):
-                if mtype == _FIX_TYPE:
-                    if not _valid_fix(msg):
+                if mtype == FIX_TYPE:
+                    if not valid_fix(msg):
                         continue
                     pts.append((msg.latitude, msg.longitude))
                     moving.append(True)
@@ -283,7 +289,7 @@ def read_bag_run(paths, topic=None, name=None, datum=None, trim_at_complete=True
                     tw = getattr(msg, 'twist', None)
                     moving.append(tw is None or math.hypot(tw.twist.linear.x,
                                                            tw.twist.linear.y) > MOVING_MPS)
-                stamps.append(_stamp(msg, t))
+                stamps.append(message_stamp(msg, t))
                 recv.append(t.to_sec())
         if not pts:
             raise RunError(f'{where}: {chosen} has {count} messages but no valid position '
@@ -303,7 +309,7 @@ def read_bag_run(paths, topic=None, name=None, datum=None, trim_at_complete=True
                 raise RunError(f'{where}: track_complete was true before the first position on '
                                f'{chosen} (use --no-trim to evaluate anyway)')
             pts, stamps, recv = pts[keep], stamps[keep], recv[keep]
-        if mtype != _FIX_TYPE:
+        if mtype != FIX_TYPE:
             lat, lon = frame.to_geodetic(pts[:, 0], pts[:, 1])
             pts = np.column_stack([np.atleast_1d(lat), np.atleast_1d(lon)])
 

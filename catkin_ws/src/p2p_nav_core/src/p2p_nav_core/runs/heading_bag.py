@@ -22,8 +22,8 @@ import re
 import numpy as np
 
 from p2p_nav_core.estimation.imu import quaternion_problem, yaw_from_quaternion
-from p2p_nav_core.runs.bagio import (_FIX_TYPE, _open_bags, _stamp, _topics, _valid_fix,
-                                     expand_bag_paths, match_topic)
+from p2p_nav_core.runs.bagio import (FIX_TYPE, bag_topics, expand_bag_paths, match_topic,
+                                     message_stamp, open_bags, valid_fix)
 from p2p_nav_core.runs.run import RunError
 
 IMU_TYPE = 'sensor_msgs/Imu'
@@ -63,21 +63,21 @@ def read_heading_series(spec, imu_topic='imu', vel_topic='vel', fix_topic='fix')
     paths = expand_bag_paths(spec) if isinstance(spec, (str, os.PathLike)) else list(spec)
     paths = [os.fspath(p) for p in paths]
     where = paths[0] if len(paths) == 1 else f'{paths[0]} (+{len(paths) - 1} split files)'
-    bags = _open_bags(paths)
+    bags = open_bags(paths)
     try:
-        topics = _topics(bags)
+        topics = bag_topics(bags)
         listing = ', '.join(sorted(topics)) or 'none'
         imu = _typed_topic(topics, imu_topic, IMU_TYPE, where)
         if imu is None or topics[imu][1] == 0:
             raise RunError(f'{where}: no messages on {imu_topic!r} ({IMU_TYPE}) in the bag '
                            f'(it has: {listing})')
         vel = _typed_topic(topics, vel_topic, VEL_TYPE, where)
-        fix = _typed_topic(topics, fix_topic, _FIX_TYPE, where)
+        fix = _typed_topic(topics, fix_topic, FIX_TYPE, where)
         imu_rows, vel_rows, fix_rows = [], [], []
         wanted = [t for t in (imu, vel, fix) if t]
         for b in bags:
             for topic, msg, t in b.read_messages(topics=wanted):
-                stamp = _stamp(msg, t)
+                stamp = message_stamp(msg, t)
                 if topic == imu:
                     q = msg.orientation
                     if (msg.orientation_covariance[0] == -1.0
@@ -88,7 +88,7 @@ def read_heading_series(spec, imu_topic='imu', vel_topic='vel', fix_topic='fix')
                     v = msg.twist.linear
                     if math.isfinite(v.x) and math.isfinite(v.y):
                         vel_rows.append((stamp, v.x, v.y))
-                elif _valid_fix(msg):
+                elif valid_fix(msg):
                     fix_rows.append((stamp, msg.latitude, msg.longitude))
     finally:
         for b in bags:
