@@ -107,6 +107,24 @@ def test_pid_derivative_filter():
     assert pid.compute(ControlInput(0.0, 0.0, 0.1, dt=0.01)).omega == pytest.approx(5.0)
 
 
+def test_pid_default_derivative_filter_at_the_nodes_rate():
+    # the default N = 10 at the nodes' 20 Hz: alpha = 0.5 / 1.5 = 1/3; the error steps
+    # 0 -> 0.1 rad: raw derivative 2 rad/s, filtered 0.6667, D = 3 -> 2.0 rad/s, plus
+    # P 3 * 0.1 = 0.3 and I 0.9 * 0.1 * 0.05 = 0.0045. (N = 100: alpha 5/6, D gives 5.0.)
+    pid = make_controller('pid')
+    assert pid.params['n'] == 10.0
+    pid.compute(ControlInput(0.0, 0.0, 0.0, dt=0.05))
+    assert pid.compute(ControlInput(0.0, 0.0, 0.1, dt=0.05)).omega == pytest.approx(2.3045)
+    # a one-cycle spike of 0.02 rad (the heading noise): of its raw derivative, what
+    # reaches omega on the first cycle: 40 % of what N = 100 passes (kd * 0.4 * alpha)
+    sharp = make_controller('pid', kp=0.0, ki=0.0, n=100.0)
+    soft = make_controller('pid', kp=0.0, ki=0.0)
+    for c in (sharp, soft):
+        c.compute(ControlInput(0.0, 0.0, 0.0, dt=0.05))
+    assert sharp.compute(ControlInput(0.0, 0.0, 0.02, dt=0.05)).omega == pytest.approx(1.0)
+    assert soft.compute(ControlInput(0.0, 0.0, 0.02, dt=0.05)).omega == pytest.approx(0.4)
+
+
 def test_fuzzy_pid_uses_the_systems():
     c = FuzzyPidController()
     out = c.compute(ControlInput(1.0, 0.0, 0.0, dt=0.05, cross_track_m=0.0))

@@ -4,7 +4,17 @@ Both steer on the heading error ``theta_e`` (rad): omega = Kp*e + Ki*int(e) + Kd
 derivative through a first-order filter with coefficient N (Simulink's PID block,
 D*N*s/(s+N)), integrated with the controller's ``dt``.
 
-* ``pid``: fixed gains (the authors' P = 3, I = 0.9, D = 3, N = 100) at constant speed ``v``.
+* ``pid``: fixed gains (the authors' P = 3, I = 0.9, D = 3) at constant speed ``v``, with
+  a derivative filter of N = 10 rad/s where the authors' Simulink model had N = 100.
+  Why: the nodes run the PID at 20 Hz, whose Nyquist rate is pi / 0.05 s = 63 rad/s. At
+  N = 100 the filter passes everything the loop can see (backward Euler: 83 % of each new
+  raw derivative), so D = 3 differentiates the heading noise of the IMU and of the fix
+  (theta_e aims at a point ~1 m ahead, so 1.5 cm of RTK noise is ~1 deg of theta_e) and
+  the command chatters. N = 10 (a time constant of two cycles) keeps the derivative action
+  on the robot's own motion, which is slower. Measured in the default sim on the 30 x 20 m
+  field (pid, seed 1, the first 1000 s, two runs side by side): cross-track RMS 0.0155 ->
+  0.0116 m, p99 0.042 -> 0.031 m. The paper's study (:mod:`p2p_nav_core.sim.study`) keeps
+  N = 100: it integrates at 2 ms without sensor noise, as Simulink did.
 * ``fuzzy_pid``: base gains (P = 1, I = 1, D = 0) varied each cycle by the authors'
   ``fuzzypidomega.fis`` (inputs: distance error d_e in [0, 1] m and |theta_e| in [0, pi];
   outputs dKp, dKi, dKd: Kp = P + dKp, ...), and the speed from ``fuzzypidspeed.fis``
@@ -58,7 +68,7 @@ class PidController(Controller):
     """Plain PID on the heading error at constant speed (the paper's baseline)."""
 
     name = 'pid'
-    PARAMS = {'kp': 3.0, 'ki': 0.9, 'kd': 3.0, 'n': 100.0, 'v': 0.3}
+    PARAMS = {'kp': 3.0, 'ki': 0.9, 'kd': 3.0, 'n': 10.0, 'v': 0.3}     # n: module docstring
     RANGES = {'kp': (0.0, 50.0), 'ki': (0.0, 50.0), 'kd': (0.0, 50.0), 'n': (0.1, 1000.0),
               'v': (0.0, 2.0)}
     DOCS = {'kp': 'proportional gain on theta_e [1/s]', 'ki': 'integral gain [1/s2]',
