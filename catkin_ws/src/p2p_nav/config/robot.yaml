@@ -38,7 +38,7 @@ point_creator:
   arrlength: 30              # window of upcoming points; theta_e aims at its last point [points]; arg arrlength
   d_switch: 0.5              # advance the target when the robot is this close [m]; arg d_switch
   d_e_switch: 100            # ... or when the distance did not change for this many calls [calls]; arg d_e_switch
-  d_traject: 0.0             # 0 = the file's points; > 0 = resample to this spacing, keeping the corners (corner_angle_rad > 0) [m]
+  d_traject: 0.0             # 0 = the file's points; > 0 = resample to this spacing (with corner_angle_rad > 0: each corner kept, each leg in equal steps of at most this) [m]
   max_gap_m: 50.0            # refuse a file with consecutive points farther apart [m]
   # datum_lat: 50.98         # map origin latitude [deg] (unset = first waypoint; set with datum_lon)
   # datum_lon: 3.78          # map origin longitude [deg] (unset = first waypoint; set with datum_lat)

@@ -116,7 +116,7 @@ def test_pid_default_derivative_filter_at_the_nodes_rate():
     pid.compute(ControlInput(0.0, 0.0, 0.0, dt=0.05))
     assert pid.compute(ControlInput(0.0, 0.0, 0.1, dt=0.05)).omega == pytest.approx(2.3045)
     # a one-cycle spike of 0.02 rad (the heading noise): of its raw derivative, what
-    # reaches omega on the first cycle: 40 % of what N = 100 passes (kd * 0.4 * alpha)
+    # reaches omega on the first cycle: kd 3 x 0.4 rad/s x alpha, 40 % of what N = 100 passes
     sharp = make_controller('pid', kp=0.0, ki=0.0, n=100.0)
     soft = make_controller('pid', kp=0.0, ki=0.0)
     for c in (sharp, soft):

@@ -185,15 +185,19 @@ def test_a_non_finite_point_on_a_long_polyline_does_not_crash():
 
 
 def test_resample_keeps_the_given_points():
-    # an L, 4 m + 4 m, every 0.3 m, the corner (index 1) kept: each leg on its own
+    # an L, 4 m + 4 m, at most 0.3 m, the corner (index 1) kept: each leg on its own, in
+    # ceil(4 / 0.3) = 14 equal intervals of 4 / 14 = 0.285714 m: 15 points a leg, shared
     pts = np.array([(0.0, 0.0), (4.0, 0.0), (4.0, 4.0)])
     r = resample(pts, 0.3, keep=[1])
-    assert len(r) == 29                     # 15 per leg (13 x 0.3 + the 0.1 rest), shared
+    assert len(r) == 29
     assert np.allclose(r[14], (4.0, 0.0))
-    assert np.allclose(r[13], (3.9, 0.0)) and np.allclose(r[15], (4.0, 0.3))
+    assert np.allclose(r[13], (4.0 - 4.0 / 14, 0.0)) and np.allclose(r[15], (4.0, 4.0 / 14))
+    assert np.allclose(np.hypot(*np.diff(r, axis=0).T), 4.0 / 14)
+    # a leg that is a whole number of spacings keeps the spacing: 0, 0.5, ..., 4
+    assert np.allclose(resample(pts, 0.5, keep=[1])[:9, 0], np.arange(9) * 0.5)
     # the ends and out-of-range indices change nothing; no keep is the plain resample
     assert np.allclose(resample(pts, 0.3, keep=[0, 2, 7]), resample(pts, 0.3))
-    assert len(resample(pts, 0.3)) == 28    # 8 m: 0, 0.3, ..., 7.8, 8.0
+    assert len(resample(pts, 0.3)) == 28    # 8 m: 0, 0.3, ..., 7.8, 8.0 (plain: as before)
     # a kept point repeated (zero-length piece) is skipped, not an error
     rep = np.array([(0.0, 0.0), (4.0, 0.0), (4.0, 0.0), (4.0, 4.0)])
     assert np.allclose(resample(rep, 0.3, keep=[1, 2]), r)

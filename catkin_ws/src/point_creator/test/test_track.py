@@ -59,13 +59,26 @@ def test_resampling_keeps_the_corners(square_file):
     t = load_map_track(square_file, d_traject=0.3, corner_angle_rad=math.radians(45))
     k = int(np.argmin(np.hypot(*(t.points_xy - (4.0, 0.0)).T)))
     assert np.allclose(t.points_xy[k], (4.0, 0.0), atol=1e-4)
-    # each 4 m leg on its own: 0, 0.3, ..., 3.9, 4.0 -> 15 points, twice, the corner shared
+    # each 4 m leg on its own, 14 equal intervals of 4 / 14 m: 15 points, twice, the corner
+    # shared
     assert len(t.points_xy) == 29
-    assert np.allclose(t.points_xy[k - 1], (3.9, 0.0), atol=1e-4)
-    assert np.allclose(t.points_xy[k + 1], (4.0, 0.3), atol=1e-4)
+    assert np.allclose(t.points_xy[k - 1], (4.0 - 4.0 / 14, 0.0), atol=1e-4)
+    assert np.allclose(t.points_xy[k + 1], (4.0, 4.0 / 14), atol=1e-4)
     corners = find_corners(t.points_xy, math.radians(45))
     assert [c.index for c in corners] == [k]
     assert corners[0].turn_rad == pytest.approx(math.pi / 2, abs=1e-3)
+
+
+def test_kept_corners_take_a_line_offset_inside_the_turn(square_file):
+    # point_creator offsets the resampled points one for one (line_offset_m): 0.2 m to the
+    # inside of the left turn must leave one 90 deg corner, at (3.8, 0.2), not a fold
+    from p2p_nav_core.geo.polyline import offset_points
+    t = load_map_track(square_file, d_traject=0.3, corner_angle_rad=math.radians(45))
+    off = offset_points(t.points_xy, 0.2)
+    corners = find_corners(off, math.radians(45))
+    assert len(corners) == 1
+    assert corners[0].turn_rad == pytest.approx(math.pi / 2, abs=0.05)
+    assert np.allclose(off[corners[0].index], (3.8, 0.2), atol=0.02)
 
 
 def test_errors(square_file, tmp_path):

@@ -44,8 +44,9 @@ def resample(points, spacing_m, keep=()):
     ``points``: (N, 2) x, y metres. The first and the last point of the input are kept;
     the last interval may be shorter. ``keep``: indices of input points that must stay
     points of the result too (a track's corners: resampled through, a corner becomes a
-    chord); each piece between two kept points is resampled on its own, so the interval
-    before a kept point may be shorter as well.
+    chord); each piece between two kept points (or an end) is then cut into equal
+    intervals of at most ``spacing_m``, so that no point sits just before a kept one (a
+    line offset, applied point by point, would fold the track back there).
     """
     if not spacing_m > 0:
         raise ValueError(f'spacing_m must be > 0, got {spacing_m}')
@@ -57,7 +58,7 @@ def resample(points, spacing_m, keep=()):
             piece = pts_in[a:b + 1]
             if len(drop_repeats(piece)) < 2:
                 continue                    # a kept point repeated: nothing between
-            r = _resample_one(piece, spacing_m)
+            r = _resample_one(piece, spacing_m, even=True)
             pieces.append(r if not pieces else r[1:])
         if not pieces:
             raise ValueError('a polyline needs at least two distinct points')
@@ -65,17 +66,20 @@ def resample(points, spacing_m, keep=()):
     return _resample_one(pts_in, spacing_m)
 
 
-def _resample_one(points, spacing_m):
+def _resample_one(points, spacing_m, even=False):
     pts = drop_repeats(points)
     if len(pts) < 2:
         raise ValueError('a polyline needs at least two distinct points')
     seg = np.hypot(*np.diff(pts, axis=0).T)
     s = np.concatenate([[0.0], np.cumsum(seg)])
     total = s[-1]
-    n = int(np.floor(total / spacing_m + 1e-9))
-    stations = np.arange(n + 1) * spacing_m
-    if total - stations[-1] > 1e-9 * max(1.0, total):
-        stations = np.append(stations, total)
+    if even:
+        stations = np.linspace(0.0, total, max(1, int(np.ceil(total / spacing_m - 1e-9))) + 1)
+    else:
+        n = int(np.floor(total / spacing_m + 1e-9))
+        stations = np.arange(n + 1) * spacing_m
+        if total - stations[-1] > 1e-9 * max(1.0, total):
+            stations = np.append(stations, total)
     x = np.interp(stations, s, pts[:, 0])
     y = np.interp(stations, s, pts[:, 1])
     return np.column_stack([x, y])
