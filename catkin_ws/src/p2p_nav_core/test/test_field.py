@@ -64,14 +64,14 @@ def test_boundary_formats_give_the_same_corners(tmp_path):
         {'type': 'Feature', 'properties': {},
          'geometry': {'type': 'Polygon', 'coordinates': [ring]}}]}))
     kml = tmp_path / 'f.kml'
-    coords = ' '.join(f'{lon!r},{lat!r},0' for lon, lat in ring)
+    coords = ' '.join(f'{float(lon)!r},{float(lat)!r},0' for lon, lat in ring)
     kml.write_text('<?xml version="1.0"?><kml xmlns="http://www.opengis.net/kml/2.2">'
                    '<Placemark><Polygon><outerBoundaryIs><LinearRing><coordinates>'
                    f'{coords}</coordinates></LinearRing></outerBoundaryIs></Polygon>'
                    '</Placemark></kml>')
     txt = tmp_path / 'corners.txt'
-    txt.write_text('# my field\n' + ''.join(f'{lat!r},{lon!r}\n' for lat, lon in ll))
-    cli = [f'{lat!r},{lon!r}' for lat, lon in ll]
+    txt.write_text('# my field\n' + ''.join(f'{float(lat)!r},{float(lon)!r}\n' for lat, lon in ll))
+    cli = [f'{float(lat)!r},{float(lon)!r}' for lat, lon in ll]
     for src in (gj, kml, txt, cli, ' '.join(cli)):
         got = F.read_boundary(src if not hasattr(src, 'suffix') else str(src))
         assert got.shape == (4, 2), src                   # the closing corner dropped
@@ -342,7 +342,7 @@ def run(script, *args):
 def test_make_track_field_from_corners_and_geojson(tmp_path):
     ll = latlon(RECT)
     out = tmp_path / 'field.waypoint'
-    r = run('make_track', '--field', *[f'{lat!r},{lon!r}' for lat, lon in ll],
+    r = run('make_track', '--field', *[f'{float(lat)!r},{float(lon)!r}' for lat, lon in ll],
             '--width', 0.5, '--headland', 2, '-o', out)
     assert r.returncode == 0, r.stderr
     # 847.5 m at 0.3 m/s = 2825 s
@@ -378,7 +378,7 @@ def test_evaluate_run_field_on_a_synthetic_log(tmp_path):
     0.1 m off; 1276 positions over 85 s = 25.5 m / 0.3 m/s."""
     ll = latlon([[0, 0], [10, 0], [10, 6], [0, 6]])
     track = tmp_path / 'small.waypoint'
-    r = run('make_track', '--field', *[f'{lat!r},{lon!r}' for lat, lon in ll],
+    r = run('make_track', '--field', *[f'{float(lat)!r},{float(lon)!r}' for lat, lon in ll],
             '--width', 0.5, '--headland', 2, '-o', track)
     assert r.returncode == 0, r.stderr
     xy = FRAME.points_to_local(load_waypoints(track).latlon) + [0.0, 0.1]
@@ -406,7 +406,7 @@ def test_evaluate_run_field_on_a_synthetic_log(tmp_path):
     # y 2.1..4.1 of y 1..5 over x 2..8: 32 - 6 x 2 = 20 m^2 skipped
     plot = tmp_path / 'run.png'
     r = run('evaluate_run', '--track', track, '--log', log, '--field',
-            *[f'{a!r},{b!r}' for a, b in ll], '--headland', 1, '--plot', plot)
+            *[f'{float(a)!r},{float(b)!r}' for a, b in ll], '--headland', 1, '--plot', plot)
     assert r.returncode == 0, r.stderr
     assert 'covered 37.50% of the inner field' in r.stdout and 'skipped 20.00 m^2' in r.stdout
     assert '| 4 | 0.100 | 0.100 |' in r.stdout and '3 turns; total time 85.0 s' in r.stdout
@@ -418,6 +418,6 @@ def test_evaluate_run_field_on_a_synthetic_log(tmp_path):
                              if not line.startswith(('# field', '# headland_m'))))
     r = run('evaluate_run', '--track', plain, '--log', log, '--json')
     assert r.returncode == 0 and 'field' not in json.loads(r.stdout)
-    r = run('evaluate_run', '--track', plain, '--log', log, '--field', *[f'{a!r},{b!r}' for
-                                                                         a, b in ll])
+    corners = [f'{float(a)!r},{float(b)!r}' for a, b in ll]
+    r = run('evaluate_run', '--track', plain, '--log', log, '--field', *corners)
     assert r.returncode == 1 and '--headland' in r.stderr
