@@ -34,6 +34,8 @@ def test_defaults():
     assert w.wait_for_subscribers == ('sim_monitor', 'record_run')
     assert w.wait_for_subscribers_s == 2.0
     assert c.start_station_m == 0.0 and cfg(start_station_m=8).start_station_m == 8.0
+    assert c.clock_period_s == 0.05                  # the clock ticks every 5th step
+    assert cfg(clock_period_s=0.01).clock_period_s == 0.01
 
 
 def test_params_reach_the_models():
@@ -77,6 +79,9 @@ def test_params_reach_the_models():
     ({'wait_for_subscribers': ['sim_monitor', '']}, '~wait_for_subscribers'),
     ({'wait_for_subscribers_s': 0}, '~wait_for_subscribers_s'),
     ({'gps_send_gst': 'yes'}, '~gps_send_gst'),
+    ({'clock_period_s': 0.0}, '~clock_period_s'),
+    ({'clock_period_s': 0.025}, '~clock_period_s'),     # 2.5 steps of 0.01 s
+    ({'clock_period_s': 0.005}, '~clock_period_s'),     # less than one step
 ])
 def test_invalid_params_are_refused_by_name(params, name):
     with pytest.raises(ConfigError, match=re.escape(name)):

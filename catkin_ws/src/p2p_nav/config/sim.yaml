@@ -40,6 +40,14 @@
 # ---------------------------------------------------------------- plant
 # Fixed integration step (s). 0.01 s = 100 Hz, 20x finer than the 0.05 s control cycle.
 step_s: 0.01
+# With /use_sim_time, /clock is published every this much sim time (s), a whole number of
+# steps; default 0.05, the control cycle. Every node receives each /clock message (about
+# 0.1-0.2 ms of CPU each here), so at 100 Hz the clock was a third of the graph's CPU.
+# Between two ticks a node's ROS time stands at the last tick: timers whose period is a
+# multiple of it (all of the graph's: 20, 5, 2, 1 Hz) fire exactly on time; a faster one
+# (motor_driver's 50 Hz watchdog) fires in bursts at the ticks. Sensor stamps keep their
+# own instants (IMU 50 Hz, GPS 10 Hz). 0.01 gives the old clock at every step.
+clock_period_s: 0.05
 # Distance between the left and right wheels (m); paper and the authors' launch files.
 wheel_track_m: 0.46
 # The motors' true DAC -> speed response: speed = (DAC - dac_offset) / dac_gain_per_mps

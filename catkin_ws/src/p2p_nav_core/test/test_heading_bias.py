@@ -140,3 +140,24 @@ def test_chords_weigh_the_heading_by_distance():
     # the first chord: 0.04 m at 0.1 rad and 0.96 m at 0: 0.004 rad by distance, against
     # 0.1 * 2.0 / 4.1 = 0.049 rad by time
     assert first is not None and abs(first) < 0.01
+
+
+def test_the_mean_heading_over_a_window_is_the_trapezoid_integral_of_the_samples():
+    """The running integral gives what a trapezoid sum over the samples inside the window
+    (and the interpolated ends) gives, also across the unwrap at +-pi."""
+    rng = np.random.default_rng(7)
+    est = HeadingBiasEstimator()
+    t = np.cumsum(rng.uniform(0.01, 0.05, 200))
+    yaw = np.cumsum(rng.normal(0.0, 0.3, 200)) + 3.0       # crosses pi many times
+    for tk, yk in zip(t, yaw):
+        est.add_heading(float(tk), math.atan2(math.sin(yk), math.cos(yk)))
+    kept_t = [h[0] for h in est._headings]
+    kept_y = np.unwrap([h[1] for h in est._headings])
+    for _ in range(50):
+        t0, t1 = sorted(rng.uniform(kept_t[0], kept_t[-1], 2))
+        grid = [t0] + [tk for tk in kept_t if t0 < tk < t1] + [t1]
+        y = np.interp(grid, kept_t, kept_y)
+        expected = float(np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(grid)) / (t1 - t0))
+        got = est._mean_heading(t0, t1)
+        assert got - est._headings[0][1] == pytest.approx(expected - kept_y[0], abs=1e-9)
+    assert est._mean_heading(kept_t[0] - 1.0, kept_t[-1]) is None     # outside the history

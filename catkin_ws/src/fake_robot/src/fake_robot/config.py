@@ -55,6 +55,7 @@ NODE_DEFAULTS = {
     'imu_events': [],
     'imu_rate_hz': 50.0,
     'ground_truth_rate_hz': 50.0,
+    'clock_period_s': 0.05,      # /clock every this much sim time (s); a multiple of step_s
     'map_frame': 'map',
     'base_frame': 'base_link',
     'imu_frame': 'imu_link',
@@ -124,6 +125,7 @@ class SimConfig:
     gps_send_gst: bool = False
     wait_for_subscribers: tuple = ()
     wait_for_subscribers_s: float = 10.0
+    clock_period_s: float = 0.05
 
     def period_steps(self, rate_hz):
         """Steps of the plant between two outputs at ``rate_hz``."""
@@ -202,6 +204,11 @@ def read_config(get):
     max_rate = 1.0 / plant.step_s       # at most one output per plant step
     for k in ('gps_rate_hz', 'imu_rate_hz', 'ground_truth_rate_hz'):
         d[k] = p.number(k, dflt[k], positive=True, hi=max_rate)
+    d['clock_period_s'] = p.number('clock_period_s', dflt['clock_period_s'], positive=True)
+    steps = d['clock_period_s'] / plant.step_s
+    if steps < 1.0 - 1e-9 or abs(steps - round(steps)) > 1e-6:
+        raise ConfigError(f'~clock_period_s must be a whole number of plant steps (~step_s '
+                          f'{plant.step_s:g} s), got {d["clock_period_s"]!r}')
     d['gps_num_sats'] = p.integer('gps_num_sats', dflt['gps_num_sats'], 0, 99)
     d['gps_hdop'] = p.number('gps_hdop', dflt['gps_hdop'], positive=True)
     d['gps_send_gst'] = p.boolean('gps_send_gst', dflt['gps_send_gst'])

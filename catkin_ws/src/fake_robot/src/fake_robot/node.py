@@ -19,7 +19,8 @@ runs unchanged (docs/interfaces.md):
   fix / float / no_fix / outage, ``stamp`` = when it began);
 * with ``/use_sim_time`` it owns ``/clock`` (the one absolute name: the ROS sim clock is
   global by definition): every step advances sim time by ``~step_s``, paced at ``~speedup``
-  times wall time. Wall time is used ONLY for that pacing; stamps, NMEA UTC times and
+  times wall time, and ``/clock`` is published every ``~clock_period_s`` (0.05 s: each
+  /clock message costs every node CPU, and the graph's timers need no finer tick). Wall time is used ONLY for that pacing; stamps, NMEA UTC times and
   event windows are sim time. Without ``/use_sim_time`` the plant steps at the same fixed
   step paced by wall time, and stamps are ROS (wall) time.
 
@@ -126,6 +127,7 @@ class FakeRobot:
         self.gps_every = cfg.period_steps(cfg.gps_rate_hz)
         self.imu_every = cfg.period_steps(cfg.imu_rate_hz)
         self.truth_every = cfg.period_steps(cfg.ground_truth_rate_hz)
+        self.clock_every = max(1, int(round(cfg.clock_period_s / cfg.plant.step_s)))
         self.k = 0
         self.motion_t_s = None          # plant time of the first non-zero command
         self.gps_status = None
@@ -325,7 +327,7 @@ class FakeRobot:
         self.history.append(state)
         self.k += 1
         stamp = self._stamp()
-        if self.pub_clock is not None:
+        if self.pub_clock is not None and self.k % self.clock_every == 0:
             self.pub_clock.publish(Clock(clock=stamp))
         self._start_pending_faults(state.t_s)
         self._announce_windows(state.t_s, stamp)

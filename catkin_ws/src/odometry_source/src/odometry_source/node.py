@@ -206,6 +206,8 @@ class OdometrySourceNode:
         self._config = None         # the dynamic_reconfigure configuration in force
         self._period = diagnostics.PeriodMeter()
         self._cycle_time = diagnostics.DurationMeter()     # wall time of a cycle's work
+        self._fix_cache = None                              # (frame, fix msg, converted)
+        self._shown_type = None                             # (fix msg, its policy fix type)
         self._snapshot = None       # (x, y, speed, position sigma) of the last estimate
         self._fix_type = 'unknown'
         self._policy_type = None    # the fix type the policy acted on in the last cycle
@@ -412,6 +414,25 @@ class OdometrySourceNode:
         if changed:
             self.diagnostics.force_update()     # why it stopped shows at once
 
+    def _converted(self, frame, msg):
+        """The fix's map-frame position, covariance and whether that was defaulted, or the
+        GeodesyError; computed once per fix and frame (the cycle runs at twice the GPS
+        rate, and the conversion was a fifth of the cycle's work)."""
+        cache = self._fix_cache
+        if cache is not None and cache[0] is frame and cache[1] is msg:
+            return cache[2]
+        try:
+            pos = frame.to_local(msg.latitude, msg.longitude)
+        except GeodesyError as e:
+            converted = e
+        else:
+            cov, defaulted = fix_covariance(msg.position_covariance,
+                                            msg.position_covariance_type)
+            cov.setflags(write=False)           # shared by the cycles that reuse the fix
+            converted = (pos, cov, defaulted)
+        self._fix_cache = (frame, msg, converted)
+        return converted
+
     def _reset_controller(self, resume_pivot=True):
         with self._lock:
             self.controller.reset()
@@ -450,8 +471,14 @@ class OdometrySourceNode:
         while it comes with the fixes) and what the NavSatFix shows (RTK fixed or float by
         its covariance). The stricter, because the two can be one epoch apart (a new float
         fix with the last fixed status) and a NavSatFix from another driver has no status."""
-        shown = NAVSAT_FIX_TYPES.get(fix_type(fix_msg.status.status, fix_msg.position_covariance,
-                                              fix_msg.position_covariance_type), 'other')
+        cached = self._shown_type
+        if cached is not None and cached[0] is fix_msg:
+            shown = cached[1]
+        else:                                   # once per fix, not per cycle
+            shown = NAVSAT_FIX_TYPES.get(fix_type(fix_msg.status.status,
+                                                  fix_msg.position_covariance,
+                                                  fix_msg.position_covariance_type), 'other')
+            self._shown_type = (fix_msg, shown)
         if gnss is not None and now_s - gnss[1].to_sec() <= 2.0 * self.cfg.fix_timeout_s:
             return self.fix_policy.stricter(gnss[0].fix_type, shown)
         return shown
@@ -543,12 +570,10 @@ class OdometrySourceNode:
                 self.estimator.reset()
                 problem += '; filter reset'
             return ZERO, problem
-        try:
-            pos = frame.to_local(msg.latitude, msg.longitude)
-        except GeodesyError as e:
-            return ZERO, f'GPS fix not convertible: {e}'
-        pos_cov, defaulted = fix_covariance(msg.position_covariance,
-                                            msg.position_covariance_type)
+        converted = self._converted(frame, msg)
+        if isinstance(converted, GeodesyError):
+            return ZERO, f'GPS fix not convertible: {converted}'
+        pos, pos_cov, defaulted = converted
         if defaulted and fix_new:
             rospy.logwarn_throttle(10.0, 'odometry_source: fix without a usable covariance; '
                                          'assuming 1 m standard deviation')

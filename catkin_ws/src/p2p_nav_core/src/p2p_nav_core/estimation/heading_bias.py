@@ -85,7 +85,9 @@ class HeadingBiasEstimator:
         self.updates = 0            # chords taken
         self.rejected = 0           # chords outside the gate
         self._fixes = deque()       # (t, x, y)
-        self._headings = deque()    # (t, unwrapped yaw)
+        # (t, unwrapped yaw, integral of the yaw from the first kept sample to t): a chord's
+        # mean heading is a difference of two integrals, not a sum over the history
+        self._headings = deque()
 
     def reset_history(self):
         """Forget the fixes and headings (a new map frame, a filter reset).
@@ -108,14 +110,18 @@ class HeadingBiasEstimator:
                 h.clear()
             else:
                 return
+        integral = 0.0
         if h:
-            yaw_rad = h[-1][1] + wrap_angle(yaw_rad - h[-1][1])     # unwrapped
-        h.append((t_s, yaw_rad))
+            t_prev, y_prev, i_prev = h[-1]
+            yaw_rad = y_prev + wrap_angle(yaw_rad - y_prev)         # unwrapped
+            integral = i_prev + 0.5 * (y_prev + yaw_rad) * (t_s - t_prev)
+        h.append((t_s, yaw_rad, integral))
         while h and h[0][0] < t_s - 2.0 * self.max_chord_s:
             h.popleft()
 
     def _heading_at(self, t_s):
-        """The unwrapped yaw interpolated at ``t_s``, None outside the history."""
+        """The unwrapped yaw interpolated at ``t_s`` and its integral up to ``t_s``, None
+        outside the history."""
         h = self._headings
         if not h or t_s < h[0][0] or t_s > h[-1][0]:
             return None
@@ -126,8 +132,9 @@ class HeadingBiasEstimator:
                 lo = mid
             else:
                 hi = mid
-        (t0, y0), (t1, y1) = h[lo], h[hi]
-        return y0 if t1 == t0 else y0 + (y1 - y0) * (t_s - t0) / (t1 - t0)
+        (t0, y0, i0), (t1, y1, _) = h[lo], h[hi]
+        yaw = y0 if t1 == t0 else y0 + (y1 - y0) * (t_s - t0) / (t1 - t0)
+        return yaw, i0 + 0.5 * (y0 + yaw) * (t_s - t0)
 
     def _chord_heading(self, fixes):
         """The distance-weighted mean unwrapped yaw over a chord's fixes, or None."""
@@ -142,13 +149,12 @@ class HeadingBiasEstimator:
         return total / weight if weight > 0.0 else None
 
     def _mean_heading(self, t0, t1):
-        """The unwrapped yaw averaged over [t0, t1] (trapezoids), None outside the history."""
-        y0, y1 = self._heading_at(t0), self._heading_at(t1)
-        if y0 is None or y1 is None:
+        """The unwrapped yaw averaged over [t0, t1] (of the piecewise-linear history), None
+        outside the history."""
+        a, b = self._heading_at(t0), self._heading_at(t1)
+        if a is None or b is None:
             return None
-        pts = [(t0, y0)] + [(t, y) for t, y in self._headings if t0 < t < t1] + [(t1, y1)]
-        area = sum(0.5 * (ya + yb) * (tb - ta) for (ta, ya), (tb, yb) in zip(pts, pts[1:]))
-        return area / (t1 - t0)
+        return (b[1] - a[1]) / (t1 - t0)
 
     def add_fix(self, t_s, x_m, y_m, sigma_m=0.0):
         """A new fix: its stamp, map-frame position (m) and standard deviation (m).
@@ -183,8 +189,8 @@ class HeadingBiasEstimator:
         dist, dt = math.hypot(x_m - x0, y_m - y0), t_s - t0
         if dist / dt < self.min_speed_mps:
             return None
-        ya, yb = self._heading_at(t0), self._heading_at(t_s)
-        if ya is None or yb is None or abs(yb - ya) / dt > self.max_turn_rate_radps:
+        a, b = self._heading_at(t0), self._heading_at(t_s)
+        if a is None or b is None or abs(b[0] - a[0]) / dt > self.max_turn_rate_radps:
             return None
         yaw = self._chord_heading(chord)
         if yaw is None:
