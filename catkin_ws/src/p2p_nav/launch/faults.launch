@@ -45,6 +45,9 @@
     <arg name="motor_driver" value="true"/>
     <arg name="respawn" value="true"/>
     <arg name="pace_on_graph" value="false"/>
+    <!-- the campaign times stops from ROS time: with /clock at every 10 ms step, not the
+         sim's default 50 ms tick, which would add up to 50 ms to every figure -->
+    <arg name="clock_period_s" value="0.01"/>
     <arg name="shutdown_on_end" value="false"/>
     <arg name="timeout_s" value="3600"/>
     <!-- stops are the point here; the monitor must not end the run -->

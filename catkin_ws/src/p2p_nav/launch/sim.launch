@@ -73,6 +73,8 @@
   <arg name="gps_port" default="$(eval 20000 + int(anon('gps_port').split('_')[-1]) % 12000)"
        doc="TCP port of fake_robot's NMEA server on 127.0.0.1"/>
   <arg name="use_sim_time" default="true" doc="fake_robot owns /clock and paces it at speedup"/>
+  <arg name="clock_period_s" default="yaml"
+       doc="/clock every this much sim time, a whole number of plant steps (yaml: config/sim.yaml's 0.05; 0.01 to time latencies at every step) [s]"/>
   <arg name="robot_config" default="$(find p2p_nav)/config/robot.yaml" doc="parameters of the real nodes"/>
   <arg name="sim_config" default="$(find p2p_nav)/config/sim.yaml" doc="parameters of fake_robot"/>
 
@@ -99,6 +101,7 @@
       <rosparam param="imu_events" subst_value="true">$(arg imu_events)</rosparam>
       <rosparam param="wait_for_subscribers" subst_value="true">$(arg wait_for_subscribers)</rosparam>
       <param unless="$(arg pace_on_graph)" name="sync_max_lag_s" type="double" value="0.0"/>
+      <param if="$(eval arg('clock_period_s') not in ('', 'yaml'))" name="clock_period_s" type="double" value="$(arg clock_period_s)"/>
     </node>
 
     <node pkg="reach_rs_driver" type="reach_rs_driver" name="reach_rs_driver" output="screen"

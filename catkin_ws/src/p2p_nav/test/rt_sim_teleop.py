@@ -110,7 +110,7 @@ class SimTeleop(unittest.TestCase):
                    'sim time stalled during the hold')
         held = self._truth(t_still, t_still + hold_s)
         moved = float(np.hypot(held[-1, 1] - held[0, 1], held[-1, 2] - held[0, 2]))
-        # in arrival order from the first zero on: the sim clock steps by 10 ms, so the last
+        # in arrival order from the first zero on: the sim clock ticks every 50 ms, so the last
         # autopilot pair before the zero can carry the zero's receipt time
         steering = list(self.steering)
         first = next(i for i, (t, a, b) in enumerate(steering)

@@ -6,6 +6,7 @@ import time
 
 import pytest
 import rospy
+from rospy.exceptions import TransportException, TransportTerminated
 
 from p2p_nav_runtime import timed_service
 from p2p_nav_runtime.timed_service import ServiceFailed, TimedService
@@ -13,24 +14,36 @@ from p2p_nav_runtime.timed_service import ServiceFailed, TimedService
 
 class _Transport:
     """rospy's TCPROSTransport in miniature: send_message, a blocking receive_once (with
-    rospy's ``setblocking(1)`` and its error mapping), the socket."""
+    rospy's ``setblocking(1)``), its own exceptions (TransportTerminated on a closed peer,
+    as rospy's recv_buff raises), ``done``, and ``socket`` None once closed."""
 
     def __init__(self, sock, proxy):
         self.socket, self.proxy = sock, proxy
+        self.done = False
 
     def send_message(self, req, seq):
         self.proxy.threads.append(threading.get_ident())
-        self.socket.sendall(req)
+        try:
+            self.socket.sendall(req)
+        except OSError as e:
+            raise TransportTerminated(str(e)) from e
 
     def receive_once(self):
+        if self.socket is None:
+            raise TransportException('connection not initialized')
         self.socket.setblocking(1)
-        try:
-            data = self.socket.recv(64)
-        except OSError as e:
-            raise rospy.ServiceException(f'transport error completing service call: {e}') from e
+        data = self.socket.recv(64)
         if not data:
-            raise rospy.ServiceException('unable to receive data')
+            raise TransportTerminated('unable to receive data from sender')
+        if data.startswith(b'!'):
+            raise rospy.ServiceException('service cannot process request: ' + data[1:].decode())
         return [data]
+
+    def close(self):
+        self.done = True
+        if self.socket is not None:
+            self.socket.close()
+        self.socket = None
 
 
 class _Proxy:
@@ -45,6 +58,7 @@ class _Proxy:
         self.transport = _Transport(self.client, self)
         self.threads = []
         self.seq = 0
+        self.request_class = bytes
         self.closed = False
         _Proxy.made.append(self)
 
@@ -55,7 +69,7 @@ class _Proxy:
 
     def close(self):
         self.closed = True
-        self.client.close()
+        self.transport.close()
         self.server.close()
 
 
@@ -139,3 +153,50 @@ def test_after_close_calls_fail(service):
     service.close()
     with pytest.raises(ServiceFailed, match='closed'):
         service.call(b'a')
+
+
+def test_a_restarted_server_fails_the_call_then_the_next_call_reconnects(service):
+    """rospy's transport raises TransportTerminated on a closed peer (not a ROSException):
+    a ServiceFailed, and the next call connects to the new server."""
+    _first_proxy(service, 1)
+    service.call(b'a')
+    old = _Proxy.made[-1]
+    old.server.close()                              # the server process went away
+    with pytest.raises(ServiceFailed, match='^Angle: TransportTerminated'):
+        service.call(b'b')
+    assert old.closed
+    _first_proxy(service, 1)
+    assert service.call(b'c') == b're:c'
+    assert len(_Proxy.made) == 2
+
+
+def test_an_error_answer_of_the_server_is_a_service_failure(service):
+    _first_proxy(service, 1)
+    service.call(b'a')
+    proxy = _Proxy.made[-1]
+
+    def refuse():
+        proxy.server.recv(64)
+        proxy.server.sendall(b'!IMU stale')
+    threading.Thread(target=refuse, daemon=True).start()
+    with pytest.raises(ServiceFailed, match='IMU stale'):
+        service.call(b'b')
+
+
+def test_a_connection_closed_under_the_caller_reconnects(service):
+    """close() of the kept transport from elsewhere (socket None): the call connects again
+    instead of using it."""
+    _first_proxy(service, 1)
+    service.call(b'a')
+    _Proxy.made[-1].transport.close()
+    _first_proxy(service, 1)
+    assert service.call(b'b') == b're:b'
+    assert len(_Proxy.made) == 2
+
+
+def test_a_request_of_the_wrong_type_is_refused_before_it_is_sent(service):
+    _first_proxy(service, 1)
+    service.call(b'a')
+    with pytest.raises(TypeError, match='is not a bytes'):
+        service.call('not bytes')
+    assert _Proxy.made[-1].threads[1:] == []        # nothing sent

@@ -223,6 +223,12 @@ def read_config(get):
     if 0.0 < d['sync_max_lag_s'] < 2 * plant.step_s:
         raise ConfigError(f'~sync_max_lag_s must be 0 or at least 2 steps (2 * ~step_s), '
                           f'got {d["sync_max_lag_s"]}')
+    if 0.0 < d['sync_max_lag_s'] < d['clock_period_s'] + 2 * plant.step_s:
+        # the next output of a node needs the next /clock tick: a smaller lag holds sim
+        # time before that tick, waiting for an output that cannot come
+        raise ConfigError(f'~sync_max_lag_s must be 0 or at least ~clock_period_s + 2 steps '
+                          f'({d["clock_period_s"] + 2 * plant.step_s:g} s), '
+                          f'got {d["sync_max_lag_s"]}')
     d['sync_max_wait_s'] = p.number('sync_max_wait_s', dflt['sync_max_wait_s'], positive=True)
     d['imu_events'] = parse_imu_events(p.raw('imu_events', []))
     nodes = p.raw('wait_for_subscribers', dflt['wait_for_subscribers'])

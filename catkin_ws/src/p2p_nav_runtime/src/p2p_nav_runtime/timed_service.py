@@ -5,6 +5,14 @@ import select
 import rospy
 
 
+# what a direct call on the kept connection can raise: rospy's transport errors
+# (TransportTerminated, TransportException: ROSInternalException), the server handler's
+# ServiceException, socket errors, and None attributes of a transport closed meanwhile
+_TRANSPORT_ERRORS = (rospy.ServiceException, rospy.ROSException,
+                     rospy.exceptions.ROSInternalException, OSError, AttributeError,
+                     TypeError, ValueError)
+
+
 class ServiceFailed(Exception):
     """The call failed or timed out; the message says which and why."""
 
@@ -16,13 +24,17 @@ class TimedService:
     TCP connection) runs in a worker thread that the caller abandons after the timeout, as
     a master that accepts connections and never answers would otherwise hang the caller.
     Once connected, calls run in the caller's thread on the kept connection: the request
-    is sent, ``select`` waits up to the timeout for the answer, and rospy reads it. The
+    is sent, ``poll`` waits up to the timeout for the answer, and rospy reads it. The
     control loop calls two services every cycle, and the hop to a worker and back doubled
     each call (0.18 to 0.35 ms at p50, 0.7 to 1.7 ms at p99, measured on the sim graph).
     rospy's own call cannot be used for this: its receive loop retries a socket timeout
     for ever. The direct call uses the persistent proxy's transport (``send_message``,
-    ``receive_once``, as ``ServiceProxy.call`` does). After a timeout or an error the
-    connection is closed and re-opened on the next call.
+    ``receive_once``, as ``ServiceProxy.call`` does; its transport errors are caught as
+    that converts them). Once the answer has begun to arrive, rospy reads the rest without
+    a timeout: an answer of some 40 bytes arrives whole on a local or LAN link. After a
+    timeout or an error the connection is closed and re-opened on the next call (an answer
+    that comes after its timeout would otherwise be read as the next call's: a rospy
+    service answer carries no sequence number).
     """
 
     def __init__(self, name, srv_type, timeout_s):
@@ -57,18 +69,27 @@ class TimedService:
     def _call_direct(self, req):
         proxy = self._proxy
         transport = proxy.transport
+        if not isinstance(req, proxy.request_class):
+            raise TypeError(f'{self.name}: a {type(req).__name__} is not a '
+                            f'{proxy.request_class.__name__}')
+        if transport is None or transport.socket is None or transport.done:
+            self._drop()                        # closed under us: connect afresh
+            return self.call(req)
         try:
             proxy.seq += 1
             transport.send_message(req, proxy.seq)
-            ready, _, _ = select.select([transport.socket], [], [], self.timeout_s)
-            if not ready:
+            poller = select.poll()
+            poller.register(transport.socket, select.POLLIN | select.POLLPRI)
+            if not poller.poll(self.timeout_s * 1000.0):
                 self._drop()
                 raise ServiceFailed(f'{self.name}: no answer within {self.timeout_s:g} s')
             responses = transport.receive_once()
-        except (rospy.ServiceException, rospy.ROSException, OSError, ValueError) as e:
-            # ValueError: select on a socket closed under it (close() from another thread)
+        except _TRANSPORT_ERRORS as e:
+            # rospy's transport raises its own exceptions (TransportTerminated on a closed
+            # peer: the server restarted), which ServiceProxy.call converts; and a close()
+            # from another thread leaves None where the socket was
             self._drop()
-            raise ServiceFailed(f'{self.name}: {e}') from None
+            raise ServiceFailed(f'{self.name}: {type(e).__name__}: {e}') from None
         if len(responses) != 1:
             self._drop()
             raise ServiceFailed(f'{self.name}: {len(responses)} responses to one request')

@@ -101,8 +101,8 @@ class SimRecorder:
     def cmds_from_first_zero(self, t0):
         """cmd_vel (t, v, omega) in the order received, from the first zero command
         received at or after ``t0`` on (empty if none). By arrival, not by time alone: the
-        sim clock steps by 10 ms, so the last command before the zero can carry the zero's
-        receipt time."""
+        sim clock ticks every 50 ms (clock_period_s), so the last command before the zero can
+        carry the zero's receipt time."""
         c = self.cmd_array()
         first = np.nonzero((c[:, 0] >= t0) & (np.abs(c[:, 1]) < 1e-9)
                            & (np.abs(c[:, 2]) < 1e-9))[0]
