@@ -34,6 +34,8 @@ def test_defaults():
     assert w.wait_for_subscribers == ('sim_monitor', 'record_run')
     assert w.wait_for_subscribers_s == 2.0
     assert c.start_station_m == 0.0 and cfg(start_station_m=8).start_station_m == 8.0
+    # the clock: owned unless told to follow it (a fleet's other robots)
+    assert c.publish_clock is True and cfg(publish_clock=False).publish_clock is False
 
 
 def test_params_reach_the_models():

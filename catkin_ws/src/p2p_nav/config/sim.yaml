@@ -142,6 +142,11 @@ imu_frame: imu_link         # frame_id of imu
 sync_topics: [steering_topic, cmd_vel, fix]
 sync_max_lag_s: 0.12
 sync_max_wait_s: 1.0
+# Publish /clock (true/false, default true). The sim clock is global, so in a fleet
+# (launch/fleet.launch) only robot 1's fake_robot publishes it and paces it on every
+# robot's sync topics (absolute names in its sync_topics); the others are set to false and
+# step their plant as /clock advances (follower mode), all in lock step. Sim time only.
+publish_clock: true
 
 # ---------------------------------------------------------------- start
 # The clock stays at the start until every node named here is connected to ground_truth,

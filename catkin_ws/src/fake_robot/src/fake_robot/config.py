@@ -63,6 +63,7 @@ NODE_DEFAULTS = {
     'wait_for_subscribers': [],
     'wait_for_subscribers_s': 10.0,
     'sync_max_wait_s': 1.0,
+    'publish_clock': True,       # false: follow /clock (a fleet's other robots; sim time only)
 }
 
 
@@ -124,6 +125,7 @@ class SimConfig:
     gps_send_gst: bool = False
     wait_for_subscribers: tuple = ()
     wait_for_subscribers_s: float = 10.0
+    publish_clock: bool = True
 
     def period_steps(self, rate_hz):
         """Steps of the plant between two outputs at ``rate_hz``."""
@@ -227,4 +229,5 @@ def read_config(get):
     d['wait_for_subscribers'] = tuple(n.strip() for n in nodes)
     d['wait_for_subscribers_s'] = p.number('wait_for_subscribers_s',
                                            dflt['wait_for_subscribers_s'], positive=True)
+    d['publish_clock'] = p.boolean('publish_clock', dflt['publish_clock'])
     return SimConfig(plant=plant, gps=gps, imu=imu, **d)

@@ -40,7 +40,20 @@ by wall time, and the callbacks only store the latest command.
 Pacing on the graph (``~sync_topics``, ``~sync_max_lag_s``, ``~sync_max_wait_s``): sim time
 waits while a node whose output fake_robot sees lags behind it; see ``_wait_for_graph``.
 Start (``~wait_for_subscribers``, ``~wait_for_subscribers_s``): the clock stays at the start
-until the named nodes (sim_monitor, a recorder) are connected to ``ground_truth``.
+until the named nodes (sim_monitor, a recorder) are connected to ``ground_truth``; a node
+of another namespace (``/robot2/sim_monitor``) counts once the master lists it as a
+subscriber of that namespace's ``ground_truth``, which has a publisher.
+
+A fleet (launch/fleet.launch, issue 16): the ROS sim clock is one for the whole graph, so
+only one fake_robot may publish ``/clock``. With ``~publish_clock: false`` (and
+``/use_sim_time``) this one FOLLOWS it instead: it steps its plant, at the same fixed step,
+up to the time on ``/clock`` (several steps at once when it was not scheduled), and stamps
+with the same step times, so every robot is in lock step with the clock. It does not pace:
+the clock owner does, on every robot's outputs (absolute names in its ``~sync_topics``,
+e.g. ``/robot2/fix``: a follower that lags sends its NMEA late, so its ``fix`` lags and
+the clock waits for it), and it waits at the start for every robot's monitor (absolute
+names in its ``~wait_for_subscribers``). Every fake_robot of a fleet must have the same
+``~start_time_unix_s`` and ``~step_s`` (one sim.yaml).
 
 Faults (issue 7): ``~gps_events`` also take ``jump`` (a fix displaced by dx_m/dy_m),
 ``empty`` (sentences with every field empty) and ``disconnect`` (the NMEA server is gone:
@@ -60,6 +73,7 @@ import math
 import threading
 import time
 
+import rosgraph
 import rospy
 import yaml
 from geometry_msgs.msg import Twist
@@ -147,8 +161,15 @@ class FakeRobot:
                               f'({e.strerror or e}); is another fake_robot running?') from None
         rospy.set_param('~gps_port_bound', self.server.port)
 
+        if not self.use_sim_time and not cfg.publish_clock:
+            rospy.logwarn('fake_robot: ~publish_clock false needs /use_sim_time; ignored')
+        self.follower = self.use_sim_time and not cfg.publish_clock
         self.pub_clock = (rospy.Publisher('/clock', Clock, queue_size=10)
-                          if self.use_sim_time else None)
+                          if self.use_sim_time and not self.follower else None)
+        self._clock_ns = None           # follower: the latest /clock
+        self._clock_event = threading.Event()
+        if self.follower:
+            rospy.Subscriber('/clock', Clock, self._on_clock, queue_size=1, tcp_nodelay=True)
         self.pub_imu = rospy.Publisher('imu', Imu, queue_size=10)
         # ground_truth is what runs are judged and recorded on: its outgoing queue holds
         # 2 s of wall time (at the speedup), so that a busy subscriber is late, not lossy
@@ -163,9 +184,10 @@ class FakeRobot:
         else:
             rospy.Subscriber('steering_topic', Int16MultiArray, self._on_steering, queue_size=1,
                              tcp_nodelay=True)
-        # Pacing on the graph (sim time only): see _wait_for_graph.
+        # Pacing on the graph (sim time only, by the clock's owner): see _wait_for_graph.
         self.sync_max_lag_steps = (int(round(cfg.sync_max_lag_s / cfg.plant.step_s))
-                                   if self.use_sim_time and cfg.sync_max_lag_s > 0 else 0)
+                                   if self.pub_clock is not None and cfg.sync_max_lag_s > 0
+                                   else 0)
         self._beats = {}
         self._beat_event = threading.Event()
         self._input_topic = 'cmd_vel' if cfg.input == 'cmd_vel' else 'steering_topic'
@@ -183,6 +205,7 @@ class FakeRobot:
                       '%.8f); NMEA on %s:%d at %g Hz; input %s; seed %d; %s',
                       x0, y0, math.degrees(th0), self.frame.datum_lat, self.frame.datum_lon,
                       cfg.gps_host, self.server.port, cfg.gps_rate_hz, cfg.input, cfg.seed,
+                      'sim time, following /clock' if self.follower else
                       f'sim time x{self.speedup:g}' if self.use_sim_time else 'wall time')
 
     # -- callbacks: store the latest command only ---------------------------------------
@@ -207,6 +230,11 @@ class FakeRobot:
             self._cmd = ('twist', v, om)
             self._cmd_count += 1
         self._on_beat(None, self._input_topic)
+
+    def _on_clock(self, msg):
+        with self._lock:
+            self._clock_ns = msg.clock.to_nsec()
+        self._clock_event.set()
 
     def _on_fault(self, msg):
         try:
@@ -455,9 +483,13 @@ class FakeRobot:
         wanted = {rospy.resolve_name(n) for n in self.cfg.wait_for_subscribers}
         if not wanted:
             return
+        own_ns = rospy.get_namespace()
+        elsewhere = {n for n in wanted if rosgraph.names.namespace(n) != own_ns}
         deadline = time.monotonic() + self.cfg.wait_for_subscribers_s
         while not rospy.is_shutdown():
             connected = {row[1] for row in self.pub_truth.impl.get_stats_info()}
+            if elsewhere - connected:
+                connected |= subscribed_elsewhere(elsewhere - connected)
             missing = sorted(wanted - connected)
             if not missing:
                 rospy.loginfo('fake_robot: %s connected to ground_truth; starting',
@@ -480,6 +512,9 @@ class FakeRobot:
         it). On wall time the plant catches up for up to 0.25 s, as a real robot keeps
         moving while a node stalls."""
         self._wait_for_subscribers()
+        if self.follower:
+            self._follow()
+            return
         dt_wall = self.cfg.plant.step_s / self.speedup
         max_behind_s = 2.0 * dt_wall if self.use_sim_time else 0.25
         base_wall = time.monotonic()
@@ -503,12 +538,54 @@ class FakeRobot:
                     lost_wall_s = 0.0
 
 
+    def _follow(self):
+        """Follower mode: step the plant up to the time on /clock, until shutdown.
+
+        The step k is due when /clock reaches step k's time (``_stamp``), the times the
+        clock's owner publishes, so the two stay on the same steps; a follower that was
+        not scheduled makes up its steps at once (the owner's pacing on this robot's fix
+        holds the clock meanwhile). A clock that goes back (another owner started) is not
+        followed backwards: this robot waits until the clock is past it again."""
+        warned = False
+        while not rospy.is_shutdown():
+            self._clock_event.wait(0.1)
+            self._clock_event.clear()
+            with self._lock:
+                clock_ns = self._clock_ns
+            if clock_ns is None:
+                continue
+            due_k = (clock_ns - self.t0_ns) // self.step_ns
+            if due_k < self.k and not warned:
+                warned = True
+                rospy.logwarn('fake_robot: /clock went back %.3f s; waiting for it',
+                              (self.k - due_k) * self.cfg.plant.step_s)
+            while self.k < due_k and not rospy.is_shutdown():
+                self.step()
+
     def run(self):
         """The runner's spin: step until shutdown, then close the NMEA server."""
         try:
             self.spin()
         finally:
             self.server.close()
+
+
+def subscribed_elsewhere(names):
+    """Those of the node names ``names`` that the master lists as subscribers of
+    ``ground_truth`` in their own namespace, when it also has a publisher (another robot's
+    sim_monitor in a fleet); the empty set when the master cannot be asked."""
+    try:
+        pubs, subs, _ = rosgraph.Master(rospy.get_name()).getSystemState()
+    except (OSError, rosgraph.MasterException) as e:
+        rospy.logwarn_throttle(5.0, 'fake_robot: cannot ask the master: %s', e)
+        return set()
+    pubs, subs = dict(pubs), dict(subs)
+    found = set()
+    for n in names:
+        topic = rosgraph.names.namespace(n) + 'ground_truth'
+        if pubs.get(topic) and n in subs.get(topic, ()):
+            found.add(n)
+    return found
 
 
 class Heartbeat:
