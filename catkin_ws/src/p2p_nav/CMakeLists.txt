@@ -20,6 +20,7 @@ endforeach()
 
 # The run recorder (launch/record.launch) and the fault campaign (launch/faults.launch).
 catkin_install_python(PROGRAMS scripts/record_run scripts/fault_campaign scripts/rviz_track
+  scripts/fleet_tracks
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 install(DIRECTORY config data launch rviz
