@@ -5,7 +5,7 @@ find_package(catkin REQUIRED)
 catkin_python_setup()
 
 catkin_package()
-catkin_install_python(PROGRAMS scripts/${PROJECT_NAME} scripts/sim_monitor
+catkin_install_python(PROGRAMS scripts/${PROJECT_NAME} scripts/sim_monitor scripts/fleet_monitor
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 if(CATKIN_ENABLE_TESTING)

@@ -73,6 +73,15 @@
   <arg name="gps_port" default="$(eval 20000 + int(anon('gps_port').split('_')[-1]) % 12000)"
        doc="TCP port of fake_robot's NMEA server on 127.0.0.1"/>
   <arg name="use_sim_time" default="true" doc="fake_robot owns /clock and paces it at speedup"/>
+  <!-- A fleet (fleet.launch) runs this file once per robot: one fake_robot owns /clock and
+       paces it on every robot's outputs (sync_topics with the others' absolute names), the
+       others follow it (publish_clock false); each robot's frames get frame_prefix. -->
+  <arg name="publish_clock" default="true"
+       doc="false: fake_robot follows /clock instead of publishing it (a fleet's other robots)"/>
+  <arg name="sync_topics" default="yaml"
+       doc="topics fake_robot paces sim time on, as a YAML list (yaml: keep config/sim.yaml's; '' too)"/>
+  <arg name="frame_prefix" default=""
+       doc="put before the robot's own frames (base_link, gps, imu_link), e.g. robot2/; map is shared"/>
   <arg name="robot_config" default="$(find p2p_nav)/config/robot.yaml" doc="parameters of the real nodes"/>
   <arg name="sim_config" default="$(find p2p_nav)/config/sim.yaml" doc="parameters of fake_robot"/>
 
@@ -99,6 +108,13 @@
       <rosparam param="imu_events" subst_value="true">$(arg imu_events)</rosparam>
       <rosparam param="wait_for_subscribers" subst_value="true">$(arg wait_for_subscribers)</rosparam>
       <param unless="$(arg pace_on_graph)" name="sync_max_lag_s" type="double" value="0.0"/>
+      <param name="publish_clock" type="bool" value="$(arg publish_clock)"/>
+      <rosparam if="$(eval arg('sync_topics') not in ('', 'yaml'))" param="sync_topics"
+                subst_value="true">$(arg sync_topics)</rosparam>
+      <param if="$(eval arg('frame_prefix') != '')" name="base_frame" type="str"
+             value="$(arg frame_prefix)base_link"/>
+      <param if="$(eval arg('frame_prefix') != '')" name="imu_frame" type="str"
+             value="$(arg frame_prefix)imu_link"/>
     </node>
 
     <node pkg="reach_rs_driver" type="reach_rs_driver" name="reach_rs_driver" output="screen"
@@ -109,6 +125,8 @@
       <!-- fake_robot's NMEA carries the UTC of the measurement on the sim clock itself, so
            fixes are stamped (and fused) at the instant they were taken -->
       <param name="stamp_source" type="str" value="gnss"/>
+      <param if="$(eval arg('frame_prefix') != '')" name="frame_id" type="str"
+             value="$(arg frame_prefix)gps"/>
     </node>
 
     <node pkg="imu_driver" type="imu_driver" name="imu_driver" output="screen"
@@ -137,6 +155,8 @@
       <param if="$(eval arg('k2') not in ('', 'yaml'))" name="k2" type="double" value="$(arg k2)"/>
       <param if="$(eval arg('k3') not in ('', 'yaml'))" name="k3" type="double" value="$(arg k3)"/>
       <param if="$(eval arg('vr') not in ('', 'yaml'))" name="vr" type="double" value="$(arg vr)"/>
+      <param if="$(eval arg('frame_prefix') != '')" name="base_frame" type="str"
+             value="$(arg frame_prefix)base_link"/>
     </node>
 
     <node pkg="drive_controller" type="drive_controller" name="drive_controller" output="screen"
