@@ -74,6 +74,11 @@
     <arg name="more_wait" value="$(eval ''.join(', ' + w.strip() for w in arg('wait_for_subscribers').split(',') if w.strip()))"/>
   </include>
 
+  <!-- after the include, so that it overrides config/sim.yaml's 10 s: n robots start on
+       2 cores in about 1.5 s each (measured), and the clock must not start before the
+       last robot's monitor is up -->
+  <param name="/robot1/fake_robot/wait_for_subscribers_s" type="double" value="$(eval 10.0 + 3.0 * n)"/>
+
   <node pkg="fake_robot" type="fleet_monitor" name="fleet_monitor" output="screen" required="true">
     <param name="n" type="int" value="$(arg n)"/>
     <param name="speedup" type="double" value="$(arg speedup)"/>
