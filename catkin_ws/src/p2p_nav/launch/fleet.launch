@@ -45,6 +45,8 @@
   <arg name="robot_summary_dir" default="none"
        doc="each sim_monitor writes robotK.yaml here; none: nowhere"/>
   <arg name="shutdown_on_end" default="true" doc="false: fleet_monitor stays up after the run (rostests)"/>
+  <arg name="master_lost_after_s" default="10.0"
+       doc="every node's master watch (~master_lost_after_s) [s]: a fleet's start loads the master"/>
   <arg name="wait_for_subscribers" default=""
        doc="more nodes (absolute names) the clock waits for at the start, comma-separated (a test's checker)"/>
   <!-- A random base per launch (20000..30999), as sim.launch's gps_port: robot K listens
@@ -71,6 +73,7 @@
     <arg name="timeout_s" value="$(arg timeout_s)"/>
     <arg name="gps_port_base" value="$(arg gps_port_base)"/>
     <arg name="robot_summary_dir" value="$(arg robot_summary_dir)"/>
+    <arg name="master_lost_after_s" value="$(arg master_lost_after_s)"/>
     <arg name="more_wait" value="$(eval ''.join(', ' + w.strip() for w in arg('wait_for_subscribers').split(',') if w.strip()))"/>
   </include>
 
@@ -81,6 +84,7 @@
 
   <node pkg="fake_robot" type="fleet_monitor" name="fleet_monitor" output="screen" required="true">
     <param name="n" type="int" value="$(arg n)"/>
+    <param name="master_lost_after_s" type="double" value="$(arg master_lost_after_s)"/>
     <param name="speedup" type="double" value="$(arg speedup)"/>
     <param name="summary_file" type="str" value="$(eval '' if arg('summary_file') == 'none' else arg('summary_file'))"/>
     <param name="shutdown_on_end" type="bool" value="$(arg shutdown_on_end)"/>

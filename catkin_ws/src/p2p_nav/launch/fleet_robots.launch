@@ -18,7 +18,8 @@
   <arg name="timeout_s" default="600" doc="each sim_monitor ends its robot's run after this much sim time [s]"/>
   <arg name="gps_port_base" default="21000" doc="robot k's NMEA port is gps_port_base + k"/>
   <arg name="robot_summary_dir" default="none" doc="each sim_monitor writes robotk.yaml here; none: nowhere"/>
-  <arg name="more_wait" default="" doc="', /robotj/sim_monitor' for every robot j above k (and a test's nodes)"/>
+  <arg name="master_lost_after_s" default="10.0" doc="every node's ~master_lost_after_s [s]"/>
+  <arg name="more_wait" default=""" doc="', /robotj/sim_monitor' for every robot j above k (and a test's nodes)"/>
   <arg name="more_sync" default="" doc="', /robotj/steering_topic, /robotj/fix, /robotj/ground_truth' for every robot j above k"/>
 
   <arg name="name" value="robot$(arg k)"/>
@@ -40,7 +41,21 @@
     <arg if="$(arg owner)" name="wait_for_subscribers" value="[sim_monitor$(arg more_wait)]"/>
   </include>
 
+  <!-- The master watch of every node (p2p_nav_runtime.master_watch, default 1 s): while a
+       fleet of 12 starts ~100 processes on 2 cores, the master answered a ping after more
+       than 1.3 s, and the watch ended the run -->
+  <group ns="$(arg name)">
+    <param name="fake_robot/master_lost_after_s" type="double" value="$(arg master_lost_after_s)"/>
+    <param name="reach_rs_driver/master_lost_after_s" type="double" value="$(arg master_lost_after_s)"/>
+    <param name="imu_driver/master_lost_after_s" type="double" value="$(arg master_lost_after_s)"/>
+    <param name="point_creator/master_lost_after_s" type="double" value="$(arg master_lost_after_s)"/>
+    <param name="odometry_source/master_lost_after_s" type="double" value="$(arg master_lost_after_s)"/>
+    <param name="drive_controller/master_lost_after_s" type="double" value="$(arg master_lost_after_s)"/>
+    <param name="sim_monitor/master_lost_after_s" type="double" value="$(arg master_lost_after_s)"/>
+  </group>
+
   <include if="$(eval k > 1)" file="$(find p2p_nav)/launch/fleet_robots.launch">
+    <arg name="master_lost_after_s" value="$(arg master_lost_after_s)"/>
     <arg name="k" value="$(eval k - 1)"/>
     <arg name="track_dir" value="$(arg track_dir)"/>
     <arg name="seed" value="$(arg seed)"/>
