@@ -20,7 +20,7 @@ endforeach()
 
 # The run recorder (launch/record.launch) and the fault campaign (launch/faults.launch).
 catkin_install_python(PROGRAMS scripts/record_run scripts/fault_campaign scripts/rviz_track
-  scripts/fleet_tracks
+  scripts/fleet_tracks scripts/rviz_fleet
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 install(DIRECTORY config data launch rviz
