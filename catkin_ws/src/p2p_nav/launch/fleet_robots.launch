@@ -19,7 +19,7 @@
   <arg name="gps_port_base" default="21000" doc="robot k's NMEA port is gps_port_base + k"/>
   <arg name="robot_summary_dir" default="none" doc="each sim_monitor writes robotk.yaml here; none: nowhere"/>
   <arg name="master_lost_after_s" default="10.0" doc="every node's ~master_lost_after_s [s]"/>
-  <arg name="more_wait" default=""" doc="', /robotj/sim_monitor' for every robot j above k (and a test's nodes)"/>
+  <arg name="more_wait" default="" doc="', /robotj/sim_monitor' for every robot j above k (and a test's nodes)"/>
   <arg name="more_sync" default="" doc="', /robotj/steering_topic, /robotj/fix, /robotj/ground_truth' for every robot j above k"/>
 
   <arg name="name" value="robot$(arg k)"/>
