@@ -50,8 +50,8 @@ only one fake_robot may publish ``/clock``. With ``~publish_clock: false`` (and
 up to the time on ``/clock`` (several steps at once when it was not scheduled), and stamps
 with the same step times, so every robot is in lock step with the clock. It does not pace:
 the clock owner does, on every robot's outputs (absolute names in its ``~sync_topics``,
-e.g. ``/robot2/fix``: a follower that lags sends its NMEA late, so its ``fix`` lags and
-the clock waits for it), and it waits at the start for every robot's monitor (absolute
+e.g. ``/robot2/ground_truth``, ``/robot2/fix``: a follower that lags publishes them late,
+and the clock waits for it), and it waits at the start for every robot's monitor (absolute
 names in its ``~wait_for_subscribers``). Every fake_robot of a fleet must have the same
 ``~start_time_unix_s`` and ``~step_s`` (one sim.yaml).
 
@@ -543,8 +543,8 @@ class FakeRobot:
 
         The step k is due when /clock reaches step k's time (``_stamp``), the times the
         clock's owner publishes, so the two stay on the same steps; a follower that was
-        not scheduled makes up its steps at once (the owner's pacing on this robot's fix
-        holds the clock meanwhile). A clock that goes back (another owner started) is not
+        not scheduled makes up its steps at once (the owner's pacing on this robot's
+        ground_truth and fix holds the clock meanwhile). A clock that goes back (another owner started) is not
         followed backwards: this robot waits until the clock is past it again."""
         warned = False
         while not rospy.is_shutdown():
