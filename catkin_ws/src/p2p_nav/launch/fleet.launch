@@ -18,8 +18,9 @@
   one tree map -> robotK/base_link and rviz shows every robot in map.
 
   The clock: robot 1's fake_robot owns /clock and paces it at speedup and on every robot's
-  steering_topic and fix (so a robot that lags holds the clock for all: lock step); the
-  others follow /clock (fake_robot ~publish_clock false). fleet_monitor waits for every
+  steering_topic, fix and ground_truth (so a robot that lags holds the clock for all: lock
+  step; one silent for 1 s of wall time, fake_robot's ~sync_max_wait_s, is no longer waited
+  for until it publishes again); the others follow /clock (fake_robot ~publish_clock false). fleet_monitor waits for every
   robot's sim_summary, prints the fleet table (finished, max and RMS cross-track error,
   the real-time factor achieved) and ends the launch.
 
@@ -77,9 +78,9 @@
     <arg name="more_wait" value="$(eval ''.join(', ' + w.strip() for w in arg('wait_for_subscribers').split(',') if w.strip()))"/>
   </include>
 
-  <!-- after the include, so that it overrides config/sim.yaml's 10 s: n robots start on
-       2 cores in about 1.5 s each (measured), and the clock must not start before the
-       last robot's monitor is up -->
+  <!-- after the include, so that it overrides config/sim.yaml's 10 s: the start grows
+       with n (7 Python processes a robot on 2 cores), and the clock should not start
+       before the last robot's monitor is up (after this long it starts anyway, warning) -->
   <param name="/robot1/fake_robot/wait_for_subscribers_s" type="double" value="$(eval 10.0 + 3.0 * n)"/>
 
   <node pkg="fake_robot" type="fleet_monitor" name="fleet_monitor" output="screen" required="true">
