@@ -61,3 +61,23 @@ def test_refuses_too_short_a_list_and_a_bad_file(tmp_path, capsys):
     bad.write_text('not a track\n')
     assert mod.main(['--n', '1', '--out-dir', out, str(bad)]) == 2
     assert 'bad.csv' in capsys.readouterr().err
+
+
+def test_prunes_only_old_fleet_directories(tmp_path):
+    mod = _module()
+    root = tmp_path / 'p2p_fleet'
+    old, new, other = root / 'tracks_old', root / 'tracks_new', root / 'keep_me'
+    for d in (old, new, other):
+        d.mkdir(parents=True)
+    day = mod.PRUNE_AFTER_S
+    os.utime(old, (0, 1000.0))
+    os.utime(other, (0, 1000.0))
+    os.utime(new, (0, 1000.0 + day))
+    assert mod.prune_old(str(new), now_s=1000.0 + day + 10) == [str(old)]
+    assert sorted(os.listdir(root)) == ['keep_me', 'tracks_new']
+    # elsewhere (a parent not named p2p_fleet) nothing is touched
+    elsewhere = tmp_path / 'tmp' / 'tracks_x'
+    elsewhere.mkdir(parents=True)
+    os.utime(elsewhere, (0, 0.0))
+    assert mod.prune_old(str(tmp_path / 'tmp' / 'tracks_y'), now_s=1e9) == []
+    assert elsewhere.exists()
