@@ -36,6 +36,8 @@ def test_defaults():
     assert c.start_station_m == 0.0 and cfg(start_station_m=8).start_station_m == 8.0
     assert c.clock_period_s == 0.05                  # the clock ticks every 5th step
     assert cfg(clock_period_s=0.01).clock_period_s == 0.01
+    # the clock: owned unless told to follow it (a fleet's other robots)
+    assert c.publish_clock is True and cfg(publish_clock=False).publish_clock is False
 
 
 def test_params_reach_the_models():
