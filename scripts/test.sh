@@ -53,7 +53,11 @@ if [ "$TIER" != unit ]; then
     args=()
     # robot.launch's real-IMU branch needs razor_imu_9dof (not in Debian): check the dry run
     # (teach.launch includes it).
-    case "$(basename "$f")" in robot.launch|teach.launch) args=(dry_run:=true) ;; esac
+    # fleet_robots.launch is fleet.launch's inner level: its track_dir has no default.
+    case "$(basename "$f")" in
+      robot.launch|teach.launch) args=(dry_run:=true) ;;
+      fleet_robots.launch) args=(track_dir:=/tmp/p2p_fleet_check) ;;
+    esac
     if "$CHECK" -t -i -o "$LOGDIR/roslaunch-check_$(basename "$f" .launch).xml" "$f" "${args[@]}" > "$log" 2>&1; then
       printf '  PASS %-45s\n' "$name"
       passed_total=$((passed_total + 1))
