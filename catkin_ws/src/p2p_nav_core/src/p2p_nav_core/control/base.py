@@ -23,6 +23,10 @@ class ControlInput:
     v: float = 0.0             # measured/estimated forward speed (m/s)
     dt: float = 0.05           # time since the previous cycle (s)
     cross_track_m: float = float('nan')   # signed distance to the path, when known
+    # the reference path around the robot (p2p_nav_core.control.path.PathPreview), or None
+    # when no path is known: a controller that steers by the path's geometry (pure
+    # pursuit, Stanley, MPC) then falls back to eq. 1's target point
+    path: object = None
 
 
 @dataclass(frozen=True)
@@ -126,7 +130,9 @@ def make_controller(name, **params):
 def _load_builtin():
     # Importing the modules registers their controllers.
     import importlib
-    for mod in ('p2p_nav_core.control.smc', 'p2p_nav_core.control.fuzzy_pid'):
+    for mod in ('p2p_nav_core.control.smc', 'p2p_nav_core.control.fuzzy_pid',
+                'p2p_nav_core.control.smc_integral', 'p2p_nav_core.control.pure_pursuit',
+                'p2p_nav_core.control.stanley', 'p2p_nav_core.control.mpc'):
         try:
             importlib.import_module(mod)
         except ModuleNotFoundError as e:

@@ -1,0 +1,207 @@
+"""The reference path around the robot, for controllers that steer by the path's geometry.
+
+The paper's controllers see only eq. 1's errors to one target point. Pure pursuit, Stanley,
+the integral SMC and MPC need more: the signed distance to the path, the path's direction
+where the robot is, and its curvature ahead. :class:`PathTracker` gives them a
+:class:`PathPreview` every cycle (``ControlInput.path``).
+
+Why a tracker and not a plain projection onto the whole path: a field's swaths lie 0.5 m
+apart, so a robot 0.26 m off one line is nearer to the next one, and a U-turn brings the
+path back beside itself. The tracker projects only onto the stretch from a little behind
+its last station to ``window_m`` ahead, so the station only moves along the path as the
+robot does. The first call (and the first after :meth:`PathTracker.reset`) searches the
+whole path.
+
+Curvature is the change of direction over a chord (``curvature_chord_m``, 0.5 m), not per
+segment: a track resampled every 2 cm has heading steps of noise that 1/0.02 m would turn
+into large curvatures. A corner of angle a shows as a / chord over one chord.
+"""
+from dataclasses import dataclass
+import math
+
+import numpy as np
+
+from p2p_nav_core.geo.angles import wrap_angle
+from p2p_nav_core.geo.polyline import Polyline
+
+DEFAULT_WINDOW_M = 2.0          # how far ahead of the last station the projection looks (m)
+DEFAULT_BEHIND_M = 0.3          # how far behind it (m): a robot pushed back stays on its leg
+DEFAULT_CURVATURE_CHORD_M = 0.5
+
+
+@dataclass(frozen=True)
+class PathPreview:
+    """Where the robot is on the path, and the path ahead of it (map frame, REP 103)."""
+
+    x_m: float                  # the robot's estimated position (m)
+    y_m: float
+    theta_rad: float            # its heading (rad, ENU)
+    station_m: float            # arc length of its projection (m)
+    cross_track_m: float        # signed distance, left of travel positive (m)
+    heading_error_rad: float    # path direction at the projection minus the heading (rad)
+    curvature_1pm: float        # path curvature at the projection (1/m, left positive)
+    length_m: float             # the whole path's length (m)
+    tracker: 'PathTracker'      # the path itself, for the look-ups below
+
+    @property
+    def remaining_m(self):
+        """Arc length from the projection to the end of the path (m)."""
+        return max(self.length_m - self.station_m, 0.0)
+
+    def point_at(self, station_m):
+        """The path's point (x, y, map frame, m) at arc length ``station_m`` (clamped)."""
+        return self.tracker.point_at(station_m)
+
+    def heading_at(self, station_m):
+        """The path's direction (rad, ENU) at arc length ``station_m`` (clamped)."""
+        return self.tracker.heading_at(station_m)
+
+    def curvature_at(self, station_m):
+        """The path's curvature (1/m, left positive) at arc length ``station_m``."""
+        return self.tracker.curvature_at(station_m)
+
+    def max_abs_curvature(self, from_m, to_m):
+        """The largest |curvature| (1/m) on the path between two arc lengths (m)."""
+        return self.tracker.max_abs_curvature(from_m, to_m)
+
+    def to_robot(self, x_m, y_m):
+        """A map-frame point as (ahead, left) of the robot (m), eq. 1's frame."""
+        dx, dy = x_m - self.x_m, y_m - self.y_m
+        c, s = math.cos(self.theta_rad), math.sin(self.theta_rad)
+        return c * dx + s * dy, -s * dx + c * dy
+
+    def point_ahead(self, distance_m):
+        """The first path point ahead of the projection that lies ``distance_m`` (m) from
+        the robot (Coulter's goal point), in the robot frame (ahead, left); the path's end
+        when the whole rest of the path is nearer."""
+        return self.to_robot(*self.tracker.point_at_distance(
+            self.x_m, self.y_m, self.station_m, distance_m))
+
+
+class PathTracker:
+    """Follows the robot's station along one path (module doc).
+
+    ``points_xy``: (N, 2) m, the path; ``window_m``, ``behind_m``: the stretch the projection
+    searches around the last station (m); ``curvature_chord_m``: the chord of the curvature
+    (m).
+    """
+
+    def __init__(self, points_xy, window_m=DEFAULT_WINDOW_M, behind_m=DEFAULT_BEHIND_M,
+                 curvature_chord_m=DEFAULT_CURVATURE_CHORD_M):
+        for name, value in (('window_m', window_m), ('behind_m', behind_m),
+                            ('curvature_chord_m', curvature_chord_m)):
+            if not (math.isfinite(value) and value > 0.0):
+                raise ValueError(f'PathTracker: {name} must be a finite number > 0 (m), '
+                                 f'got {value!r}')
+        self.polyline = Polyline(points_xy)
+        self.window_m, self.behind_m = float(window_m), float(behind_m)
+        self.curvature_chord_m = float(curvature_chord_m)
+        pl = self.polyline
+        self._seg_heading = np.arctan2(pl._d[:, 1], pl._d[:, 0])
+        self._seg_mid = pl.stations[:-1] + 0.5 * pl._len
+        # curvature at every vertex: the direction change across a chord centred on it
+        half = 0.5 * self.curvature_chord_m
+        s = pl.stations
+        ia = self._segment_many(np.minimum(s + half, pl.length_m))
+        ib = self._segment_many(np.maximum(s - half, 0.0))
+        # the span between the two segments' middles: their directions are measured there
+        span = self._seg_mid[ia] - self._seg_mid[ib]
+        turn = np.angle(np.exp(1j * (self._seg_heading[ia] - self._seg_heading[ib])))
+        self._curvature = np.where(span > 0.0, turn / np.maximum(span, 1e-9), 0.0)
+        self.reset()
+
+    def reset(self):
+        """Forget the station: the next :meth:`preview` searches the whole path."""
+        self.station_m = None
+
+    @property
+    def length_m(self):
+        """The path's length (m)."""
+        return self.polyline.length_m
+
+    def _segment_many(self, stations):
+        return np.clip(np.searchsorted(self.polyline.stations, stations, side='right') - 1,
+                       0, len(self._seg_heading) - 1)
+
+    def _heading_many(self, stations):
+        return self._seg_heading[self._segment_many(stations)]
+
+    def point_at(self, station_m):
+        """The path's point (x, y) at arc length ``station_m`` (m), clamped to the path."""
+        pl = self.polyline
+        s = min(max(float(station_m), 0.0), pl.length_m)
+        i = int(np.clip(np.searchsorted(pl.stations, s, side='right') - 1, 0, len(pl._len) - 1))
+        t = (s - pl.stations[i]) / pl._len[i]
+        return (float(pl.points[i, 0] + t * pl._d[i, 0]),
+                float(pl.points[i, 1] + t * pl._d[i, 1]))
+
+    def heading_at(self, station_m):
+        """The direction (rad, ENU) of the segment at arc length ``station_m`` (m)."""
+        return float(self._heading_many(np.array([float(station_m)]))[0])
+
+    def curvature_at(self, station_m):
+        """Curvature (1/m, left positive) at arc length ``station_m``, interpolated
+        between vertices."""
+        s = min(max(float(station_m), 0.0), self.polyline.length_m)
+        return float(np.interp(s, self.polyline.stations, self._curvature))
+
+    def max_abs_curvature(self, from_m, to_m):
+        """The largest |curvature| (1/m) between two arc lengths (m), ends included."""
+        st = self.polyline.stations
+        lo, hi = sorted((float(from_m), float(to_m)))
+        inside = np.abs(self._curvature[(st >= lo) & (st <= hi)])
+        ends = max(abs(self.curvature_at(lo)), abs(self.curvature_at(hi)))
+        return float(max(inside.max(initial=0.0), ends))
+
+    def point_at_distance(self, x_m, y_m, from_station_m, distance_m):
+        """The first path point at or after ``from_station_m`` that lies ``distance_m`` (m)
+        from (``x_m``, ``y_m``), found on the vertices and refined on the segment; the
+        path's end when all of the rest is nearer."""
+        pl = self.polyline
+        i0 = int(np.clip(np.searchsorted(pl.stations, from_station_m, side='right') - 1,
+                         0, len(pl._len) - 1))
+        pts = pl.points[i0 + 1:]
+        d = np.hypot(pts[:, 0] - x_m, pts[:, 1] - y_m)
+        beyond = np.nonzero(d >= distance_m)[0]
+        if not len(beyond):
+            return float(pl.points[-1, 0]), float(pl.points[-1, 1])
+        j = i0 + int(beyond[0])                # segment j ends at the first vertex beyond
+        a, seg = pl.points[j], pl._d[j]
+        # |a + t seg - p| = distance on the segment: the larger root of a quadratic
+        w = a - np.array([x_m, y_m])
+        qa = float(seg @ seg)
+        qb = 2.0 * float(w @ seg)
+        qc = float(w @ w) - distance_m ** 2
+        disc = max(qb * qb - 4.0 * qa * qc, 0.0)
+        t = min(max((-qb + math.sqrt(disc)) / (2.0 * qa), 0.0), 1.0)
+        return float(a[0] + t * seg[0]), float(a[1] + t * seg[1])
+
+    def preview(self, x_m, y_m, theta_rad):
+        """The :class:`PathPreview` of a pose (m, m, rad); updates the station."""
+        if not all(math.isfinite(v) for v in (x_m, y_m, theta_rad)):
+            raise ValueError(f'pose must be finite, got {x_m}, {y_m}, {theta_rad}')
+        pl = self.polyline
+        q = np.array([x_m, y_m])
+        if self.station_m is None:
+            segs = np.arange(len(pl._len))
+        else:
+            segs = np.nonzero((pl.stations[1:] >= self.station_m - self.behind_m)
+                              & (pl.stations[:-1] <= self.station_m + self.window_m))[0]
+            if not len(segs):
+                segs = np.arange(len(pl._len))
+        a, d, ln = pl.points[segs], pl._d[segs], pl._len[segs]
+        w = q - a
+        t_raw = (w[:, 0] * d[:, 0] + w[:, 1] * d[:, 1]) / ln ** 2
+        t = np.clip(t_raw, 0.0, 1.0)
+        cx, cy = a[:, 0] + t * d[:, 0], a[:, 1] + t * d[:, 1]
+        k = int(np.argmin((x_m - cx) ** 2 + (y_m - cy) ** 2))
+        seg = int(segs[k])
+        cross = d[k, 0] * w[k, 1] - d[k, 1] * w[k, 0]
+        dist = math.hypot(x_m - cx[k], y_m - cy[k])
+        station = float(pl.stations[seg] + t[k] * ln[k])
+        self.station_m = station
+        return PathPreview(
+            x_m=float(x_m), y_m=float(y_m), theta_rad=float(theta_rad), station_m=station,
+            cross_track_m=math.copysign(dist, cross) if dist > 0.0 else 0.0,
+            heading_error_rad=wrap_angle(float(self._seg_heading[seg]) - theta_rad),
+            curvature_1pm=self.curvature_at(station), length_m=pl.length_m, tracker=self)
