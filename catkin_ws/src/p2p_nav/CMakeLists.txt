@@ -2,6 +2,8 @@ cmake_minimum_required(VERSION 3.0.2)
 project(p2p_nav)
 
 find_package(catkin REQUIRED COMPONENTS roslaunch)
+# src/p2p_nav: the closed loop set up from config/ (scripts/benchmark_controllers)
+catkin_python_setup()
 catkin_package()
 
 # launch/, config/, rviz/ and data/ live here; the top-level folders of the repository are

@@ -79,6 +79,9 @@ odometry_source:
   fix_type_hold_s: 2.0       # a worse fix type acts at once; a better one must hold this long (flicker under trees) [s]
   end_decel_mps2: 0.1        # slow down on the approach to the track's last point at this deceleration [m/s2]
   end_speed_mps: 0.2         # ... down to this speed at the point (above the dead band) [m/s]
+  max_lateral_accel_mps2: 0.3  # slow down where the path ahead bends: v^2 * curvature at most this (p2p_nav_core/control/speed.py curvature_speed) [m/s2]
+  max_turn_rate_radps: 1.0   # ... and v * curvature at most this; with v_r 0.3 m/s both bind only on bends under 0.3 m radius [rad/s]
+  curvature_preview_s: 1.5   # ... over the path the robot covers in this time (at least 0.15 m), so it slows before the bend [s]
   antenna_x_m: 0.0           # GNSS antenna ahead of the turning centre, in base_link [m]
   antenna_y_m: 0.0           # GNSS antenna left of the turning centre, in base_link [m]
   # Turning in place (p2p_nav_core/control/pivot.py): v = 0, the wheels in opposite

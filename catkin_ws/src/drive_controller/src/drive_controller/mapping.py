@@ -11,36 +11,9 @@ leaves the robot standing, not driving on its own again.
 """
 import math
 
-from p2p_nav_core.control.kinematics import wheel_speeds
-
-ZERO = (0, 0)
-
-
-def is_pivot(v_mps, omega_radps):
-    """Whether (v, omega) asks to turn in place: v exactly 0 (odometry_source's pivot,
-    keyboard_steering's turn from a stop), omega not."""
-    return v_mps == 0.0 and omega_radps != 0.0
-
-
-def dac_pair(v_mps, omega_radps, fit, wheel_track_m, allow_reverse=False, allow_pivot=False):
-    """(v, omega) -> (left, right) DAC values; negative = reverse (only with allow_reverse,
-    or for a pivot with allow_pivot).
-
-    Wheel speeds by v -/+ a*omega (a = wheel_track_m / 2; p2p_nav_core.control.kinematics), each
-    through the DAC fit (``fit``: a :class:`p2p_nav_core.control.kinematics.DacFit`): capped at
-    dac_max, 0 for a speed <= 0 unless allow_reverse. A pivot (:func:`is_pivot`) may reverse
-    one wheel with ``allow_pivot`` even without ``allow_reverse``: a robot that must never
-    back up can still turn on the spot, which moves no wheel's contact point backwards
-    along the track. Each wheel still needs a speed above the dead band.
-    """
-    if not (math.isfinite(v_mps) and math.isfinite(omega_radps)):
-        return ZERO
-    reverse = allow_reverse or (allow_pivot and is_pivot(v_mps, omega_radps))
-    out = []
-    for speed in wheel_speeds(v_mps, omega_radps, wheel_track_m):
-        value, forward = fit.to_dac(speed, reverse)
-        out.append(value if forward else -value)
-    return tuple(out)
+# the twist -> DAC mapping itself lives in the core library, so that the ROS-free closed
+# loop (p2p_nav_core.sim.closed_loop) drives the plant through the same function
+from p2p_nav_core.control.kinematics import ZERO, dac_pair, is_pivot  # noqa: F401
 
 
 AUTOPILOT, TELEOP = 'autopilot', 'teleop'

@@ -13,7 +13,9 @@ from dataclasses import dataclass
 from p2p_nav_core.control import make_controller
 from p2p_nav_core.control.pivot import (DEFAULT_ENTER_RAD, DEFAULT_EXIT_RAD,
                                         DEFAULT_OMEGA_RADPS, PivotTurn)
-from p2p_nav_core.control.speed import DEFAULT_END_DECEL_MPS2, DEFAULT_END_SPEED_MPS
+from p2p_nav_core.control.speed import (DEFAULT_CURVATURE_PREVIEW_S, DEFAULT_END_DECEL_MPS2,
+                                        DEFAULT_END_SPEED_MPS, DEFAULT_MAX_LATERAL_ACCEL_MPS2,
+                                        DEFAULT_MAX_TURN_RATE_RADPS)
 from p2p_nav_core.estimation.heading_bias import DEFAULT_MAX_BIAS_RAD, DEFAULT_TIME_CONSTANT_S
 from p2p_nav_core.control.base import controller_class
 from p2p_nav_core.estimation.fix_gate import DEFAULT_GATE_CHI2
@@ -54,6 +56,10 @@ class OdometryConfig:
     # the approach to the track's last point (p2p_nav_core.control.speed.approach_speed)
     end_decel_mps2: float = DEFAULT_END_DECEL_MPS2
     end_speed_mps: float = DEFAULT_END_SPEED_MPS
+    # the speed the curvature ahead allows (p2p_nav_core.control.speed.curvature_speed)
+    max_lateral_accel_mps2: float = DEFAULT_MAX_LATERAL_ACCEL_MPS2
+    max_turn_rate_radps: float = DEFAULT_MAX_TURN_RATE_RADPS
+    curvature_preview_s: float = DEFAULT_CURVATURE_PREVIEW_S
     # the GNSS antenna in base_link: forward, left of the turning centre (m)
     antenna_x_m: float = 0.0
     antenna_y_m: float = 0.0
@@ -132,6 +138,12 @@ def read_config(params):
                                       nonnegative=True),
         end_decel_mps2=params.number('end_decel_mps2', DEFAULT_END_DECEL_MPS2, positive=True),
         end_speed_mps=params.number('end_speed_mps', DEFAULT_END_SPEED_MPS, positive=True),
+        max_lateral_accel_mps2=params.number('max_lateral_accel_mps2',
+                                             DEFAULT_MAX_LATERAL_ACCEL_MPS2, positive=True),
+        max_turn_rate_radps=params.number('max_turn_rate_radps', DEFAULT_MAX_TURN_RATE_RADPS,
+                                          positive=True),
+        curvature_preview_s=params.number('curvature_preview_s', DEFAULT_CURVATURE_PREVIEW_S,
+                                          nonnegative=True),
         antenna_x_m=params.number('antenna_x_m', 0.0, lo=-5.0, hi=5.0),
         antenna_y_m=params.number('antenna_y_m', 0.0, lo=-5.0, hi=5.0),
         heading_bias_time_constant_s=params.number(

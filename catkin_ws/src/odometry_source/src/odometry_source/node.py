@@ -61,9 +61,11 @@ from imu_driver.srv import Angle, AngleRequest
 from reach_rs_driver.msg import GnssStatus
 from odometry_source.config import read_config, read_controller
 from p2p_nav_core.control import ControlInput, make_controller
+from p2p_nav_core.control.base import controller_dt
+from p2p_nav_core.control.path import PathTracker
 from p2p_nav_core.control.kinematics import DAC_GAIN_PER_MPS, DAC_OFFSET
 from p2p_nav_core.control.pivot import PivotTurn
-from p2p_nav_core.control.speed import approach_speed, limit_speed
+from p2p_nav_core.control.speed import approach_speed, curvature_speed, limit_speed
 from p2p_nav_core.control.trajectory import end_direction
 from p2p_nav_core.estimation.estimator import Fix, Heading, PoseEstimator, Velocity
 from p2p_nav_core.estimation.fix_gate import FixGate
@@ -89,11 +91,6 @@ TELEOP_REASON = 'teleop has control (teleop_lock)'
 INFO_REASONS = ('waiting for map_datum', 'waiting for a GPS fix', 'track complete',
                 'waiting for ', 'stop_topic', TELEOP_REASON)
 COMPLETE_GRACE_S = 0.02         # wait this long for track_complete after a failed point call
-# The controller gets the interval measured since its previous cycle, within these
-# multiples of the period: shorter would blow a derivative up on jitter, longer is a stall
-# (the fix timeout stops the robot long before 10 periods).
-MIN_DT_PERIODS = 0.2
-MAX_DT_PERIODS = 5.0
 ZERO = (0.0, 0.0)
 STATUS_PERIOD_S = 0.5           # run_status and its marker
 STATUS_SPEED_ALPHA = 0.05       # the ETA's speed: an average over about 1 s of cycles
@@ -213,6 +210,8 @@ class OdometrySourceNode:
         self._policy_type = None    # the fix type the policy acted on in the last cycle
         self._speed_ema = 0.0
         self._track = None          # Polyline of reference_path
+        self._path = None           # its PathTracker (p2p_nav_core.control.path)
+        self._preview = None        # this cycle's PathPreview, or None
         self._stops = None          # point_creator's stop_points: [(x, y, dir x, dir y)]
         self._path_stops = None     # until they come: reference_path's end (_on_path)
         self.status_pub = rospy.Publisher('run_status', RunStatus, queue_size=1, latch=True)
@@ -315,6 +314,9 @@ class OdometrySourceNode:
         end = track.points[-1]
         self._path_stops = None if d is None else [(end[0], end[1], d[0], d[1])]
         self._track = track
+        # the path around the robot for the controllers that steer by it (pure pursuit,
+        # Stanley, smc_i, MPC) and for the curvature speed cap; replaced whole
+        self._path = PathTracker(track.points)
 
     def _on_stops(self, msg):
         stops = []
@@ -437,6 +439,10 @@ class OdometrySourceNode:
         with self._lock:
             self.controller.reset()
             self._last_control_s = None
+        path = self._path
+        if path is not None:
+            path.reset()            # after a stop (teleop may have moved it) search it whole
+        self._preview = None
         if self.pivot.active:
             rospy.loginfo('odometry_source: turn in place interrupted%s',
                           '; it resumes when the robot may move again' if resume_pivot else '')
@@ -519,9 +525,13 @@ class OdometrySourceNode:
         return None
 
     def _cap(self, cmd):
-        """The command under the fix-type policy's cap and the approach to the end; logs
-        when what caps the speed changes."""
+        """The command under the fix-type policy's cap, the curvature ahead's and the
+        approach to the end; logs when what caps the speed changes."""
         cap, why, kind = self._decision.speed_limit_mps, self._decision.reason, 'fix type'
+        bend = curvature_speed(self._preview, abs(cmd[0]), self.cfg.max_lateral_accel_mps2,
+                               self.cfg.max_turn_rate_radps, self.cfg.curvature_preview_s)
+        if bend < cap:
+            cap, why, kind = bend, 'a bend ahead', 'bend'
         stop = self._stop_ahead()
         if stop is not None:
             # the approach: only while the target is a stop (a corner or the last point),
@@ -535,7 +545,7 @@ class OdometrySourceNode:
                 cap, why, kind = end, f'approaching {what} ({remaining:.2f} m)', 'end'
         if not cap < abs(cmd[0]):
             kind = ''                           # no cap, or one above the command
-        if kind != self._speed_cap[2]:
+        if kind != self._speed_cap[2] and 'bend' not in (kind, self._speed_cap[2]):
             if kind:
                 rospy.loginfo(f'odometry_source: speed capped at {cap:.2f} m/s: {why}')
             else:
@@ -663,13 +673,15 @@ class OdometrySourceNode:
             rospy.loginfo('odometry_source: turn in place done: heading error %+.1f deg',
                           math.degrees(err.theta_e))
         state = self.estimator.x
+        path = self._path
+        self._preview = preview = path.preview(x, y, theta) if path is not None else None
         with self._lock:
-            dt = (self.period_s if self._last_control_s is None else
-                  min(max(now_s - self._last_control_s, MIN_DT_PERIODS * self.period_s),
-                      MAX_DT_PERIODS * self.period_s))
+            dt = controller_dt(now_s, self._last_control_s, self.period_s)
             out = self.controller.compute(ControlInput(
                 x_e=err.x_e, y_e=err.y_e, theta_e=err.theta_e, omega=ang.omega,
-                v=math.hypot(state[1], state[3]), dt=dt))
+                v=math.hypot(state[1], state[3]), dt=dt,
+                cross_track_m=preview.cross_track_m if preview is not None else math.nan,
+                path=preview))
             self._last_control_s = now_s
         if not (math.isfinite(out.v) and math.isfinite(out.omega)):
             return ZERO, f'controller gave a non-finite command {out}'

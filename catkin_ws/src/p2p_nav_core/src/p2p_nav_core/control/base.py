@@ -29,6 +29,23 @@ class ControlInput:
     path: object = None
 
 
+#: the controller's dt is the time since its previous cycle, clamped to these multiples of
+#: the period: shorter would blow a derivative up on jitter, longer is a stall (the fix
+#: timeout stops the robot long before 5 periods)
+MIN_DT_PERIODS = 0.2
+MAX_DT_PERIODS = 5.0
+
+
+def controller_dt(now_s, last_s, period_s):
+    """The ``dt`` (s) of a controller's cycle, clamped to [0.2, 5] periods.
+
+    ``now_s``: this cycle (s); ``last_s``: the previous one (None after a reset: one
+    period); ``period_s``: the control period (s)."""
+    if last_s is None:
+        return period_s
+    return min(max(now_s - last_s, MIN_DT_PERIODS * period_s), MAX_DT_PERIODS * period_s)
+
+
 @dataclass(frozen=True)
 class Command:
     """Body twist to command: forward speed (m/s) and turn rate (rad/s, CCW positive)."""

@@ -1,0 +1,108 @@
+"""The ROS-free closed loop (p2p_nav_core.sim.closed_loop) set up as sim.launch sets up the
+graph: config/robot.yaml and config/sim.yaml read through the nodes' own config readers
+(fake_robot, point_creator, odometry_source), the track loaded as point_creator loads it.
+
+So the loop runs on the very parameters the graph runs on, and an edit of robot.yaml moves
+both. Overrides are per node, by parameter name, as ``<param>`` tags in a launch file give
+them (``{'odometry_source': {'controller': 'pid'}}``).
+"""
+import os
+
+import yaml
+
+from fake_robot.config import read_config as read_sim_config
+from fake_robot.run_judge import RunJudge
+from odometry_source.config import read_config as read_odometry_config
+from p2p_nav_core.sim.closed_loop import LoopSettings, run_loop
+from p2p_nav_core.sim.plant import start_pose
+from p2p_nav_runtime.params import Params
+from point_creator.config import read_config as read_point_config
+from point_creator.track import load_map_track
+
+PACKAGE = os.path.abspath(os.path.join(os.path.dirname(__file__), '..', '..'))
+ROBOT_YAML = os.path.join(PACKAGE, 'config', 'robot.yaml')
+SIM_YAML = os.path.join(PACKAGE, 'config', 'sim.yaml')
+
+
+def _getter(section):
+    def get(name, default):
+        return section.get(name, default)
+    return get
+
+
+def _load(path):
+    with open(path) as f:
+        data = yaml.safe_load(f) or {}
+    if not isinstance(data, dict):
+        raise ValueError(f'{path}: expected a mapping of node names')
+    return data
+
+
+def setup(track_file, seed=1, overrides=None, robot_yaml=ROBOT_YAML, sim_yaml=SIM_YAML):
+    """(track_xy, start, LoopSettings, plant, gps, imu params) for a run of ``track_file``
+    with fake_robot's ``seed``; ``overrides``: {node: {param: value}} over the YAML files.
+    A bad parameter raises the nodes' ParamError naming it."""
+    over = overrides or {}
+    robot = _load(robot_yaml)
+    sim = dict(_load(sim_yaml))
+    sim.update({'track_file': track_file, 'seed': seed}, **over.get('fake_robot', {}))
+    sim_cfg = read_sim_config(_getter(sim))
+    pc = dict(robot.get('point_creator', {}), waypoint_file=track_file,
+              **over.get('point_creator', {}))
+    pc_cfg = read_point_config(Params(_getter(pc)))
+    od = dict(robot.get('odometry_source', {}), **over.get('odometry_source', {}))
+    od_cfg = read_odometry_config(Params(_getter(od)))
+    dc = dict(robot.get('drive_controller', {}), **over.get('drive_controller', {}))
+    imu = dict(robot.get('imu_driver', {}), **over.get('imu_driver', {}))
+    reach = dict(robot.get('reach_rs_driver', {}), **over.get('reach_rs_driver', {}))
+    track = load_map_track(track_file, pc_cfg.datum_lat, pc_cfg.datum_lon, pc_cfg.d_traject,
+                           pc_cfg.max_gap_m, pc_cfg.corner_angle_rad, pc_cfg.corner_simplify_m)
+    xy = track.points_xy
+    start = start_pose(xy, sim_cfg.start_offset_m, sim_cfg.start_yaw_rad,
+                       start_station_m=sim_cfg.start_station_m)
+    settings = LoopSettings(
+        control_period_s=od_cfg.period_s, gps_rate_hz=sim_cfg.gps_rate_hz,
+        imu_rate_hz=sim_cfg.imu_rate_hz,
+        fix_sigma_m=float(sim.get('gps_hdop', 0.6)) * float(reach.get('epe_quality4', 0.02)),
+        controller=od_cfg.controller, gains=dict(od_cfg.gains),
+        arrlength=pc_cfg.arrlength, d_switch=pc_cfg.d_switch, d_e_switch=pc_cfg.d_e_switch,
+        end_tolerance_m=pc_cfg.end_tolerance_m, corner_angle_rad=pc_cfg.corner_angle_rad,
+        corner_simplify_m=pc_cfg.corner_simplify_m, kalman_model=od_cfg.kalman_model,
+        process_noise=tuple(od_cfg.process_noise), gate_chi2=od_cfg.gate_chi2,
+        max_rejected_s=od_cfg.max_rejected_s, consistent_fixes=od_cfg.consistent_fixes,
+        fix_timeout_s=od_cfg.fix_timeout_s, imu_timeout_s=float(imu.get('timeout_s', 0.2)),
+        end_decel_mps2=od_cfg.end_decel_mps2, end_speed_mps=od_cfg.end_speed_mps,
+        max_lateral_accel_mps2=od_cfg.max_lateral_accel_mps2,
+        max_turn_rate_radps=od_cfg.max_turn_rate_radps,
+        curvature_preview_s=od_cfg.curvature_preview_s,
+        pivot_enter_rad=od_cfg.pivot_enter_rad, pivot_exit_rad=od_cfg.pivot_exit_rad,
+        pivot_omega_radps=od_cfg.pivot_omega_radps,
+        heading_bias_time_constant_s=od_cfg.heading_bias_time_constant_s,
+        heading_bias_max_rad=od_cfg.heading_bias_max_rad,
+        antenna_x_m=od_cfg.antenna_x_m, antenna_y_m=od_cfg.antenna_y_m,
+        allow_pivot=bool(dc.get('allow_pivot', True)))
+    return xy, start, settings, sim_cfg.plant, sim_cfg.gps, sim_cfg.imu
+
+
+def judge(result, track_xy, settle_distance_m=2.0):
+    """sim_monitor's summary of a :class:`LoopResult`: RunJudge fed the same ground truth,
+    commands and completion; plus ``cross_track_after_settle`` beyond ``settle_distance_m``.
+    """
+    j = RunJudge(timeout_s=1e9, settle_distance_m=settle_distance_m)
+    j.set_track(track_xy)
+    t0 = result.truth[0, 0] if len(result.truth) else 0.0
+    j.start(t0)
+    for t, v, w in result.commands:
+        j.add_cmd(t, v, w)
+    for t, x, y, v in result.truth:
+        j.add_truth(t, x, y, v)
+    if result.finished:
+        j.set_complete(result.t_complete_s)
+    return j.summary()
+
+
+def run(track_file, seed=1, overrides=None, settle_distance_m=2.0, **kw):
+    """Set up, run and judge one closed-loop run: (summary dict, LoopResult)."""
+    xy, start, settings, plant, gps, imu = setup(track_file, seed, overrides, **kw)
+    result = run_loop(xy, start, settings, plant, gps, imu, seed=seed)
+    return judge(result, xy, settle_distance_m), result
