@@ -112,6 +112,13 @@ KEYS = {
     # 20.04's 1.7, so the pinned 2.0.6 from PyPI everywhere (wheels for cp38..cp313,
     # x86_64 and aarch64)
     'python3-shapely': {'debian': ['pip:shapely'], 'noetic': ['pip:shapely']},
+    # the MPC's QP solver: not packaged by Debian or Ubuntu 20.04; the pinned 1.1.3 has
+    # wheels for cp38, cp311 and cp313 on x86_64 and aarch64. Its requirements (numpy,
+    # scipy, jinja2, joblib, setuptools) are keys of their own, installed by apt first
+    'python3-osqp': {'debian': ['pip:osqp'], 'noetic': ['pip:osqp']},
+    'python3-scipy': _same('python3-scipy'),
+    'python3-jinja2': _same('python3-jinja2'),
+    'python3-joblib': _same('python3-joblib'),
 }
 
 # Keys left out with P2P_WITH_GUI=0 (the rviz screenshot test is then skipped).

@@ -18,6 +18,14 @@
   <!-- filterpy is packaged by neither Debian nor Ubuntu: scripts/deps.py resolves the key
        to the pinned PyPI requirement of scripts/requirements-pip.txt. -->
   <exec_depend>python3-filterpy</exec_depend>
+  <!-- control/mpc.py: OSQP (pinned from PyPI: packaged by neither Debian nor Ubuntu 20.04)
+       and scipy.sparse for its matrices. jinja2 and joblib are osqp's own requirements
+       (osqp imports jinja2 on import): declared so that they come from apt, and pip, which
+       setup.sh runs with dependencies, finds them installed and adds osqp alone. -->
+  <exec_depend>python3-osqp</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
+  <exec_depend>python3-jinja2</exec_depend>
+  <exec_depend>python3-joblib</exec_depend>
   <!-- rosbag is imported lazily, only to read recorded runs. -->
   <exec_depend>rosbag</exec_depend>
   <test_depend>rostest</test_depend>

@@ -55,6 +55,8 @@ MODULE_KEYS = {
     'spidev': ('python3-spidev',),
     'filterpy': ('python3-filterpy',),
     'shapely': ('python3-shapely',),
+    'osqp': ('python3-osqp',),
+    'scipy': ('python3-scipy',),
     'pytest': ('python3-pytest',),
     'hypothesis': ('python3-hypothesis',),
     'setuptools': ('python3-setuptools',),
@@ -96,6 +98,12 @@ JUSTIFIED = {
     ('p2p_nav_testing', 'keyboard_steering'):
         'terminal.py runs the real keyboard_steering on a pseudo-terminal (rosrun '
         'keyboard_steering keyboard_steering) for the teleop and teach rostests',
+    ('p2p_nav_core', 'python3-jinja2'):
+        'osqp (control/mpc.py) requires it and imports it on import; declared so that apt '
+        'installs it and pip, run with dependencies, does not fetch it from PyPI',
+    ('p2p_nav_core', 'python3-joblib'):
+        'a requirement of osqp (control/mpc.py); declared so that apt installs it and '
+        'pip, run with dependencies, does not fetch it (and cloudpickle) from PyPI',
     ('p2p_nav', 'dynamic_reconfigure'):
         'test/rt_sim_reconfigure.py runs its dynparam tool (rosrun dynamic_reconfigure '
         'dynparam set), as a user does',

@@ -42,7 +42,19 @@ def test_the_gpiozero_case_resolves():
     _, declared = deps.declared()
     apt, _ = deps.resolve(declared, 'debian')
     assert 'python3-gpiozero' in apt and 'python3-spidev' in apt
-    assert 'python3-scipy' not in apt and 'python3-nmea2' not in apt
+    assert 'python3-sklearn' not in apt and 'python3-nmea2' not in apt
+
+
+def test_osqp_is_pip_and_its_requirements_apt():
+    # control/mpc.py: osqp pinned from PyPI; what pip would otherwise fetch with it
+    # (setup.sh runs pip with dependencies) is installed by apt before pip runs
+    _, declared = deps.declared()
+    for platform in deps.PLATFORMS:
+        apt, pip = deps.resolve(declared, platform)
+        assert ('osqp==1.1.3', 'osqp') in pip, (platform, pip)
+        assert {'python3-numpy', 'python3-scipy', 'python3-jinja2', 'python3-joblib',
+                'python3-setuptools'} <= set(apt), (platform, apt)
+        assert not {'scipy', 'jinja2', 'joblib', 'numpy'} & {r.split('==')[0] for r, _ in pip}
 
 
 def test_debian_13_gets_ros_environment():
