@@ -247,3 +247,26 @@ def test_closed_loop_on_a_straight_line_converges():
     assert abs(e[-1]) < 0.02
     assert ctrl.stats.failures == 0
     assert ctrl.stats.median_s < 0.020
+
+
+def test_one_step_of_the_linear_model_by_hand():
+    # vr 0.3, step 0.1 s, kappa 0.5; from e_y 0.1, e_psi 0.05, e_s 0 with dv 0.02, dw 0.1:
+    # e_y   0.1 + 0.1 (0.3 * 0.05)                          = 0.1015
+    # e_psi 0.05 + 0.1 (0.1 - 0.5 * 0.02 - 0.25 * 0.3 * 0.1) = 0.05825
+    # e_s   0 + 0.1 (0.02 + 0.5 * 0.3 * 0.1)                = 0.0035
+    from p2p_nav_core.control.mpc import _Qp
+    ctrl = make_controller('mpc', horizon=2.0)
+    qp = _Qp(ctrl.params)
+    kappa = np.array([0.5, 0.5])
+    x1 = np.array([0.1015, 0.05825, 0.0035])
+    z = np.zeros(qp.nz)
+    z[0:3], z[3:6], z[qp.ui(0, 0):qp.ui(0, 0) + 2] = (0.1, 0.05, 0.0), x1, (0.02, 0.1)
+    a = qp.A.copy()
+    a.data = qp.vectors(np.zeros(3), kappa, np.zeros(2))[3]
+    r = a @ z
+    assert r[3:6] == pytest.approx(np.zeros(3), abs=1e-12)
+    # the wheel rows: dv +- b/2 dw, against vr +- b/2 (0.3 * 0.5) in the bounds
+    assert r[qp.nxv:qp.nxv + 2] == pytest.approx([0.02 + HB * 0.1, 0.02 - HB * 0.1])
+    _, lo, hi, _ = qp.vectors(np.zeros(3), kappa, np.zeros(2))
+    assert lo[qp.nxv] == pytest.approx(0.171 - (0.3 + HB * 0.15))
+    assert hi[qp.nxv + 1] == pytest.approx(0.882 - (0.3 - HB * 0.15))

@@ -173,16 +173,23 @@ class _Qp:
         self.A = sp.csc_matrix((np.ones(len(rows)), rows[self.order], indptr),
                                shape=(nw, self.nz))
         self.wheel_lo, self.wheel_hi = p['wheel_min'], p['wheel_max']
+        # the entries' values: constants, and the three that follow the curvature
+        fixed = {'one': 1.0, '-1': -1.0, '-vr dt': -self.vr * self.dt, '-dt': -self.dt,
+                 '+hb': self.half_b, '-hb': -self.half_b}
+        tags = [t for t, _ in self.kind]
+        self._const = np.array([fixed.get(t, 0.0) for t in tags])
+        self._step = np.array([k for _, k in self.kind])
+        self._masks = {t: np.array([x == t for x in tags])
+                       for t in ('k2 vr dt', 'k dt', '-k vr dt')}
 
     def a_values(self, kappa):
         """The constraint matrix's values in entry order for the curvatures ``kappa``."""
-        dt, vr, hb = self.dt, self.vr, self.half_b
-        out = np.empty(len(self.kind))
-        for e, (tag, k) in enumerate(self.kind):
-            kp = kappa[k] if k < self.n else 0.0
-            out[e] = {'one': 1.0, '-1': -1.0, '-vr dt': -vr * dt, 'k2 vr dt': kp * kp * vr * dt,
-                      'k dt': kp * dt, '-dt': -dt, '-k vr dt': -kp * vr * dt,
-                      '+hb': hb, '-hb': -hb}[tag]
+        kp = np.append(np.asarray(kappa, dtype=float), 0.0)[self._step]
+        out = self._const.copy()
+        m = self._masks
+        out[m['k2 vr dt']] = kp[m['k2 vr dt']] ** 2 * self.vr * self.dt
+        out[m['k dt']] = kp[m['k dt']] * self.dt
+        out[m['-k vr dt']] = -kp[m['-k vr dt']] * self.vr * self.dt
         return out
 
     def vectors(self, x0, kappa, u_prev):
