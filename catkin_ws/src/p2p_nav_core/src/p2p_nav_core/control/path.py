@@ -27,6 +27,9 @@ from p2p_nav_core.geo.polyline import Polyline
 DEFAULT_WINDOW_M = 2.0          # how far ahead of the last station the projection looks (m)
 DEFAULT_BEHIND_M = 0.3          # how far behind it (m): a robot pushed back stays on its leg
 DEFAULT_CURVATURE_CHORD_M = 0.5
+#: a windowed projection farther than this from the robot (m) means the robot left the
+#: window (a jump of the estimate, a teleop drive): search the whole path again
+RELOCK_DISTANCE_M = 1.0
 
 
 @dataclass(frozen=True)
@@ -180,6 +183,18 @@ class PathTracker:
         t = min(max((-qb + math.sqrt(disc)) / (2.0 * qa), 0.0), 1.0)
         return float(a[0] + t * seg[0]), float(a[1] + t * seg[1])
 
+    def _nearest(self, q, segs):
+        """(segment, its parameter, offset from its start, distance) of the nearest of
+        ``segs`` to the point ``q``."""
+        pl = self.polyline
+        a, d, ln = pl.points[segs], pl._d[segs], pl._len[segs]
+        w = q - a
+        t = np.clip((w[:, 0] * d[:, 0] + w[:, 1] * d[:, 1]) / ln ** 2, 0.0, 1.0)
+        cx, cy = a[:, 0] + t * d[:, 0], a[:, 1] + t * d[:, 1]
+        d2 = (q[0] - cx) ** 2 + (q[1] - cy) ** 2
+        k = int(np.argmin(d2))
+        return int(segs[k]), float(t[k]), w[k], math.sqrt(float(d2[k]))
+
     def preview(self, x_m, y_m, theta_rad):
         """The :class:`PathPreview` of a pose (m, m, rad); updates the station."""
         if not all(math.isfinite(v) for v in (x_m, y_m, theta_rad)):
@@ -193,16 +208,12 @@ class PathTracker:
                               & (pl.stations[:-1] <= self.station_m + self.window_m))[0]
             if not len(segs):
                 segs = np.arange(len(pl._len))
-        a, d, ln = pl.points[segs], pl._d[segs], pl._len[segs]
-        w = q - a
-        t_raw = (w[:, 0] * d[:, 0] + w[:, 1] * d[:, 1]) / ln ** 2
-        t = np.clip(t_raw, 0.0, 1.0)
-        cx, cy = a[:, 0] + t * d[:, 0], a[:, 1] + t * d[:, 1]
-        k = int(np.argmin((x_m - cx) ** 2 + (y_m - cy) ** 2))
-        seg = int(segs[k])
-        cross = d[k, 0] * w[k, 1] - d[k, 1] * w[k, 0]
-        dist = math.hypot(x_m - cx[k], y_m - cy[k])
-        station = float(pl.stations[seg] + t[k] * ln[k])
+        seg, t, w, dist = self._nearest(q, segs)
+        if dist > RELOCK_DISTANCE_M and len(segs) < len(pl._len):
+            seg, t, w, dist = self._nearest(q, np.arange(len(pl._len)))
+        d, ln = pl._d[seg], pl._len[seg]
+        cross = d[0] * w[1] - d[1] * w[0]
+        station = float(pl.stations[seg] + t * ln)
         self.station_m = station
         return PathPreview(
             x_m=float(x_m), y_m=float(y_m), theta_rad=float(theta_rad), station_m=station,
