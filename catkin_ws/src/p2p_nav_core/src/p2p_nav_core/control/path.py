@@ -71,9 +71,11 @@ class PathPreview:
         return c * dx + s * dy, -s * dx + c * dy
 
     def point_ahead(self, distance_m):
-        """The first path point ahead of the projection that lies ``distance_m`` (m) from
-        the robot (Coulter's goal point), in the robot frame (ahead, left); the path's end
-        when the whole rest of the path is nearer."""
+        """Coulter's goal point: the path ``distance_m`` (m) from the robot, robot frame.
+
+        The first path point ahead of the projection that lies ``distance_m`` from the
+        robot, as (ahead, left) (m); the path's end when the whole rest of the path is
+        nearer."""
         return self.to_robot(*self.tracker.point_at_distance(
             self.x_m, self.y_m, self.station_m, distance_m))
 
@@ -140,8 +142,9 @@ class PathTracker:
         return float(self._heading_many(np.array([float(station_m)]))[0])
 
     def curvature_at(self, station_m):
-        """Curvature (1/m, left positive) at arc length ``station_m``, interpolated
-        between vertices."""
+        """Curvature (1/m, left positive) at arc length ``station_m`` (m).
+
+        Interpolated between vertices."""
         s = min(max(float(station_m), 0.0), self.polyline.length_m)
         return float(np.interp(s, self.polyline.stations, self._curvature))
 
@@ -154,9 +157,10 @@ class PathTracker:
         return float(max(inside.max(initial=0.0), ends))
 
     def point_at_distance(self, x_m, y_m, from_station_m, distance_m):
-        """The first path point at or after ``from_station_m`` that lies ``distance_m`` (m)
-        from (``x_m``, ``y_m``), found on the vertices and refined on the segment; the
-        path's end when all of the rest is nearer."""
+        """The first path point from ``from_station_m`` on at ``distance_m`` from a point.
+
+        The point is (``x_m``, ``y_m``), all in m; found on the vertices and refined on the
+        segment; the path's end when all of the rest is nearer."""
         pl = self.polyline
         i0 = int(np.clip(np.searchsorted(pl.stations, from_station_m, side='right') - 1,
                          0, len(pl._len) - 1))
