@@ -18,6 +18,7 @@ into large curvatures. A corner of angle a shows as a / chord over one chord.
 """
 from dataclasses import dataclass
 import math
+from typing import NamedTuple
 
 import numpy as np
 
@@ -27,6 +28,14 @@ from p2p_nav_core.geo.polyline import Polyline
 DEFAULT_WINDOW_M = 2.0          # how far ahead of the last station the projection looks (m)
 DEFAULT_BEHIND_M = 0.3          # how far behind it (m): a robot pushed back stays on its leg
 DEFAULT_CURVATURE_CHORD_M = 0.5
+
+
+class Projection(NamedTuple):
+    """A map point's foot on the path (:meth:`PathTracker.project_near`)."""
+
+    station_m: float            # arc length of the foot (m)
+    cross_track_m: float        # signed distance of the point, left of travel positive (m)
+    heading_rad: float          # the path's direction at the foot (rad, ENU)
 
 
 @dataclass(frozen=True)
@@ -69,6 +78,13 @@ class PathPreview:
         dx, dy = x_m - self.x_m, y_m - self.y_m
         c, s = math.cos(self.theta_rad), math.sin(self.theta_rad)
         return c * dx + s * dy, -s * dx + c * dy
+
+    def project(self, x_m, y_m):
+        """Another map point (m) projected onto the path near the robot's station.
+
+        E.g. Stanley's front axle; the tracker's station does not change
+        (:meth:`PathTracker.project_near`). Returns a :class:`Projection`."""
+        return self.tracker.project_near(x_m, y_m, self.station_m)
 
     def point_ahead(self, distance_m):
         """Coulter's goal point: the path ``distance_m`` (m) from the robot, robot frame.
@@ -179,6 +195,33 @@ class PathTracker:
         disc = max(qb * qb - 4.0 * qa * qc, 0.0)
         t = min(max((-qb + math.sqrt(disc)) / (2.0 * qa), 0.0), 1.0)
         return float(a[0] + t * seg[0]), float(a[1] + t * seg[1])
+
+    def project_near(self, x_m, y_m, station_m):
+        """A map point (m) projected onto the stretch around ``station_m`` (m).
+
+        The stretch is the one :meth:`preview` searches (``behind_m`` before the station to
+        ``window_m`` after it; the whole path when it holds no segment), so a point beside
+        the next swath still lands on this one. Returns a :class:`Projection`; unlike
+        :meth:`preview` it leaves the tracker's station alone.
+        """
+        if not all(math.isfinite(v) for v in (x_m, y_m, station_m)):
+            raise ValueError(f'point and station must be finite, got {x_m}, {y_m}, '
+                             f'{station_m}')
+        pl = self.polyline
+        segs = np.nonzero((pl.stations[1:] >= station_m - self.behind_m)
+                          & (pl.stations[:-1] <= station_m + self.window_m))[0]
+        if not len(segs):
+            segs = np.arange(len(pl._len))
+        a, d, ln = pl.points[segs], pl._d[segs], pl._len[segs]
+        w = np.array([x_m, y_m]) - a
+        t = np.clip((w[:, 0] * d[:, 0] + w[:, 1] * d[:, 1]) / ln ** 2, 0.0, 1.0)
+        cx, cy = a[:, 0] + t * d[:, 0], a[:, 1] + t * d[:, 1]
+        k = int(np.argmin((x_m - cx) ** 2 + (y_m - cy) ** 2))
+        cross = d[k, 0] * w[k, 1] - d[k, 1] * w[k, 0]
+        dist = math.hypot(x_m - cx[k], y_m - cy[k])
+        return Projection(station_m=float(pl.stations[segs[k]] + t[k] * ln[k]),
+                          cross_track_m=math.copysign(dist, cross) if dist > 0.0 else 0.0,
+                          heading_rad=float(self._seg_heading[segs[k]]))
 
     def preview(self, x_m, y_m, theta_rad):
         """The :class:`PathPreview` of a pose (m, m, rad); updates the station."""
