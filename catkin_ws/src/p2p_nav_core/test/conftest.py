@@ -29,7 +29,7 @@ class LineRun:
 
 
 def run_on_line(ctrl, length_m=16.0, start=(0.0, -0.3, -0.1745), with_path=True,
-                omega_bias_per_v=0.0, dt=0.05, max_s=200.0):
+                omega_bias_per_v=0.0, heading_bias_rad=0.0, dt=0.05, max_s=200.0):
     """Drive ``ctrl`` along the straight line (0, 0) -> (length_m, 0) in a unicycle loop.
 
     The node's loop without ROS: 20 Hz, the command held over the cycle and integrated
@@ -38,7 +38,9 @@ def run_on_line(ctrl, length_m=16.0, start=(0.0, -0.3, -0.1745), with_path=True,
     PathPreview from a PathTracker (``with_path`` False: ControlInput.path is None). The
     default start is 0.3 m right of the line heading 10 deg further right. A wheel
     mismatch: the robot turns at omega + ``omega_bias_per_v`` * v (3 % of the wheel speeds:
-    0.03 / 0.46 m). The measured turn rate and speed are the true ones of the last cycle.
+    0.03 / 0.46 m). ``heading_bias_rad``: the heading the trackers and the controller see
+    is the true one plus this (an IMU bias); the recorded cross-track error is the true
+    one. The measured turn rate and speed are the true ones of the last cycle.
     Runs until the tracker completes the line (or ``max_s``).
     """
     import numpy as np
@@ -53,9 +55,10 @@ def run_on_line(ctrl, length_m=16.0, start=(0.0, -0.3, -0.1745), with_path=True,
     v_meas = w_meas = 0.0
     rows = []
     for _ in range(int(max_s / dt)):
-        pv = path.preview(x, y, th)
+        seen = th + heading_bias_rad
+        pv = path.preview(x, y, seen)
         try:
-            x_e, y_e, theta_e = points.update(x, y, th)
+            x_e, y_e, theta_e = points.update(x, y, seen)
         except TrackComplete:
             break
         c = ctrl.compute(ControlInput(x_e, y_e, theta_e, omega=w_meas, v=v_meas, dt=dt,
