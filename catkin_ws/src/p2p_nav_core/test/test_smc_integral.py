@@ -110,7 +110,8 @@ def test_defaults_are_smcs_and_the_ros_names_are_prefixed():
 
 @pytest.mark.parametrize('params, match', [
     ({'ki': -0.1}, 'ki'), ({'i_limit': -0.1}, 'i_limit'), ({'i_band_m': -0.1}, 'i_band_m'),
-    ({'k2': -0.1}, 'k2'), ({'vr': 0.0}, 'vr'), ({'ki': 2.0}, 'ki'), ({'kI': 0.1}, 'unknown'),
+    ({'k2': -0.1}, 'smc_i: k2'), ({'vr': 0.0}, 'smc_i: reference speed vr'),
+    ({'ki': 2.0}, 'ki'), ({'kI': 0.1}, 'unknown'),
 ])
 def test_invalid_parameters_are_refused(params, match):
     with pytest.raises(ValueError, match=match):

@@ -64,11 +64,13 @@ class IntegralSlidingModeController(SlidingModeController):
     ROS_PREFIX = 'smci_'
 
     def validate(self, params):
-        """Eq. 5's checks, and refuse a negative ``ki``, ``i_limit`` or ``i_band_m``."""
-        super().validate(params)
-        for k in ('ki', 'i_limit', 'i_band_m'):
+        """Eq. 5's checks (named smc_i), and refuse a negative ``ki``, ``i_limit``, ``i_band_m``."""
+        for k in ('k1', 'k2', 'k3', 'ki', 'i_limit', 'i_band_m'):
             if params[k] < 0.0:
                 raise ValueError(f'{self.name}: {k} must be >= 0, got {params[k]}')
+        if not params['vr'] > 0.0:
+            raise ValueError(f'{self.name}: reference speed vr must be > 0 m/s, '
+                             f'got {params["vr"]}')
 
     def reset(self):
         """Forget the integral (m s)."""
