@@ -18,6 +18,7 @@ into large curvatures. A corner of angle a shows as a / chord over one chord.
 """
 from dataclasses import dataclass
 import math
+from typing import NamedTuple
 
 import numpy as np
 
@@ -30,6 +31,14 @@ DEFAULT_CURVATURE_CHORD_M = 0.5
 #: a windowed projection farther than this from the robot (m) means the robot left the
 #: window (a jump of the estimate, a teleop drive): search the whole path again
 RELOCK_DISTANCE_M = 1.0
+
+
+class Projection(NamedTuple):
+    """A map point's foot on the path (:meth:`PathTracker.project_near`)."""
+
+    station_m: float            # arc length of the foot (m)
+    cross_track_m: float        # signed distance of the point, left of travel positive (m)
+    heading_rad: float          # the path's direction at the foot (rad, ENU)
 
 
 @dataclass(frozen=True)
@@ -72,6 +81,13 @@ class PathPreview:
         dx, dy = x_m - self.x_m, y_m - self.y_m
         c, s = math.cos(self.theta_rad), math.sin(self.theta_rad)
         return c * dx + s * dy, -s * dx + c * dy
+
+    def project(self, x_m, y_m):
+        """Another map point (m) projected onto the path near the robot's station.
+
+        E.g. Stanley's front axle; the tracker's station does not change
+        (:meth:`PathTracker.project_near`). Returns a :class:`Projection`."""
+        return self.tracker.project_near(x_m, y_m, self.station_m)
 
     def point_ahead(self, distance_m):
         """Coulter's goal point: the path ``distance_m`` (m) from the robot, ahead of it.
@@ -183,6 +199,14 @@ class PathTracker:
         t = min(max((-qb + math.sqrt(disc)) / (2.0 * qa), 0.0), 1.0)
         return float(a[0] + t * seg[0]), float(a[1] + t * seg[1])
 
+    def _window(self, station_m):
+        """The segments from ``behind_m`` before ``station_m`` (m) to ``window_m`` after
+        it; all of them when none is there."""
+        pl = self.polyline
+        segs = np.nonzero((pl.stations[1:] >= station_m - self.behind_m)
+                          & (pl.stations[:-1] <= station_m + self.window_m))[0]
+        return segs if len(segs) else np.arange(len(pl._len))
+
     def _nearest(self, q, segs):
         """(segment, its parameter, offset from its start, distance) of the nearest of
         ``segs`` to the point ``q``."""
@@ -195,19 +219,33 @@ class PathTracker:
         k = int(np.argmin(d2))
         return int(segs[k]), float(t[k]), w[k], math.sqrt(float(d2[k]))
 
+    def project_near(self, x_m, y_m, station_m):
+        """A map point (m) projected onto the stretch around ``station_m`` (m).
+
+        The stretch is the one :meth:`preview` searches (``behind_m`` before the station to
+        ``window_m`` after it; the whole path when it holds no segment), so a point beside
+        the next swath still lands on this one. Returns a :class:`Projection`; unlike
+        :meth:`preview` it leaves the tracker's station alone.
+        """
+        if not all(math.isfinite(v) for v in (x_m, y_m, station_m)):
+            raise ValueError(f'point and station must be finite, got {x_m}, {y_m}, '
+                             f'{station_m}')
+        seg, t, w, dist = self._nearest(np.array([x_m, y_m]), self._window(station_m))
+        d = self.polyline._d[seg]
+        cross = d[0] * w[1] - d[1] * w[0]
+        return Projection(station_m=float(self.polyline.stations[seg]
+                                          + t * self.polyline._len[seg]),
+                          cross_track_m=math.copysign(dist, cross) if dist > 0.0 else 0.0,
+                          heading_rad=float(self._seg_heading[seg]))
+
     def preview(self, x_m, y_m, theta_rad):
         """The :class:`PathPreview` of a pose (m, m, rad); updates the station."""
         if not all(math.isfinite(v) for v in (x_m, y_m, theta_rad)):
             raise ValueError(f'pose must be finite, got {x_m}, {y_m}, {theta_rad}')
         pl = self.polyline
         q = np.array([x_m, y_m])
-        if self.station_m is None:
-            segs = np.arange(len(pl._len))
-        else:
-            segs = np.nonzero((pl.stations[1:] >= self.station_m - self.behind_m)
-                              & (pl.stations[:-1] <= self.station_m + self.window_m))[0]
-            if not len(segs):
-                segs = np.arange(len(pl._len))
+        segs = (np.arange(len(pl._len)) if self.station_m is None
+                else self._window(self.station_m))
         seg, t, w, dist = self._nearest(q, segs)
         if dist > RELOCK_DISTANCE_M and len(segs) < len(pl._len):
             seg, t, w, dist = self._nearest(q, np.arange(len(pl._len)))
