@@ -87,3 +87,39 @@ def test_bad_arguments_are_refused():
         PathTracker(line()).preview(math.nan, 0.0, 0.0)
     with pytest.raises(ValueError):
         PathTracker([[0.0, 0.0]])
+
+
+def corner_path():
+    """10 m east, then 10 m north, 2 cm apart: the corner at station 10."""
+    east = line(10.0)
+    north = np.column_stack([np.full(500, 10.0), np.linspace(0.02, 10.0, 500)])
+    return np.vstack([east, north])
+
+
+def test_stops_split_the_curvature_into_legs():
+    plain = PathTracker(corner_path())
+    assert plain.max_abs_curvature(9.0, 11.0) > 2.0          # the corner seen as a bend
+    legs = PathTracker(corner_path(), stops_xy=[(10.0, 0.0), (10.0, 10.0)])
+    assert legs.stop_stations.tolist() == pytest.approx([10.0, 20.0])
+    assert legs.max_abs_curvature(0.0, 20.0) == pytest.approx(0.0, abs=1e-9)
+
+
+def test_the_horizon_keeps_the_preview_short_of_the_stop_ahead():
+    t = PathTracker(corner_path(), stops_xy=[(10.0, 0.0), (10.0, 10.0)])
+    # the target is still on the first leg: the horizon is the corner
+    h = t.horizon_for((9.5, 0.0))
+    assert h == pytest.approx(10.0)
+    p = t.preview(9.8, 0.1, 0.0, horizon_m=h)
+    assert p.station_m == pytest.approx(9.8)
+    # a goal 0.6 m away would be past the corner: it is the corner itself
+    assert p.point_ahead(0.6) == pytest.approx(p.to_robot(10.0, 0.0), abs=1e-9)
+    assert p.point_at(12.0) == pytest.approx((10.0, 0.0))
+    # a point beside the next leg projects onto the corner, not onto that leg
+    assert t.project_near(10.3, 1.0, 9.8, h).station_m == pytest.approx(10.0)
+    # once the target is on the next leg, so is the horizon, and the robot's station
+    h2 = t.horizon_for((10.0, 0.5))
+    assert h2 == pytest.approx(20.0)
+    p2 = t.preview(10.02, 0.3, math.pi / 2, horizon_m=h2)
+    assert p2.station_m == pytest.approx(10.3, abs=0.03)
+    # 2 cm east of the north leg: right of its direction of travel, negative
+    assert p2.cross_track_m == pytest.approx(-0.02, abs=0.01)

@@ -316,7 +316,7 @@ class OdometrySourceNode:
         self._track = track
         # the path around the robot for the controllers that steer by it (pure pursuit,
         # Stanley, smc_i, MPC) and for the curvature speed cap; replaced whole
-        self._path = PathTracker(track.points)
+        self._path = self._path_tracker(track.points, self._stops)
 
     def _on_stops(self, msg):
         stops = []
@@ -329,6 +329,14 @@ class OdometrySourceNode:
                 return
             stops.append((p.pose.position.x, p.pose.position.y, math.cos(yaw), math.sin(yaw)))
         self._stops = stops
+        track = self._track
+        if track is not None:
+            self._path = self._path_tracker(track.points, stops)
+
+    @staticmethod
+    def _path_tracker(points, stops):
+        """A PathTracker of reference_path split at point_creator's stops (when known)."""
+        return PathTracker(points, stops_xy=[(s[0], s[1]) for s in stops or ()])
 
     def _on_stop(self, msg):
         with self._lock:
@@ -674,7 +682,9 @@ class OdometrySourceNode:
                           math.degrees(err.theta_e))
         state = self.estimator.x
         path = self._path
-        self._preview = preview = path.preview(x, y, theta) if path is not None else None
+        self._preview = preview = (
+            path.preview(x, y, theta, path.horizon_for(self._target)) if path is not None
+            else None)
         with self._lock:
             dt = controller_dt(now_s, self._last_control_s, self.period_s)
             out = self.controller.compute(ControlInput(

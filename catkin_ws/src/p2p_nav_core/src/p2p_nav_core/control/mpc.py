@@ -219,6 +219,9 @@ class MpcController(Controller):
 
     name = 'mpc'
     ROS_PREFIX = 'mpc_'
+    # scripts/benchmark_controllers --tune: each parameter's candidates, tried in this
+    # order from the defaults (the same budget of evaluations for every controller)
+    TUNE = {'q_ey': (5.0, 20.0, 40.0), 'q_epsi': (1.0, 5.0), 'rd_w': (2.0, 10.0)}
     PARAMS = {'vr': 0.3, 'horizon': 20.0, 'step_s': 0.1,
               'q_ey': 10.0, 'q_epsi': 2.0, 'q_es': 1.0, 'terminal': 5.0,
               'r_v': 10.0, 'r_w': 0.1, 'rd_v': 10.0, 'rd_w': 5.0,

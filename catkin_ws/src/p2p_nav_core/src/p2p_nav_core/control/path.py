@@ -54,27 +54,33 @@ class PathPreview:
     curvature_1pm: float        # path curvature at the projection (1/m, left positive)
     length_m: float             # the whole path's length (m)
     tracker: 'PathTracker'      # the path itself, for the look-ups below
+    horizon_m: float = math.inf     # the look-ups go no further (m): the stop ahead
 
     @property
     def remaining_m(self):
         """Arc length from the projection to the end of the path (m)."""
         return max(self.length_m - self.station_m, 0.0)
 
+    def _clamp(self, station_m):
+        return min(station_m, self.horizon_m)
+
     def point_at(self, station_m):
-        """The path's point (x, y, map frame, m) at arc length ``station_m`` (clamped)."""
-        return self.tracker.point_at(station_m)
+        """The path's point (x, y, map frame, m) at arc length ``station_m`` (clamped to
+        the path and the horizon)."""
+        return self.tracker.point_at(self._clamp(station_m))
 
     def heading_at(self, station_m):
         """The path's direction (rad, ENU) at arc length ``station_m`` (clamped)."""
-        return self.tracker.heading_at(station_m)
+        return self.tracker.heading_at(min(station_m, self.horizon_m - 1e-6))
 
     def curvature_at(self, station_m):
-        """The path's curvature (1/m, left positive) at arc length ``station_m``."""
-        return self.tracker.curvature_at(station_m)
+        """The path's curvature (1/m, left positive) at arc length ``station_m`` (clamped)."""
+        return self.tracker.curvature_at(self._clamp(station_m))
 
     def max_abs_curvature(self, from_m, to_m):
-        """The largest |curvature| (1/m) on the path between two arc lengths (m)."""
-        return self.tracker.max_abs_curvature(from_m, to_m)
+        """The largest |curvature| (1/m) on the path between two arc lengths (m), up to
+        the horizon."""
+        return self.tracker.max_abs_curvature(self._clamp(from_m), self._clamp(to_m))
 
     def to_robot(self, x_m, y_m):
         """A map-frame point as (ahead, left) of the robot (m), eq. 1's frame."""
@@ -87,7 +93,7 @@ class PathPreview:
 
         E.g. Stanley's front axle; the tracker's station does not change
         (:meth:`PathTracker.project_near`). Returns a :class:`Projection`."""
-        return self.tracker.project_near(x_m, y_m, self.station_m)
+        return self.tracker.project_near(x_m, y_m, self.station_m, self.horizon_m)
 
     def point_ahead(self, distance_m):
         """Coulter's goal point: the path ``distance_m`` (m) from the robot, ahead of it.
@@ -95,7 +101,7 @@ class PathPreview:
         The first path point beyond the projection that lies that far from the robot, in
         the robot frame (ahead, left); the path's end when the whole rest is nearer."""
         return self.to_robot(*self.tracker.point_at_distance(
-            self.x_m, self.y_m, self.station_m, distance_m))
+            self.x_m, self.y_m, self.station_m, distance_m, self.horizon_m))
 
 
 class PathTracker:
@@ -107,7 +113,7 @@ class PathTracker:
     """
 
     def __init__(self, points_xy, window_m=DEFAULT_WINDOW_M, behind_m=DEFAULT_BEHIND_M,
-                 curvature_chord_m=DEFAULT_CURVATURE_CHORD_M):
+                 curvature_chord_m=DEFAULT_CURVATURE_CHORD_M, stops_xy=()):
         for name, value in (('window_m', window_m), ('behind_m', behind_m),
                             ('curvature_chord_m', curvature_chord_m)):
             if not (math.isfinite(value) and value > 0.0):
@@ -119,16 +125,54 @@ class PathTracker:
         pl = self.polyline
         self._seg_heading = np.arctan2(pl._d[:, 1], pl._d[:, 0])
         self._seg_mid = pl.stations[:-1] + 0.5 * pl._len
-        # curvature at every vertex: the direction change across a chord centred on it
-        half = 0.5 * self.curvature_chord_m
+        self.set_stops(stops_xy)
+        self.reset()
+
+    def set_stops(self, stops_xy):
+        """The points where the robot stops and turns in place (point_creator's stop_points:
+        every corner, and the last point), (x, y) m on the path.
+
+        They split the path into legs: the curvature is measured within a leg (a chord
+        across a corner would show the turn in place as a bend to drive), and a preview
+        given a horizon (:meth:`horizon_for`) looks no further than the stop ahead, so a
+        goal point or a prediction does not cut the corner before the robot reaches it.
+        """
+        pl = self.polyline
+        st = sorted({self.station_of(x, y) for x, y in stops_xy})
+        self.stop_stations = np.array(st, dtype=float)
+        bounds = np.concatenate([[0.0], self.stop_stations, [pl.length_m]])
         s = pl.stations
-        ia = self._segment_many(np.minimum(s + half, pl.length_m))
-        ib = self._segment_many(np.maximum(s - half, 0.0))
-        # the span between the two segments' middles: their directions are measured there
+        # each vertex's leg: from the last stop before it to the first stop at or after it
+        hi = bounds[np.clip(np.searchsorted(bounds, s, side='left'), 1, len(bounds) - 1)]
+        lo = bounds[np.clip(np.searchsorted(bounds, s, side='left') - 1, 0, len(bounds) - 1)]
+        lo = np.minimum(lo, s)
+        half = 0.5 * self.curvature_chord_m
+        eps = 1e-9
+        # curvature at every vertex: the direction change across a chord centred on it,
+        # within its leg; the span is between the two segments' middles, where their
+        # directions are measured
+        ia = self._segment_many(np.maximum(np.minimum(s + half, hi - eps), 0.0))
+        ib = self._segment_many(np.minimum(np.maximum(s - half, lo + eps), pl.length_m))
         span = self._seg_mid[ia] - self._seg_mid[ib]
         turn = np.angle(np.exp(1j * (self._seg_heading[ia] - self._seg_heading[ib])))
         self._curvature = np.where(span > 0.0, turn / np.maximum(span, 1e-9), 0.0)
-        self.reset()
+
+    def station_of(self, x_m, y_m):
+        """The station (m) of the path's vertex nearest to (``x_m``, ``y_m``) (m): a point
+        of the path (a stop, point_creator's target) gets its own station."""
+        pts = self.polyline.points
+        i = int(np.argmin((pts[:, 0] - x_m) ** 2 + (pts[:, 1] - y_m) ** 2))
+        return float(self.polyline.stations[i])
+
+    def horizon_for(self, target_xy):
+        """The station (m) of the stop the robot heads for: the first stop at or after the
+        target point (x, y m; point_creator's target_point); the path's end without stops
+        or without a target (None)."""
+        if target_xy is None or not len(self.stop_stations):
+            return self.length_m
+        s = self.station_of(*target_xy)
+        ahead = self.stop_stations[self.stop_stations >= s - 1e-6]
+        return float(ahead[0]) if len(ahead) else self.length_m
 
     def reset(self):
         """Forget the station: the next :meth:`preview` searches the whole path."""
@@ -174,20 +218,22 @@ class PathTracker:
         ends = max(abs(self.curvature_at(lo)), abs(self.curvature_at(hi)))
         return float(max(inside.max(initial=0.0), ends))
 
-    def point_at_distance(self, x_m, y_m, from_station_m, distance_m):
+    def point_at_distance(self, x_m, y_m, from_station_m, distance_m, until_m=math.inf):
         """The first path point beyond a station at a distance from a point (x, y in m).
 
         Beyond ``from_station_m`` (m), ``distance_m`` (m) from (``x_m``, ``y_m``): found on
-        the vertices and refined on the segment; the path's end when all of the rest is
-        nearer."""
+        the vertices and refined on the segment; the point at ``until_m`` (the path's
+        end by default) when all of the path up to it is nearer."""
         pl = self.polyline
         i0 = int(np.clip(np.searchsorted(pl.stations, from_station_m, side='right') - 1,
                          0, len(pl._len) - 1))
-        pts = pl.points[i0 + 1:]
+        last = len(pl.points) if math.isinf(until_m) else int(
+            np.searchsorted(pl.stations, until_m + 1e-9, side='right'))
+        pts = pl.points[i0 + 1:last]
         d = np.hypot(pts[:, 0] - x_m, pts[:, 1] - y_m)
         beyond = np.nonzero(d >= distance_m)[0]
         if not len(beyond):
-            return float(pl.points[-1, 0]), float(pl.points[-1, 1])
+            return self.point_at(until_m)
         j = i0 + int(beyond[0])                # segment j ends at the first vertex beyond
         a, seg = pl.points[j], pl._d[j]
         # |a + t seg - p| = distance on the segment: the larger root of a quadratic
@@ -199,12 +245,13 @@ class PathTracker:
         t = min(max((-qb + math.sqrt(disc)) / (2.0 * qa), 0.0), 1.0)
         return float(a[0] + t * seg[0]), float(a[1] + t * seg[1])
 
-    def _window(self, station_m):
+    def _window(self, station_m, horizon_m=math.inf):
         """The segments from ``behind_m`` before ``station_m`` (m) to ``window_m`` after
-        it; all of them when none is there."""
+        it and not beyond ``horizon_m`` (m); all of them when none is there."""
         pl = self.polyline
         segs = np.nonzero((pl.stations[1:] >= station_m - self.behind_m)
-                          & (pl.stations[:-1] <= station_m + self.window_m))[0]
+                          & (pl.stations[:-1] <= station_m + self.window_m)
+                          & (pl.stations[:-1] < horizon_m - 1e-9))[0]
         return segs if len(segs) else np.arange(len(pl._len))
 
     def _nearest(self, q, segs):
@@ -219,18 +266,20 @@ class PathTracker:
         k = int(np.argmin(d2))
         return int(segs[k]), float(t[k]), w[k], math.sqrt(float(d2[k]))
 
-    def project_near(self, x_m, y_m, station_m):
+    def project_near(self, x_m, y_m, station_m, horizon_m=math.inf):
         """A map point (m) projected onto the stretch around ``station_m`` (m).
 
         The stretch is the one :meth:`preview` searches (``behind_m`` before the station to
         ``window_m`` after it; the whole path when it holds no segment), so a point beside
-        the next swath still lands on this one. Returns a :class:`Projection`; unlike
+        the next swath still lands on this one; not beyond ``horizon_m`` (m, the stop
+        ahead: a point past a corner lands on the corner). Returns a :class:`Projection`; unlike
         :meth:`preview` it leaves the tracker's station alone.
         """
         if not all(math.isfinite(v) for v in (x_m, y_m, station_m)):
             raise ValueError(f'point and station must be finite, got {x_m}, {y_m}, '
                              f'{station_m}')
-        seg, t, w, dist = self._nearest(np.array([x_m, y_m]), self._window(station_m))
+        seg, t, w, dist = self._nearest(np.array([x_m, y_m]),
+                                        self._window(station_m, horizon_m))
         d = self.polyline._d[seg]
         cross = d[0] * w[1] - d[1] * w[0]
         return Projection(station_m=float(self.polyline.stations[seg]
@@ -238,17 +287,23 @@ class PathTracker:
                           cross_track_m=math.copysign(dist, cross) if dist > 0.0 else 0.0,
                           heading_rad=float(self._seg_heading[seg]))
 
-    def preview(self, x_m, y_m, theta_rad):
-        """The :class:`PathPreview` of a pose (m, m, rad); updates the station."""
+    def preview(self, x_m, y_m, theta_rad, horizon_m=math.inf):
+        """The :class:`PathPreview` of a pose (m, m, rad); updates the station.
+
+        ``horizon_m``: the station (m) of the stop ahead (:meth:`horizon_for`): the robot's
+        projection and the preview's look-ups stay short of it."""
         if not all(math.isfinite(v) for v in (x_m, y_m, theta_rad)):
             raise ValueError(f'pose must be finite, got {x_m}, {y_m}, {theta_rad}')
         pl = self.polyline
         q = np.array([x_m, y_m])
-        segs = (np.arange(len(pl._len)) if self.station_m is None
-                else self._window(self.station_m))
+        horizon = min(float(horizon_m), pl.length_m)
+        everything = np.nonzero(pl.stations[:-1] < horizon - 1e-9)[0]
+        if not len(everything):
+            everything = np.arange(len(pl._len))
+        segs = everything if self.station_m is None else self._window(self.station_m, horizon)
         seg, t, w, dist = self._nearest(q, segs)
-        if dist > RELOCK_DISTANCE_M and len(segs) < len(pl._len):
-            seg, t, w, dist = self._nearest(q, np.arange(len(pl._len)))
+        if dist > RELOCK_DISTANCE_M and len(segs) < len(everything):
+            seg, t, w, dist = self._nearest(q, everything)
         d, ln = pl._d[seg], pl._len[seg]
         cross = d[0] * w[1] - d[1] * w[0]
         station = float(pl.stations[seg] + t * ln)
@@ -257,4 +312,5 @@ class PathTracker:
             x_m=float(x_m), y_m=float(y_m), theta_rad=float(theta_rad), station_m=station,
             cross_track_m=math.copysign(dist, cross) if dist > 0.0 else 0.0,
             heading_error_rad=wrap_angle(float(self._seg_heading[seg]) - theta_rad),
-            curvature_1pm=self.curvature_at(station), length_m=pl.length_m, tracker=self)
+            curvature_1pm=self.curvature_at(station), length_m=pl.length_m, tracker=self,
+            horizon_m=horizon)

@@ -59,6 +59,10 @@ class PurePursuitController(Controller):
             'lookahead_min_m': 'smallest lookahead, also the floor of the goal distance [m]',
             'lookahead_max_m': 'largest lookahead [m]'}
     ROS_PREFIX = 'pp_'
+    # scripts/benchmark_controllers --tune: each parameter's candidates, tried in this
+    # order from the defaults (the same budget of evaluations for every controller)
+    TUNE = {'lookahead_m': (0.4, 0.5, 0.8, 1.0), 'lookahead_gain_s': (0.5, 1.0, 2.0),
+            'lookahead_min_m': (0.2,)}
 
     def validate(self, params):
         """Refuse ``lookahead_min_m`` > ``lookahead_max_m`` (m) and a negative speed or gain."""

@@ -54,18 +54,24 @@ class IntegralSlidingModeController(SlidingModeController):
     """Eq. 5 plus a bounded integral of the cross-track error on the turn rate."""
 
     name = 'smc_i'
-    PARAMS = dict(SlidingModeController.PARAMS, ki=0.015, i_limit=0.1, i_band_m=0.3)
+    PARAMS = dict(SlidingModeController.PARAMS, ki=0.015, i_limit=0.1, i_band_m=0.3,
+                  kff=1.0)
     RANGES = dict(SlidingModeController.RANGES, ki=(0.0, 1.0), i_limit=(0.0, 1.0),
-                  i_band_m=(0.0, 2.0))
+                  i_band_m=(0.0, 2.0), kff=(0.0, 2.0))
     DOCS = dict(SlidingModeController.DOCS,
                 ki='integral gain on the cross-track error [rad/(s2 m)]',
                 i_limit='bound of the integral term |ki I| [rad/s]',
-                i_band_m='integrate only while |cross-track| <= this [m]')
+                i_band_m='integrate only while |cross-track| <= this [m]',
+                kff='share of the path curvature in the reference turn rate, '
+                    'omega_r += kff v kappa [-]')
     ROS_PREFIX = 'smci_'
+    # scripts/benchmark_controllers --tune: each parameter's candidates, tried in this
+    # order from the defaults (the same budget of evaluations for every controller)
+    TUNE = {'k2': (0.3, 0.6), 'k1': (0.6,), 'ki': (0.03, 0.05, 0.1), 'k3': (0.1,)}
 
     def validate(self, params):
         """Eq. 5's checks (named smc_i), and refuse a negative ``ki``, ``i_limit``, ``i_band_m``."""
-        for k in ('k1', 'k2', 'k3', 'ki', 'i_limit', 'i_band_m'):
+        for k in ('k1', 'k2', 'k3', 'ki', 'i_limit', 'i_band_m', 'kff'):
             if params[k] < 0.0:
                 raise ValueError(f'{self.name}: {k} must be >= 0, got {params[k]}')
         if not params['vr'] > 0.0:
@@ -103,4 +109,8 @@ class IntegralSlidingModeController(SlidingModeController):
             self.integral = min(bound, max(-bound, self.integral))
         else:
             self.integral = 0.0
-        return Command(v=v, omega=w + self.integral_term())
+        # eq. 5's reference turn rate omega_r is the path's: v kappa where the path bends
+        # (the authors, without a path, had only k3 theta_e); the integral is then left
+        # with the offsets alone, not with every bend
+        ff = p['kff'] * v * inp.path.curvature_1pm if inp.path is not None else 0.0
+        return Command(v=v, omega=w + ff + self.integral_term())

@@ -66,6 +66,10 @@ class StanleyController(Controller):
             'delta_max': 'largest steering angle of the virtual bicycle [rad]',
             'yaw_damping_s': 'yaw-rate damping, delta -= kd (omega - v curvature) [s]'}
     ROS_PREFIX = 'stanley_'
+    # scripts/benchmark_controllers --tune: each parameter's candidates, tried in this
+    # order from the defaults (the same budget of evaluations for every controller)
+    TUNE = {'k': (0.5, 2.0, 4.0), 'k_soft': (0.3,), 'yaw_damping_s': (0.1, 0.3),
+            'wheelbase_m': (0.3,)}
 
     def validate(self, params):
         """Refuse a negative speed, gain or damping, and ``k_soft`` or ``wheelbase_m`` <= 0."""

@@ -152,7 +152,8 @@ def run_loop(track_xy, start, settings=None, plant_params=None, gps_params=None,
                            end_tolerance_m=cfg.end_tolerance_m,
                            corner_angle_rad=cfg.corner_angle_rad,
                            corner_simplify_m=cfg.corner_simplify_m)
-    path = PathTracker(track_xy)
+    # point_creator's stop_points (every corner and the last point) split the path
+    path = PathTracker(track_xy, stops_xy=[tracker.points[i][:2] for i, _ in tracker.stops])
     gate = FixGate(cfg.gate_chi2, cfg.max_rejected_s, cfg.consistent_fixes)
     est = PoseEstimator(cfg.kalman_model, cfg.process_noise, gate, period,
                         history_s=max(1.0, cfg.fix_timeout_s + 2 * period),
@@ -284,7 +285,7 @@ def _control(cfg, t, est, tracker, path, pivot, ctrl, err, ang, last_control_s, 
         return (0.0, turn), '', False
     x, y, theta = est.pose
     s = est.x
-    preview = path.preview(x, y, theta)
+    preview = path.preview(x, y, theta, path.horizon_for(tracker.target))
     dt = controller_dt(t, last_control_s, cfg.control_period_s)
     c0 = time.perf_counter()
     out = ctrl.compute(ControlInput(x_e=err.x_e, y_e=err.y_e, theta_e=err.theta_e,
