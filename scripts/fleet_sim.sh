@@ -67,16 +67,9 @@ if [ -z "$summary" ]; then
 fi
 rm -f "$summary"
 
-set +e
-# tee -i: Ctrl-C must not close the pipe under roslaunch's shutdown
-PYTHONUNBUFFERED=1 roslaunch p2p_nav fleet.launch "${args[@]}" 2>&1 | tee -i "$tmp/launch.log"
-rc=${PIPESTATUS[0]}
-set -e
-if [ ! -s "$summary" ]; then
-  echo "[fleet] no fleet summary was written (roslaunch exit status $rc): the run did not end normally" >&2
-  sed 's/\x1b\[[0-9;]*m//g' "$tmp/launch.log" | grep -a '^\[FATAL\]' | head -n 3 >&2 || true
-  exit 2
-fi
+# shellcheck disable=SC1091
+. "$REPO/scripts/launch_run.sh"
+p2p_launch_run fleet "$tmp/launch.log" "$summary" fleet.launch "${args[@]}" || exit $?
 [ "$summary" != "$tmp/fleet.yaml" ] && echo "[fleet] summary written to $summary"
 /usr/bin/python3 - "$summary" <<'EOF'
 import sys

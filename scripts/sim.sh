@@ -100,21 +100,10 @@ rm -f "$summary"
 
 [ -n "$tmp" ] || tmp="$(mktemp -d -t p2p-sim.XXXXXX)"
 launch_log="$tmp/launch.log"
-set +e
-# The screen output is kept to say, at the end, why a run did not end normally (a node's
-# FATAL at start never reaches /rosout). tee -i: Ctrl-C must not close the pipe under
-# roslaunch's shutdown; unbuffered: the nodes' lines come as they are written.
-PYTHONUNBUFFERED=1 roslaunch p2p_nav sim.launch "${args[@]}" 2>&1 | tee -i "$launch_log"
-rc=${PIPESTATUS[0]}
-set -e
-
-if [ ! -s "$summary" ]; then
-  echo "[sim] no summary was written (roslaunch exit status $rc): the run did not end normally" >&2
-  # why: the nodes' FATAL lines (a node that exits ends the run, sim.launch)
-  sed 's/\x1b\[[0-9;]*m//g' "$launch_log" | grep -a '^\[FATAL\]' \
-    | sed 's/^\[FATAL\] \[[0-9., ]*\]: /[sim] FATAL: /' | head -n 3 >&2 || true
-  exit 2
-fi
+# the screen output is kept to say, at the end, why a run did not end normally
+# shellcheck disable=SC1091
+. "$REPO/scripts/launch_run.sh"
+p2p_launch_run sim "$launch_log" "$summary" sim.launch "${args[@]}" || exit $?
 [ "$summary" != "$tmp/summary.yaml" ] && echo "[sim] summary written to $summary"
 /usr/bin/python3 - "$summary" <<'EOF'
 import sys

@@ -19,7 +19,9 @@ v = 0 and |omega| >= 0.5 rad/s) lies within them; a field (a track made by make_
 path swept at the implement width (p2p_nav_core.geo.field.coverage, the same as
 evaluate_run --field) is at least min_coverage, every swath and turn was driven (the
 path's sections reach the last one), and every swath's cross-track error after 1 m of
-settling is at most max_swath_error_m.
+settling is at most max_swath_error_m; the closed loop, when loop_agreement_rel and
+loop_agreement_abs_m are set: the ROS-free loop on the same parameters and seed gives the
+same max and RMS within that share of the graph's or that many metres.
 """
 import math
 import sys
@@ -188,6 +190,31 @@ class SimTrack(unittest.TestCase):
         self.assertEqual(reached, len(sections) - 1, 'not every swath and turn was driven')
         self.assertGreaterEqual(cov.covered_fraction, float(param('min_coverage')))
         self.assertLessEqual(worst, float(param('max_swath_error_m')))
+
+    def test_7_agrees_with_the_closed_loop(self):
+        """The ROS-free closed loop (p2p_nav_core.sim.closed_loop) on this run's own
+        parameters (read back from the parameter server) and seed gives the same max and
+        RMS as the graph, within loop_agreement_rel of the graph's or loop_agreement_abs_m,
+        whichever is larger."""
+        if not rospy.has_param('~loop_agreement_rel'):
+            self.skipTest('loop_agreement_rel not set')
+        self.assertTrue(self.ended)
+        from p2p_nav import loop_setup
+        nodes = ('fake_robot', 'point_creator', 'odometry_source', 'drive_controller',
+                 'imu_driver', 'reach_rs_driver')
+        over = {n: rospy.get_param(n, {}) for n in nodes}
+        summary, _ = loop_setup.run(over['fake_robot']['track_file'],
+                                    int(over['fake_robot'].get('seed', 0)), over)
+        self.assertTrue(summary['finished'], f'the closed loop did not finish: {summary}')
+        rel, abs_m = float(param('loop_agreement_rel')), float(param('loop_agreement_abs_m'))
+        graph, loop = self.rec.summary['cross_track'], summary['cross_track']
+        print('MEASURED graph / closed loop: max %.4f / %.4f m, RMS %.4f / %.4f m, time '
+              '%s / %s s' % (graph['max_abs_error_m'], loop['max_abs_error_m'],
+                             graph['rms_error_m'], loop['rms_error_m'],
+                             self.rec.summary['time_s'], summary['time_s']), flush=True)
+        for key in ('max_abs_error_m', 'rms_error_m'):
+            self.assertLessEqual(abs(loop[key] - graph[key]), max(rel * graph[key], abs_m),
+                                 f'{key}: graph {graph[key]}, closed loop {loop[key]}')
 
 
 if __name__ == '__main__':

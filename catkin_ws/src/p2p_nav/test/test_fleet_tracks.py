@@ -1,6 +1,4 @@
 """fleet_tracks writes every robot's track and the shared datum (no ROS)."""
-import importlib.machinery
-import importlib.util
 import math
 import os
 
@@ -10,6 +8,7 @@ import yaml
 
 from p2p_nav_core.geo.geodesy import LocalFrame
 from p2p_nav_core.geo.waypoints import load_waypoints
+from p2p_nav_testing.script_module import load_script
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 SCRIPT = os.path.join(HERE, '..', 'scripts', 'fleet_tracks')
@@ -17,11 +16,7 @@ LINE = os.path.join(HERE, 'tracks', 'line_6m.csv')
 
 
 def _module():
-    loader = importlib.machinery.SourceFileLoader('fleet_tracks', SCRIPT)
-    spec = importlib.util.spec_from_loader('fleet_tracks', loader)
-    mod = importlib.util.module_from_spec(spec)
-    loader.exec_module(mod)
-    return mod
+    return load_script(SCRIPT)
 
 
 def test_parallel_copies_and_datum(tmp_path, capsys):

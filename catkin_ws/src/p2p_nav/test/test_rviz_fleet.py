@@ -1,9 +1,9 @@
 """rviz_fleet's config: one display group per robot, absolute topics, one grid (no ROS)."""
-import importlib.machinery
-import importlib.util
 import os
 
 import yaml
+
+from p2p_nav_testing.script_module import load_script
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 SCRIPT = os.path.join(HERE, '..', 'scripts', 'rviz_fleet')
@@ -11,11 +11,7 @@ TRACKS = os.path.join(HERE, 'tracks')
 
 
 def _module():
-    loader = importlib.machinery.SourceFileLoader('rviz_fleet', SCRIPT)
-    spec = importlib.util.spec_from_loader('rviz_fleet', loader)
-    mod = importlib.util.module_from_spec(spec)
-    loader.exec_module(mod)
-    return mod
+    return load_script(SCRIPT)
 
 
 def _topics(displays):

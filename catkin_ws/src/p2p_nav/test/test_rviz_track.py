@@ -1,21 +1,17 @@
 """rviz_track's view: the whole track centred and in view, the follow view kept (no ROS)."""
-import importlib.machinery
-import importlib.util
 import os
 
 import pytest
 import yaml
+
+from p2p_nav_testing.script_module import load_script
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 SCRIPT = os.path.join(HERE, '..', 'scripts', 'rviz_track')
 
 
 def _module():
-    loader = importlib.machinery.SourceFileLoader('rviz_track', SCRIPT)
-    spec = importlib.util.spec_from_loader('rviz_track', loader)
-    mod = importlib.util.module_from_spec(spec)
-    loader.exec_module(mod)
-    return mod
+    return load_script(SCRIPT)
 
 
 def test_fit_view_centres_and_scales_to_the_tighter_side():

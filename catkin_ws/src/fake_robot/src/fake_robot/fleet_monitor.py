@@ -13,7 +13,6 @@ The real-time factor is sim time over wall time from the moment the clock starts
 ``~speedup``, the pace asked for. It is measured here, in wall time, by :meth:`run`'s own
 loop: a sim-time timer would stand still with the clock it measures.
 """
-import os
 import threading
 import time
 
@@ -23,7 +22,7 @@ from std_msgs.msg import String
 
 from p2p_nav_core.sim.fleet import format_fleet, fleet_summary, robot_names, summary_row
 
-from fake_robot.monitor import end_roslaunch
+from fake_robot.monitor import end_roslaunch, write_summary
 
 POLL_S = 0.05        # wall time between two looks at the clock and the summaries
 
@@ -97,12 +96,4 @@ class FleetMonitor:
         text = yaml.safe_dump(s, sort_keys=False, default_flow_style=False)
         self.pub.publish(String(data=text))
         if self.summary_file:
-            try:
-                d = os.path.dirname(os.path.abspath(self.summary_file))
-                os.makedirs(d, exist_ok=True)
-                with open(self.summary_file, 'w') as f:
-                    f.write(text)
-                rospy.loginfo('fleet_monitor: summary written to %s', self.summary_file)
-            except OSError as e:
-                rospy.logerr('fleet_monitor: cannot write ~summary_file %s: %s',
-                             self.summary_file, e)
+            write_summary(self.summary_file, s, text, 'fleet_monitor')

@@ -52,6 +52,22 @@ def progress_line(elapsed_s, progress):
             f'error {error:+.3f} m, {speed:.2f} m/s, {eta_text}')
 
 
+def write_summary(path, data, text, who):
+    """Write a run's summary to ``path`` (its directories made): JSON for a ``.json`` file,
+    else ``text`` (the YAML published on the summary topic); an OSError is logged as
+    ``who``'s, and the run goes on."""
+    try:
+        os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+        with open(path, 'w') as f:
+            if path.endswith('.json'):
+                json.dump(data, f, indent=2)
+            else:
+                f.write(text)
+        rospy.loginfo('%s: summary written to %s', who, path)
+    except OSError as e:
+        rospy.logerr('%s: cannot write ~summary_file %s: %s', who, path, e)
+
+
 def end_roslaunch(pid=None):
     """SIGINT to the roslaunch that started this process, the clean end of a launch (as
     Ctrl-C; a required node's exit would print roslaunch's red "REQUIRED process has
@@ -301,18 +317,7 @@ class SimMonitor:
         text = yaml.safe_dump(s, sort_keys=False, default_flow_style=False)
         self.pub_summary.publish(String(data=text))
         if self.summary_file:
-            try:
-                d = os.path.dirname(os.path.abspath(self.summary_file))
-                os.makedirs(d, exist_ok=True)
-                with open(self.summary_file, 'w') as f:
-                    if self.summary_file.endswith('.json'):
-                        json.dump(s, f, indent=2)
-                    else:
-                        f.write(text)
-                rospy.loginfo('sim_monitor: summary written to %s', self.summary_file)
-            except OSError as e:
-                rospy.logerr('sim_monitor: cannot write ~summary_file %s: %s',
-                             self.summary_file, e)
+            write_summary(self.summary_file, s, text, 'sim_monitor')
         self._publish_paths()
         if self.shutdown_on_end:
             if not end_roslaunch():

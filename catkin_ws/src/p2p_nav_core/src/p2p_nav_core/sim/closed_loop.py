@@ -104,6 +104,7 @@ class LoopResult:
     compute_s: np.ndarray                   # wall time of controller.compute per cycle (s)
     controller: object                      # the controller, e.g. for its solve statistics
     bias_rad: float = float('nan')          # the heading-bias estimate at the end
+    bias_history: np.ndarray = None         # (K, 2): t s, the estimate (rad) per cycle
 
 
 def _imu_answer(yaw_rad, gyro_radps, imu_params):
@@ -168,7 +169,7 @@ def run_loop(track_xy, start, settings=None, plant_params=None, gps_params=None,
     fix_cov = np.array([[fix_var, 0.0], [0.0, fix_var]])
     fix_cov.setflags(write=False)
 
-    truth, cmds, compute = [], [], []
+    truth, cmds, compute, bias_hist = [], [], [], []
     fix = vel = None
     fix_new = vel_new = False
     angle = None                        # (Heading answer, receipt time)
@@ -247,6 +248,8 @@ def run_loop(track_xy, start, settings=None, plant_params=None, gps_params=None,
                 pivot.interrupt()
         est.set_command(t, cmd)
         cmds.append((t, cmd[0], cmd[1]))
+        if bias is not None:
+            bias_hist.append((t, bias.bias_rad))
         left, right = dac_pair(cmd[0], cmd[1], fit, pp.wheel_track_m,
                                allow_pivot=cfg.allow_pivot)
         plant.set_dac(left, right)
@@ -254,7 +257,8 @@ def run_loop(track_xy, start, settings=None, plant_params=None, gps_params=None,
             t_motion = t
     return LoopResult(finished, reason, t_motion, t_complete, np.array(truth),
                       np.array(cmds), np.array(compute), ctrl,
-                      bias.bias_rad if bias is not None else float('nan'))
+                      bias.bias_rad if bias is not None else float('nan'),
+                      np.array(bias_hist).reshape(-1, 2))
 
 
 def _stop_at_target(tracker):

@@ -1,0 +1,125 @@
+"""The ROS-free closed loop (p2p_nav_core.sim.closed_loop): it drives, it stops when unsure,
+and a seed is a run."""
+import math
+
+import numpy as np
+import pytest
+
+from p2p_nav_core.control import Command, Controller, register
+from p2p_nav_core.sim.closed_loop import LoopSettings, run_loop
+from p2p_nav_core.sim.plant import GpsParams, ImuParams, PlantParams
+
+
+def straight(length_m=8.0):
+    s = np.linspace(0.0, length_m, int(round(length_m / 0.02)) + 1)
+    return np.column_stack([s, np.zeros_like(s)])
+
+
+def corner():
+    a = straight(4.0)
+    b = np.column_stack([np.full(200, 4.0), np.linspace(0.02, 4.0, 200)])
+    return np.vstack([a, b])
+
+
+def cross_track(result):
+    """|y| of the true positions on the first leg (the straight line along x)."""
+    t = result.truth
+    return np.abs(t[(t[:, 1] > 1.0) & (t[:, 1] < 3.9), 2])
+
+
+def test_the_authors_smc_drives_a_line_to_its_end():
+    r = run_loop(straight(), (0.0, 0.0, 0.0), LoopSettings(), seed=1)
+    assert r.finished and r.reason == 'complete'
+    end = r.truth[-1]
+    assert end[1] == pytest.approx(8.0, abs=0.1)           # stopped at the end line
+    assert abs(end[3]) < 0.01                               # and standing
+    # the core's model defaults are ideal (no mismatch, slip or IMU bias; config/sim.yaml
+    # adds them): what is left is the GPS and IMU noise's, millimetres
+    assert cross_track(r).max() < 0.02
+    # stamps: 20 Hz commands from the first fixes on; 50 Hz truth
+    assert np.diff(r.commands[:, 0]) == pytest.approx(0.05)
+    assert np.diff(r.truth[:, 0]) == pytest.approx(0.02)
+    assert r.t_motion_s < 1.0                               # three consistent fixes, then go
+
+
+def test_a_seed_is_a_run():
+    a = run_loop(straight(), (0.0, 0.0, 0.0), seed=3)
+    b = run_loop(straight(), (0.0, 0.0, 0.0), seed=3)
+    c = run_loop(straight(), (0.0, 0.0, 0.0), seed=4)
+    assert np.array_equal(a.truth, b.truth)
+    assert not np.array_equal(a.truth, c.truth)
+
+
+def test_mpc_turns_a_corner_in_place_and_finishes():
+    r = run_loop(corner(), (0.0, 0.0, 0.0), LoopSettings(controller='mpc'), seed=1)
+    assert r.finished
+    end = r.truth[-1]
+    assert (end[1], end[2]) == pytest.approx((4.0, 4.0), abs=0.1)
+    # the turn in place: commands with v = 0 and the pivot's turn rate
+    pivots = r.commands[(r.commands[:, 1] == 0.0) & (r.commands[:, 2] != 0.0)]
+    assert len(pivots) > 10
+    assert np.abs(pivots[:, 2]) == pytest.approx(1.0)
+
+
+@register
+class _NanController(Controller):
+    """A controller that never knows (test)."""
+
+    name = '_nan'
+
+    def compute(self, inp):
+        """NaN."""
+        return Command(v=math.nan, omega=0.0)
+
+
+def test_a_non_finite_command_stands_the_robot_still():
+    r = run_loop(straight(), (0.0, 0.0, 0.0), LoopSettings(controller='_nan', max_time_s=5.0))
+    assert not r.finished and r.reason == 'timeout'
+    assert math.isnan(r.t_motion_s)
+    assert np.all(r.commands[:, 1:] == 0.0)
+    assert np.abs(r.truth[:, 1]).max() < 1e-9
+
+
+def test_without_gps_the_robot_never_moves():
+    # the GPS latency beyond the fix timeout: every fix arrives stale
+    r = run_loop(straight(), (0.0, 0.0, 0.0), LoopSettings(max_time_s=3.0),
+                 gps_params=GpsParams(latency_s=0.6))
+    assert math.isnan(r.t_motion_s)
+
+
+def test_a_period_off_the_plant_step_is_refused():
+    with pytest.raises(ValueError, match='whole number of plant steps'):
+        run_loop(straight(), (0.0, 0.0, 0.0), LoopSettings(control_period_s=0.055))
+
+
+def test_models_are_the_ones_given():
+    # no mismatch, no slip, no bias: the SMC's offset is the noise's alone
+    ideal = run_loop(straight(), (0.0, 0.0, 0.0), LoopSettings(),
+                     plant_params=PlantParams(motor_gain_mismatch_frac=0.0),
+                     imu_params=ImuParams(heading_bias_rad=0.0), seed=1)
+    biased = run_loop(straight(), (0.0, 0.0, 0.0), LoopSettings(),
+                      plant_params=PlantParams(motor_gain_mismatch_frac=0.06),
+                      imu_params=ImuParams(heading_bias_rad=0.05), seed=1)
+    assert cross_track(ideal).max() < cross_track(biased).max()
+
+
+def test_the_heading_bias_estimate_converges_to_a_5_degree_imu_bias():
+    """Issue 14: the IMU heading bias estimated online from the GPS course, shown in the
+    sim with a 5 deg bias. Chords of >= 1 m at 0.3 m/s; the first chords take the
+    estimate most of the way (a per-fix gain), the 20 s time constant then averages. Seed 1
+    measured: 0 until 2 s, 5.22 deg at 5 s, 5.02 at 10 s, 4.98 at 20 s, 4.99 at 40 s."""
+    bias = math.radians(5.0)
+    r = run_loop(straight(16.0), (0.0, 0.0, 0.0), LoopSettings(),
+                 imu_params=ImuParams(heading_bias_rad=bias), seed=1)
+    assert r.finished
+    h = r.bias_history
+
+    def at(t_s):
+        return h[np.searchsorted(h[:, 0], t_s), 1]
+
+    assert at(1.0) == 0.0                                   # nothing before the first chord
+    assert abs(at(10.0) - bias) < math.radians(1.0)
+    assert abs(at(40.0) - bias) < math.radians(0.5)
+    assert abs(r.bias_rad - bias) < math.radians(0.5)
+    # with the bias removed, the robot holds the line as without one
+    assert cross_track(r).max() < 0.1
