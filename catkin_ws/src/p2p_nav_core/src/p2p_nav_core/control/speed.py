@@ -66,11 +66,13 @@ def curvature_speed(preview, v_mps, max_lateral_accel_mps2=math.inf,
                     max_turn_rate_radps=math.inf, preview_s=DEFAULT_CURVATURE_PREVIEW_S):
     """The speed cap (m/s) the curvature ahead of the robot needs.
 
-    :func:`curvature_speed_limit` of the largest |curvature| on the path from the robot's station to where it will be in
-    ``preview_s`` (s) at ``v_mps`` (m/s; at least 0.1 m/s, so that a robot starting from
-    rest sees its first bend too). Looking ahead, not at the station alone, is what lets it
-    slow down before a bend rather than in it; on a straight it never caps. ``preview``: a
-    :class:`p2p_nav_core.control.path.PathPreview`, or None (no path: no cap)."""
+    :func:`curvature_speed_limit` of the largest |curvature| on the path from the robot's
+    station to where it will be in ``preview_s`` (s) at ``v_mps`` (m/s; at least 0.1 m/s, so
+    that a robot starting from rest sees its first bend too). Looking ahead, not at the
+    station alone, is what lets it slow down before a bend rather than in it; on a straight
+    it never caps. ``preview``: a :class:`p2p_nav_core.control.path.PathPreview`, or None
+    (no path: no cap).
+    """
     if preview is None or (math.isinf(max_lateral_accel_mps2)
                            and math.isinf(max_turn_rate_radps)):
         return math.inf
