@@ -51,7 +51,7 @@ point_creator:
 
 odometry_source:
   rate_hz: 20.0              # Kalman prediction and control rate [Hz]
-  controller: smc            # registered controller name [-]; arg controller
+  controller: smc            # smc | pid | fuzzy_pid | smc_i | pure_pursuit | stanley | mpc (README: The controllers; their gains: each class's PARAMS, ~<ROS_PREFIX><name>) [-]; arg controller
   k1: 0.2                    # SMC gain on sat(x_e) [m/s]; arg k1
   k2: 0.12                   # SMC gain on sat(theta_e + atan(v_r y_e)) [rad/s]; arg k2
   k3: 0.0                    # omega_r = k3 * theta_e [1/s]; arg k3

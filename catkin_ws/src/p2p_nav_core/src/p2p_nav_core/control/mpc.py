@@ -62,8 +62,6 @@ import math
 import time
 
 import numpy as np
-import osqp
-import scipy.sparse as sp
 
 from p2p_nav_core.control.base import Command, Controller, register
 from p2p_nav_core.control.kinematics import WHEEL_TRACK_M, DacFit
@@ -71,7 +69,15 @@ from p2p_nav_core.control.kinematics import WHEEL_TRACK_M, DacFit
 NX, NU = 3, 2                    # states (e_y, e_psi, e_s), inputs (dv, dw)
 DEAD_BAND_MPS = round(DacFit().min_speed_mps, 3)      # 0.171
 WHEEL_MAX_MPS = round(DacFit().max_speed_mps, 3)      # 0.882 (the DAC cap)
-SOLVED = osqp.SolverStatus.OSQP_SOLVED
+
+
+def _solver_libs():
+    """(osqp, scipy.sparse), imported at the first QP build, not with the module: every
+    controller module is imported to register it (odometry_source at start-up, the
+    dynamic_reconfigure generator), and osqp and scipy.sparse take ~0.1 s of it."""
+    import osqp
+    import scipy.sparse
+    return osqp, scipy.sparse
 
 
 class SolveStats:
@@ -114,6 +120,7 @@ class _Qp:
     """The horizon's QP: z = (x_0..x_N, u_0..u_{N-1}), fixed pattern, values per cycle."""
 
     def __init__(self, p):
+        _, sp = _solver_libs()
         self.n = n = int(round(p['horizon']))
         self.dt = p['step_s']
         self.vr = p['vr']
@@ -276,6 +283,8 @@ class MpcController(Controller):
 
     def _build(self):
         qp = _Qp(self.params)
+        osqp, _ = _solver_libs()
+        self._solved = osqp.SolverStatus.OSQP_SOLVED
         solver = osqp.OSQP()
         solver.setup(qp.P, np.zeros(qp.nz), qp.A, -np.ones(qp.nw), np.ones(qp.nw),
                      warm_starting=True, verbose=False, polishing=False,
@@ -309,7 +318,7 @@ class MpcController(Controller):
         self._solver.update(q=q, l=lo, u=hi, Ax=ax)
         res = self._solver.solve(raise_error=False)
         self.stats.add(time.perf_counter() - t0)
-        if res.info.status_val != SOLVED or not np.all(np.isfinite(res.x)):
+        if res.info.status_val != self._solved or not np.all(np.isfinite(res.x)):
             self.stats.failures += 1
             self._plan_age += 1
             if self._plan is None or self._plan_age >= len(self._plan):
