@@ -73,13 +73,23 @@ class _Proxy:
         self.server.close()
 
 
-def _answer(proxy, n, delay_s=0.0):
-    """Answer the next ``n`` requests on ``proxy``'s server side, each after ``delay_s``."""
+def _answer(n, delay_s=0.0, proxy=None):
+    """Answer the next ``n`` requests on ``proxy``'s server side, each after ``delay_s``.
+
+    ``proxy`` None: the next proxy made. The first call creates it, so the thread waits
+    for it to exist."""
+    before = len(_Proxy.made)
+
     def run():
+        p = proxy
+        if p is None:
+            while len(_Proxy.made) == before:
+                time.sleep(0.001)
+            p = _Proxy.made[-1]
         for _ in range(n):
-            req = proxy.server.recv(64)
+            req = p.server.recv(64)
             time.sleep(delay_s)
-            proxy.server.sendall(b're:' + req)
+            p.server.sendall(b're:' + req)
     t = threading.Thread(target=run, daemon=True)
     t.start()
     return t
@@ -94,22 +104,8 @@ def service(monkeypatch):
     svc.close()
 
 
-def _first_proxy(svc, answers):
-    """Make the first call (which creates the proxy) answer: the proxy exists only once the
-    call started, so answer from a thread that waits for it."""
-    before = len(_Proxy.made)
-
-    def answer_when_made():
-        while len(_Proxy.made) == before:
-            time.sleep(0.001)
-        _answer(_Proxy.made[-1], answers).join()
-    t = threading.Thread(target=answer_when_made, daemon=True)
-    t.start()
-    return t
-
-
 def test_the_first_call_connects_in_the_worker_later_calls_run_in_the_callers_thread(service):
-    _first_proxy(service, 3)
+    _answer(3)
     assert service.call(b'a') == b're:a'
     proxy = _Proxy.made[-1]
     assert service.call(b'b') == b're:b'
@@ -120,7 +116,7 @@ def test_the_first_call_connects_in_the_worker_later_calls_run_in_the_callers_th
 
 
 def test_a_silent_service_fails_the_direct_call_after_the_timeout_and_reconnects(service):
-    _first_proxy(service, 1)
+    _answer(1)
     service.call(b'a')
     proxy = _Proxy.made[-1]
     start = time.monotonic()
@@ -129,20 +125,20 @@ def test_a_silent_service_fails_the_direct_call_after_the_timeout_and_reconnects
     took = time.monotonic() - start
     assert 0.15 <= took < 1.0
     assert proxy.closed
-    _first_proxy(service, 1)
+    _answer(1)
     assert service.call(b'c') == b're:c'            # a new connection, through the worker
     assert len(_Proxy.made) == 2
 
 
 def test_a_late_answer_within_the_timeout_is_taken(service):
-    _first_proxy(service, 1)
+    _answer(1)
     service.call(b'a')
-    _answer(_Proxy.made[-1], 1, delay_s=0.05)
+    _answer(1, 0.05, _Proxy.made[-1])
     assert service.call(b'b') == b're:b'
 
 
 def test_an_error_is_a_service_failure_that_names_the_service(service):
-    _first_proxy(service, 1)
+    _answer(1)
     service.call(b'a')
     _Proxy.made[-1].server.close()                  # the server went away
     with pytest.raises(ServiceFailed, match='^Angle: '):
@@ -158,20 +154,20 @@ def test_after_close_calls_fail(service):
 def test_a_restarted_server_fails_the_call_then_the_next_call_reconnects(service):
     """rospy's transport raises TransportTerminated on a closed peer (not a ROSException):
     a ServiceFailed, and the next call connects to the new server."""
-    _first_proxy(service, 1)
+    _answer(1)
     service.call(b'a')
     old = _Proxy.made[-1]
     old.server.close()                              # the server process went away
     with pytest.raises(ServiceFailed, match='^Angle: TransportTerminated'):
         service.call(b'b')
     assert old.closed
-    _first_proxy(service, 1)
+    _answer(1)
     assert service.call(b'c') == b're:c'
     assert len(_Proxy.made) == 2
 
 
 def test_an_error_answer_of_the_server_is_a_service_failure(service):
-    _first_proxy(service, 1)
+    _answer(1)
     service.call(b'a')
     proxy = _Proxy.made[-1]
 
@@ -186,16 +182,16 @@ def test_an_error_answer_of_the_server_is_a_service_failure(service):
 def test_a_connection_closed_under_the_caller_reconnects(service):
     """close() of the kept transport from elsewhere (socket None): the call connects again
     instead of using it."""
-    _first_proxy(service, 1)
+    _answer(1)
     service.call(b'a')
     _Proxy.made[-1].transport.close()
-    _first_proxy(service, 1)
+    _answer(1)
     assert service.call(b'b') == b're:b'
     assert len(_Proxy.made) == 2
 
 
 def test_a_request_of_the_wrong_type_is_refused_before_it_is_sent(service):
-    _first_proxy(service, 1)
+    _answer(1)
     service.call(b'a')
     with pytest.raises(TypeError, match='is not a bytes'):
         service.call('not bytes')
