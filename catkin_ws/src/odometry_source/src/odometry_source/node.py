@@ -203,8 +203,8 @@ class OdometrySourceNode:
         self._config = None         # the dynamic_reconfigure configuration in force
         self._period = diagnostics.PeriodMeter()
         self._cycle_time = diagnostics.DurationMeter()     # wall time of a cycle's work
-        self._fix_cache = None                              # (frame, fix msg, converted)
-        self._shown_type = None                             # (fix msg, its policy fix type)
+        # what is computed once per fix: [fix msg, frame, converted (or None), fix type shown]
+        self._fix_cache = [None, None, None, None]
         self._snapshot = None       # (x, y, speed, position sigma) of the last estimate
         self._fix_type = 'unknown'
         self._policy_type = None    # the fix type the policy acted on in the last cycle
@@ -428,8 +428,8 @@ class OdometrySourceNode:
         """The fix's map-frame position, covariance and whether that was defaulted, or the
         GeodesyError; computed once per fix and frame (the cycle runs at twice the GPS
         rate, and the conversion was a fifth of the cycle's work)."""
-        cache = self._fix_cache
-        if cache is not None and cache[0] is frame and cache[1] is msg:
+        cache = self._fix_info(msg)
+        if cache[1] is frame and cache[2] is not None:
             return cache[2]
         try:
             pos = frame.to_local(msg.latitude, msg.longitude)
@@ -440,8 +440,14 @@ class OdometrySourceNode:
                                             msg.position_covariance_type)
             cov.setflags(write=False)           # shared by the cycles that reuse the fix
             converted = (pos, cov, defaulted)
-        self._fix_cache = (frame, msg, converted)
+        cache[1], cache[2] = frame, converted
         return converted
+
+    def _fix_info(self, msg):
+        """The per-fix cache (a list, filled as needed), emptied for a new fix."""
+        if self._fix_cache[0] is not msg:
+            self._fix_cache = [msg, None, None, None]
+        return self._fix_cache
 
     def _reset_controller(self, resume_pivot=True):
         with self._lock:
@@ -485,14 +491,12 @@ class OdometrySourceNode:
         while it comes with the fixes) and what the NavSatFix shows (RTK fixed or float by
         its covariance). The stricter, because the two can be one epoch apart (a new float
         fix with the last fixed status) and a NavSatFix from another driver has no status."""
-        cached = self._shown_type
-        if cached is not None and cached[0] is fix_msg:
-            shown = cached[1]
-        else:                                   # once per fix, not per cycle
-            shown = NAVSAT_FIX_TYPES.get(fix_type(fix_msg.status.status,
-                                                  fix_msg.position_covariance,
-                                                  fix_msg.position_covariance_type), 'other')
-            self._shown_type = (fix_msg, shown)
+        cache = self._fix_info(fix_msg)
+        shown = cache[3]
+        if shown is None:                       # once per fix, not per cycle
+            shown = cache[3] = NAVSAT_FIX_TYPES.get(
+                fix_type(fix_msg.status.status, fix_msg.position_covariance,
+                         fix_msg.position_covariance_type), 'other')
         if gnss is not None and now_s - gnss[1].to_sec() <= 2.0 * self.cfg.fix_timeout_s:
             return self.fix_policy.stricter(gnss[0].fix_type, shown)
         return shown
