@@ -47,8 +47,8 @@ def setup(track_file, seed=1, overrides=None, robot_yaml=ROBOT_YAML, sim_yaml=SI
     sim = dict(_load(sim_yaml))
     sim.update({'track_file': track_file, 'seed': seed}, **over.get('fake_robot', {}))
     sim_cfg = read_sim_config(_getter(sim))
-    pc = dict(robot.get('point_creator', {}), waypoint_file=track_file,
-              **over.get('point_creator', {}))
+    pc = {**robot.get('point_creator', {}), 'waypoint_file': track_file,
+          **over.get('point_creator', {})}
     pc_cfg = read_point_config(Params(_getter(pc)))
     od = dict(robot.get('odometry_source', {}), **over.get('odometry_source', {}))
     od_cfg = read_odometry_config(Params(_getter(od)))
