@@ -9,6 +9,7 @@
   <author>Axel Willekens (original design)</author>
 
   <buildtool_depend>catkin</buildtool_depend>
+  <buildtool_depend condition="$ROS_PYTHON_VERSION == 3">python3-setuptools</buildtool_depend>
   <build_depend>roslaunch</build_depend>
 
   <exec_depend>p2p_nav_core</exec_depend>

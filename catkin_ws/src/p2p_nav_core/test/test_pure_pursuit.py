@@ -9,9 +9,20 @@ import math
 
 import pytest
 
-from p2p_nav_core.control import ControlInput, make_controller
+from p2p_nav_core.control import ControlInput
+from p2p_nav_core.control import make_controller as _make
 from p2p_nav_core.control.path import PathTracker
 from p2p_nav_core.control.pure_pursuit import lookahead_m, pursuit_curvature
+
+
+#: the parameters this file's hand calculations were worked out with: the class defaults
+#: before the tuning (docs/benchmark.md), which changed 'lookahead_m': 0.6
+HAND = {'lookahead_m': 0.6}
+
+
+def make_controller(name, **params):
+    """The controller, with HAND under the given parameters for pure_pursuit."""
+    return _make(name, **({**HAND, **params} if name == 'pure_pursuit' else params))
 
 LINE = [(0.0, 0.0), (10.0, 0.0)]
 

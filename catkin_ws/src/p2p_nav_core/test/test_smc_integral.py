@@ -10,8 +10,19 @@ import math
 
 import pytest
 
-from p2p_nav_core.control import ControlInput, make_controller
+from p2p_nav_core.control import ControlInput
+from p2p_nav_core.control import make_controller as _make
 from p2p_nav_core.control.path import PathTracker
+
+
+#: the parameters this file's hand calculations were worked out with: the class defaults
+#: before the tuning (docs/benchmark.md), which changed 'k2': 0.12, 'k3': 0.0, 'ki': 0.015
+HAND = {'k2': 0.12, 'k3': 0.0, 'ki': 0.015}
+
+
+def make_controller(name, **params):
+    """The controller, with HAND under the given parameters for smc_i."""
+    return _make(name, **({**HAND, **params} if name == 'smc_i' else params))
 
 LINE = [(0.0, 0.0), (10.0, 0.0)]
 MISMATCH = 0.03 / 0.46          # 3 % of the wheel speeds: omega + 0.065 v
@@ -99,12 +110,14 @@ def test_reset_clears_the_integral():
         _inp(cross=-0.05))
 
 
-def test_defaults_are_smcs_and_the_ros_names_are_prefixed():
-    ctrl, smc = make_controller('smc_i'), make_controller('smc')
-    for k in ('k1', 'k2', 'k3', 'vr'):
+def test_defaults_are_the_tunings_and_the_ros_names_are_prefixed():
+    ctrl, smc = _make('smc_i'), _make('smc')
+    for k in ('k1', 'vr'):                                  # eq. 5's speed, as smc's
         assert ctrl.params[k] == smc.params[k]
-    assert (ctrl.params['ki'], ctrl.params['i_limit'], ctrl.params['i_band_m']) == (
-        0.015, 0.1, 0.3)
+    # the tuning's (docs/benchmark.md): k2 0.6, k3 0.1, ki 0.03; the curvature reference
+    assert (ctrl.params['k2'], ctrl.params['k3'], ctrl.params['ki']) == (0.6, 0.1, 0.03)
+    assert (ctrl.params['i_limit'], ctrl.params['i_band_m'], ctrl.params['kff']) == (
+        0.1, 0.3, 1.0)
     assert type(ctrl).ROS_PREFIX == 'smci_'
 
 

@@ -9,9 +9,20 @@ import math
 
 import pytest
 
-from p2p_nav_core.control import ControlInput, make_controller
+from p2p_nav_core.control import ControlInput
+from p2p_nav_core.control import make_controller as _make
 from p2p_nav_core.control.path import PathTracker
 from p2p_nav_core.control.stanley import stanley_steering
+
+
+#: the parameters this file's hand calculations were worked out with: the class defaults
+#: before the tuning (docs/benchmark.md), which changed 'wheelbase_m': 0.5
+HAND = {'wheelbase_m': 0.5}
+
+
+def make_controller(name, **params):
+    """The controller, with HAND under the given parameters for stanley."""
+    return _make(name, **({**HAND, **params} if name == 'stanley' else params))
 
 LINE = [(0.0, 0.0), (10.0, 0.0)]
 

@@ -229,9 +229,11 @@ class MpcController(Controller):
     # scripts/benchmark_controllers --tune: each parameter's candidates, tried in this
     # order from the defaults (the same budget of evaluations for every controller)
     TUNE = {'q_ey': (5.0, 20.0, 40.0), 'q_epsi': (1.0, 5.0), 'rd_w': (2.0, 10.0)}
+    # the defaults of the tuned parameters are scripts/benchmark_controllers --tune's result
+    # (docs/benchmark.md: seeds 101-120, the field line and slinger8, 8 evaluations)
     PARAMS = {'vr': 0.3, 'horizon': 20.0, 'step_s': 0.1,
-              'q_ey': 10.0, 'q_epsi': 2.0, 'q_es': 1.0, 'terminal': 5.0,
-              'r_v': 10.0, 'r_w': 0.1, 'rd_v': 10.0, 'rd_w': 5.0,
+              'q_ey': 10.0, 'q_epsi': 5.0, 'q_es': 1.0, 'terminal': 5.0,
+              'r_v': 10.0, 'r_w': 0.1, 'rd_v': 10.0, 'rd_w': 2.0,
               'wheel_min': DEAD_BAND_MPS, 'wheel_max': WHEEL_MAX_MPS}
     RANGES = {'vr': (0.05, 1.5), 'horizon': (2.0, 60.0), 'step_s': (0.02, 0.5),
               'q_ey': (0.0, 1e4), 'q_epsi': (0.0, 1e4), 'q_es': (0.0, 1e4),

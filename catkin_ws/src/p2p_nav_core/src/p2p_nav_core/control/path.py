@@ -65,8 +65,9 @@ class PathPreview:
         return min(station_m, self.horizon_m)
 
     def point_at(self, station_m):
-        """The path's point (x, y, map frame, m) at arc length ``station_m`` (clamped to
-        the path and the horizon)."""
+        """The path's point (x, y, map frame, m) at arc length ``station_m``.
+
+        Clamped to the path and the horizon."""
         return self.tracker.point_at(self._clamp(station_m))
 
     def heading_at(self, station_m):
@@ -78,8 +79,9 @@ class PathPreview:
         return self.tracker.curvature_at(self._clamp(station_m))
 
     def max_abs_curvature(self, from_m, to_m):
-        """The largest |curvature| (1/m) on the path between two arc lengths (m), up to
-        the horizon."""
+        """The largest |curvature| (1/m) on the path between two arc lengths (m).
+
+        No further than the horizon."""
         return self.tracker.max_abs_curvature(self._clamp(from_m), self._clamp(to_m))
 
     def to_robot(self, x_m, y_m):
@@ -129,8 +131,9 @@ class PathTracker:
         self.reset()
 
     def set_stops(self, stops_xy):
-        """The points where the robot stops and turns in place (point_creator's stop_points:
-        every corner, and the last point), (x, y) m on the path.
+        """Set the points where the robot stops and turns in place, (x, y) m on the path.
+
+        point_creator's stop_points: every corner, and the last point.
 
         They split the path into legs: the curvature is measured within a leg (a chord
         across a corner would show the turn in place as a bend to drive), and a preview
@@ -158,16 +161,18 @@ class PathTracker:
         self._curvature = np.where(span > 0.0, turn / np.maximum(span, 1e-9), 0.0)
 
     def station_of(self, x_m, y_m):
-        """The station (m) of the path's vertex nearest to (``x_m``, ``y_m``) (m): a point
-        of the path (a stop, point_creator's target) gets its own station."""
+        """The station (m) of the path's vertex nearest to (``x_m``, ``y_m``) (m).
+
+        A point of the path (a stop, point_creator's target) gets its own station."""
         pts = self.polyline.points
         i = int(np.argmin((pts[:, 0] - x_m) ** 2 + (pts[:, 1] - y_m) ** 2))
         return float(self.polyline.stations[i])
 
     def horizon_for(self, target_xy):
-        """The station (m) of the stop the robot heads for: the first stop at or after the
-        target point (x, y m; point_creator's target_point); the path's end without stops
-        or without a target (None)."""
+        """The station (m) of the stop the robot heads for.
+
+        The first stop at or after the target point (x, y m; point_creator's target_point);
+        the path's end without stops or without a target (None)."""
         if target_xy is None or not len(self.stop_stations):
             return self.length_m
         s = self.station_of(*target_xy)

@@ -13,7 +13,8 @@ end itself and D < L. The lookahead grows with the speed: L = clamp(l0 + kv * |v
 L_max), ``v`` the estimated speed (``ControlInput.v``, m/s); kv = 0 (the default) keeps L
 constant. Linearised on a straight path at speed v the loop is s^2 + (2 v / L) s +
 2 v^2 / L^2: damping 0.71 whatever v and L, natural frequency sqrt(2) v / L (0.71 rad/s at
-0.3 m/s and L = 0.6 m); a larger L is smoother and slower, and cuts corners more.
+0.3 m/s and L = 0.6 m); a larger L is smoother and slower, and cuts corners more. The
+default L = 0.4 m is the tuning's (scripts/benchmark_controllers --tune, docs/benchmark.md).
 
 Without a path (``ControlInput.path`` None) the goal is eq. 1's target point (x_e, y_e),
 whose distance is the lookahead. D is floored at L_min either way, so a goal that comes
@@ -49,7 +50,9 @@ class PurePursuitController(Controller):
     """Pure pursuit (Coulter 1992): the arc to a goal point at a lookahead on the path."""
 
     name = 'pure_pursuit'
-    PARAMS = {'v': 0.3, 'lookahead_m': 0.6, 'lookahead_gain_s': 0.0,
+    # the defaults of the tuned parameters are scripts/benchmark_controllers --tune's result
+    # (docs/benchmark.md: seeds 101-120, the field line and slinger8, 8 evaluations)
+    PARAMS = {'v': 0.3, 'lookahead_m': 0.4, 'lookahead_gain_s': 0.0,
               'lookahead_min_m': 0.3, 'lookahead_max_m': 2.0}
     RANGES = {'v': (0.0, 2.0), 'lookahead_m': (0.05, 5.0), 'lookahead_gain_s': (0.0, 10.0),
               'lookahead_min_m': (0.05, 5.0), 'lookahead_max_m': (0.05, 10.0)}

@@ -40,8 +40,18 @@ point 1.1 m ahead; v ~0.4 m/s) eq. 5 with the field gains is omega = -0.227 d - 
 (d the cross-track error, psi the heading to the path): d'' + 0.228 d' + 0.091 d = 0, a
 lightly damped loop (0.30 rad/s, damping 0.38). The integral makes it s^3 + 0.228 s^2 +
 0.091 s + v ki, unstable beyond ki = 0.052; ki = 0.015 puts its three poles at the fastest
-common decay, 0.076 1/s (a 13 s time constant). So smc_i removes an offset over tens of
-metres, not in a few: eq. 5's own gains set the pace (see test_smc_integral's figures).
+common decay, 0.076 1/s (a 13 s time constant). So with the field gains smc_i removes an
+offset over tens of metres, not in a few: eq. 5's own gains set the pace (see
+test_smc_integral's figures). The defaults are therefore not the field gains: the same
+search and budget as for the other new controllers (scripts/benchmark_controllers --tune,
+docs/benchmark.md) chose k2 0.6 rad/s (the authors' own gain on slinger7.1 and 8.1), k3
+0.1 1/s and ki 0.03, with k1 0.2 and v_r 0.3 kept.
+
+The reference turn rate: eq. 5's omega_r is the authors' k3 theta_e; with a path it also
+takes the path's own turn rate, kff v kappa (kappa the curvature at the robot's station),
+so that on a bend the sliding surface is not held off zero by the bend itself, and the
+integral is left with the offsets alone (without it, slinger8 max 0.28 m against 0.11 m
+with the field gains, seed 1).
 """
 import math
 
@@ -54,7 +64,10 @@ class IntegralSlidingModeController(SlidingModeController):
     """Eq. 5 plus a bounded integral of the cross-track error on the turn rate."""
 
     name = 'smc_i'
-    PARAMS = dict(SlidingModeController.PARAMS, ki=0.015, i_limit=0.1, i_band_m=0.3,
+    # the defaults of the tuned parameters are scripts/benchmark_controllers --tune's result
+    # (docs/benchmark.md: seeds 101-120, the field line and slinger8, 8 evaluations)
+    PARAMS = dict(SlidingModeController.PARAMS, k2=0.6, k3=0.1, ki=0.03, i_limit=0.1,
+                  i_band_m=0.3,
                   kff=1.0)
     RANGES = dict(SlidingModeController.RANGES, ki=(0.0, 1.0), i_limit=(0.0, 1.0),
                   i_band_m=(0.0, 2.0), kff=(0.0, 2.0))

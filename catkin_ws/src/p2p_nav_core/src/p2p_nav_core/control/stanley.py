@@ -55,7 +55,9 @@ class StanleyController(Controller):
     """Stanley (Hoffmann et al. 2007): heading error plus atan of the front axle's offset."""
 
     name = 'stanley'
-    PARAMS = {'v': 0.3, 'k': 1.0, 'k_soft': 0.1, 'wheelbase_m': 0.5, 'delta_max': 1.0,
+    # the defaults of the tuned parameters are scripts/benchmark_controllers --tune's result
+    # (docs/benchmark.md: seeds 101-120, the field line and slinger8, 8 evaluations)
+    PARAMS = {'v': 0.3, 'k': 1.0, 'k_soft': 0.1, 'wheelbase_m': 0.3, 'delta_max': 1.0,
               'yaw_damping_s': 0.0}
     RANGES = {'v': (0.0, 2.0), 'k': (0.0, 20.0), 'k_soft': (0.001, 5.0),
               'wheelbase_m': (0.05, 5.0), 'delta_max': (0.05, 1.5), 'yaw_damping_s': (0.0, 5.0)}
