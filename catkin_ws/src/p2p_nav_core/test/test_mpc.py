@@ -188,13 +188,21 @@ def test_a_failed_solve_uses_the_plan_then_stops_with_nan():
     first = ctrl.compute(inp(pv))
     plan = ctrl._plan.copy()
     ctrl._solver = _Failed(ctrl._solver)
+    # the plan's rows are step_s (0.1 s) apart, the cycles dt (0.05 s): by elapsed time,
+    # the first failed cycle (0.05 s after the plan) is still row 0, the second row 1
+    dt, step = inp(pv).dt, ctrl.params['step_s']
+    assert dt == pytest.approx(0.05) and step == pytest.approx(0.1)
     second = ctrl.compute(inp(pv))
-    assert (second.v, second.omega) == pytest.approx(ctrl.project(*plan[1]))
-    assert ctrl.stats.failures == 1 and first != second
-    for _ in range(len(plan) - 2):
+    assert (second.v, second.omega) == pytest.approx(ctrl.project(*plan[0]))
+    third = ctrl.compute(inp(pv))
+    assert (third.v, third.omega) == pytest.approx(ctrl.project(*plan[1]))
+    assert ctrl.stats.failures == 2
+    cycles = int(round(len(plan) * step / dt))            # 2 s of plan: 40 cycles
+    for _ in range(cycles - 3):
         assert math.isfinite(ctrl.compute(inp(pv)).v)
     out = ctrl.compute(inp(pv))                           # the plan is used up
     assert math.isnan(out.v) and math.isnan(out.omega)
+    assert first.v > 0.0
     other = make_controller('mpc')
     other.compute(inp(pv))                                # builds the solver
     other._solver, other._plan = _Failed(other._solver), None
@@ -270,3 +278,13 @@ def test_one_step_of_the_linear_model_by_hand():
     _, lo, hi, _ = qp.vectors(np.zeros(3), kappa, np.zeros(2))
     assert lo[qp.nxv] == pytest.approx(0.171 - (0.3 + HB * 0.15))
     assert hi[qp.nxv + 1] == pytest.approx(0.882 - (0.3 - HB * 0.15))
+
+
+def test_an_unknown_error_stops_at_once_not_on_the_old_plan():
+    pv = preview_at(straight(), 5.0, 0.2)
+    ctrl = make_controller('mpc')
+    assert math.isfinite(ctrl.compute(inp(pv)).v)          # a plan exists
+    nan = ControlInput(x_e=math.nan, y_e=0.0, theta_e=0.0, v=0.3, dt=0.05)
+    out = ctrl.compute(nan)
+    assert math.isnan(out.v) and math.isnan(out.omega)
+    assert ctrl.stats.failures == 0                        # no solve was tried

@@ -123,3 +123,36 @@ def test_the_horizon_keeps_the_preview_short_of_the_stop_ahead():
     assert p2.station_m == pytest.approx(10.3, abs=0.03)
     # 2 cm east of the north leg: right of its direction of travel, negative
     assert p2.cross_track_m == pytest.approx(-0.02, abs=0.01)
+
+
+def test_after_a_turn_in_place_the_robot_is_on_the_next_leg():
+    t = PathTracker(corner_path(), stops_xy=[(10.0, 0.0), (10.0, 10.0)])
+    t.preview(9.9, 0.0, 0.0, t.horizon_for((9.96, 0.0)))      # approaching the corner
+    # the robot stopped 3 cm short of the corner (and 1 cm south of the line) and turned
+    # to face north; the target is now on the north leg: the leg is [10, 20]
+    floor, horizon = t.leg_for((10.0, 0.5))
+    assert (floor, horizon) == pytest.approx((10.0, 20.0))
+    p = t.preview(9.97, -0.01, math.pi / 2, horizon, floor)
+    assert p.station_m == pytest.approx(10.0)                      # the leg's start
+    assert p.heading_error_rad == pytest.approx(0.0, abs=1e-9)     # not -90 deg
+    # 3 cm west of the north leg's line, facing north: 3 cm left of it (its perpendicular
+    # distance, not the 3.16 cm to the leg's first point)
+    assert p.cross_track_m == pytest.approx(0.03, abs=1e-9)
+    # without the floor the old leg would hold it, facing 90 deg off
+    old = PathTracker(corner_path(), stops_xy=[(10.0, 0.0), (10.0, 10.0)])
+    old.preview(9.9, 0.0, 0.0, 10.0)
+    q = old.preview(9.97, -0.01, math.pi / 2, 20.0)
+    assert q.heading_error_rad == pytest.approx(-math.pi / 2, abs=0.01)
+
+
+def test_a_closed_track_keeps_its_stops_in_order():
+    # a 4 x 4 m square, back to its start: the last stop is the end, not station 0
+    sq = [(0.0, 0.0), (4.0, 0.0), (4.0, 4.0), (0.0, 4.0), (0.0, 0.0)]
+    from p2p_nav_core.geo.polyline import resample
+    pts = resample(np.array(sq), 0.02, keep=range(len(sq)))
+    t = PathTracker(pts, stops_xy=sq[1:])
+    assert t.stop_stations.tolist() == pytest.approx([4.0, 8.0, 12.0, 16.0])
+    # the target on the last leg: the horizon is the end, and the start point counts as
+    # the end once the robot is past the middle of the track
+    t.preview(1.0, 3.0, -math.pi / 2)                     # on the last leg, heading south
+    assert t.leg_for((0.0, 1.0)) == pytest.approx((12.0, 16.0))

@@ -142,3 +142,10 @@ def test_a_wheel_mismatch_leaves_about_a_centimetre(line_loop):
     # = 0.0196 * 0.5 * 0.4 / 0.3 = 13.0 mm left
     run = line_loop(make_controller('stanley'), omega_bias_per_v=0.03 / 0.46)
     assert run.cross_track_m[-1] == pytest.approx(0.0130, abs=0.0005)
+
+
+def test_an_unknown_error_is_nan_not_a_full_lock():
+    # min/max would clamp a NaN steering angle to -delta_max: a finite hard right turn
+    # that the node's non-finite check would not catch
+    c = make_controller('stanley').compute(_inp(None, y_e=math.nan))
+    assert math.isnan(c.omega)

@@ -145,6 +145,7 @@ class OdometrySourceNode:
                                         cfg.float_speed_mps, cfg.fix_type_hold_s)
         self._decision = None       # the fix-type policy's last Decision
         self._speed_cap = NO_CAP        # the last cycle's cap (m/s), why, what
+        self._cap_logged = ''           # the kind of cap last logged ('' none; not 'bend')
         self._target = None             # point_creator's target_point (x, y), map frame
         dead_band_mps = -DAC_OFFSET / DAC_GAIN_PER_MPS
         for name in ('float_speed_mps', 'end_speed_mps'):
@@ -211,6 +212,7 @@ class OdometrySourceNode:
         self._speed_ema = 0.0
         self._track = None          # Polyline of reference_path
         self._path = None           # its PathTracker (p2p_nav_core.control.path)
+        self._path_lock = threading.Lock()      # _track, _stops and _path change together
         self._preview = None        # this cycle's PathPreview, or None
         self._stops = None          # point_creator's stop_points: [(x, y, dir x, dir y)]
         self._path_stops = None     # until they come: reference_path's end (_on_path)
@@ -313,10 +315,12 @@ class OdometrySourceNode:
         d = end_direction(track.points)
         end = track.points[-1]
         self._path_stops = None if d is None else [(end[0], end[1], d[0], d[1])]
-        self._track = track
         # the path around the robot for the controllers that steer by it (pure pursuit,
-        # Stanley, smc_i, MPC) and for the curvature speed cap; replaced whole
-        self._path = self._path_tracker(track.points, self._stops)
+        # Stanley, smc_i, MPC) and for the curvature speed cap; replaced whole, under the
+        # lock _on_stops takes too (each subscription has its own thread)
+        with self._path_lock:
+            self._track = track
+            self._path = self._path_tracker(track.points, self._stops)
 
     def _on_stops(self, msg):
         stops = []
@@ -328,10 +332,10 @@ class OdometrySourceNode:
                 rospy.logwarn(f'odometry_source: stop_points unusable, ignored: {e}')
                 return
             stops.append((p.pose.position.x, p.pose.position.y, math.cos(yaw), math.sin(yaw)))
-        self._stops = stops
-        track = self._track
-        if track is not None:
-            self._path = self._path_tracker(track.points, stops)
+        with self._path_lock:
+            self._stops = stops
+            if self._track is not None:
+                self._path = self._path_tracker(self._track.points, stops)
 
     @staticmethod
     def _path_tracker(points, stops):
@@ -557,11 +561,17 @@ class OdometrySourceNode:
                 cap, why, kind = end, f'approaching {what} ({remaining:.2f} m)', 'end'
         if not cap < abs(cmd[0]):
             kind = ''                           # no cap, or one above the command
-        if kind != self._speed_cap[2] and 'bend' not in (kind, self._speed_cap[2]):
+        # logged when the kind changes; the bend cap (it comes and goes with every bend)
+        # at debug level only, so that 'fix type' and 'end' changes are always told
+        logged = self._cap_logged
+        if kind == 'bend':
+            rospy.logdebug(f'odometry_source: speed capped at {cap:.2f} m/s: {why}')
+        elif kind != logged:
             if kind:
                 rospy.loginfo(f'odometry_source: speed capped at {cap:.2f} m/s: {why}')
             else:
                 rospy.loginfo('odometry_source: speed cap lifted')
+            self._cap_logged = kind
         self._speed_cap = (cap, why, kind)
         return limit_speed(cmd[0], cmd[1], cap)
 
@@ -686,16 +696,20 @@ class OdometrySourceNode:
                           math.degrees(err.theta_e))
         state = self.estimator.x
         path = self._path
-        self._preview = preview = (
-            path.preview(x, y, theta, path.horizon_for(self._target)) if path is not None
-            else None)
+        if path is not None:
+            # the target from the answer itself (eq. 1's errors to it, in the robot frame
+            # of the pose asked with), not target_point, which can be a cycle old
+            c, s = math.cos(theta), math.sin(theta)
+            target = (x + c * err.x_e - s * err.y_e, y + s * err.x_e + c * err.y_e)
+            floor, horizon = path.leg_for(target)
+            self._preview = preview = path.preview(x, y, theta, horizon, floor)
+        else:
+            self._preview = preview = None
         with self._lock:
             dt = controller_dt(now_s, self._last_control_s, self.period_s)
             out = self.controller.compute(ControlInput(
                 x_e=err.x_e, y_e=err.y_e, theta_e=err.theta_e, omega=ang.omega,
-                v=math.hypot(state[1], state[3]), dt=dt,
-                cross_track_m=preview.cross_track_m if preview is not None else math.nan,
-                path=preview))
+                v=math.hypot(state[1], state[3]), dt=dt, path=preview))
             self._last_control_s = now_s
         if not (math.isfinite(out.v) and math.isfinite(out.omega)):
             return ZERO, f'controller gave a non-finite command {out}'

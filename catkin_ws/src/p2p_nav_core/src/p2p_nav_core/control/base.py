@@ -22,7 +22,9 @@ class ControlInput:
     omega: float = 0.0         # measured turn rate (rad/s)
     v: float = 0.0             # measured/estimated forward speed (m/s)
     dt: float = 0.05           # time since the previous cycle (s)
-    cross_track_m: float = float('nan')   # signed distance to the path, when known
+    # signed distance to the path, when known; the node leaves it NaN (fuzzy_pid's d_e is
+    # then |y_e|, as the authors'); the path controllers take path.cross_track_m
+    cross_track_m: float = float('nan')
     # the reference path around the robot (p2p_nav_core.control.path.PathPreview), or None
     # when no path is known: a controller that steers by the path's geometry (pure
     # pursuit, Stanley, MPC) then falls back to eq. 1's target point
@@ -30,8 +32,8 @@ class ControlInput:
 
 
 #: the controller's dt is the time since its previous cycle, clamped to these multiples of
-#: the period: shorter would blow a derivative up on jitter, longer is a stall (the fix
-#: timeout stops the robot long before 5 periods)
+#: the period: shorter would blow a derivative up on jitter, longer is a stall (5 periods
+#: is 0.25 s at 20 Hz; the fix timeout stops the robot at 0.5 s)
 MIN_DT_PERIODS = 0.2
 MAX_DT_PERIODS = 5.0
 

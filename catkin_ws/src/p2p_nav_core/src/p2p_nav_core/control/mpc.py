@@ -313,6 +313,9 @@ class MpcController(Controller):
             self._plan = None                # of the old horizon; the previous command stays
         qp, p = self._qp, self.params
         e_y, e_psi, kappa = self.errors(inp)
+        if not (math.isfinite(e_y) and math.isfinite(e_psi) and np.all(np.isfinite(kappa))):
+            # an unknown error is no reason to replay the old plan: NaN, the node stops
+            return Command(v=float('nan'), omega=float('nan'))
         ref0 = np.array([p['vr'], p['vr'] * kappa[0]])
         u_prev = ref0 if self._u_prev is None else self._u_prev
         q, lo, hi, ax = qp.vectors(np.array([e_y, e_psi, 0.0]), kappa, u_prev)
@@ -322,14 +325,16 @@ class MpcController(Controller):
         self.stats.add(time.perf_counter() - t0)
         if res.info.status_val != self._solved or not np.all(np.isfinite(res.x)):
             self.stats.failures += 1
-            self._plan_age += 1
-            if self._plan is None or self._plan_age >= len(self._plan):
+            # the plan's rows are step_s apart, the cycles dt: replay by elapsed time
+            self._plan_age += inp.dt if math.isfinite(inp.dt) and inp.dt > 0.0 else 0.0
+            row = int(self._plan_age / p['step_s'] + 1e-9)
+            if self._plan is None or row >= len(self._plan):
                 return Command(v=float('nan'), omega=float('nan'))
-            v, w = self._plan[self._plan_age]
+            v, w = self._plan[row]
         else:
             du = res.x[qp.nxv:].reshape(qp.n, NU)
             self._plan = du + np.column_stack((np.full(qp.n, p['vr']), p['vr'] * kappa))
-            self._plan_age = 0
+            self._plan_age = 0.0             # time since the plan was made (s)
             v, w = self._plan[0]
         v, w = self.project(float(v), float(w))
         self._u_prev = np.array([v, w])

@@ -55,6 +55,7 @@ class PathPreview:
     length_m: float             # the whole path's length (m)
     tracker: 'PathTracker'      # the path itself, for the look-ups below
     horizon_m: float = math.inf     # the look-ups go no further (m): the stop ahead
+    floor_m: float = -math.inf      # ... nor back before the start of the robot's leg (m)
 
     @property
     def remaining_m(self):
@@ -95,7 +96,8 @@ class PathPreview:
 
         E.g. Stanley's front axle; the tracker's station does not change
         (:meth:`PathTracker.project_near`). Returns a :class:`Projection`."""
-        return self.tracker.project_near(x_m, y_m, self.station_m, self.horizon_m)
+        return self.tracker.project_near(x_m, y_m, self.station_m, self.horizon_m,
+                                         self.floor_m)
 
     def point_ahead(self, distance_m):
         """Coulter's goal point: the path ``distance_m`` (m) from the robot, ahead of it.
@@ -137,12 +139,22 @@ class PathTracker:
 
         They split the path into legs: the curvature is measured within a leg (a chord
         across a corner would show the turn in place as a bend to drive), and a preview
-        given a horizon (:meth:`horizon_for`) looks no further than the stop ahead, so a
-        goal point or a prediction does not cut the corner before the robot reaches it.
+        given its leg (:meth:`leg_for`) projects onto that leg alone and looks no further
+        than the stop ahead, so a goal point or a prediction does not cut the corner before
+        the robot reaches it, and the robot turned in place at a corner is on the next leg.
+        The stops are taken in their order along the path, each found at or after the one
+        before (a closed track's last point is its first point too); the last point of the
+        path is its end.
         """
         pl = self.polyline
-        st = sorted({self.station_of(x, y) for x, y in stops_xy})
-        self.stop_stations = np.array(st, dtype=float)
+        st, prev = [], 0.0
+        for x, y in stops_xy:
+            prev = self.station_of(x, y, from_m=prev)
+            st.append(prev)
+        if len(pl.points) and st and math.hypot(*(np.asarray(stops_xy[-1], float)
+                                                   - pl.points[-1])) < 1e-6:
+            st[-1] = pl.length_m
+        self.stop_stations = np.array(sorted(set(st)), dtype=float)
         bounds = np.concatenate([[0.0], self.stop_stations, [pl.length_m]])
         s = pl.stations
         # each vertex's leg: from the last stop before it to the first stop at or after it
@@ -160,24 +172,41 @@ class PathTracker:
         turn = np.angle(np.exp(1j * (self._seg_heading[ia] - self._seg_heading[ib])))
         self._curvature = np.where(span > 0.0, turn / np.maximum(span, 1e-9), 0.0)
 
-    def station_of(self, x_m, y_m):
+    def station_of(self, x_m, y_m, from_m=None):
         """The station (m) of the path's vertex nearest to (``x_m``, ``y_m``) (m).
 
-        A point of the path (a stop, point_creator's target) gets its own station."""
-        pts = self.polyline.points
-        i = int(np.argmin((pts[:, 0] - x_m) ** 2 + (pts[:, 1] - y_m) ** 2))
-        return float(self.polyline.stations[i])
+        A point of the path (a stop, point_creator's target) gets its own station. With
+        ``from_m`` (m) the vertices at or after it are searched first, and the whole path
+        only when none of them is within 1 cm: where the path passes a point twice (a
+        closed track's start and end), the pass ahead is the one meant."""
+        pl = self.polyline
+        d2 = (pl.points[:, 0] - x_m) ** 2 + (pl.points[:, 1] - y_m) ** 2
+        if from_m is not None:
+            ahead = np.nonzero(pl.stations >= from_m - 1e-9)[0]
+            if len(ahead):
+                i = int(ahead[np.argmin(d2[ahead])])
+                if d2[i] <= 1e-4:
+                    return float(pl.stations[i])
+        return float(pl.stations[int(np.argmin(d2))])
+
+    def leg_for(self, target_xy):
+        """(start, end) stations (m) of the leg the robot is on: between the stops around
+        the target point (x, y m; point_creator's target).
+
+        The end is the first stop at or after the target, the start the stop before it;
+        the whole path without stops or without a target (None)."""
+        if target_xy is None or not len(self.stop_stations):
+            return 0.0, self.length_m
+        from_m = None if self.station_m is None else self.station_m - self.behind_m
+        s = self.station_of(*target_xy, from_m=from_m)
+        ahead = self.stop_stations[self.stop_stations >= s - 1e-6]
+        behind = self.stop_stations[self.stop_stations < s - 1e-6]
+        return (float(behind[-1]) if len(behind) else 0.0,
+                float(ahead[0]) if len(ahead) else self.length_m)
 
     def horizon_for(self, target_xy):
-        """The station (m) of the stop the robot heads for.
-
-        The first stop at or after the target point (x, y m; point_creator's target_point);
-        the path's end without stops or without a target (None)."""
-        if target_xy is None or not len(self.stop_stations):
-            return self.length_m
-        s = self.station_of(*target_xy)
-        ahead = self.stop_stations[self.stop_stations >= s - 1e-6]
-        return float(ahead[0]) if len(ahead) else self.length_m
+        """The station (m) of the stop the robot heads for (the end of :meth:`leg_for`)."""
+        return self.leg_for(target_xy)[1]
 
     def reset(self):
         """Forget the station: the next :meth:`preview` searches the whole path."""
@@ -250,13 +279,16 @@ class PathTracker:
         t = min(max((-qb + math.sqrt(disc)) / (2.0 * qa), 0.0), 1.0)
         return float(a[0] + t * seg[0]), float(a[1] + t * seg[1])
 
-    def _window(self, station_m, horizon_m=math.inf):
+    def _window(self, station_m, horizon_m=math.inf, floor_m=-math.inf):
         """The segments from ``behind_m`` before ``station_m`` (m) to ``window_m`` after
-        it and not beyond ``horizon_m`` (m); all of them when none is there."""
+        it, within the leg [``floor_m``, ``horizon_m``] (m); the leg's (or all) segments
+        when none is there."""
         pl = self.polyline
-        segs = np.nonzero((pl.stations[1:] >= station_m - self.behind_m)
-                          & (pl.stations[:-1] <= station_m + self.window_m)
-                          & (pl.stations[:-1] < horizon_m - 1e-9))[0]
+        leg = (pl.stations[:-1] < horizon_m - 1e-9) & (pl.stations[1:] > floor_m + 1e-9)
+        segs = np.nonzero(leg & (pl.stations[1:] >= station_m - self.behind_m)
+                          & (pl.stations[:-1] <= station_m + self.window_m))[0]
+        if not len(segs):
+            segs = np.nonzero(leg)[0]
         return segs if len(segs) else np.arange(len(pl._len))
 
     def _nearest(self, q, segs):
@@ -271,7 +303,7 @@ class PathTracker:
         k = int(np.argmin(d2))
         return int(segs[k]), float(t[k]), w[k], math.sqrt(float(d2[k]))
 
-    def project_near(self, x_m, y_m, station_m, horizon_m=math.inf):
+    def project_near(self, x_m, y_m, station_m, horizon_m=math.inf, floor_m=-math.inf):
         """A map point (m) projected onto the stretch around ``station_m`` (m).
 
         The stretch is the one :meth:`preview` searches (``behind_m`` before the station to
@@ -284,7 +316,7 @@ class PathTracker:
             raise ValueError(f'point and station must be finite, got {x_m}, {y_m}, '
                              f'{station_m}')
         seg, t, w, dist = self._nearest(np.array([x_m, y_m]),
-                                        self._window(station_m, horizon_m))
+                                        self._window(station_m, horizon_m, floor_m))
         d = self.polyline._d[seg]
         cross = d[0] * w[1] - d[1] * w[0]
         return Projection(station_m=float(self.polyline.stations[seg]
@@ -292,30 +324,44 @@ class PathTracker:
                           cross_track_m=math.copysign(dist, cross) if dist > 0.0 else 0.0,
                           heading_rad=float(self._seg_heading[seg]))
 
-    def preview(self, x_m, y_m, theta_rad, horizon_m=math.inf):
+    def _signed_offset(self, seg, t, w, dist, first, last):
+        """The signed cross-track (m, left positive) of a point ``w`` from segment ``seg``'s
+        start, at parameter ``t`` and distance ``dist``: clamped to the start of the leg's
+        first segment or to the end of its last, the perpendicular distance to the
+        segment's line (a robot 3 cm short of the corner it turned at is as far from the new
+        leg as it is beside it, not 3 cm off)."""
+        d, ln = self.polyline._d[seg], self.polyline._len[seg]
+        cross = float(d[0] * w[1] - d[1] * w[0])
+        if (t <= 0.0 and seg == first) or (t >= 1.0 and seg == last):
+            return cross / ln
+        return math.copysign(dist, cross) if dist > 0.0 else 0.0
+
+    def preview(self, x_m, y_m, theta_rad, horizon_m=math.inf, floor_m=-math.inf):
         """The :class:`PathPreview` of a pose (m, m, rad); updates the station.
 
-        ``horizon_m``: the station (m) of the stop ahead (:meth:`horizon_for`): the robot's
-        projection and the preview's look-ups stay short of it."""
+        ``floor_m``, ``horizon_m``: the leg the robot is on (:meth:`leg_for`): the robot is
+        projected onto it alone, and the preview's look-ups stay short of its end."""
         if not all(math.isfinite(v) for v in (x_m, y_m, theta_rad)):
             raise ValueError(f'pose must be finite, got {x_m}, {y_m}, {theta_rad}')
         pl = self.polyline
         q = np.array([x_m, y_m])
         horizon = min(float(horizon_m), pl.length_m)
-        everything = np.nonzero(pl.stations[:-1] < horizon - 1e-9)[0]
+        # the robot's whole leg: searched at the start, and when the window lost it
+        everything = np.nonzero((pl.stations[:-1] < horizon - 1e-9)
+                                & (pl.stations[1:] > floor_m + 1e-9))[0]
         if not len(everything):
             everything = np.arange(len(pl._len))
-        segs = everything if self.station_m is None else self._window(self.station_m, horizon)
+        segs = (everything if self.station_m is None
+                else self._window(self.station_m, horizon, floor_m))
         seg, t, w, dist = self._nearest(q, segs)
         if dist > RELOCK_DISTANCE_M and len(segs) < len(everything):
             seg, t, w, dist = self._nearest(q, everything)
-        d, ln = pl._d[seg], pl._len[seg]
-        cross = d[0] * w[1] - d[1] * w[0]
-        station = float(pl.stations[seg] + t * ln)
+        station = float(pl.stations[seg] + t * pl._len[seg])
         self.station_m = station
         return PathPreview(
             x_m=float(x_m), y_m=float(y_m), theta_rad=float(theta_rad), station_m=station,
-            cross_track_m=math.copysign(dist, cross) if dist > 0.0 else 0.0,
+            cross_track_m=self._signed_offset(seg, t, w, dist, int(everything[0]),
+                                              int(everything[-1])),
             heading_error_rad=wrap_angle(float(self._seg_heading[seg]) - theta_rad),
             curvature_1pm=self.curvature_at(station), length_m=pl.length_m, tracker=self,
-            horizon_m=horizon)
+            horizon_m=horizon, floor_m=float(floor_m))

@@ -12,7 +12,7 @@ import math
 # The curvature caps (curvature_speed): the lateral acceleration of a light robot on grass
 # that keeps its wheels from side-slipping, and the pivot's own turn rate (the wheels at
 # -/+ 0.23 m/s); with v_r 0.3 m/s they bind only on bends tighter than 0.3 m radius, and
-# on faster controllers (fuzzy_pid's up to 0.88 m/s) on bends tighter than 3 m.
+# at fuzzy_pid's up to 0.88 m/s on bends tighter than 2.6 m (v^2 / a).
 DEFAULT_MAX_LATERAL_ACCEL_MPS2 = 0.3
 DEFAULT_MAX_TURN_RATE_RADPS = 1.0
 DEFAULT_CURVATURE_PREVIEW_S = 1.5

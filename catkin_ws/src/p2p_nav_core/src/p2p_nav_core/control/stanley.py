@@ -47,6 +47,8 @@ def stanley_steering(psi_e, e_left_m, speed_mps, k, k_soft, delta_max):
     used); ``k`` (1/s), ``k_soft`` (m/s); the result is clamped to +-``delta_max`` (rad).
     """
     delta = psi_e - math.atan(k * e_left_m / (k_soft + abs(speed_mps)))
+    if not math.isfinite(delta):
+        return delta            # NaN: not clamped to a full lock; the node stops on it
     return min(delta_max, max(-delta_max, delta))
 
 

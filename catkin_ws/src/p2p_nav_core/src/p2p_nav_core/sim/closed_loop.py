@@ -6,8 +6,9 @@ point_creator's tracker (eq. 1, :class:`PointTracker`), odometry_source's estima
 gate, heading-bias estimator, turn in place, controller and speed caps, and
 drive_controller's twist-to-DAC mapping (``dac_pair``), called in the graph's order at the
 graph's rates: the plant every ``step_s`` (0.01 s), the IMU at 50 Hz, the GPS at 10 Hz
-with its latency, the control cycle at 20 Hz. A field-line run of 43 s of sim time takes
-about a second here, against 43 s (or 4 s at speedup 20) for the graph.
+with its latency, the control cycle at 20 Hz. A field-line run of 44 s of sim time takes
+about 0.4 s here (about 110 x real time), against 44 s (or 6 s at speedup 20) for the
+graph.
 
 What it leaves out, and why the result still matches the graph's: the NMEA round trip
 (fake_robot writes GGA/RMC, reach_rs_driver parses them: the same positions to well under a
@@ -244,6 +245,7 @@ def run_loop(track_xy, start, settings=None, plant_params=None, gps_params=None,
             ctrl.reset()
             path.reset()
             last_control_s = None
+            last_corner = None
             if pivot.active:
                 pivot.interrupt()
         est.set_command(t, cmd)
@@ -289,12 +291,13 @@ def _control(cfg, t, est, tracker, path, pivot, ctrl, err, ang, last_control_s, 
         return (0.0, turn), '', False
     x, y, theta = est.pose
     s = est.x
-    preview = path.preview(x, y, theta, path.horizon_for(tracker.target))
+    floor, horizon = path.leg_for(tracker.target)
+    preview = path.preview(x, y, theta, horizon, floor)
     dt = controller_dt(t, last_control_s, cfg.control_period_s)
     c0 = time.perf_counter()
     out = ctrl.compute(ControlInput(x_e=err.x_e, y_e=err.y_e, theta_e=err.theta_e,
                                     omega=ang.omega, v=math.hypot(s[1], s[3]), dt=dt,
-                                    cross_track_m=preview.cross_track_m, path=preview))
+                                    path=preview))
     compute.append(time.perf_counter() - c0)
     if not (math.isfinite(out.v) and math.isfinite(out.omega)):
         return ZERO, 'non-finite command', True
