@@ -190,11 +190,11 @@ class PathTracker:
         return float(pl.stations[int(np.argmin(d2))])
 
     def leg_for(self, target_xy):
-        """(start, end) stations (m) of the leg the robot is on: between the stops around
-        the target point (x, y m; point_creator's target).
+        """(start, end) stations (m) of the leg the robot is on.
 
-        The end is the first stop at or after the target, the start the stop before it;
-        the whole path without stops or without a target (None)."""
+        The leg between the stops around the target point (x, y m; point_creator's
+        target): the end is the first stop at or after the target, the start the stop
+        before it; the whole path without stops or without a target (None)."""
         if target_xy is None or not len(self.stop_stations):
             return 0.0, self.length_m
         from_m = None if self.station_m is None else self.station_m - self.behind_m
