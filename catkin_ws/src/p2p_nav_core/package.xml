@@ -15,9 +15,10 @@
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-shapely</exec_depend>
-  <!-- filterpy is packaged by neither Debian nor Ubuntu: scripts/deps.py resolves the key
-       to the pinned PyPI requirement of scripts/requirements-pip.txt. -->
-  <exec_depend>python3-filterpy</exec_depend>
+  <!-- filterpy: test_kalman checks estimation/kalman.py's predict and update against it.
+       Packaged by neither Debian nor Ubuntu: scripts/deps.py resolves the key to the pinned
+       PyPI requirement of scripts/requirements-pip.txt. -->
+  <test_depend>python3-filterpy</test_depend>
   <!-- control/mpc.py: OSQP (pinned from PyPI: packaged by neither Debian nor Ubuntu 20.04)
        and scipy.sparse for its matrices. jinja2 and joblib are osqp's own requirements
        (osqp imports jinja2 on import): declared so that they come from apt, and pip, which

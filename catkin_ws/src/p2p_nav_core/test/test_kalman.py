@@ -2,10 +2,13 @@
 wrap, and the paper's Kalman scenario."""
 import math
 
+from filterpy.kalman import KalmanFilter
+from filterpy.kalman import update as filterpy_update
 import numpy as np
 import pytest
 
 from p2p_nav_core.estimation.kalman import (DEFAULT_MODEL, SCENARIO_STD, PoseKalman, control_matrix,
+                                            kf_predict, kf_update,
                                             kalman_scenario, scenario_truth, transition_matrix)
 from p2p_nav_core.geo.angles import wrap_angle
 
@@ -202,3 +205,44 @@ def test_position_nis_by_hand():
     assert kf.x[0] == 0.0 and kf.P[0, 0] == pytest.approx(4e-4)
     with pytest.raises(ValueError):
         kf.position_nis(math.nan, 0.0, 4e-4)
+
+
+def test_kf_update_scalar_by_hand():
+    # one state, P = 4, R = 1, z - x = 5: S = 5, K = 0.8, x = 0 + 0.8 * 5 = 4,
+    # P = (1 - 0.8)^2 * 4 + 0.8^2 * 1 = 0.16 + 0.64 = 0.8 (= (1 - K) P, Joseph or not)
+    x, p = kf_update(np.array([0.0]), np.array([[4.0]]), np.array([5.0]),
+                     np.array([[1.0]]), np.array([[1.0]]))
+    assert x[0] == pytest.approx(4.0) and p[0, 0] == pytest.approx(0.8)
+
+
+def test_kf_predict_by_hand():
+    # x = [1, 2] with F = [[1, 0.5], [0, 1]], B u = [0, 3]: x' = [2, 5];
+    # P = I: F P F' = [[1.25, 0.5], [0.5, 1]], + Q = 0.1 I
+    x, p = kf_predict(np.array([1.0, 2.0]), np.eye(2), np.array([[1.0, 0.5], [0.0, 1.0]]),
+                      np.array([[0.0], [1.0]]), np.array([3.0]), 0.1 * np.eye(2))
+    assert x.tolist() == pytest.approx([2.0, 5.0])
+    assert p.tolist() == [pytest.approx([1.35, 0.5]), pytest.approx([0.5, 1.1])]
+
+
+@pytest.mark.parametrize('seed', range(5))
+def test_kf_steps_match_filterpy(seed):
+    # the written-out steps against the library they replace, on random full matrices
+    rng = np.random.default_rng(seed)
+    a = rng.normal(size=(6, 6))
+    p = a @ a.T + 0.1 * np.eye(6)
+    x = rng.normal(size=6)
+    f, b, u = rng.normal(size=(6, 6)), rng.normal(size=(6, 2)), rng.normal(size=2)
+    q = np.diag(rng.uniform(0.01, 1.0, 6))
+    kf = KalmanFilter(dim_x=6, dim_z=6, dim_u=2)
+    kf.x, kf.P = x.copy(), p.copy()
+    kf.predict(u=u, B=b, F=f, Q=q)
+    mine = kf_predict(x, p, f, b, u, q)
+    np.testing.assert_allclose(mine[0], kf.x, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(mine[1], kf.P, rtol=1e-10, atol=1e-10)
+    h = rng.normal(size=(2, 6))
+    c = rng.normal(size=(2, 2))
+    r, z = c @ c.T + 0.1 * np.eye(2), rng.normal(size=2)
+    ref = filterpy_update(mine[0], mine[1], z, r, h)
+    got = kf_update(mine[0], mine[1], z, r, h)
+    np.testing.assert_allclose(got[0], ref[0], rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(got[1], ref[1], rtol=1e-9, atol=1e-9)

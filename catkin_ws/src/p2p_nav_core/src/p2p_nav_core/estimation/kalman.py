@@ -1,4 +1,4 @@
-"""Kalman filter of the paper's eqs. 6-9 (filterpy), and the paper's Kalman scenario.
+"""Kalman filter of the paper's eqs. 6-9, and the paper's Kalman scenario.
 
 State x = [X, vX, Y, vY, theta, omega] in the ``map`` frame (m, m/s, m, m/s, rad ENU,
 rad/s); input u = [v, omega] of the last command; observation H = I (eq. 9), applied *by
@@ -34,20 +34,25 @@ Two process models:
   eq. 7's B. Why this form: it is the Euler step of the unicycle model the controller
   assumes (x' = v cos(theta), y' = v sin(theta), theta' = omega), each motion is counted
   once, the velocities stay bounded by the commanded speed, and it stays linear (theta in
-  B is the prior estimate, as in eq. 7), so filterpy's linear filter applies. The command
+  B is the prior estimate, as in eq. 7), so the linear filter applies. The command
   is only a prior for the velocities: the process noise Q on vX, vY, omega lets the GPS
   velocity and the IMU turn rate correct it (the real robot does not drive exactly at the
   commanded speed -- the DAC fit has a dead band below 0.17 m/s).
 
 The measured comparison of the two on the paper's scenario is in ``docs/kalman.md``
 (:func:`kalman_scenario` reproduces it).
+
+The predict and update steps are :func:`kf_predict` and :func:`kf_update`, filterpy's
+``KalmanFilter.predict`` and ``filterpy.kalman.update`` (Joseph form) written out in a few
+lines of numpy (test_kalman checks them against filterpy). Why not filterpy itself: its
+package imports scipy.stats on import (0.24 s of odometry_source's 0.59 s start-up here, on
+the sim's critical path at every launch), and its KalmanFilter object copies the prior at
+every predict; the twin runs this filter thousands of times per simulated run.
 """
 from dataclasses import dataclass
 import math
 
 import numpy as np
-from filterpy.kalman import KalmanFilter
-from filterpy.kalman import update as kf_update
 
 from p2p_nav_core.control.kinematics import unicycle_arc
 from p2p_nav_core.geo.angles import wrap_angle
@@ -111,6 +116,34 @@ def _as_cov(cov, n, what):
     return c
 
 
+def kf_predict(x, p, f, b, u, q):
+    """Eq. 6: the prior (F x + B u, F P F' + Q) of state ``x`` and covariance ``p``."""
+    return f @ x + b @ u, f @ p @ f.T + q
+
+
+def kf_update(x, p, z, r, h):
+    """The linear update of (``x``, ``p``) by measurement ``z`` = H x + noise of covariance R.
+
+    K = P H' S^-1 with S = H P H' + R, x + K (z - H x), and P in Joseph form,
+    (I - K H) P (I - K H)' + K R K', which stays symmetric and positive semi-definite with
+    rounding (filterpy.kalman.update's choice too). S^-1 is applied by a solve, not an
+    inverse: S is symmetric, so P H' S^-1 = (S^-1 H P)'."""
+    pht = p @ h.T
+    k = np.linalg.solve(h @ pht + r, pht.T).T
+    i_kh = np.eye(len(x)) - k @ h
+    return x + k @ (z - h @ x), i_kh @ p @ i_kh.T + k @ r @ k.T
+
+
+class _Gaussian:
+    """The filter's state: mean ``x`` (6) and covariance ``P`` (6x6)."""
+
+    __slots__ = ('x', 'P')
+
+    def __init__(self, x, p):
+        self.x = x
+        self.P = p
+
+
 class PoseKalman:
     """The eqs. 6-9 filter of the state [X, vX, Y, vY, theta, omega] (module doc).
 
@@ -144,12 +177,8 @@ class PoseKalman:
         x0 = np.asarray(x0, dtype=float).reshape(DIM_X)
         if not np.all(np.isfinite(x0)):
             raise ValueError('initial state must be finite')
-        kf = KalmanFilter(dim_x=DIM_X, dim_z=DIM_X, dim_u=2)
-        kf.x = x0.copy()
+        kf = _Gaussian(x0.copy(), _as_cov(p0, DIM_X, 'initial covariance P0'))
         kf.x[ITH] = wrap_angle(kf.x[ITH])
-        kf.P = _as_cov(p0, DIM_X, 'initial covariance P0')
-        kf.Q = self.q.copy()
-        kf.H = np.eye(DIM_X)
         self._kf = kf
 
     def _require(self):
@@ -175,8 +204,9 @@ class PoseKalman:
         if not np.all(np.isfinite(u)):
             raise ValueError('command u must be finite')
         theta = kf.x[ITH]
-        kf.predict(u=u, B=control_matrix(theta, ts, self.model),
-                   F=transition_matrix(ts, self.model), Q=self._scaled_q(q_scale))
+        kf.x, kf.P = kf_predict(kf.x, kf.P, transition_matrix(ts, self.model),
+                                control_matrix(theta, ts, self.model), u,
+                                self._scaled_q(q_scale))
         kf.x[ITH] = wrap_angle(kf.x[ITH])
 
     def _scaled_q(self, q_scale):
@@ -210,7 +240,7 @@ class PoseKalman:
             h[row, i] = 1.0
             if i == ITH:
                 # Wrapped heading residual: move z next to the estimate so that
-                # z - H x = wrap(z - theta) inside filterpy's update.
+                # z - H x = wrap(z - theta) inside the update.
                 z[row] = kf.x[ITH] + wrap_angle(z[row] - kf.x[ITH])
         kf.x, kf.P = kf_update(kf.x, kf.P, z, r, h)
         kf.x[ITH] = wrap_angle(kf.x[ITH])
