@@ -51,7 +51,7 @@ import time
 import numpy as np
 import rospy
 import tf2_ros
-from geometry_msgs.msg import PointStamped, TransformStamped, Twist, TwistStamped
+from geometry_msgs.msg import TransformStamped, Twist, TwistStamped
 from nav_msgs.msg import Odometry, Path
 from sensor_msgs.msg import NavSatFix
 from std_msgs.msg import Bool, String
@@ -146,7 +146,7 @@ class OdometrySourceNode:
         self._decision = None       # the fix-type policy's last Decision
         self._speed_cap = NO_CAP        # the last cycle's cap (m/s), why, what
         self._cap_logged = ''           # the kind of cap last logged ('' none; not 'bend')
-        self._target = None             # point_creator's target_point (x, y), map frame
+        self._target = None             # the target of the last point answer (x, y), map frame
         dead_band_mps = -DAC_OFFSET / DAC_GAIN_PER_MPS
         for name in ('float_speed_mps', 'end_speed_mps'):
             if getattr(cfg, name) <= dead_band_mps:
@@ -219,7 +219,6 @@ class OdometrySourceNode:
         self.status_pub = rospy.Publisher('run_status', RunStatus, queue_size=1, latch=True)
         self.marker_pub = rospy.Publisher('run_status_marker', Marker, queue_size=1)
         rospy.Subscriber('reference_path', Path, self._on_path, queue_size=1)
-        rospy.Subscriber('target_point', PointStamped, self._on_target, queue_size=1)
         rospy.Subscriber('stop_points', Path, self._on_stops, queue_size=1)
         self.diagnostics = diagnostics.start(runtime, rospy.resolve_name('cmd_vel'),
                                              [('control', self._diagnose)])
@@ -271,9 +270,6 @@ class OdometrySourceNode:
         with self._lock:
             self._vel = (msg, rospy.get_rostime())
             self._vel_new = True
-
-    def _on_target(self, msg):
-        self._target = (msg.point.x, msg.point.y)
 
     def _on_gnss(self, msg):
         with self._lock:
@@ -671,6 +667,11 @@ class OdometrySourceNode:
             if self._complete_event.wait(COMPLETE_GRACE_S):
                 return ZERO, 'track complete'
             return ZERO, f'point service failed: {e}'
+        # the target from the answer itself (eq. 1's errors to it, in the robot frame of the
+        # pose asked with), not target_point, which can be a cycle old (it was, when it came
+        # after this cycle's stop check: a race; and it cost a message per cycle)
+        c, s = math.cos(theta), math.sin(theta)
+        self._target = (x + c * err.x_e - s * err.y_e, y + s * err.x_e + c * err.y_e)
         # the target just left a corner (point_creator's stop): turn in place down to the
         # exit threshold, also for a corner below pivot_enter_rad (PivotTurn.arm)
         stop = self._stop_ahead()
@@ -697,11 +698,7 @@ class OdometrySourceNode:
         state = self.estimator.x
         path = self._path
         if path is not None:
-            # the target from the answer itself (eq. 1's errors to it, in the robot frame
-            # of the pose asked with), not target_point, which can be a cycle old
-            c, s = math.cos(theta), math.sin(theta)
-            target = (x + c * err.x_e - s * err.y_e, y + s * err.x_e + c * err.y_e)
-            floor, horizon = path.leg_for(target)
+            floor, horizon = path.leg_for(self._target)
             self._preview = preview = path.preview(x, y, theta, horizon, floor)
         else:
             self._preview = preview = None
