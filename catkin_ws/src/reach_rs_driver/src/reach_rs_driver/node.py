@@ -94,6 +94,7 @@ class ReachRsDriver:
         self.stamp_source = cfg.stamp_source
         self.gst_pairing = GstPairing(cfg.gst_max_age_s)
 
+        self._stats_logged_s = None     # ROS time of the last counters line
         self.counts = {'lines': 0, 'fixes': 0, 'no_fix': 0, 'vel': 0, 'no_fix_vel': 0,
                        'standstill': 0, 'time_ref': 0, 'ignored': 0, 'rejected': 0,
                        'gst': 0, 'gst_covariance': 0}
@@ -188,7 +189,14 @@ class ReachRsDriver:
         stamp = rospy.get_rostime()
         for line in lines:
             self.handle_line(line, stamp)
-        rospy.loginfo_throttle(STATS_PERIOD_S, f'reach_rs_driver: {self.stats_text()}')
+        # the counters every STATS_PERIOD_S (and at the first lines, or when ROS time went
+        # back), built only then: rospy's loginfo_throttle would build the text and find
+        # its caller (inspect) for every batch of lines
+        now_s = stamp.to_sec()
+        last = self._stats_logged_s
+        if last is None or not 0.0 <= now_s - last < STATS_PERIOD_S:
+            self._stats_logged_s = now_s
+            rospy.loginfo(f'reach_rs_driver: {self.stats_text()}')
 
     def handle_line(self, line, stamp):
         """Parse one complete line received at ROS time ``stamp`` and publish."""
