@@ -158,6 +158,26 @@ def test_the_mean_heading_over_a_window_is_the_trapezoid_integral_of_the_samples
         grid = [t0] + [tk for tk in kept_t if t0 < tk < t1] + [t1]
         y = np.interp(grid, kept_t, kept_y)
         expected = float(np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(grid)) / (t1 - t0))
-        got = est._mean_heading(t0, t1)
+        a, b = est._heading_at(t0), est._heading_at(t1)
+        got = (b[1] - a[1]) / (t1 - t0)
         assert got - est._headings[0][1] == pytest.approx(expected - kept_y[0], abs=1e-9)
-    assert est._mean_heading(kept_t[0] - 1.0, kept_t[-1]) is None     # outside the history
+    assert est._heading_at(kept_t[0] - 1.0) is None     # outside the history
+
+
+def test_a_fix_keeps_the_heading_at_its_time_while_the_history_is_the_same():
+    """What a fix kept from its arrival is what the history gives at its time later, with
+    more headings after it; once the history started again (time went back), it is not
+    used: the new history's integrals do not continue the old ones."""
+    est = HeadingBiasEstimator()
+    for k in range(200):                # 4 s of a turn at 0.2 rad/s, at 50 Hz
+        t = 0.02 * k
+        est.add_heading(t, 0.2 * t)
+        if k % 5 == 2 and k > 2:        # a fix at 10 Hz, stamped 40 ms back
+            est.add_fix(t - 0.04, 0.3 * t, 0.0, 0.01)
+    assert len(est._fixes) > 10
+    for f in est._fixes:
+        assert f[3] is not None
+        assert est._at_fix(f) == pytest.approx(est._heading_at(f[0]), abs=1e-12)
+    est.add_heading(1.0, 0.0)           # time went back: a new history from t = 1 s
+    f = est._fixes[-1]                  # at about 3.9 s: outside the new history
+    assert est._at_fix(f) is None

@@ -180,13 +180,16 @@ class PathTracker:
         only when none of them is within 1 cm: where the path passes a point twice (a
         closed track's start and end), the pass ahead is the one meant."""
         pl = self.polyline
-        d2 = (pl.points[:, 0] - x_m) ** 2 + (pl.points[:, 1] - y_m) ** 2
         if from_m is not None:
-            ahead = np.nonzero(pl.stations >= from_m - 1e-9)[0]
-            if len(ahead):
-                i = int(ahead[np.argmin(d2[ahead])])
-                if d2[i] <= 1e-4:
-                    return float(pl.stations[i])
+            # the vertices at or after from_m: a tail of the ascending stations
+            i0 = int(np.searchsorted(pl.stations, from_m - 1e-9, side='left'))
+            if i0 < len(pl.stations):
+                pts = pl.points[i0:]
+                d2 = (pts[:, 0] - x_m) ** 2 + (pts[:, 1] - y_m) ** 2
+                k = int(np.argmin(d2))
+                if d2[k] <= 1e-4:
+                    return float(pl.stations[i0 + k])
+        d2 = (pl.points[:, 0] - x_m) ** 2 + (pl.points[:, 1] - y_m) ** 2
         return float(pl.stations[int(np.argmin(d2))])
 
     def leg_for(self, target_xy):
@@ -228,7 +231,7 @@ class PathTracker:
         """The path's point (x, y) at arc length ``station_m`` (m), clamped to the path."""
         pl = self.polyline
         s = min(max(float(station_m), 0.0), pl.length_m)
-        i = int(np.clip(np.searchsorted(pl.stations, s, side='right') - 1, 0, len(pl._len) - 1))
+        i = min(max(int(np.searchsorted(pl.stations, s, side='right')) - 1, 0), len(pl._len) - 1)
         t = (s - pl.stations[i]) / pl._len[i]
         return (float(pl.points[i, 0] + t * pl._d[i, 0]),
                 float(pl.points[i, 1] + t * pl._d[i, 1]))
@@ -248,7 +251,9 @@ class PathTracker:
         """The largest |curvature| (1/m) between two arc lengths (m), ends included."""
         st = self.polyline.stations
         lo, hi = sorted((float(from_m), float(to_m)))
-        inside = np.abs(self._curvature[(st >= lo) & (st <= hi)])
+        # the vertices in [lo, hi]: a slice of the ascending stations
+        inside = np.abs(self._curvature[np.searchsorted(st, lo, side='left'):
+                                        np.searchsorted(st, hi, side='right')])
         ends = max(abs(self.curvature_at(lo)), abs(self.curvature_at(hi)))
         return float(max(inside.max(initial=0.0), ends))
 
@@ -279,29 +284,38 @@ class PathTracker:
         t = min(max((-qb + math.sqrt(disc)) / (2.0 * qa), 0.0), 1.0)
         return float(a[0] + t * seg[0]), float(a[1] + t * seg[1])
 
+    def _leg(self, horizon_m=math.inf, floor_m=-math.inf):
+        """(first, end) segment indices of the leg [``floor_m``, ``horizon_m``] (m): the
+        segments that start before the horizon and end after the floor; all of them when
+        none does. Found by bisection (the stations ascend), not by a scan per cycle."""
+        st = self.polyline.stations
+        lo = int(np.searchsorted(st[1:], floor_m + 1e-9, side='right'))
+        hi = int(np.searchsorted(st[:-1], horizon_m - 1e-9, side='left'))
+        return (lo, hi) if lo < hi else (0, len(st) - 1)
+
     def _window(self, station_m, horizon_m=math.inf, floor_m=-math.inf):
-        """The segments from ``behind_m`` before ``station_m`` (m) to ``window_m`` after
-        it, within the leg [``floor_m``, ``horizon_m``] (m); the leg's (or all) segments
-        when none is there."""
-        pl = self.polyline
-        leg = (pl.stations[:-1] < horizon_m - 1e-9) & (pl.stations[1:] > floor_m + 1e-9)
-        segs = np.nonzero(leg & (pl.stations[1:] >= station_m - self.behind_m)
-                          & (pl.stations[:-1] <= station_m + self.window_m))[0]
-        if not len(segs):
-            segs = np.nonzero(leg)[0]
-        return segs if len(segs) else np.arange(len(pl._len))
+        """(first, end) segment indices from ``behind_m`` before ``station_m`` (m) to
+        ``window_m`` after it, within the leg [``floor_m``, ``horizon_m``] (m); the leg's
+        (or all) segments when none is there."""
+        st = self.polyline.stations
+        lo, hi = self._leg(horizon_m, floor_m)
+        w_lo = int(np.searchsorted(st[1:], station_m - self.behind_m, side='left'))
+        w_hi = int(np.searchsorted(st[:-1], station_m + self.window_m, side='right'))
+        lo2, hi2 = max(lo, w_lo), min(hi, w_hi)
+        return (lo2, hi2) if lo2 < hi2 else (lo, hi)
 
     def _nearest(self, q, segs):
-        """(segment, its parameter, offset from its start, distance) of the nearest of
-        ``segs`` to the point ``q``."""
+        """(segment, its parameter, offset from its start, distance) of the nearest of the
+        segments ``segs`` = (first, end) to the point ``q``."""
         pl = self.polyline
-        a, d, ln = pl.points[segs], pl._d[segs], pl._len[segs]
+        lo, hi = segs
+        a, d, ln = pl.points[lo:hi], pl._d[lo:hi], pl._len[lo:hi]
         w = q - a
-        t = np.clip((w[:, 0] * d[:, 0] + w[:, 1] * d[:, 1]) / ln ** 2, 0.0, 1.0)
+        t = np.minimum(np.maximum((w[:, 0] * d[:, 0] + w[:, 1] * d[:, 1]) / ln ** 2, 0.0), 1.0)
         cx, cy = a[:, 0] + t * d[:, 0], a[:, 1] + t * d[:, 1]
         d2 = (q[0] - cx) ** 2 + (q[1] - cy) ** 2
         k = int(np.argmin(d2))
-        return int(segs[k]), float(t[k]), w[k], math.sqrt(float(d2[k]))
+        return lo + k, float(t[k]), w[k], math.sqrt(float(d2[k]))
 
     def project_near(self, x_m, y_m, station_m, horizon_m=math.inf, floor_m=-math.inf):
         """A map point (m) projected onto the stretch around ``station_m`` (m).
@@ -347,21 +361,18 @@ class PathTracker:
         q = np.array([x_m, y_m])
         horizon = min(float(horizon_m), pl.length_m)
         # the robot's whole leg: searched at the start, and when the window lost it
-        everything = np.nonzero((pl.stations[:-1] < horizon - 1e-9)
-                                & (pl.stations[1:] > floor_m + 1e-9))[0]
-        if not len(everything):
-            everything = np.arange(len(pl._len))
+        everything = self._leg(horizon, floor_m)
         segs = (everything if self.station_m is None
                 else self._window(self.station_m, horizon, floor_m))
         seg, t, w, dist = self._nearest(q, segs)
-        if dist > RELOCK_DISTANCE_M and len(segs) < len(everything):
+        if dist > RELOCK_DISTANCE_M and segs[1] - segs[0] < everything[1] - everything[0]:
             seg, t, w, dist = self._nearest(q, everything)
         station = float(pl.stations[seg] + t * pl._len[seg])
         self.station_m = station
         return PathPreview(
             x_m=float(x_m), y_m=float(y_m), theta_rad=float(theta_rad), station_m=station,
-            cross_track_m=self._signed_offset(seg, t, w, dist, int(everything[0]),
-                                              int(everything[-1])),
+            cross_track_m=self._signed_offset(seg, t, w, dist, everything[0],
+                                              everything[1] - 1),
             heading_error_rad=wrap_angle(float(self._seg_heading[seg]) - theta_rad),
             curvature_1pm=self.curvature_at(station), length_m=pl.length_m, tracker=self,
             horizon_m=horizon, floor_m=float(floor_m))

@@ -84,10 +84,15 @@ class HeadingBiasEstimator:
         self.bias_rad = 0.0
         self.updates = 0            # chords taken
         self.rejected = 0           # chords outside the gate
-        self._fixes = deque()       # (t, x, y)
+        # (t, x, y, (epoch, _heading_at(t)) when the history covered t at the fix, else None)
+        self._fixes = deque()
         # (t, unwrapped yaw, integral of the yaw from the first kept sample to t): a chord's
         # mean heading is a difference of two integrals, not a sum over the history
         self._headings = deque()
+        # the history's epoch: a new one each time it starts again, whose integrals do not
+        # continue the old ones (a fix keeps the integral at its time with its epoch, so
+        # that a chord looks up each fix once, not at every later fix)
+        self._epoch = 0
 
     def reset_history(self):
         """Forget the fixes and headings (a new map frame, a filter reset).
@@ -95,6 +100,7 @@ class HeadingBiasEstimator:
         The estimate, the IMU's, stays."""
         self._fixes.clear()
         self._headings.clear()
+        self._epoch += 1
 
     def corrected(self, yaw_rad):
         """The heading with the estimated bias removed, wrapped to (-pi, pi]."""
@@ -108,6 +114,7 @@ class HeadingBiasEstimator:
         if h and t_s <= h[-1][0]:
             if t_s < h[-1][0]:          # time went back: start again
                 h.clear()
+                self._epoch += 1
             else:
                 return
         integral = 0.0
@@ -136,25 +143,32 @@ class HeadingBiasEstimator:
         yaw = y0 if t1 == t0 else y0 + (y1 - y0) * (t_s - t0) / (t1 - t0)
         return yaw, i0 + 0.5 * (y0 + yaw) * (t_s - t0)
 
+    def _at_fix(self, fix):
+        """:meth:`_heading_at` the fix's time: kept from when it came, while the history is
+        the same one (the same values: a later heading does not move an interpolation
+        between two earlier ones)."""
+        kept = fix[3]
+        if kept is not None and kept[0] == self._epoch:
+            return kept[1]
+        return self._heading_at(fix[0])
+
     def _chord_heading(self, fixes):
-        """The distance-weighted mean unwrapped yaw over a chord's fixes, or None."""
+        """The distance-weighted mean unwrapped yaw over a chord's fixes, or None.
+
+        Between two fixes the yaw averaged over [ta, tb] of the piecewise-linear history:
+        the difference of its integrals over the time."""
         total, weight = 0.0, 0.0
-        for (ta, xa, ya), (tb, xb, yb) in zip(fixes, fixes[1:]):
-            yaw = self._mean_heading(ta, tb)
-            if yaw is None:
+        at = [self._at_fix(f) for f in fixes]
+        for k in range(len(fixes) - 1):
+            a, b = at[k], at[k + 1]
+            if a is None or b is None:
                 return None
+            (ta, xa, ya, _), (tb, xb, yb, _) = fixes[k], fixes[k + 1]
+            yaw = (b[1] - a[1]) / (tb - ta)
             step = math.hypot(xb - xa, yb - ya)
             total += yaw * step
             weight += step
         return total / weight if weight > 0.0 else None
-
-    def _mean_heading(self, t0, t1):
-        """The unwrapped yaw averaged over [t0, t1] (of the piecewise-linear history), None
-        outside the history."""
-        a, b = self._heading_at(t0), self._heading_at(t1)
-        if a is None or b is None:
-            return None
-        return (b[1] - a[1]) / (t1 - t0)
 
     def add_fix(self, t_s, x_m, y_m, sigma_m=0.0):
         """A new fix: its stamp, map-frame position (m) and standard deviation (m).
@@ -173,7 +187,8 @@ class HeadingBiasEstimator:
                 f.clear()
             else:
                 return None
-        f.append((t_s, x_m, y_m))
+        now = self._heading_at(t_s)
+        f.append((t_s, x_m, y_m, None if now is None else (self._epoch, now)))
         while f and f[0][0] < t_s - self.max_chord_s:
             f.popleft()
         fixes = list(f)
@@ -185,11 +200,11 @@ class HeadingBiasEstimator:
         if start is None:
             return None
         chord = fixes[start:]
-        t0, x0, y0 = chord[0]
+        t0, x0, y0, _ = chord[0]
         dist, dt = math.hypot(x_m - x0, y_m - y0), t_s - t0
         if dist / dt < self.min_speed_mps:
             return None
-        a, b = self._heading_at(t0), self._heading_at(t_s)
+        a, b = self._at_fix(chord[0]), now
         if a is None or b is None or abs(b[0] - a[0]) / dt > self.max_turn_rate_radps:
             return None
         yaw = self._chord_heading(chord)

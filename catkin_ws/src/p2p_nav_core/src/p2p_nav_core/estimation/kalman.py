@@ -50,6 +50,7 @@ the sim's critical path at every launch), and its KalmanFilter object copies the
 every predict; the twin runs this filter thousands of times per simulated run.
 """
 from dataclasses import dataclass
+import functools
 import math
 
 import numpy as np
@@ -66,12 +67,21 @@ DIM_X = 6
 def transition_matrix(ts, model='paper'):
     """F of the process model (eq. 7 for ``paper``) for a step of ``ts`` seconds."""
     _check_model(model)
+    return _transition(float(ts), model).copy()
+
+
+@functools.lru_cache(maxsize=64)
+def _transition(ts, model):
+    """F for (``ts``, ``model``), read-only and shared: the filter steps by a few distinct
+    ``ts`` (the cycle, the parts of one around a fix's stamp), so building it once each
+    saves a seventh of a predict."""
     f = np.eye(DIM_X)
     f[IX, IVX] = ts
     f[IY, IVY] = ts
     f[ITH, IOM] = ts
     if model == 'cv':
         f[IVX, IVX] = f[IVY, IVY] = f[IOM, IOM] = 0.0
+    f.setflags(write=False)
     return f
 
 
@@ -93,6 +103,12 @@ def control_matrix(theta, ts, model='paper'):
     return b
 
 
+def _finite(v):
+    """Whether every value of the small array ``v`` is finite (without numpy's dispatch,
+    which costs more than the check for the 2 to 6 values of a measurement)."""
+    return all(math.isfinite(e) for e in v.tolist())
+
+
 def _check_model(model):
     if model not in MODELS:
         raise ValueError(f'unknown Kalman model {model!r}; available: {list(MODELS)}')
@@ -100,6 +116,18 @@ def _check_model(model):
 
 def _as_cov(cov, n, what):
     """A scalar variance, a length-n list of variances or an n x n matrix -> n x n matrix."""
+    if isinstance(cov, (list, tuple)) and len(cov) == n and all(
+            isinstance(v, float) and 0.0 <= v < math.inf for v in cov):
+        return np.diag(cov)             # the common case, checked without numpy
+    if type(cov) is np.ndarray and cov.shape == (n, n) and n <= 2:
+        # a fix's or a velocity's covariance: checked element by element (numpy's checks
+        # cost more than the update for 2 x 2)
+        values = cov.ravel().tolist()
+        if not all(math.isfinite(v) for v in values):
+            raise ValueError(f'{what}: covariance must be finite')
+        if any(values[i * (n + 1)] < 0.0 for i in range(n)):
+            raise ValueError(f'{what}: variances must be >= 0')
+        return cov.astype(float, copy=False)
     c = np.asarray(cov, dtype=float)
     if c.ndim == 0:
         c = np.eye(n) * float(c)
@@ -129,9 +157,37 @@ def kf_update(x, p, z, r, h):
     rounding (filterpy.kalman.update's choice too). S^-1 is applied by a solve, not an
     inverse: S is symmetric, so P H' S^-1 = (S^-1 H P)'."""
     pht = p @ h.T
-    k = np.linalg.solve(h @ pht + r, pht.T).T
-    i_kh = np.eye(len(x)) - k @ h
+    s = h @ pht + r
+    if len(s) == 2:                     # a fix or a velocity: the 2x2 inverse written out
+        # (numpy's solve costs more than the rest of the update for this size)
+        a, b, c, d = s[0, 0], s[0, 1], s[1, 0], s[1, 1]
+        det = a * d - b * c
+        if not det > 0.0:               # S is a covariance: positive definite or broken
+            raise np.linalg.LinAlgError(f'innovation covariance not positive definite '
+                                        f'(det {det})')
+        k = pht @ (np.array([[d, -b], [-c, a]]) / det)
+    else:
+        k = np.linalg.solve(s, pht.T).T
+    i_kh = _eye(len(x)) - k @ h
     return x + k @ (z - h @ x), i_kh @ p @ i_kh.T + k @ r @ k.T
+
+
+@functools.lru_cache(maxsize=8)
+def _eye(n):
+    """The n x n identity, read-only and shared."""
+    e = np.eye(n)
+    e.setflags(write=False)
+    return e
+
+
+@functools.lru_cache(maxsize=8)
+def _selector(idx):
+    """H of a measurement of the state components ``idx`` (a tuple): read-only, shared."""
+    h = np.zeros((len(idx), DIM_X))
+    for row, i in enumerate(idx):
+        h[row, i] = 1.0
+    h.setflags(write=False)
+    return h
 
 
 class _Gaussian:
@@ -157,6 +213,14 @@ class PoseKalman:
         _check_model(model)
         self.model = model
         self.q = _as_cov(q, DIM_X, 'process noise Q')
+        self._q_cache = (None, None)        # (q_scale, its Q) of the last scaled predict
+        # the components whose Q scales with the step (module doc of predict), and Q's
+        # diagonal when Q is diagonal
+        self._q_scaled = np.ones(DIM_X, dtype=bool)
+        if model == 'cv':
+            self._q_scaled[[IVX, IVY, IOM]] = False
+        diag = np.diag(self.q)
+        self._q_diag = diag.copy() if np.array_equal(self.q, np.diag(diag)) else None
         self._kf = None
 
     @property
@@ -201,10 +265,10 @@ class PoseKalman:
         if not (q_scale >= 0.0 and math.isfinite(q_scale)):
             raise ValueError(f'q_scale must be finite and >= 0, got {q_scale}')
         u = np.asarray(u, dtype=float).reshape(2)
-        if not np.all(np.isfinite(u)):
+        if not _finite(u):
             raise ValueError('command u must be finite')
         theta = kf.x[ITH]
-        kf.x, kf.P = kf_predict(kf.x, kf.P, transition_matrix(ts, self.model),
+        kf.x, kf.P = kf_predict(kf.x, kf.P, _transition(float(ts), self.model),
                                 control_matrix(theta, ts, self.model), u,
                                 self._scaled_q(q_scale))
         kf.x[ITH] = wrap_angle(kf.x[ITH])
@@ -212,10 +276,15 @@ class PoseKalman:
     def _scaled_q(self, q_scale):
         if q_scale == 1.0:
             return self.q
-        d = np.full(DIM_X, math.sqrt(q_scale))
-        if self.model == 'cv':
-            d[[IVX, IVY, IOM]] = 1.0
-        return self.q * np.outer(d, d)
+        if self._q_cache[0] == q_scale:     # the few scales of a cycle's parts recur
+            return self._q_cache[1]
+        if self._q_diag is not None:        # a diagonal Q (the default): scale its diagonal
+            q = np.diag(self._q_diag * np.where(self._q_scaled, q_scale, 1.0))
+        else:
+            d = np.where(self._q_scaled, math.sqrt(q_scale), 1.0)
+            q = self.q * np.outer(d, d)
+        self._q_cache = (q_scale, q)
+        return q
 
     def state(self):
         """A copy of (x, P), to :meth:`restore` later (the history of fusion at stamps)."""
@@ -232,12 +301,11 @@ class PoseKalman:
     def _update(self, idx, z, cov, what):
         kf = self._require()
         z = np.asarray(z, dtype=float).reshape(len(idx))
-        if not np.all(np.isfinite(z)):
+        if not _finite(z):
             raise ValueError(f'{what}: measurement must be finite')
         r = _as_cov(cov, len(idx), what)
-        h = np.zeros((len(idx), DIM_X))
+        h = _selector(idx)
         for row, i in enumerate(idx):
-            h[row, i] = 1.0
             if i == ITH:
                 # Wrapped heading residual: move z next to the estimate so that
                 # z - H x = wrap(z - theta) inside the update.
@@ -263,7 +331,7 @@ class PoseKalman:
         Jacobian (2 x 6)."""
         kf = self._require()
         z = np.asarray((x, y), dtype=float)
-        if not np.all(np.isfinite(z)):
+        if not _finite(z):
             raise ValueError('position: measurement must be finite')
         fx, ly = float(antenna[0]), float(antenna[1])
         c, s = math.cos(kf.x[ITH]), math.sin(kf.x[ITH])
@@ -300,7 +368,7 @@ class PoseKalman:
             return
         kf = self._require()
         z = np.asarray((vx, vy), dtype=float)
-        if not np.all(np.isfinite(z)):
+        if not _finite(z):
             raise ValueError('velocity: measurement must be finite')
         fx, ly = float(antenna[0]), float(antenna[1])
         c, s = math.cos(kf.x[ITH]), math.sin(kf.x[ITH])
