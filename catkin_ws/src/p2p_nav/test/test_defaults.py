@@ -112,6 +112,25 @@ def test_a_difference_is_caught():
     assert not same(True, 1) and not same([1.0, 2.0], [1.0])
 
 
+def test_loop_settings_defaults_equal_robot_yaml():
+    # the closed loop's LoopSettings() are the graph's defaults: the same as
+    # loop_setup.setup reads from robot.yaml and sim.yaml through the nodes' readers
+    # (gains {}: the controller's class defaults, which robot.yaml's equal)
+    import dataclasses
+    from p2p_nav import loop_setup
+    from p2p_nav_core.control import controller_class
+    from p2p_nav_core.sim.closed_loop import LoopSettings
+    track = REPO / 'catkin_ws' / 'src' / 'p2p_nav' / 'test' / 'tracks' / 'line_6m.csv'
+    _, _, read, *_ = loop_setup.setup(str(track))
+    default = LoopSettings()
+    assert read.gains == controller_class(default.controller).PARAMS
+    read = dataclasses.replace(read, gains={})
+    differ = {f.name: (getattr(default, f.name), getattr(read, f.name))
+              for f in dataclasses.fields(LoopSettings)
+              if not same(getattr(default, f.name), getattr(read, f.name))}
+    assert not differ, f'LoopSettings defaults differ from robot.yaml (code, yaml): {differ}'
+
+
 # sim.launch: what the real nodes get without any argument (roslaunch's own loader, no
 # master). The sim may only change what a simulated robot really changes.
 SIM_OVERRIDES = {

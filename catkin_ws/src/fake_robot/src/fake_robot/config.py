@@ -8,6 +8,7 @@ values are read and checked with :class:`p2p_nav_runtime.params.Params`, as in e
 """
 from dataclasses import dataclass, fields
 
+from p2p_nav_core.nmea.write import DEFAULT_HDOP
 from p2p_nav_core.sim.plant import (GPS_EVENT_KINDS, IMU_FAULT_KINDS, GpsEvent, GpsParams, ImuFault,
                                     ImuParams, PlantParams)
 from p2p_nav_runtime.params import REQUIRED, ParamError, Params
@@ -49,7 +50,7 @@ NODE_DEFAULTS = {
     'gps_port': 9001,
     'gps_rate_hz': 10.0,
     'gps_num_sats': 18,
-    'gps_hdop': 0.6,
+    'gps_hdop': DEFAULT_HDOP,
     'gps_send_gst': False,
     'gps_events': [],
     'imu_events': [],

@@ -1,13 +1,13 @@
 """imu_driver's parameters, each with its one code default (ROS-free).
 
-The heading defaults are p2p_nav_core.estimation.imu's; all equal config/robot.yaml's
-imu_driver section (a unit test compares them).
+The heading and timeout defaults are p2p_nav_core.estimation.imu's; all equal
+config/robot.yaml's imu_driver section (a unit test compares them).
 """
 from dataclasses import dataclass
 
 from p2p_nav_core.estimation.imu import (DEFAULT_MAX_QUATERNION_NORM_ERROR,
                                          DEFAULT_STD_DEV_ANG_RAD, DEFAULT_STD_DEV_OMEGA_RADPS,
-                                         ImuConfig)
+                                         DEFAULT_TIMEOUT_S, ImuConfig)
 from p2p_nav_runtime.params import ParamError
 
 
@@ -36,4 +36,4 @@ def read_config(params):
         heading = ImuConfig(**kwargs)
     except ValueError as e:      # ImuConfig names the field = the parameter
         raise ParamError(f'~{e}') from None
-    return ImuDriverConfig(heading, params.number('timeout_s', 0.2, positive=True))
+    return ImuDriverConfig(heading, params.number('timeout_s', DEFAULT_TIMEOUT_S, positive=True))

@@ -18,7 +18,9 @@ from p2p_nav_core.control.speed import (DEFAULT_CURVATURE_PREVIEW_S, DEFAULT_END
                                         DEFAULT_MAX_TURN_RATE_RADPS)
 from p2p_nav_core.estimation.heading_bias import DEFAULT_MAX_BIAS_RAD, DEFAULT_TIME_CONSTANT_S
 from p2p_nav_core.control.base import controller_class
-from p2p_nav_core.estimation.fix_gate import DEFAULT_GATE_CHI2
+from p2p_nav_core.estimation.estimator import DEFAULT_FIX_TIMEOUT_S
+from p2p_nav_core.estimation.fix_gate import (DEFAULT_CONSISTENT_FIXES, DEFAULT_GATE_CHI2,
+                                              DEFAULT_MAX_REJECTED_S)
 from p2p_nav_core.estimation.fix_policy import (ACTIONS, DEFAULT_FIX_TYPE_HOLD_S,
                                                 DEFAULT_FLOAT_SPEED_MPS, DEFAULT_ON_DGPS,
                                                 DEFAULT_ON_FLOAT, DEFAULT_ON_SINGLE)
@@ -103,8 +105,8 @@ def read_config(params):
     raises its ParamError naming the parameter."""
     rate_hz = params.number('rate_hz', 20.0, positive=True)
     fix_timeout_s = params.timeout_longer_than_period(
-        'fix_timeout_s', params.number('fix_timeout_s', 0.5, positive=True), 'rate_hz',
-        1.0 / rate_hz)
+        'fix_timeout_s', params.number('fix_timeout_s', DEFAULT_FIX_TIMEOUT_S, positive=True),
+        'rate_hz', 1.0 / rate_hz)
     service_timeout_s = params.number('service_timeout_s', 0.2, positive=True)
     map_frame = params.string('map_frame', 'map')
     base_frame = params.string('base_frame', 'base_link')
@@ -115,8 +117,8 @@ def read_config(params):
     except ValueError as e:
         raise ParamError(f'~{e}') from None
     gate_chi2 = params.number('gate_chi2', DEFAULT_GATE_CHI2, nonnegative=True)
-    max_rejected_s = params.number('max_rejected_s', 1.0, positive=True)
-    consistent_fixes = params.integer('consistent_fixes', 3, 1, 1000)
+    max_rejected_s = params.number('max_rejected_s', DEFAULT_MAX_REJECTED_S, positive=True)
+    consistent_fixes = params.integer('consistent_fixes', DEFAULT_CONSISTENT_FIXES, 1, 1000)
     name, gains = read_controller(params)
     fault_injection = params.boolean('fault_injection', False)
     pivot = {k: params.number(k, d) for k, d in (

@@ -7,12 +7,8 @@ from dataclasses import dataclass
 
 from p2p_nav_core.control.trajectory import (DEFAULT_ARRLENGTH, DEFAULT_CORNER_ANGLE_RAD,
                                              DEFAULT_CORNER_SIMPLIFY_M, DEFAULT_D_E_SWITCH,
-                                             DEFAULT_D_SWITCH_M)
+                                             DEFAULT_D_SWITCH_M, DEFAULT_END_TOLERANCE_M)
 from p2p_nav_core.geo.waypoints import DEFAULT_MAX_GAP_M
-
-#: The last point is reached this far before it along the track [m] (the rest is the
-#: robot's stop: 0.2 m/s for ~0.25 s of cycle, drive and motor lag; docs/interfaces.md)
-DEFAULT_END_TOLERANCE_M = 0.05
 from p2p_nav_runtime.params import REQUIRED, ParamError
 
 #: ``~line_offset_m`` bound (m): a nudge corrects a line recorded a little off (an antenna

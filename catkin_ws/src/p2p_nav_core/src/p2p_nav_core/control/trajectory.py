@@ -69,6 +69,11 @@ DEFAULT_D_E_TOL_M = 0.001
 DEFAULT_MAX_HEADING_DIFF_RAD = math.pi / 2
 DEFAULT_CORNER_ANGLE_RAD = 0.785          # 45 deg
 DEFAULT_CORNER_SIMPLIFY_M = 0.05
+#: point_creator's ``~end_tolerance_m``: the last point is reached this far before it along
+#: the track [m] (the rest is the robot's stop: 0.2 m/s for ~0.25 s of cycle, drive and
+#: motor lag; docs/interfaces.md). :class:`PointTracker`'s own default is None (the
+#: authors' rule).
+DEFAULT_END_TOLERANCE_M = 0.05
 #: A call whose heading changed by more than this (rad) is progress, not stagnation.
 STAGNANT_TURN_RAD = 0.01
 

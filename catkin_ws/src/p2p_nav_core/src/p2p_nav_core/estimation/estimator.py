@@ -52,8 +52,12 @@ from p2p_nav_core.estimation.kalman import DEFAULT_MODEL, PoseKalman
 from p2p_nav_core.estimation.measurements import (DEFAULT_PROCESS_NOISE,
                                                   DEFAULT_VEL_VARIANCE_M2PS2)
 
+#: odometry_source's ``~fix_timeout_s``: no fix consistent with the estimate this long
+#: stops the robot (s).
+DEFAULT_FIX_TIMEOUT_S = 0.5
 #: How far back a measurement's stamp may reach (s); older stamps are fused at the oldest
-#: cycle kept. odometry_source refuses fixes older than ~fix_timeout_s (0.5 s) anyway.
+#: cycle kept. odometry_source refuses fixes older than ~fix_timeout_s
+#: (DEFAULT_FIX_TIMEOUT_S) anyway.
 DEFAULT_HISTORY_S = 1.0
 #: A longer gap between two cycles (a stalled timer) is predicted as this (s).
 DEFAULT_MAX_PREDICT_DT_S = 1.0

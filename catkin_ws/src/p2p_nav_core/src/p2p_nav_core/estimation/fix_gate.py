@@ -4,6 +4,10 @@ import math
 
 # Chi-square(2) quantile of the fix gate: P(d^2 > 18.42) = 1e-4 for a consistent fix.
 DEFAULT_GATE_CHI2 = 18.42
+# Rejections this long re-initialise the filter (s): ten fixes at 10 Hz.
+DEFAULT_MAX_REJECTED_S = 1.0
+# Accepted fixes in a row before the estimate is trusted after a (re)start.
+DEFAULT_CONSISTENT_FIXES = 3
 
 
 class FixGate:
@@ -23,7 +27,8 @@ class FixGate:
     accepted fix, stops the robot when they go on). ``chi2`` 0 disables the gate (every
     fix accepted)."""
 
-    def __init__(self, chi2=DEFAULT_GATE_CHI2, max_rejected_s=1.0, consistent_fixes=3):
+    def __init__(self, chi2=DEFAULT_GATE_CHI2, max_rejected_s=DEFAULT_MAX_REJECTED_S,
+                 consistent_fixes=DEFAULT_CONSISTENT_FIXES):
         if not (math.isfinite(chi2) and chi2 >= 0.0):
             raise ValueError(f'gate_chi2: must be >= 0 (0 = no gate), got {chi2}')
         if not (math.isfinite(max_rejected_s) and max_rejected_s > 0.0):

@@ -27,6 +27,8 @@ AXES = {'x': 0, 'y': 1, 'z': 2}
 DEFAULT_STD_DEV_ANG_RAD = 0.01745        # 1 degree (the authors' value)
 DEFAULT_STD_DEV_OMEGA_RADPS = 0.0698     # 4 deg/s (paper's Kalman scenario)
 DEFAULT_MAX_QUATERNION_NORM_ERROR = 0.1
+#: imu_driver's ``~timeout_s``: Angle fails when no valid reading came this long (s)
+DEFAULT_TIMEOUT_S = 0.2
 
 
 class ImuInvalid(ValueError):

@@ -17,6 +17,9 @@ QUALITY_RTK_FIXED = 4
 QUALITY_RTK_FLOAT = 5
 QUALITY_ESTIMATED = 6
 
+#: The HDOP a GGA gets by default, and fake_robot's ``~gps_hdop`` default.
+DEFAULT_HDOP = 0.6
+
 
 def checksum(body):
     """XOR of the characters between '$' and '*', as two upper-case hex digits."""
@@ -61,7 +64,7 @@ def _lon_field(lon):
     return f'{deg:03d}{minutes:011.8f}', hemi
 
 
-def format_gga(stamp_s, lat, lon, quality=QUALITY_RTK_FIXED, num_sats=18, hdop=0.6,
+def format_gga(stamp_s, lat, lon, quality=QUALITY_RTK_FIXED, num_sats=18, hdop=DEFAULT_HDOP,
                alt_m=12.0, geoid_sep_m=46.0, age_s=1.0, station_id=0, talker='GN'):
     """A GGA sentence (with CRLF) at UNIX time ``stamp_s`` (UTC).
 

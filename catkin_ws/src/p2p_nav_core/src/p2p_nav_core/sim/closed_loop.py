@@ -31,17 +31,29 @@ from p2p_nav_core.control import ControlInput, make_controller
 from p2p_nav_core.control.base import controller_dt
 from p2p_nav_core.control.kinematics import dac_pair
 from p2p_nav_core.control.path import PathTracker
-from p2p_nav_core.control.pivot import PivotTurn
-from p2p_nav_core.control.speed import (DEFAULT_CURVATURE_PREVIEW_S, DEFAULT_MAX_LATERAL_ACCEL_MPS2,
+from p2p_nav_core.control.pivot import (DEFAULT_ENTER_RAD, DEFAULT_EXIT_RAD,
+                                        DEFAULT_OMEGA_RADPS, PivotTurn)
+from p2p_nav_core.control.speed import (DEFAULT_CURVATURE_PREVIEW_S, DEFAULT_END_DECEL_MPS2,
+                                        DEFAULT_END_SPEED_MPS, DEFAULT_MAX_LATERAL_ACCEL_MPS2,
                                         DEFAULT_MAX_TURN_RATE_RADPS, approach_speed,
                                         curvature_speed, limit_speed)
-from p2p_nav_core.control.trajectory import PointTracker, TrackComplete
-from p2p_nav_core.estimation.estimator import Fix, Heading, PoseEstimator, Velocity
-from p2p_nav_core.estimation.fix_gate import FixGate
-from p2p_nav_core.estimation.heading_bias import HeadingBiasEstimator
+from p2p_nav_core.control.trajectory import (DEFAULT_ARRLENGTH, DEFAULT_CORNER_ANGLE_RAD,
+                                             DEFAULT_CORNER_SIMPLIFY_M, DEFAULT_D_E_SWITCH,
+                                             DEFAULT_D_SWITCH_M, DEFAULT_END_TOLERANCE_M,
+                                             PointTracker, TrackComplete)
+from p2p_nav_core.estimation.estimator import (DEFAULT_FIX_TIMEOUT_S, Fix, Heading,
+                                               PoseEstimator, Velocity)
+from p2p_nav_core.estimation.fix_gate import (DEFAULT_CONSISTENT_FIXES, DEFAULT_GATE_CHI2,
+                                              DEFAULT_MAX_REJECTED_S, FixGate)
+from p2p_nav_core.estimation.heading_bias import (DEFAULT_MAX_BIAS_RAD, DEFAULT_TIME_CONSTANT_S,
+                                                  HeadingBiasEstimator)
+from p2p_nav_core.estimation.imu import DEFAULT_TIMEOUT_S as DEFAULT_IMU_TIMEOUT_S
 from p2p_nav_core.estimation.imu import heading_from_imu
-from p2p_nav_core.estimation.measurements import angle_variances
+from p2p_nav_core.estimation.kalman import DEFAULT_MODEL
+from p2p_nav_core.estimation.measurements import DEFAULT_PROCESS_NOISE, angle_variances
 from p2p_nav_core.geo.angles import yaw_to_quaternion
+from p2p_nav_core.nmea.parse import DEFAULT_EPE_BY_QUALITY
+from p2p_nav_core.nmea.write import DEFAULT_HDOP, QUALITY_RTK_FIXED
 from p2p_nav_core.sim.plant import (DiffDrivePlant, GpsModel, GpsParams, ImuModel, ImuParams,
                                     PlantParams, SimRandom, StateHistory)
 
@@ -59,32 +71,33 @@ class LoopSettings:
     control_period_s: float = 0.05         # odometry_source 1 / rate_hz
     gps_rate_hz: float = 10.0               # fake_robot gps_rate_hz
     imu_rate_hz: float = 50.0               # fake_robot imu_rate_hz
-    fix_sigma_m: float = 0.6 * 0.02         # reach_rs_driver HDOP x epe_quality4 (RTK fixed)
+    # reach_rs_driver's sigma of an RTK-fixed GGA: HDOP (fake_robot's) x epe_quality4
+    fix_sigma_m: float = DEFAULT_HDOP * DEFAULT_EPE_BY_QUALITY[QUALITY_RTK_FIXED]
     controller: str = 'smc'
     gains: dict = field(default_factory=dict)
-    arrlength: int = 30                     # point_creator
-    d_switch: float = 0.5
-    d_e_switch: int = 100
-    end_tolerance_m: float = 0.05
-    corner_angle_rad: float = 0.785
-    corner_simplify_m: float = 0.05
-    kalman_model: str = 'cv'                # odometry_source
-    process_noise: tuple = (1.0e-4, 0.25, 1.0e-4, 0.25, 1.0, 1.0)
-    gate_chi2: float = 18.42
-    max_rejected_s: float = 1.0
-    consistent_fixes: int = 3
-    fix_timeout_s: float = 0.5
-    imu_timeout_s: float = 0.2              # imu_driver timeout_s
-    end_decel_mps2: float = 0.1
-    end_speed_mps: float = 0.2
+    arrlength: int = DEFAULT_ARRLENGTH      # point_creator
+    d_switch: float = DEFAULT_D_SWITCH_M
+    d_e_switch: int = DEFAULT_D_E_SWITCH
+    end_tolerance_m: float = DEFAULT_END_TOLERANCE_M
+    corner_angle_rad: float = DEFAULT_CORNER_ANGLE_RAD
+    corner_simplify_m: float = DEFAULT_CORNER_SIMPLIFY_M
+    kalman_model: str = DEFAULT_MODEL       # odometry_source
+    process_noise: tuple = DEFAULT_PROCESS_NOISE
+    gate_chi2: float = DEFAULT_GATE_CHI2
+    max_rejected_s: float = DEFAULT_MAX_REJECTED_S
+    consistent_fixes: int = DEFAULT_CONSISTENT_FIXES
+    fix_timeout_s: float = DEFAULT_FIX_TIMEOUT_S
+    imu_timeout_s: float = DEFAULT_IMU_TIMEOUT_S    # imu_driver timeout_s
+    end_decel_mps2: float = DEFAULT_END_DECEL_MPS2
+    end_speed_mps: float = DEFAULT_END_SPEED_MPS
     max_lateral_accel_mps2: float = DEFAULT_MAX_LATERAL_ACCEL_MPS2
     max_turn_rate_radps: float = DEFAULT_MAX_TURN_RATE_RADPS
     curvature_preview_s: float = DEFAULT_CURVATURE_PREVIEW_S
-    pivot_enter_rad: float = 1.0
-    pivot_exit_rad: float = 0.15
-    pivot_omega_radps: float = 1.0
-    heading_bias_time_constant_s: float = 20.0
-    heading_bias_max_rad: float = 0.35
+    pivot_enter_rad: float = DEFAULT_ENTER_RAD
+    pivot_exit_rad: float = DEFAULT_EXIT_RAD
+    pivot_omega_radps: float = DEFAULT_OMEGA_RADPS
+    heading_bias_time_constant_s: float = DEFAULT_TIME_CONSTANT_S
+    heading_bias_max_rad: float = DEFAULT_MAX_BIAS_RAD
     antenna_x_m: float = 0.0
     antenna_y_m: float = 0.0
     allow_pivot: bool = True                # drive_controller
