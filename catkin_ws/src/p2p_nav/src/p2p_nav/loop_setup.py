@@ -1,6 +1,7 @@
 """The ROS-free closed loop (p2p_nav_core.sim.closed_loop) set up as sim.launch sets up the
 graph: config/robot.yaml and config/sim.yaml read through the nodes' own config readers
-(fake_robot, point_creator, odometry_source), the track loaded as point_creator loads it.
+(fake_robot, point_creator, odometry_source, reach_rs_driver, imu_driver, drive_controller),
+the track loaded as point_creator loads it.
 
 So the loop runs on the very parameters the graph runs on, and an edit of robot.yaml moves
 both. Overrides are per node, by parameter name, as ``<param>`` tags in a launch file give
@@ -10,14 +11,18 @@ import os
 
 import yaml
 
+from drive_controller.config import read_config as read_drive_config
 from fake_robot.config import read_config as read_sim_config
 from fake_robot.run_judge import RunJudge
+from imu_driver.config import read_config as read_imu_config
 from odometry_source.config import read_config as read_odometry_config
+from p2p_nav_core.nmea.write import QUALITY_RTK_FIXED
 from p2p_nav_core.sim.closed_loop import LoopSettings, run_loop
 from p2p_nav_core.sim.plant import start_pose
 from p2p_nav_runtime.params import Params
 from point_creator.config import read_config as read_point_config
 from point_creator.track import load_map_track
+from reach_rs_driver.config import read_config as read_reach_config
 
 PACKAGE = os.path.abspath(os.path.join(os.path.dirname(__file__), '..', '..'))
 ROBOT_YAML = os.path.join(PACKAGE, 'config', 'robot.yaml')
@@ -53,8 +58,11 @@ def setup(track_file, seed=1, overrides=None, robot_yaml=ROBOT_YAML, sim_yaml=SI
     od = dict(robot.get('odometry_source', {}), **over.get('odometry_source', {}))
     od_cfg = read_odometry_config(Params(_getter(od)))
     dc = dict(robot.get('drive_controller', {}), **over.get('drive_controller', {}))
+    dc_cfg = read_drive_config(Params(_getter(dc)))
     imu = dict(robot.get('imu_driver', {}), **over.get('imu_driver', {}))
+    imu_cfg = read_imu_config(Params(_getter(imu)))
     reach = dict(robot.get('reach_rs_driver', {}), **over.get('reach_rs_driver', {}))
+    reach_cfg = read_reach_config(Params(_getter(reach)))
     track = load_map_track(track_file, pc_cfg.datum_lat, pc_cfg.datum_lon, pc_cfg.d_traject,
                            pc_cfg.max_gap_m, pc_cfg.corner_angle_rad, pc_cfg.corner_simplify_m)
     xy = track.points_xy
@@ -63,14 +71,14 @@ def setup(track_file, seed=1, overrides=None, robot_yaml=ROBOT_YAML, sim_yaml=SI
     settings = LoopSettings(
         control_period_s=od_cfg.period_s, gps_rate_hz=sim_cfg.gps_rate_hz,
         imu_rate_hz=sim_cfg.imu_rate_hz,
-        fix_sigma_m=float(sim.get('gps_hdop', 0.6)) * float(reach.get('epe_quality4', 0.02)),
+        fix_sigma_m=sim_cfg.gps_hdop * reach_cfg.epe_by_quality[QUALITY_RTK_FIXED],
         controller=od_cfg.controller, gains=dict(od_cfg.gains),
         arrlength=pc_cfg.arrlength, d_switch=pc_cfg.d_switch, d_e_switch=pc_cfg.d_e_switch,
         end_tolerance_m=pc_cfg.end_tolerance_m, corner_angle_rad=pc_cfg.corner_angle_rad,
         corner_simplify_m=pc_cfg.corner_simplify_m, kalman_model=od_cfg.kalman_model,
         process_noise=tuple(od_cfg.process_noise), gate_chi2=od_cfg.gate_chi2,
         max_rejected_s=od_cfg.max_rejected_s, consistent_fixes=od_cfg.consistent_fixes,
-        fix_timeout_s=od_cfg.fix_timeout_s, imu_timeout_s=float(imu.get('timeout_s', 0.2)),
+        fix_timeout_s=od_cfg.fix_timeout_s, imu_timeout_s=imu_cfg.timeout_s,
         end_decel_mps2=od_cfg.end_decel_mps2, end_speed_mps=od_cfg.end_speed_mps,
         max_lateral_accel_mps2=od_cfg.max_lateral_accel_mps2,
         max_turn_rate_radps=od_cfg.max_turn_rate_radps,
@@ -80,7 +88,7 @@ def setup(track_file, seed=1, overrides=None, robot_yaml=ROBOT_YAML, sim_yaml=SI
         heading_bias_time_constant_s=od_cfg.heading_bias_time_constant_s,
         heading_bias_max_rad=od_cfg.heading_bias_max_rad,
         antenna_x_m=od_cfg.antenna_x_m, antenna_y_m=od_cfg.antenna_y_m,
-        allow_pivot=bool(dc.get('allow_pivot', True)))
+        allow_pivot=dc_cfg.allow_pivot)
     return xy, start, settings, sim_cfg.plant, sim_cfg.gps, sim_cfg.imu
 
 
