@@ -1,4 +1,4 @@
-"""The controller interface: registry, parameters, angle wrapping."""
+"""The controller interface: registry, parameters, angle wrapping; the closed loop on a line."""
 import math
 
 import pytest
@@ -43,3 +43,17 @@ def test_registry_and_live_parameters():
         c.set_params(kp=float('inf'))
     with pytest.raises(ValueError, match='unknown controller'):
         make_controller('nope')
+
+
+@pytest.mark.parametrize('with_path', [True, False])
+@pytest.mark.parametrize('name, params', [
+    ('pure_pursuit', {'lookahead_m': 0.6}),     # test_pure_pursuit.py's HAND
+    ('stanley', {'wheelbase_m': 0.5}),          # test_stanley.py's HAND
+], ids=['pure_pursuit', 'stanley'])
+def test_closed_loop_converges_on_a_straight_line(line_loop, name, params, with_path):
+    # 0.3 m right of the line heading 10 deg further right, 16 m: measured 0.0 mm at the end
+    run = line_loop(make_controller(name, **params), with_path=with_path)
+    assert run.station_m[-1] > 15.0
+    assert abs(run.cross_track_m[-1]) < 0.02
+    assert run.final_offset_m(4.0) < 0.002
+    assert max(abs(run.cross_track_m)) < 0.32            # no overshoot beyond the start

@@ -113,16 +113,6 @@ def test_invalid_parameters_are_refused(params, match):
         make_controller('pure_pursuit', **params)
 
 
-@pytest.mark.parametrize('with_path', [True, False])
-def test_closed_loop_converges_on_a_straight_line(line_loop, with_path):
-    # 0.3 m right of the line heading 10 deg further right, 16 m: measured 0.0 mm at the end
-    run = line_loop(make_controller('pure_pursuit'), with_path=with_path)
-    assert run.station_m[-1] > 15.0
-    assert abs(run.cross_track_m[-1]) < 0.02
-    assert run.final_offset_m(4.0) < 0.002
-    assert max(abs(run.cross_track_m)) < 0.32            # no overshoot beyond the start
-
-
 def test_a_wheel_mismatch_leaves_about_a_centimetre(line_loop):
     # the 3 % mismatch turns the robot 0.03 * 0.3 / 0.46 = 0.0196 rad/s; pure pursuit
     # left, and balances it where v * 2 d / L^2 = that: d = 0.03 * 0.36 / 0.92 = 11.7 mm
