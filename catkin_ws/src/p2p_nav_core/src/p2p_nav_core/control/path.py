@@ -147,6 +147,7 @@ class PathTracker:
         path is its end.
         """
         pl = self.polyline
+        self._target_station = None     # leg_for's (target, its station): legs change now
         st, prev = [], 0.0
         for x, y in stops_xy:
             prev = self.station_of(x, y, from_m=prev)
@@ -201,7 +202,13 @@ class PathTracker:
         if target_xy is None or not len(self.stop_stations):
             return 0.0, self.length_m
         from_m = None if self.station_m is None else self.station_m - self.behind_m
-        s = self.station_of(*target_xy, from_m=from_m)
+        cached = self._target_station
+        if (cached is not None and cached[0] == target_xy and from_m is not None
+                and cached[1] >= from_m - 1e-9):
+            s = cached[1]                   # the same target, still ahead: the same vertex
+        else:
+            s = self.station_of(*target_xy, from_m=from_m)
+            self._target_station = (tuple(target_xy), s)
         ahead = self.stop_stations[self.stop_stations >= s - 1e-6]
         behind = self.stop_stations[self.stop_stations < s - 1e-6]
         return (float(behind[-1]) if len(behind) else 0.0,
@@ -214,6 +221,7 @@ class PathTracker:
     def reset(self):
         """Forget the station: the next :meth:`preview` searches the whole path."""
         self.station_m = None
+        self._target_station = None
 
     @property
     def length_m(self):

@@ -116,6 +116,8 @@ def _check_model(model):
 
 def _as_cov(cov, n, what):
     """A scalar variance, a length-n list of variances or an n x n matrix -> n x n matrix."""
+    if isinstance(cov, float) and 0.0 <= cov < math.inf:
+        return _eye(n) * cov            # one variance for every component
     if isinstance(cov, (list, tuple)) and len(cov) == n and all(
             isinstance(v, float) and 0.0 <= v < math.inf for v in cov):
         return np.diag(cov)             # the common case, checked without numpy
@@ -221,6 +223,9 @@ class PoseKalman:
             self._q_scaled[[IVX, IVY, IOM]] = False
         diag = np.diag(self.q)
         self._q_diag = diag.copy() if np.array_equal(self.q, np.diag(diag)) else None
+        # a diagonal Q at scale k: _q_fixed + k * _q_scaling
+        self._q_fixed = np.where(self._q_scaled, 0.0, diag)
+        self._q_scaling = np.where(self._q_scaled, diag, 0.0)
         self._kf = None
 
     @property
@@ -279,7 +284,7 @@ class PoseKalman:
         if self._q_cache[0] == q_scale:     # the few scales of a cycle's parts recur
             return self._q_cache[1]
         if self._q_diag is not None:        # a diagonal Q (the default): scale its diagonal
-            q = np.diag(self._q_diag * np.where(self._q_scaled, q_scale, 1.0))
+            q = np.diag(self._q_fixed + q_scale * self._q_scaling)
         else:
             d = np.where(self._q_scaled, math.sqrt(q_scale), 1.0)
             q = self.q * np.outer(d, d)
@@ -355,7 +360,13 @@ class PoseKalman:
         kf = self._require()
         r = z - h_x
         s = h @ kf.P @ h.T + _as_cov(cov, 2, 'position')
-        return float(r @ np.linalg.solve(s, r))
+        # r' S^-1 r for the 2x2 S written out (numpy's solve costs more than the rest here)
+        a, b, c, d = s[0, 0], s[0, 1], s[1, 0], s[1, 1]
+        det = a * d - b * c
+        if not det > 0.0:
+            raise np.linalg.LinAlgError(f'innovation covariance not positive definite '
+                                        f'(det {det})')
+        return float((r[0] * (d * r[0] - b * r[1]) + r[1] * (a * r[1] - c * r[0])) / det)
 
     def update_velocity(self, vx, vy, cov, antenna=(0.0, 0.0)):
         """GPS velocity east/north (m/s) with its covariance ((m/s)^2).
