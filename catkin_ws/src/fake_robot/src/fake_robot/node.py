@@ -87,9 +87,9 @@ from std_msgs.msg import Header, Int16MultiArray, String
 from p2p_nav_core.geo.angles import yaw_to_quaternion
 from p2p_nav_core.geo.geodesy import GeodesyError, LocalFrame
 from p2p_nav_core.geo.waypoints import WaypointError, load_waypoints
-from p2p_nav_core.nmea.write import format_gga, format_gst, format_rmc, with_checksum
+from p2p_nav_core.nmea.write import with_checksum
 from p2p_nav_core.sim.plant import (DiffDrivePlant, GpsEvent, GpsModel, ImuModel, SimRandom,
-                                    StateHistory, start_pose)
+                                    StateHistory, gps_sentences, start_pose)
 from p2p_nav_runtime.params import ParamError
 
 from fake_robot.config import parse_fault, read_config
@@ -394,26 +394,17 @@ class FakeRobot:
             return                                  # outage: nothing on the wire
         # UTC of the measurement epoch: the sentence arrives latency_s after it.
         utc_s = stamp.to_sec() - (state.t_s - epoch.t_s)
-        if sample.status == 'no_fix':
-            text = (format_gga(utc_s, None, None, quality=sample.quality,
-                               num_sats=min(cfg.gps_num_sats, 3), hdop=cfg.gps_hdop)
-                    + format_rmc(utc_s, None, None, 0.0, 0.0, valid=False))
-        else:
+        lat = lon = sigma = None
+        if sample.status != 'no_fix':
             try:
                 lat, lon = self.frame.to_geodetic(sample.x_m, sample.y_m)
             except GeodesyError as e:
                 rospy.logwarn_throttle(5.0, 'fake_robot: cannot convert the GPS position: %s', e)
                 return
-            mode = 'R' if sample.status == 'fix' else 'F'
-            text = (format_gga(utc_s, lat, lon, quality=sample.quality,
-                               num_sats=cfg.gps_num_sats, hdop=cfg.gps_hdop)
-                    + format_rmc(utc_s, lat, lon, sample.speed_mps, sample.course_deg,
-                                 valid=True, mode=mode))
             if cfg.gps_send_gst:
                 sigma = (cfg.gps.float_noise_m if sample.status == 'float'
                          else cfg.gps.fix_noise_m)
-                text += format_gst(utc_s, sigma, sigma, 2.0 * sigma, semi_major_m=sigma,
-                                   semi_minor_m=sigma, orientation_deg=0.0)
+        text = gps_sentences(sample, utc_s, lat, lon, cfg.gps_num_sats, cfg.gps_hdop, sigma)
         self.server.broadcast(text.encode('ascii'))
 
     def _resume_server(self):

@@ -21,7 +21,7 @@ from sensor_msgs.msg import Imu
 from imu_driver.config import read_config
 from imu_driver.srv import Angle, AngleResponse
 from p2p_nav_runtime import diagnostics
-from p2p_nav_core.estimation.imu import ImuInvalid, heading_from_imu
+from p2p_nav_core.estimation.imu import ImuInvalid, angle_problem, heading_from_imu
 
 NO_IMU_WARN_S = 5.0     # without any valid IMU message, warn this often
 
@@ -123,13 +123,12 @@ class ImuDriver:
         if h is None:
             why = f' (last message dropped: {problem})' if problem else ''
             raise rospy.ServiceException(
-                f'no valid IMU message received on {rospy.resolve_name("imu")}{why}')
-        age = (now - receipt).to_sec()
-        if not 0.0 <= age <= self.timeout_s:
+                f'{angle_problem(False, 0.0, self.timeout_s)} on '
+                f'{rospy.resolve_name("imu")}{why}')
+        stale = angle_problem(True, (now - receipt).to_sec(), self.timeout_s)
+        if stale:
             why = f'; last message dropped: {problem}' if problem else ''
-            raise rospy.ServiceException(
-                f'IMU stale: last valid message {age:.3f} s ago (timeout_s '
-                f'{self.timeout_s:g}){why}')
+            raise rospy.ServiceException(f'{stale}{why}')
         return AngleResponse(angle=h.angle, std_dev_ang=h.std_dev_ang, omega=h.omega,
                              std_dev_omega=h.std_dev_omega)
 

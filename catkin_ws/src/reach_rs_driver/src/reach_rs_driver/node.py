@@ -57,19 +57,15 @@ from geometry_msgs.msg import TwistStamped
 from sensor_msgs.msg import NavSatFix, TimeReference
 
 from p2p_nav_core.nmea.navsat import COVARIANCE_TYPE_DIAGONAL_KNOWN
-from p2p_nav_core.nmea.parse import (GgaFix, GroundVelocity, GstErrors, GstPairing, Ignored,
-                                     Rejected, gga_unix_time, gnss_status_from_gga,
-                                     navsat_from_gga, parse_sentence)
+from p2p_nav_core.nmea.parse import (GNSS_MAX_AGE_S, GgaFix, GroundVelocity, GstErrors,
+                                     GstPairing, Ignored, Rejected, gga_unix_time, gnss_stamp,
+                                     gnss_status_from_gga, navsat_from_gga, parse_sentence)
 from p2p_nav_runtime import diagnostics
 from reach_rs_driver.config import read_config
 from reach_rs_driver.link import LinkReader, SerialTransport, TcpTransport
 from reach_rs_driver.msg import GnssStatus
 
 VTG_FALLBACK_S = 1.0     # VTG is used for vel only when no RMC velocity came this long
-# A GNSS time more than this before its receipt means a clock that is not synchronised: a
-# receiver's output latency is tens of ms (the Reach), and a clock ahead by d looks like a
-# latency d, which would put every fix d * v behind along the track, unnoticed by the gate.
-GNSS_MAX_AGE_S = 0.25
 WARN_PERIOD_S = 5.0      # throttle of the warnings about bad lines and link problems
 STATS_PERIOD_S = 60.0    # period of the info line with the counters
 # diagnostics "GPS fix": ERROR without a GGA for this long (s); its level by GGA quality
@@ -225,9 +221,8 @@ class ReachRsDriver:
         """header.stamp of a fix or velocity received at ``receipt`` (see ~stamp_source)."""
         if self.stamp_source != 'gnss' or utc_s is None:
             return receipt
-        t = gga_unix_time(utc_s, receipt.to_sec())
-        lag = receipt.to_sec() - t
-        if not 0.0 <= lag <= GNSS_MAX_AGE_S:
+        t, lag = gnss_stamp(utc_s, receipt.to_sec())
+        if t is None:
             rospy.logwarn_throttle(
                 WARN_PERIOD_S, f'reach_rs_driver: GNSS time {lag:+.3f} s before its receipt '
                                f'(allowed 0..{GNSS_MAX_AGE_S:g} s): is the system clock '

@@ -160,3 +160,16 @@ def heading_from_imu(orientation, orientation_covariance, angular_velocity,
     omega, std_omega = omega_about(angular_velocity, angular_velocity_covariance,
                                    config.omega_axis, config.default_std_dev_omega_radps)
     return Heading(angle, std_ang, omega, std_omega)
+
+
+def angle_problem(have_reading, age_s, timeout_s):
+    """Why imu_driver's Angle service cannot answer (a string), or None when it can.
+
+    ``have_reading``: a valid reading came at all; ``age_s``: how old the last valid one
+    is (s, ROS time); ``timeout_s``: the oldest it may be (``~timeout_s``). A negative age
+    (ROS time went back) is stale too."""
+    if not have_reading:
+        return 'no valid IMU message received'
+    if not 0.0 <= age_s <= timeout_s:
+        return f'IMU stale: last valid message {age_s:.3f} s ago (timeout_s {timeout_s:g})'
+    return None

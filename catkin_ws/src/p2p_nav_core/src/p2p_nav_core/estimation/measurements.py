@@ -46,16 +46,19 @@ def fix_covariance(cov9, cov_type):
     :data:`MIN_VARIANCE`, and a matrix that is not positive definite keeps only its
     variances.
     """
-    c = np.asarray(cov9, dtype=float).reshape(3, 3)[:2, :2]
-    if cov_type == COVARIANCE_TYPE_UNKNOWN or not np.all(np.isfinite(c)) \
-            or c[0, 0] < 0.0 or c[1, 1] < 0.0:
+    # the east/north block, in plain floats (numpy costs more than the arithmetic for 2x2)
+    v = [float(e) for e in cov9]
+    if len(v) != 9:
+        raise ValueError(f'position_covariance needs 9 values, got {len(v)}')
+    ee, en, ne, nn = v[0], v[1], v[3], v[4]
+    if cov_type == COVARIANCE_TYPE_UNKNOWN or not all(
+            math.isfinite(e) for e in (ee, en, ne, nn)) or ee < 0.0 or nn < 0.0:
         return np.eye(2) * DEFAULT_FIX_VARIANCE_M2, True
-    c = 0.5 * (c + c.T)
-    c[0, 0] = max(c[0, 0], MIN_VARIANCE)
-    c[1, 1] = max(c[1, 1], MIN_VARIANCE)
-    if np.linalg.det(c) <= 0.0:          # not positive definite: keep the variances only
-        c = np.diag(np.diag(c))
-    return c, False
+    off = 0.5 * (en + ne)
+    ee, nn = max(ee, MIN_VARIANCE), max(nn, MIN_VARIANCE)
+    if ee * nn - off * off <= 0.0:      # not positive definite: keep the variances only
+        off = 0.0
+    return np.array([[ee, off], [off, nn]]), False
 
 
 def angle_variances(std_dev_ang, std_dev_omega):

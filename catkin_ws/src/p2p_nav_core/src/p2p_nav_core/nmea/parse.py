@@ -660,3 +660,25 @@ def gga_unix_time(utc_s, reference_unix_s):
     elif reference_unix_s - t > day / 2:
         t += day
     return t
+
+
+# A GNSS time more than GNSS_MAX_AGE_S (s) before its receipt means a clock that is not
+# synchronised: a receiver's output latency is tens of ms (the Reach), and a clock ahead by
+# d looks like a latency d, which would put every fix d * v behind along the track,
+# unnoticed by the gate.
+GNSS_MAX_AGE_S = 0.25
+
+
+def gnss_stamp(utc_s, receipt_unix_s, max_age_s=GNSS_MAX_AGE_S):
+    """The measurement time (UNIX s) of a sentence, and its lag behind the receipt (s).
+
+    The sentence has the UTC time of day ``utc_s`` and came at ``receipt_unix_s``.
+    reach_rs_driver's ``~stamp_source: gnss``: the GNSS time when it lies 0 to ``max_age_s``
+    before the receipt; else (a clock not synchronised to GNSS time, or no time in the
+    sentence) None for the time, and the caller uses the receipt time. The lag is None
+    without a time."""
+    t = gga_unix_time(utc_s, receipt_unix_s)
+    if t is None:
+        return None, None
+    lag = receipt_unix_s - t
+    return (t if 0.0 <= lag <= max_age_s else None), lag

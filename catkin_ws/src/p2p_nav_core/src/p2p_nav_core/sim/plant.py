@@ -37,6 +37,7 @@ import math
 
 import numpy as np
 
+from p2p_nav_core.nmea.write import format_gga, format_gst, format_rmc
 from p2p_nav_core.control.kinematics import (DAC_GAIN_PER_MPS, DAC_MAX, DAC_OFFSET, WHEEL_TRACK_M,
                                              DacFit, unicycle_arc, wheel_speeds)
 from p2p_nav_core.geo.angles import wrap_angle
@@ -463,6 +464,28 @@ class GpsSample:
     def course_deg(self):
         """Track over ground, degrees clockwise from true north (the RMC field)."""
         return math.degrees(math.atan2(self.vx_mps, self.vy_mps)) % 360.0
+
+
+def gps_sentences(sample, utc_s, lat, lon, num_sats, hdop, gst_sigma_m=None):
+    """The NMEA text a receiver sends for ``sample`` (:class:`GpsSample`): GGA + RMC (+ GST).
+
+    ``utc_s``: the epoch's UTC (UNIX s); ``lat``, ``lon``: the sample's position (deg; not
+    used without a fix); ``num_sats`` and ``hdop`` as the GGA shows them; ``gst_sigma_m``: a
+    GST of that standard deviation too (None: none). fake_robot sends this on its NMEA
+    port, and the ROS-free loop parses it as reach_rs_driver does."""
+    if sample.status == 'no_fix':
+        return (format_gga(utc_s, None, None, quality=sample.quality,
+                           num_sats=min(num_sats, 3), hdop=hdop)
+                + format_rmc(utc_s, None, None, 0.0, 0.0, valid=False))
+    mode = 'R' if sample.status == 'fix' else 'F'
+    text = (format_gga(utc_s, lat, lon, quality=sample.quality, num_sats=num_sats, hdop=hdop)
+            + format_rmc(utc_s, lat, lon, sample.speed_mps, sample.course_deg, valid=True,
+                         mode=mode))
+    if gst_sigma_m is not None:
+        text += format_gst(utc_s, gst_sigma_m, gst_sigma_m, 2.0 * gst_sigma_m,
+                           semi_major_m=gst_sigma_m, semi_minor_m=gst_sigma_m,
+                           orientation_deg=0.0)
+    return text
 
 
 class GpsModel:
