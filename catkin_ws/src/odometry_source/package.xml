@@ -26,7 +26,6 @@
   <exec_depend>reach_rs_driver</exec_depend>
   <exec_depend>p2p_nav_core</exec_depend>
   <exec_depend>p2p_nav_runtime</exec_depend>
-  <exec_depend>python3-numpy</exec_depend>
   <test_depend>rostest</test_depend>
   <test_depend>rosbash</test_depend>
 </package>

@@ -125,9 +125,11 @@ def test_loop_settings_defaults_equal_robot_yaml():
     default = LoopSettings()
     assert read.gains == controller_class(default.controller).PARAMS
     read = dataclasses.replace(read, gains={})
+    # the datum is the track's (its first point), not a parameter of robot.yaml
     differ = {f.name: (getattr(default, f.name), getattr(read, f.name))
               for f in dataclasses.fields(LoopSettings)
-              if not same(getattr(default, f.name), getattr(read, f.name))}
+              if f.name not in ('datum_lat', 'datum_lon')
+              and not same(getattr(default, f.name), getattr(read, f.name))}
     assert not differ, f'LoopSettings defaults differ from robot.yaml (code, yaml): {differ}'
 
 

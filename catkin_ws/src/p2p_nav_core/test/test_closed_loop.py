@@ -80,11 +80,20 @@ def test_a_non_finite_command_stands_the_robot_still():
     assert np.abs(r.truth[:, 1]).max() < 1e-9
 
 
-def test_without_gps_the_robot_never_moves():
-    # the GPS latency beyond the fix timeout: every fix arrives stale
+def test_with_stale_fixes_the_robot_never_moves():
+    # every fix GNSS-stamped 0.2 s before its receipt (reach_rs_driver takes the GNSS time
+    # up to 0.25 s back) against a fix timeout of 0.2 s: stale by the next cycle, always
+    r = run_loop(straight(), (0.0, 0.0, 0.0), LoopSettings(max_time_s=3.0, fix_timeout_s=0.2),
+                 gps_params=GpsParams(latency_s=0.2))
+    assert math.isnan(r.t_motion_s)
+
+
+def test_a_latency_beyond_the_gnss_window_falls_back_to_the_receipt_time():
+    # 0.6 s is beyond reach_rs_driver's 0.25 s: the fix is stamped at its receipt (the
+    # driver warns), so it is fresh and the robot drives, as the graph's does
     r = run_loop(straight(), (0.0, 0.0, 0.0), LoopSettings(max_time_s=3.0),
                  gps_params=GpsParams(latency_s=0.6))
-    assert math.isnan(r.t_motion_s)
+    assert r.t_motion_s < 1.0
 
 
 def test_a_period_off_the_plant_step_is_refused():

@@ -1,5 +1,9 @@
 """odometry_source node: Kalman filter (paper eqs. 6-9) + path-tracking controller (eq. 5).
 
+The cycle itself is ROS-free, :class:`p2p_nav_core.control.autopilot.Autopilot`, which the
+ROS-free closed loop (p2p_nav_core.sim.closed_loop) runs too; this node feeds it its
+messages and service answers, publishes what it decides and logs through rospy.
+
 Subscribes ``fix`` (sensor_msgs/NavSatFix), ``vel`` (geometry_msgs/TwistStamped,
 east/north), ``map_datum`` (latched NavSatFix: origin of the map frame; nothing is
 controlled before it is known), ``track_complete`` (std_msgs/Bool, point_creator's
@@ -48,7 +52,6 @@ import math
 import threading
 import time
 
-import numpy as np
 import rospy
 import tf2_ros
 from geometry_msgs.msg import TransformStamped, Twist, TwistStamped
@@ -60,21 +63,19 @@ from visualization_msgs.msg import Marker
 from imu_driver.srv import Angle, AngleRequest
 from reach_rs_driver.msg import GnssStatus
 from odometry_source.config import read_config, read_controller
-from p2p_nav_core.control import ControlInput, make_controller
-from p2p_nav_core.control.base import controller_dt
+from p2p_nav_core.control import make_controller
+from p2p_nav_core.control.autopilot import (ZERO, Autopilot, CallFailed, GpsFix, GpsVelocity,
+                                            TrackDone)
 from p2p_nav_core.control.path import PathTracker
 from p2p_nav_core.control.kinematics import DAC_GAIN_PER_MPS, DAC_OFFSET
 from p2p_nav_core.control.pivot import PivotTurn
-from p2p_nav_core.control.speed import approach_speed, curvature_speed, limit_speed
 from p2p_nav_core.control.trajectory import end_direction
-from p2p_nav_core.estimation.estimator import Fix, Heading, PoseEstimator, Velocity
+from p2p_nav_core.estimation.estimator import PoseEstimator
 from p2p_nav_core.estimation.fix_gate import FixGate
-from p2p_nav_core.estimation.fix_policy import NAVSAT_FIX_TYPES, FixTypePolicy
+from p2p_nav_core.estimation.fix_policy import FixTypePolicy
 from p2p_nav_core.estimation.heading_bias import HeadingBiasEstimator
 from p2p_nav_core.estimation.imu import ImuInvalid, yaw_from_quaternion
-from p2p_nav_core.estimation.measurements import (angle_variances, body_velocity,
-                                                  fix_covariance, fix_problem, fix_type,
-                                                  odom_covariances)
+from p2p_nav_core.estimation.measurements import body_velocity, fix_type, odom_covariances
 from p2p_nav_core.geo.polyline import Polyline
 from p2p_nav_core.geo.angles import yaw_to_quaternion
 from p2p_nav_core.geo.geodesy import GeodesyError, LocalFrame
@@ -91,7 +92,6 @@ TELEOP_REASON = 'teleop has control (teleop_lock)'
 INFO_REASONS = ('waiting for map_datum', 'waiting for a GPS fix', 'track complete',
                 'waiting for ', 'stop_topic', TELEOP_REASON)
 COMPLETE_GRACE_S = 0.02         # wait this long for track_complete after a failed point call
-ZERO = (0.0, 0.0)
 STATUS_PERIOD_S = 0.5           # run_status and its marker
 STATUS_SPEED_ALPHA = 0.05       # the ETA's speed: an average over about 1 s of cycles
 STATUS_MIN_SPEED_MPS = 0.05     # slower: no ETA
@@ -120,11 +120,31 @@ def status_marker(status, x, y):
     return m
 
 
-NO_CAP = (float('inf'), '', '')     # no speed cap: (m/s, why, what caps it)
 # the policy's fix types as the operator reads them (run_status, diagnostics)
 FIX_TYPE_NAMES = {'rtk_fixed': 'RTK fixed', 'rtk_float': 'RTK float', 'dgps': 'DGPS',
                   'single': 'single', 'none': 'none', 'dead_reckoning': 'dead reckoning',
                   'other': 'other'}
+
+
+class RospyLog:
+    """The Autopilot's log through rospy; its throttled warnings are throttled per kind
+    here (rospy throttles per calling line, which would be this class's one line for
+    all)."""
+
+    def __init__(self):
+        self._last = {}             # kind -> ROS time (s) it was last logged
+
+    info = staticmethod(rospy.loginfo)
+    warn = staticmethod(rospy.logwarn)
+    debug = staticmethod(rospy.logdebug)
+
+    def warn_throttle(self, kind, period_s, text):
+        """``text`` at most once per ``period_s`` of ROS time for each ``kind``."""
+        now = rospy.get_rostime().to_sec()
+        last = self._last.get(kind)
+        if last is None or not 0.0 <= now - last < period_s:
+            self._last[kind] = now
+            rospy.logwarn(text)
 
 
 class InjectedFault(Exception):
@@ -143,10 +163,6 @@ class OdometrySourceNode:
                                        antenna=(cfg.antenna_x_m, cfg.antenna_y_m))
         self.fix_policy = FixTypePolicy(cfg.on_float, cfg.on_dgps, cfg.on_single,
                                         cfg.float_speed_mps, cfg.fix_type_hold_s)
-        self._decision = None       # the fix-type policy's last Decision
-        self._speed_cap = NO_CAP        # the last cycle's cap (m/s), why, what
-        self._cap_logged = ''           # the kind of cap last logged ('' none; not 'bend')
-        self._target = None             # the target of the last point answer (x, y), map frame
         dead_band_mps = -DAC_OFFSET / DAC_GAIN_PER_MPS
         for name in ('float_speed_mps', 'end_speed_mps'):
             if getattr(cfg, name) <= dead_band_mps:
@@ -158,12 +174,17 @@ class OdometrySourceNode:
         self.heading_bias = (HeadingBiasEstimator(cfg.heading_bias_time_constant_s,
                                                   max_bias_rad=cfg.heading_bias_max_rad)
                              if cfg.heading_bias_time_constant_s > 0.0 else None)
-        self._bias_logged_rad = 0.0
-        self._last_corner = None        # (x, y) of the corner the target was at last cycle
         self.controller_name, self._gains = cfg.controller, dict(cfg.gains)
-        self.controller = make_controller(cfg.controller, **cfg.gains)
 
         self._lock = threading.Lock()
+        # the cycle itself, ROS-free: the ROS-free closed loop runs the same class
+        self.autopilot = Autopilot(
+            self.estimator, gate, make_controller(cfg.controller, **cfg.gains), self.pivot,
+            self.fix_policy, self.heading_bias, period_s=self.period_s,
+            fix_timeout_s=cfg.fix_timeout_s, end_decel_mps2=cfg.end_decel_mps2,
+            end_speed_mps=cfg.end_speed_mps, max_lateral_accel_mps2=cfg.max_lateral_accel_mps2,
+            max_turn_rate_radps=cfg.max_turn_rate_radps,
+            curvature_preview_s=cfg.curvature_preview_s, log=RospyLog(), lock=self._lock)
         self._fix = None            # (msg, receipt time)
         self._fix_new = False
         self._vel = None
@@ -176,7 +197,6 @@ class OdometrySourceNode:
         self._stopped = False
         self._teleop = False        # teleop_lock
         self._inject = None         # a pending injected fault (test hook)
-        self._last_control_s = None     # ROS time of the controller's previous cycle
         self._reason = 'starting'
         self._reason_logged = rospy.Time(0)
         self._datum_changed = False
@@ -204,16 +224,12 @@ class OdometrySourceNode:
         self._config = None         # the dynamic_reconfigure configuration in force
         self._period = diagnostics.PeriodMeter()
         self._cycle_time = diagnostics.DurationMeter()     # wall time of a cycle's work
-        # what is computed once per fix: [fix msg, frame, converted (or None), fix type shown]
-        self._fix_cache = [None, None, None, None]
+        self._gps_fix = (None, None)        # (NavSatFix, its GpsFix): one per message
         self._snapshot = None       # (x, y, speed, position sigma) of the last estimate
         self._fix_type = 'unknown'
-        self._policy_type = None    # the fix type the policy acted on in the last cycle
         self._speed_ema = 0.0
         self._track = None          # Polyline of reference_path
-        self._path = None           # its PathTracker (p2p_nav_core.control.path)
-        self._path_lock = threading.Lock()      # _track, _stops and _path change together
-        self._preview = None        # this cycle's PathPreview, or None
+        self._path_lock = threading.Lock()      # _track, _stops and the path change together
         self._stops = None          # point_creator's stop_points: [(x, y, dir x, dir y)]
         self._path_stops = None     # until they come: reference_path's end (_on_path)
         self.status_pub = rospy.Publisher('run_status', RunStatus, queue_size=1, latch=True)
@@ -249,12 +265,13 @@ class OdometrySourceNode:
             return self._config if self._config is not None else config
         if name != self.controller_name or gains != self._gains:
             with self._lock:
+                ap = self.autopilot
                 if name != self.controller_name:
-                    self.controller = make_controller(name, **gains)
+                    ap.controller = make_controller(name, **gains)
                 else:
-                    self.controller.set_params(**gains)
-                self.controller.reset()
-                self._last_control_s = None
+                    ap.controller.set_params(**gains)
+                ap.controller.reset()
+                ap.controller_changed()
                 self.controller_name, self._gains = name, dict(gains)
             rospy.loginfo('odometry_source: controller now %s %s (state reset)', name, gains)
         self._config = config
@@ -316,7 +333,9 @@ class OdometrySourceNode:
         # lock _on_stops takes too (each subscription has its own thread)
         with self._path_lock:
             self._track = track
-            self._path = self._path_tracker(track.points, self._stops)
+            self.autopilot.path = self._path_tracker(track.points, self._stops)
+            if self._stops is None:
+                self.autopilot.stops = self._path_stops
 
     def _on_stops(self, msg):
         stops = []
@@ -329,9 +348,9 @@ class OdometrySourceNode:
                 return
             stops.append((p.pose.position.x, p.pose.position.y, math.cos(yaw), math.sin(yaw)))
         with self._path_lock:
-            self._stops = stops
+            self._stops = self.autopilot.stops = stops
             if self._track is not None:
-                self._path = self._path_tracker(self._track.points, stops)
+                self.autopilot.path = self._path_tracker(self._track.points, stops)
 
     @staticmethod
     def _path_tracker(points, stops):
@@ -383,20 +402,24 @@ class OdometrySourceNode:
             self.estimator.reset()
             if self.heading_bias is not None:
                 self.heading_bias.reset_history()     # its fixes were in the old frame
-        cmd, reason = self._cycle(now, frame, fix, fix_new, vel if vel_new else None,
-                                  complete, stopped, gnss)
+        ap = self.autopilot
+        cmd, reason = ap.cycle(
+            now.to_sec(), frame, self._as_gps_fix(fix), fix_new,
+            self._as_gps_velocity(vel) if vel_new else None, self._angle, self._point,
+            stopped, complete,
+            None if gnss is None else (gnss[0].fix_type, gnss[1].to_sec()),
+            on_estimate=lambda: self._publish_estimate(now))
         if reason:
             # a pivot stopped by a fault resumes after it; one stopped by teleop does not
             # (the operator may have driven elsewhere)
-            self._reset_controller(resume_pivot=reason != TELEOP_REASON)
-            self._speed_cap = NO_CAP
+            ap.reset(resume_pivot=reason != TELEOP_REASON)
         with self._cmd_lock:
             if self._shutting_down:
                 return
             self._publish_cmd(cmd)
         self.estimator.set_command(now.to_sec(), cmd)
-        if self._policy_type is not None:
-            self._fix_type = FIX_TYPE_NAMES.get(self._policy_type, self._policy_type)
+        if ap.policy_type is not None:
+            self._fix_type = FIX_TYPE_NAMES.get(ap.policy_type, ap.policy_type)
         elif fix is not None:
             m = fix[0]
             self._fix_type = fix_type(m.status.status, m.position_covariance,
@@ -424,293 +447,44 @@ class OdometrySourceNode:
         if changed:
             self.diagnostics.force_update()     # why it stopped shows at once
 
-    def _converted(self, frame, msg):
-        """The fix's map-frame position, covariance and whether that was defaulted, or the
-        GeodesyError; computed once per fix and frame (the cycle runs at twice the GPS
-        rate, and the conversion was a fifth of the cycle's work)."""
-        cache = self._fix_info(msg)
-        if cache[1] is frame and cache[2] is not None:
-            return cache[2]
-        try:
-            pos = frame.to_local(msg.latitude, msg.longitude)
-        except GeodesyError as e:
-            converted = e
-        else:
-            cov, defaulted = fix_covariance(msg.position_covariance,
-                                            msg.position_covariance_type)
-            cov.setflags(write=False)           # shared by the cycles that reuse the fix
-            converted = (pos, cov, defaulted)
-        cache[1], cache[2] = frame, converted
-        return converted
-
-    def _fix_info(self, msg):
-        """The per-fix cache (a list, filled as needed), emptied for a new fix."""
-        if self._fix_cache[0] is not msg:
-            self._fix_cache = [msg, None, None, None]
-        return self._fix_cache
-
-    def _reset_controller(self, resume_pivot=True):
-        with self._lock:
-            self.controller.reset()
-            self._last_control_s = None
-        path = self._path
-        if path is not None:
-            path.reset()            # after a stop (teleop may have moved it) search it whole
-        self._preview = None
-        if self.pivot.active:
-            rospy.loginfo('odometry_source: turn in place interrupted%s',
-                          '; it resumes when the robot may move again' if resume_pivot else '')
-        if resume_pivot:
-            self.pivot.interrupt()
-        else:
-            self.pivot.reset()
-        self._last_corner = None
-
-    def _without_heading(self, now_s, fix, fix_new, velocity):
-        """A cycle without a heading: the fix and the velocity are still fused at their
-        stamps (the filter keeps them for the next replay); returns a failure reason."""
-        if not self.estimator.initialized:
-            return None
-        result, failed = self._estimate(self.estimator.step, now_s, fix, fix_new, velocity,
-                                        None)
-        if result is not None and result.verdict == 'reinit':
-            return 'GPS fixes inconsistent with the estimate; filter reset'
-        return failed
-
-    def _estimate(self, fn, *args):
-        """Run an estimator step; a numerical failure resets the filter (returns the
-        reason, or None)."""
-        try:
-            return fn(*args), None
-        except (ValueError, np.linalg.LinAlgError) as e:
-            self.estimator.reset()
-            return None, f'estimation failed ({e}); filter reset'
-
-    def _policy_fix_type(self, now_s, fix_msg, gnss):
-        """The fix type the policy acts on: the stricter of the receiver's own (gnss_status,
-        while it comes with the fixes) and what the NavSatFix shows (RTK fixed or float by
-        its covariance). The stricter, because the two can be one epoch apart (a new float
-        fix with the last fixed status) and a NavSatFix from another driver has no status."""
-        cache = self._fix_info(fix_msg)
-        shown = cache[3]
-        if shown is None:                       # once per fix, not per cycle
-            shown = cache[3] = NAVSAT_FIX_TYPES.get(
-                fix_type(fix_msg.status.status, fix_msg.position_covariance,
-                         fix_msg.position_covariance_type), 'other')
-        if gnss is not None and now_s - gnss[1].to_sec() <= 2.0 * self.cfg.fix_timeout_s:
-            return self.fix_policy.stricter(gnss[0].fix_type, shown)
-        return shown
-
-    def _unbiased(self, now_s, yaw_rad):
-        """The IMU heading less the bias estimated from the GPS course (heading_bias), which
-        the heading updates; the heading as it is when off."""
-        est = self.heading_bias
-        if est is None:
-            return yaw_rad
-        est.add_heading(now_s, yaw_rad)
-        return est.corrected(yaw_rad)
-
-    def _bias_fix(self, fix):
-        """A fix the filter accepted, for the heading bias: RTK fixed (its sigma) only."""
-        est = self.heading_bias
-        if est is None:
-            return
-        sigma_m = math.sqrt(max(fix.cov[0][0], fix.cov[1][1]))
-        est.add_fix(fix.stamp_s, fix.x_m, fix.y_m, sigma_m)
-        if abs(est.bias_rad - self._bias_logged_rad) >= math.radians(0.5):
-            self._bias_logged_rad = est.bias_rad
-            rospy.loginfo('odometry_source: IMU heading bias estimated at %+.2f deg from the '
-                          'GPS course (%d chords)', math.degrees(est.bias_rad), est.updates)
-
-    def _stop_ahead(self):
-        """(x, y, direction x, y, is the last) of the stop the target is at, or None.
-
-        point_creator's stop_points (each corner and the last point, facing into it); before
-        they come, the last point of reference_path with its end direction."""
-        target = self._target
-        stops = self._stops if self._stops is not None else self._path_stops
-        if target is None or stops is None:
-            return None
-        for i, (sx, sy, dx, dy) in enumerate(stops):
-            if math.hypot(target[0] - sx, target[1] - sy) < 1e-3:
-                return sx, sy, dx, dy, i == len(stops) - 1
-        return None
-
-    def _cap(self, cmd):
-        """The command under the fix-type policy's cap, the curvature ahead's and the
-        approach to the end; logs when what caps the speed changes."""
-        cap, why, kind = self._decision.speed_limit_mps, self._decision.reason, 'fix type'
-        bend = curvature_speed(self._preview, abs(cmd[0]), self.cfg.max_lateral_accel_mps2,
-                               self.cfg.max_turn_rate_radps, self.cfg.curvature_preview_s)
-        if bend < cap:
-            cap, why, kind = bend, 'a bend ahead', 'bend'
-        stop = self._stop_ahead()
-        if stop is not None:
-            # the approach: only while the target is a stop (a corner or the last point),
-            # so that a closed loop, whose start is as near to its end, does not start capped
-            x, y, _ = self.estimator.pose
-            sx, sy, dx, dy, last = stop
-            remaining = -((x - sx) * dx + (y - sy) * dy)
-            end = approach_speed(remaining, self.cfg.end_decel_mps2, self.cfg.end_speed_mps)
-            if end < cap:
-                what = 'the end of the track' if last else 'a corner'
-                cap, why, kind = end, f'approaching {what} ({remaining:.2f} m)', 'end'
-        if not cap < abs(cmd[0]):
-            kind = ''                           # no cap, or one above the command
-        # logged when the kind changes; the bend cap (it comes and goes with every bend)
-        # at debug level only, so that 'fix type' and 'end' changes are always told
-        logged = self._cap_logged
-        if kind == 'bend':
-            rospy.logdebug(f'odometry_source: speed capped at {cap:.2f} m/s: {why}')
-        elif kind != logged:
-            if kind:
-                rospy.loginfo(f'odometry_source: speed capped at {cap:.2f} m/s: {why}')
-            else:
-                rospy.loginfo('odometry_source: speed cap lifted')
-            self._cap_logged = kind
-        self._speed_cap = (cap, why, kind)
-        return limit_speed(cmd[0], cmd[1], cap)
-
-    def _cycle(self, now, frame, fix, fix_new, vel, complete, stopped, gnss=None):
-        """One cycle; returns the (v, omega) to command and why it is zero ('' if not)."""
-        now_s = now.to_sec()
-        if frame is None:
-            return ZERO, 'waiting for map_datum'
+    def _as_gps_fix(self, fix):
+        """The Autopilot's GpsFix of a stored (NavSatFix, receipt); the same object for the
+        same message (the cycle converts each fix once)."""
         if fix is None:
-            return ZERO, 'waiting for a GPS fix'
+            return None
         msg, receipt = fix
-        # fused at its stamp, which cannot be later than its receipt (a clock ahead)
-        stamp_s = min(msg.header.stamp.to_sec(), receipt.to_sec())
-        if stamp_s > now_s + self.period_s:
-            if self.estimator.initialized:
-                self.estimator.reset()
-            return ZERO, (f'GPS fix stamped {stamp_s - now_s:.2f} s in the future: ROS time '
-                          f'went back; filter reset, waiting for a new fix')
-        # The command published now is held until the next cycle: stop when the fix will
-        # be older than the timeout by then (the last cycle before the deadline).
-        problem = fix_problem(msg.status.status, msg.latitude, msg.longitude,
-                              now_s - stamp_s + self.period_s, self.cfg.fix_timeout_s)
-        if problem:
-            # no usable fix is the worst fix type: coming back needs the policy's hold
-            self._decision = self.fix_policy.update(now_s, 'none')
-            self._policy_type = 'none'
-            if self.estimator.initialized:
-                self.estimator.reset()
-                problem += '; filter reset'
-            return ZERO, problem
-        converted = self._converted(frame, msg)
-        if isinstance(converted, GeodesyError):
-            return ZERO, f'GPS fix not convertible: {converted}'
-        pos, pos_cov, defaulted = converted
-        if defaulted and fix_new:
-            rospy.logwarn_throttle(10.0, 'odometry_source: fix without a usable covariance; '
-                                         'assuming 1 m standard deviation')
-        velocity = None
-        if vel is not None:
-            vmsg, vreceipt = vel
-            vx, vy = vmsg.twist.linear.x, vmsg.twist.linear.y
-            if math.isfinite(vx) and math.isfinite(vy):
-                velocity = Velocity(min(vmsg.header.stamp.to_sec(), vreceipt.to_sec()), vx, vy)
-            else:
-                rospy.logwarn_throttle(10.0, 'odometry_source: ignoring non-finite vel')
+        if self._gps_fix[0] is not msg:
+            self._gps_fix = (msg, GpsFix(
+                msg.header.stamp.to_sec(), receipt.to_sec(), msg.status.status, msg.latitude,
+                msg.longitude, tuple(msg.position_covariance), msg.position_covariance_type))
+        return self._gps_fix[1]
 
-        fix_now = Fix(stamp_s, pos[0], pos[1], pos_cov)
+    @staticmethod
+    def _as_gps_velocity(vel):
+        """The Autopilot's GpsVelocity of a stored (TwistStamped, receipt), or None."""
+        if vel is None:
+            return None
+        msg, receipt = vel
+        return GpsVelocity(msg.header.stamp.to_sec(), receipt.to_sec(), msg.twist.linear.x,
+                           msg.twist.linear.y)
+
+    def _angle(self):
+        """imu_driver's Angle answer; CallFailed when the call fails."""
         try:
-            ang = self.angle_srv.call(AngleRequest())
+            return self.angle_srv.call(AngleRequest())
         except ServiceFailed as e:
-            return ZERO, self._without_heading(now_s, fix_now, fix_new, velocity) or \
-                f'Angle service failed: {e}'
-        if not (math.isfinite(ang.angle) and math.isfinite(ang.omega)):
-            return ZERO, self._without_heading(now_s, fix_now, fix_new, velocity) or \
-                'Angle returned a non-finite heading or turn rate'
-        var_ang, var_om = angle_variances(ang.std_dev_ang, ang.std_dev_omega)
-        heading = self._unbiased(now_s, ang.angle)
+            raise CallFailed(str(e)) from e
 
-        result, failed = self._estimate(
-            self.estimator.step, now_s, fix_now, fix_new, velocity,
-            Heading(heading, var_ang, ang.omega, var_om))
-        if failed:
-            return ZERO, failed
-        if fix_new and result.verdict == 'accept':
-            self._bias_fix(fix_now)
-        if result.verdict == 'init':
-            rospy.loginfo('odometry_source: filter initialised at x %.3f y %.3f theta %.3f',
-                          pos[0], pos[1], ang.angle)
-        elif result.verdict == 'reinit':
-            return ZERO, (f'GPS fixes inconsistent with the estimate for '
-                          f'{self.gate.max_rejected_s:g} s (last d^2 {result.nis:.0f}); '
-                          f'filter reset')
-        elif result.verdict == 'reject':
-            rospy.logwarn_throttle(
-                2.0, f'odometry_source: fix rejected: {math.sqrt(result.nis):.1f} sigma '
-                     f'from the estimate (gate {math.sqrt(self.gate.chi2):.1f}); '
-                     f'{self.gate.rejected_total} rejected so far')
-        self._publish_estimate(now)
-
-        if now_s - self.estimator.last_accepted_s + self.period_s > self.cfg.fix_timeout_s:
-            return ZERO, f'no fix consistent with the estimate for {self.cfg.fix_timeout_s:g} s'
-        if not self.estimator.trusted:
-            return ZERO, (f'waiting for {self.gate.consistent_fixes} consistent GPS fixes '
-                          f'in a row')
-        self._policy_type = self._policy_fix_type(now_s, msg, gnss)
-        self._decision = self.fix_policy.update(now_s, self._policy_type)
-        if stopped:
-            return ZERO, stopped
-        if complete:
-            return ZERO, 'track complete'
-        if self._decision.action == 'stop':
-            return ZERO, self._decision.reason
-        x, y, theta = self.estimator.pose
+    def _point(self, x, y, theta):
+        """point_creator's eq. 1 errors for the pose; TrackDone when the call fails because
+        the track is complete (track_complete comes within COMPLETE_GRACE_S), CallFailed
+        when it fails otherwise."""
         try:
-            err = self.point_srv.call(GetPointRequest(x=x, y=y, theta=theta))
+            return self.point_srv.call(GetPointRequest(x=x, y=y, theta=theta))
         except ServiceFailed as e:
             if self._complete_event.wait(COMPLETE_GRACE_S):
-                return ZERO, 'track complete'
-            return ZERO, f'point service failed: {e}'
-        # the target from the answer itself (eq. 1's errors to it, in the robot frame of the
-        # pose asked with), not target_point, which can be a cycle old (it was, when it came
-        # after this cycle's stop check: a race; and it cost a message per cycle)
-        c, s = math.cos(theta), math.sin(theta)
-        self._target = (x + c * err.x_e - s * err.y_e, y + s * err.x_e + c * err.y_e)
-        # the target just left a corner (point_creator's stop): turn in place down to the
-        # exit threshold, also for a corner below pivot_enter_rad (PivotTurn.arm)
-        stop = self._stop_ahead()
-        corner = (stop[0], stop[1]) if stop is not None and not stop[4] else None
-        if self._last_corner is not None and corner != self._last_corner:
-            self.pivot.arm()                    # (also from one corner straight to the next)
-        self._last_corner = corner
-        was_pivoting = self.pivot.active
-        turn = self.pivot.update(err.theta_e)
-        if turn is not None:
-            if not was_pivoting:
-                rospy.loginfo('odometry_source: turning in place at %+.2f rad/s: heading error '
-                              '%+.0f deg (%s)', turn, math.degrees(err.theta_e),
-                              'the turn resumed after a stop' if self.pivot.resumed else
-                              f'> {math.degrees(self.pivot.enter_rad):.0f} deg')
-            with self._lock:
-                self.controller.reset()          # it takes over afresh after the turn
-                self._last_control_s = None
-            self._speed_cap = NO_CAP
-            return (0.0, turn), ''
-        if was_pivoting:
-            rospy.loginfo('odometry_source: turn in place done: heading error %+.1f deg',
-                          math.degrees(err.theta_e))
-        state = self.estimator.x
-        path = self._path
-        if path is not None:
-            floor, horizon = path.leg_for(self._target)
-            self._preview = preview = path.preview(x, y, theta, horizon, floor)
-        else:
-            self._preview = preview = None
-        with self._lock:
-            dt = controller_dt(now_s, self._last_control_s, self.period_s)
-            out = self.controller.compute(ControlInput(
-                x_e=err.x_e, y_e=err.y_e, theta_e=err.theta_e, omega=ang.omega,
-                v=math.hypot(state[1], state[3]), dt=dt, path=preview))
-            self._last_control_s = now_s
-        if not (math.isfinite(out.v) and math.isfinite(out.omega)):
-            return ZERO, f'controller gave a non-finite command {out}'
-        return self._cap((out.v, out.omega)), ''
+                raise TrackDone() from e
+            raise CallFailed(str(e)) from e
 
     # --- output ---------------------------------------------------------------------
     def _publish_cmd(self, cmd):
@@ -771,7 +545,7 @@ class OdometrySourceNode:
         stat.add('cycle time p50 / p99 / max (ms)',
                  f'{1e3 * p50:.2f} / {1e3 * p99:.2f} / {1e3 * worst:.2f}')
         stat.add('zero-command reason', reason)
-        cap, why, _ = self._speed_cap
+        cap, why, _ = self.autopilot.speed_cap
         stat.add('speed cap (m/s)', f'{cap:.2f}: {why}' if cap < float('inf') else 'none')
         stat.add('fixes rejected by the gate', self.gate.rejected_total)
         stat.add('fixes accepted', self.gate.accepted_total)

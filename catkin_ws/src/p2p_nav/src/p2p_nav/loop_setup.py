@@ -16,7 +16,6 @@ from fake_robot.config import read_config as read_sim_config
 from fake_robot.run_judge import RunJudge
 from imu_driver.config import read_config as read_imu_config
 from odometry_source.config import read_config as read_odometry_config
-from p2p_nav_core.nmea.write import QUALITY_RTK_FIXED
 from p2p_nav_core.sim.closed_loop import LoopSettings, run_loop
 from p2p_nav_core.sim.plant import start_pose
 from p2p_nav_runtime.params import Params
@@ -61,7 +60,9 @@ def setup(track_file, seed=1, overrides=None, robot_yaml=ROBOT_YAML, sim_yaml=SI
     dc_cfg = read_drive_config(Params(_getter(dc)))
     imu = dict(robot.get('imu_driver', {}), **over.get('imu_driver', {}))
     imu_cfg = read_imu_config(Params(_getter(imu)))
-    reach = dict(robot.get('reach_rs_driver', {}), **over.get('reach_rs_driver', {}))
+    # sim.launch sets reach_rs_driver's stamp_source to gnss (fake_robot's clock is GNSS's)
+    reach = {**robot.get('reach_rs_driver', {}), 'stamp_source': 'gnss',
+             **over.get('reach_rs_driver', {})}
     reach_cfg = read_reach_config(Params(_getter(reach)))
     track = load_map_track(track_file, pc_cfg.datum_lat, pc_cfg.datum_lon, pc_cfg.d_traject,
                            pc_cfg.max_gap_m, pc_cfg.corner_angle_rad, pc_cfg.corner_simplify_m)
@@ -71,14 +72,19 @@ def setup(track_file, seed=1, overrides=None, robot_yaml=ROBOT_YAML, sim_yaml=SI
     settings = LoopSettings(
         control_period_s=od_cfg.period_s, gps_rate_hz=sim_cfg.gps_rate_hz,
         imu_rate_hz=sim_cfg.imu_rate_hz,
-        fix_sigma_m=sim_cfg.gps_hdop * reach_cfg.epe_by_quality[QUALITY_RTK_FIXED],
+        gps_hdop=sim_cfg.gps_hdop, gps_num_sats=sim_cfg.gps_num_sats,
+        start_time_unix_s=sim_cfg.start_time_unix_s, datum_lat=track.frame.datum_lat,
+        datum_lon=track.frame.datum_lon, epe_by_quality=dict(reach_cfg.epe_by_quality),
+        stamp_source=reach_cfg.stamp_source,
         controller=od_cfg.controller, gains=dict(od_cfg.gains),
         arrlength=pc_cfg.arrlength, d_switch=pc_cfg.d_switch, d_e_switch=pc_cfg.d_e_switch,
         end_tolerance_m=pc_cfg.end_tolerance_m, corner_angle_rad=pc_cfg.corner_angle_rad,
         corner_simplify_m=pc_cfg.corner_simplify_m, kalman_model=od_cfg.kalman_model,
         process_noise=tuple(od_cfg.process_noise), gate_chi2=od_cfg.gate_chi2,
         max_rejected_s=od_cfg.max_rejected_s, consistent_fixes=od_cfg.consistent_fixes,
-        fix_timeout_s=od_cfg.fix_timeout_s, imu_timeout_s=imu_cfg.timeout_s,
+        fix_timeout_s=od_cfg.fix_timeout_s, on_float=od_cfg.on_float, on_dgps=od_cfg.on_dgps,
+        on_single=od_cfg.on_single, float_speed_mps=od_cfg.float_speed_mps,
+        fix_type_hold_s=od_cfg.fix_type_hold_s, imu_timeout_s=imu_cfg.timeout_s,
         end_decel_mps2=od_cfg.end_decel_mps2, end_speed_mps=od_cfg.end_speed_mps,
         max_lateral_accel_mps2=od_cfg.max_lateral_accel_mps2,
         max_turn_rate_radps=od_cfg.max_turn_rate_radps,

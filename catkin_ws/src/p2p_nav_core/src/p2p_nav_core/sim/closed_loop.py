@@ -1,61 +1,70 @@
 """A ROS-free closed loop of the robot, in sim time, over the code the nodes run.
 
-One process, no master, no sockets: fake_robot's plant and sensor models
-(:mod:`p2p_nav_core.sim.plant`), imu_driver's Angle answer (``heading_from_imu``),
-point_creator's tracker (eq. 1, :class:`PointTracker`), odometry_source's estimator, fix
-gate, heading-bias estimator, turn in place, controller and speed caps, and
-drive_controller's twist-to-DAC mapping (``dac_pair``), called in the graph's order at the
-graph's rates: the plant every ``step_s`` (0.01 s), the IMU at 50 Hz, the GPS at 10 Hz
-with its latency, the control cycle at 20 Hz. A field-line run of 44 s of sim time takes
-about 0.4 s here (about 110 x real time), against 44 s (or 6 s at speedup 20) for the
-graph.
+One process, no master, no sockets, and no copies of the nodes' logic:
 
-What it leaves out, and why the result still matches the graph's: the NMEA round trip
-(fake_robot writes GGA/RMC, reach_rs_driver parses them: the same positions to well under a
-millimetre), the ROS transport (a few milliseconds of delay inside one 50 ms tick), the
-fix-type policy (the default sim is RTK fixed throughout) and the GPS/IMU fault windows.
-The fix covariance is reach_rs_driver's for an RTK-fixed GGA, (HDOP x epe_quality4)^2.
+* fake_robot's plant and sensor models (:mod:`p2p_nav_core.sim.plant`) and the NMEA text
+  it sends (:func:`~p2p_nav_core.sim.plant.gps_sentences`);
+* reach_rs_driver's parsing of that text (:func:`~p2p_nav_core.nmea.parse.parse_sentence`,
+  :func:`~p2p_nav_core.nmea.parse.navsat_from_gga` with its error table, the GNSS-time
+  stamp :func:`~p2p_nav_core.nmea.parse.gnss_stamp`), so the fix is the one the graph's
+  odometry_source gets, to the NMEA text's resolution;
+* imu_driver's Angle answer (``heading_from_imu`` and its age check);
+* point_creator's tracker (eq. 1, :class:`PointTracker`) and its stop_points;
+* odometry_source's cycle: :class:`~p2p_nav_core.control.autopilot.Autopilot`, the class
+  the node runs (estimator, fix gate, fix-type policy, heading bias, turn in place, path
+  preview, controller, speed caps);
+* drive_controller's twist-to-DAC mapping (``dac_pair``),
 
-It is the benchmark's loop (``scripts/benchmark_controllers``) and the start of the
-calibrated twin's (issue 13). :func:`run_loop` returns a :class:`LoopResult` with the
-ground truth at 50 Hz, the commands and the controller's compute time per cycle; score it
-with fake_robot's ``RunJudge`` as sim_monitor does.
+called in the graph's order at the graph's rates: the plant every ``step_s`` (0.01 s), the
+IMU at 50 Hz, the GPS at 10 Hz with its latency, the control cycle at 20 Hz. What it
+leaves out: the ROS transport (a few milliseconds of delay inside one 50 ms tick) and the
+GPS/IMU fault windows. The graph-against-loop rostests (rt_sim_track.py test_7) check that
+the two agree.
+
+It is the benchmark's loop (``scripts/benchmark_controllers``) and the calibrated twin's
+(issue 13). :func:`run_loop` returns a :class:`LoopResult` with the ground truth at 50 Hz,
+the commands and the controller's compute time per cycle; score it with fake_robot's
+``RunJudge`` as sim_monitor does.
 """
 from dataclasses import dataclass, field
 import math
-import time
 
 import numpy as np
 
-from p2p_nav_core.control import ControlInput, make_controller
-from p2p_nav_core.control.base import controller_dt
+from p2p_nav_core.control import make_controller
+from p2p_nav_core.control.autopilot import (Autopilot, CallFailed, GpsFix, GpsVelocity,
+                                            TrackDone)
 from p2p_nav_core.control.kinematics import dac_pair
 from p2p_nav_core.control.path import PathTracker
 from p2p_nav_core.control.pivot import (DEFAULT_ENTER_RAD, DEFAULT_EXIT_RAD,
                                         DEFAULT_OMEGA_RADPS, PivotTurn)
 from p2p_nav_core.control.speed import (DEFAULT_CURVATURE_PREVIEW_S, DEFAULT_END_DECEL_MPS2,
                                         DEFAULT_END_SPEED_MPS, DEFAULT_MAX_LATERAL_ACCEL_MPS2,
-                                        DEFAULT_MAX_TURN_RATE_RADPS, approach_speed,
-                                        curvature_speed, limit_speed)
+                                        DEFAULT_MAX_TURN_RATE_RADPS)
 from p2p_nav_core.control.trajectory import (DEFAULT_ARRLENGTH, DEFAULT_CORNER_ANGLE_RAD,
                                              DEFAULT_CORNER_SIMPLIFY_M, DEFAULT_D_E_SWITCH,
                                              DEFAULT_D_SWITCH_M, DEFAULT_END_TOLERANCE_M,
                                              PointTracker, TrackComplete)
-from p2p_nav_core.estimation.estimator import (DEFAULT_FIX_TIMEOUT_S, Fix, Heading,
-                                               PoseEstimator, Velocity)
+from p2p_nav_core.estimation.estimator import DEFAULT_FIX_TIMEOUT_S, PoseEstimator
 from p2p_nav_core.estimation.fix_gate import (DEFAULT_CONSISTENT_FIXES, DEFAULT_GATE_CHI2,
                                               DEFAULT_MAX_REJECTED_S, FixGate)
+from p2p_nav_core.estimation.fix_policy import (DEFAULT_FIX_TYPE_HOLD_S,
+                                                DEFAULT_FLOAT_SPEED_MPS, DEFAULT_ON_DGPS,
+                                                DEFAULT_ON_FLOAT, DEFAULT_ON_SINGLE,
+                                                FixTypePolicy)
 from p2p_nav_core.estimation.heading_bias import (DEFAULT_MAX_BIAS_RAD, DEFAULT_TIME_CONSTANT_S,
                                                   HeadingBiasEstimator)
 from p2p_nav_core.estimation.imu import DEFAULT_TIMEOUT_S as DEFAULT_IMU_TIMEOUT_S
-from p2p_nav_core.estimation.imu import heading_from_imu
+from p2p_nav_core.estimation.imu import angle_problem, heading_from_imu
 from p2p_nav_core.estimation.kalman import DEFAULT_MODEL
-from p2p_nav_core.estimation.measurements import DEFAULT_PROCESS_NOISE, angle_variances
+from p2p_nav_core.estimation.measurements import DEFAULT_PROCESS_NOISE
 from p2p_nav_core.geo.angles import yaw_to_quaternion
-from p2p_nav_core.nmea.parse import DEFAULT_EPE_BY_QUALITY
-from p2p_nav_core.nmea.write import DEFAULT_HDOP, QUALITY_RTK_FIXED
+from p2p_nav_core.geo.geodesy import LocalFrame
+from p2p_nav_core.nmea.parse import (DEFAULT_EPE_BY_QUALITY, GgaFix, GroundVelocity,
+                                     gnss_stamp, navsat_from_gga, parse_sentence)
+from p2p_nav_core.nmea.write import DEFAULT_HDOP
 from p2p_nav_core.sim.plant import (DiffDrivePlant, GpsModel, GpsParams, ImuModel, ImuParams,
-                                    PlantParams, SimRandom, StateHistory)
+                                    PlantParams, SimRandom, StateHistory, gps_sentences)
 
 ZERO = (0.0, 0.0)
 
@@ -71,8 +80,13 @@ class LoopSettings:
     control_period_s: float = 0.05         # odometry_source 1 / rate_hz
     gps_rate_hz: float = 10.0               # fake_robot gps_rate_hz
     imu_rate_hz: float = 50.0               # fake_robot imu_rate_hz
-    # reach_rs_driver's sigma of an RTK-fixed GGA: HDOP (fake_robot's) x epe_quality4
-    fix_sigma_m: float = DEFAULT_HDOP * DEFAULT_EPE_BY_QUALITY[QUALITY_RTK_FIXED]
+    gps_hdop: float = DEFAULT_HDOP          # fake_robot gps_hdop, gps_num_sats
+    gps_num_sats: int = 18
+    start_time_unix_s: float = 1535018400.0     # fake_robot: sim time 0 (the NMEA UTC)
+    datum_lat: float = 50.98                # the map datum (point_creator's; only its
+    datum_lon: float = 3.78                 # frame matters)
+    epe_by_quality: dict = field(default_factory=lambda: dict(DEFAULT_EPE_BY_QUALITY))
+    stamp_source: str = 'gnss'              # reach_rs_driver (config/sim.yaml's)
     controller: str = 'smc'
     gains: dict = field(default_factory=dict)
     arrlength: int = DEFAULT_ARRLENGTH      # point_creator
@@ -87,6 +101,11 @@ class LoopSettings:
     max_rejected_s: float = DEFAULT_MAX_REJECTED_S
     consistent_fixes: int = DEFAULT_CONSISTENT_FIXES
     fix_timeout_s: float = DEFAULT_FIX_TIMEOUT_S
+    on_float: str = DEFAULT_ON_FLOAT
+    on_dgps: str = DEFAULT_ON_DGPS
+    on_single: str = DEFAULT_ON_SINGLE
+    float_speed_mps: float = DEFAULT_FLOAT_SPEED_MPS
+    fix_type_hold_s: float = DEFAULT_FIX_TYPE_HOLD_S
     imu_timeout_s: float = DEFAULT_IMU_TIMEOUT_S    # imu_driver timeout_s
     end_decel_mps2: float = DEFAULT_END_DECEL_MPS2
     end_speed_mps: float = DEFAULT_END_SPEED_MPS
@@ -167,8 +186,6 @@ def run_loop(track_xy, start, settings=None, plant_params=None, gps_params=None,
                            end_tolerance_m=cfg.end_tolerance_m,
                            corner_angle_rad=cfg.corner_angle_rad,
                            corner_simplify_m=cfg.corner_simplify_m)
-    # point_creator's stop_points (every corner and the last point) split the path
-    path = PathTracker(track_xy, stops_xy=[tracker.points[i][:2] for i, _ in tracker.stops])
     gate = FixGate(cfg.gate_chi2, cfg.max_rejected_s, cfg.consistent_fixes)
     est = PoseEstimator(cfg.kalman_model, cfg.process_noise, gate, period,
                         history_s=max(1.0, cfg.fix_timeout_s + 2 * period),
@@ -176,19 +193,42 @@ def run_loop(track_xy, start, settings=None, plant_params=None, gps_params=None,
     bias = (HeadingBiasEstimator(cfg.heading_bias_time_constant_s,
                                  max_bias_rad=cfg.heading_bias_max_rad)
             if cfg.heading_bias_time_constant_s > 0.0 else None)
-    pivot = PivotTurn(cfg.pivot_enter_rad, cfg.pivot_exit_rad, cfg.pivot_omega_radps)
-    ctrl = make_controller(cfg.controller, **cfg.gains)
+    pilot = Autopilot(
+        est, gate, make_controller(cfg.controller, **cfg.gains),
+        PivotTurn(cfg.pivot_enter_rad, cfg.pivot_exit_rad, cfg.pivot_omega_radps),
+        FixTypePolicy(cfg.on_float, cfg.on_dgps, cfg.on_single, cfg.float_speed_mps,
+                      cfg.fix_type_hold_s),
+        bias, period_s=period, fix_timeout_s=cfg.fix_timeout_s,
+        end_decel_mps2=cfg.end_decel_mps2, end_speed_mps=cfg.end_speed_mps,
+        max_lateral_accel_mps2=cfg.max_lateral_accel_mps2,
+        max_turn_rate_radps=cfg.max_turn_rate_radps,
+        curvature_preview_s=cfg.curvature_preview_s)
+    # point_creator's stop_points (every corner and the last point, facing into it) and
+    # the path odometry_source builds from reference_path split at them
+    pilot.stops = _stop_points(tracker)
+    pilot.path = PathTracker(track_xy, stops_xy=[(sx, sy) for sx, sy, _, _ in pilot.stops])
+    frame = LocalFrame(cfg.datum_lat, cfg.datum_lon)
     fit = pp.fit()
-    fix_var = cfg.fix_sigma_m ** 2
-    fix_cov = np.array([[fix_var, 0.0], [0.0, fix_var]])
-    fix_cov.setflags(write=False)
 
     truth, cmds, compute, bias_hist = [], [], [], []
-    fix = vel = None
-    fix_new = vel_new = False
-    angle = None                        # (Heading answer, receipt time)
-    last_corner = None
-    last_control_s = None
+    gps_in = _Receiver(cfg)
+    imu_in = [None, None]               # imu_driver: the last Angle answer, its receipt
+
+    def angle():
+        """imu_driver's Angle service."""
+        problem = angle_problem(imu_in[0] is not None, t - (imu_in[1] or 0.0),
+                                cfg.imu_timeout_s)
+        if problem:
+            raise CallFailed(problem)
+        return imu_in[0]
+
+    def point(x, y, theta):
+        """point_creator's GetPoint service."""
+        try:
+            return tracker.update(x, y, theta)
+        except TrackComplete as done:
+            raise TrackDone(str(done)) from None
+
     t_motion = t_complete = math.nan
     reason, finished = 'timeout', False
     n_steps = int(round(cfg.max_time_s / step))
@@ -201,15 +241,18 @@ def run_loop(track_xy, start, settings=None, plant_params=None, gps_params=None,
         if k % truth_every == 0:
             truth.append((t, state.x_m, state.y_m, state.v_mps))
         if k % imu_every == 0:
-            angle = (_imu_answer(*imu.measure(state), ip), t)
+            imu_in[:] = _imu_answer(*imu.measure(state), ip), t
         if k % gps_every == 0:
-            sample = gps.measure(history.at(t - gp.latency_s))
-            if sample is not None and sample.status == 'fix':
-                # the sim's reach_rs_driver stamps a fix with its sentence's UTC time
-                # (stamp_source: gnss), the epoch measured latency_s ago
-                epoch_s = t - gp.latency_s
-                fix, fix_new = Fix(epoch_s, sample.x_m, sample.y_m, fix_cov), True
-                vel, vel_new = Velocity(epoch_s, sample.vx_mps, sample.vy_mps), True
+            epoch = history.at(t - gp.latency_s)
+            sample = gps.measure(epoch)
+            if sample is not None:
+                lat = lon = None
+                if sample.status != 'no_fix':
+                    lat, lon = frame.to_geodetic(sample.x_m, sample.y_m)
+                # fake_robot: the epoch's UTC, sent latency_s after it
+                utc_s = cfg.start_time_unix_s + epoch.t_s
+                gps_in.receive(gps_sentences(sample, utc_s, lat, lon, cfg.gps_num_sats,
+                                             cfg.gps_hdop), t)
         if k % ctl_every:
             continue
         if not math.isnan(t_complete):
@@ -217,50 +260,16 @@ def run_loop(track_xy, start, settings=None, plant_params=None, gps_params=None,
                 break
             plant.set_dac(0, 0)
             continue
-        # --- odometry_source's cycle -------------------------------------------------
-        cmd, why = ZERO, ''
-        if fix is None or t - fix.stamp_s + period > cfg.fix_timeout_s:
-            why = 'no fix'
-            est.reset()
-        elif angle is None or t - angle[1] > cfg.imu_timeout_s:
-            why = 'no heading'
-        else:
-            a = angle[0]
-            var_ang, var_om = angle_variances(a.std_dev_ang, a.std_dev_omega)
-            yaw = a.angle
-            if bias is not None:
-                bias.add_heading(t, yaw)
-                yaw = bias.corrected(yaw)
-            result = est.step(t, fix, fix_new, vel if vel_new else None,
-                              Heading(yaw, var_ang, a.omega, var_om))
-            if fix_new and result.verdict == 'accept' and bias is not None:
-                bias.add_fix(fix.stamp_s, fix.x_m, fix.y_m, cfg.fix_sigma_m)
-            fix_new = vel_new = False
-            if result.verdict == 'reinit':
-                why = 'filter reset'
-            elif t - est.last_accepted_s + period > cfg.fix_timeout_s:
-                why = 'no consistent fix'
-            elif not est.trusted:
-                why = 'waiting for consistent fixes'
-        if not why:
-            x, y, theta = est.pose
-            try:
-                err = tracker.update(x, y, theta)          # point_creator's GetPoint
-            except TrackComplete:
-                t_complete, finished, reason = t, True, 'complete'
-                plant.set_dac(0, 0)
-                continue
-            cmd, why, computed = _control(cfg, t, est, tracker, path, pivot, ctrl, err,
-                                          angle[0], last_control_s, last_corner, compute)
-            last_corner = _corner_at_target(tracker)
-            last_control_s = t if computed else None
+        fix, fix_new = gps_in.fix, gps_in.fix_new
+        vel, gps_in.fix_new, gps_in.vel = gps_in.vel, False, None
+        cmd, why = pilot.cycle(t, frame, fix, fix_new, vel, angle, point)
+        if why == 'track complete':
+            t_complete, finished, reason = t, True, 'complete'
         if why:
-            ctrl.reset()
-            path.reset()
-            last_control_s = None
-            last_corner = None
-            if pivot.active:
-                pivot.interrupt()
+            pilot.reset()
+        if math.isfinite(pilot.compute_s):      # the controller ran in this cycle
+            compute.append(pilot.compute_s)
+            pilot.compute_s = math.nan
         est.set_command(t, cmd)
         cmds.append((t, cmd[0], cmd[1]))
         if bias is not None:
@@ -271,54 +280,52 @@ def run_loop(track_xy, start, settings=None, plant_params=None, gps_params=None,
         if math.isnan(t_motion) and (left or right):
             t_motion = t
     return LoopResult(finished, reason, t_motion, t_complete, np.array(truth),
-                      np.array(cmds), np.array(compute), ctrl,
+                      np.array(cmds), np.array(compute), pilot.controller,
                       bias.bias_rad if bias is not None else float('nan'),
                       np.array(bias_hist).reshape(-1, 2))
 
 
-def _stop_at_target(tracker):
-    """(stop x, y, direction x, y, is the last) when the target is a stop, else None."""
-    i = tracker.index
-    d = tracker.stop_direction(i)
-    if d is None:
-        return None
-    p = tracker.points[i]
-    return float(p[0]), float(p[1]), float(d[0]), float(d[1]), i == len(tracker.points) - 1
+def _stop_points(tracker):
+    """point_creator's stop_points: (x, y, direction x, y) of each stop, facing into it, as
+    odometry_source reads them from the topic (the direction through its yaw)."""
+    stops = []
+    for index, direction in tracker.stops:
+        if direction is None:           # a one-point track: no end line
+            continue
+        x, y = tracker.points[index][:2]
+        yaw = math.atan2(direction[1], direction[0])
+        stops.append((float(x), float(y), math.cos(yaw), math.sin(yaw)))
+    return stops
 
 
-def _corner_at_target(tracker):
-    stop = _stop_at_target(tracker)
-    return (stop[0], stop[1]) if stop is not None and not stop[4] else None
+class _Receiver:
+    """reach_rs_driver for the loop: NMEA text in, the latest fix and velocity out, stamped
+    and converted as the node does (~stamp_source, the error table of ~epe_quality*)."""
 
+    def __init__(self, cfg):
+        self.cfg = cfg
+        self.fix = None             # the latest GpsFix
+        self.fix_new = False
+        self.vel = None             # a GpsVelocity since the last cycle, or None
 
-def _control(cfg, t, est, tracker, path, pivot, ctrl, err, ang, last_control_s, last_corner,
-             compute):
-    """The tracking part of odometry_source's cycle: pivot, controller, caps; returns the
-    command, why it is zero ('' if not) and whether the controller computed it."""
-    corner = _corner_at_target(tracker)
-    if last_corner is not None and corner != last_corner:
-        pivot.arm()
-    turn = pivot.update(err.theta_e)
-    if turn is not None:
-        ctrl.reset()                    # it takes over afresh after the turn
-        return (0.0, turn), '', False
-    x, y, theta = est.pose
-    s = est.x
-    floor, horizon = path.leg_for(tracker.target)
-    preview = path.preview(x, y, theta, horizon, floor)
-    dt = controller_dt(t, last_control_s, cfg.control_period_s)
-    c0 = time.perf_counter()
-    out = ctrl.compute(ControlInput(x_e=err.x_e, y_e=err.y_e, theta_e=err.theta_e,
-                                    omega=ang.omega, v=math.hypot(s[1], s[3]), dt=dt,
-                                    path=preview))
-    compute.append(time.perf_counter() - c0)
-    if not (math.isfinite(out.v) and math.isfinite(out.omega)):
-        return ZERO, 'non-finite command', True
-    cap = curvature_speed(preview, abs(out.v), cfg.max_lateral_accel_mps2,
-                          cfg.max_turn_rate_radps, cfg.curvature_preview_s)
-    stop = _stop_at_target(tracker)
-    if stop is not None:
-        sx, sy, dx, dy, _ = stop
-        remaining = -((x - sx) * dx + (y - sy) * dy)
-        cap = min(cap, approach_speed(remaining, cfg.end_decel_mps2, cfg.end_speed_mps))
-    return limit_speed(out.v, out.omega, cap), '', True
+    def _stamp(self, utc_s, receipt_s):
+        if self.cfg.stamp_source != 'gnss' or utc_s is None:
+            return receipt_s
+        unix_s, _ = gnss_stamp(utc_s, self.cfg.start_time_unix_s + receipt_s)
+        return receipt_s if unix_s is None else unix_s - self.cfg.start_time_unix_s
+
+    def receive(self, text, receipt_s):
+        """The lines of one epoch, received at loop time ``receipt_s`` (s)."""
+        for line in text.split('\r\n'):
+            if not line:
+                continue
+            result = parse_sentence(line)
+            if isinstance(result, GgaFix):
+                c = navsat_from_gga(result, self.cfg.epe_by_quality)
+                self.fix = GpsFix(self._stamp(result.utc_s, receipt_s), receipt_s, c.status,
+                                  c.latitude, c.longitude, c.position_covariance,
+                                  c.position_covariance_type)
+                self.fix_new = True
+            elif isinstance(result, GroundVelocity):
+                self.vel = GpsVelocity(self._stamp(result.utc_s, receipt_s), receipt_s,
+                                       result.east_mps, result.north_mps)

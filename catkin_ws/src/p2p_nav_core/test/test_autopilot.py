@@ -1,0 +1,198 @@
+"""odometry_source's cycle, ROS-free (control.autopilot): the reasons it stops for, the
+order of its checks, the services' failures, and a drive to the end of a line."""
+from types import SimpleNamespace
+import math
+
+import pytest
+
+from p2p_nav_core.control import make_controller
+from p2p_nav_core.control.autopilot import (ZERO, Autopilot, CallFailed, GpsFix, GpsVelocity,
+                                            TrackDone)
+from p2p_nav_core.control.path import PathTracker
+from p2p_nav_core.control.pivot import PivotTurn
+from p2p_nav_core.control.trajectory import PointTracker, TrackComplete
+from p2p_nav_core.estimation.estimator import PoseEstimator
+from p2p_nav_core.estimation.fix_gate import FixGate
+from p2p_nav_core.estimation.fix_policy import FixTypePolicy
+from p2p_nav_core.geo.geodesy import LocalFrame
+
+FRAME = LocalFrame(50.98, 3.78)
+# reach_rs_driver's RTK fixed: status GBAS (2), (0.6 x 0.02 m)^2 approximated (type 1)
+RTK = (0.000144, 0.0, 0.0, 0.0, 0.000144, 0.0, 0.0, 0.0, 0.002304)
+
+
+class RecordingLog:
+    """The lines the cycle logs, by level."""
+
+    def __init__(self):
+        self.lines = []
+
+    def info(self, text):
+        self.lines.append(('info', text))
+
+    def warn(self, text):
+        self.lines.append(('warn', text))
+
+    def debug(self, text):
+        self.lines.append(('debug', text))
+
+    def warn_throttle(self, kind, period_s, text):
+        self.lines.append(('throttled ' + kind, text))
+
+
+def pilot(log=None):
+    gate = FixGate(18.42, 1.0, 3)
+    est = PoseEstimator('cv', [1e-4, 0.25, 1e-4, 0.25, 1.0, 1.0], gate, 0.05)
+    return Autopilot(est, gate, make_controller('smc'), PivotTurn(), FixTypePolicy(),
+                     period_s=0.05, fix_timeout_s=0.5, log=log or RecordingLog())
+
+
+def gps_fix(t_s, x_m=0.0, y_m=0.0, status=2, cov=RTK, receipt_s=None):
+    lat, lon = FRAME.to_geodetic(x_m, y_m)
+    return GpsFix(t_s, t_s if receipt_s is None else receipt_s, status, lat, lon, cov, 1)
+
+
+def heading(theta=0.0, omega=0.0):
+    return lambda: SimpleNamespace(angle=theta, omega=omega, std_dev_ang=0.01,
+                                   std_dev_omega=0.05)
+
+
+def no_point(*_):
+    raise AssertionError('the point service must not be called')
+
+
+def test_waits_for_the_datum_then_for_a_fix():
+    p = pilot()
+    assert p.cycle(0.0, None, gps_fix(0.0), True, None, heading(), no_point) == \
+        (ZERO, 'waiting for map_datum')
+    assert p.cycle(0.0, FRAME, None, False, None, heading(), no_point) == \
+        (ZERO, 'waiting for a GPS fix')
+
+
+def test_a_fix_from_the_future_resets_the_filter():
+    # stamped 1 s ahead of the cycle (ROS time went back): > one period ahead
+    cmd, why = pilot().cycle(10.0, FRAME, gps_fix(11.0), True, None, heading(), no_point)
+    assert cmd == ZERO and why.startswith('GPS fix stamped 1.00 s in the future')
+
+
+def test_a_fix_stale_by_the_next_cycle_stops_and_the_policy_sees_none():
+    # 0.46 s old + one period 0.05 > 0.5 s
+    p = pilot()
+    cmd, why = p.cycle(10.46, FRAME, gps_fix(10.0), False, None, heading(), no_point)
+    assert cmd == ZERO and why == 'GPS fix older than 0.5 s'
+    assert p.policy_type == 'none'
+
+
+def test_three_consistent_fixes_then_the_point_service_is_asked():
+    p = pilot()
+    asked = []
+
+    def point(x, y, theta):
+        asked.append((x, y, theta))
+        return SimpleNamespace(x_e=1.0, y_e=0.0, theta_e=0.0)
+
+    reasons = []
+    for k in range(8):                  # a fix every other cycle, standing at (0, 0)
+        t = 0.05 * k
+        fix = gps_fix(0.1 * (k // 2))
+        reasons.append(p.cycle(t, FRAME, fix, k % 2 == 0, None, heading(), point)[1])
+    assert reasons[0] == 'waiting for 3 consistent GPS fixes in a row'    # the first: init
+    assert reasons[-1] == ''
+    assert asked and abs(asked[-1][0]) < 0.05 and abs(asked[-1][1]) < 0.05
+    assert ('info', 'odometry_source: filter initialised at x 0.000 y 0.000 theta 0.000') \
+        in p.log.lines
+
+
+def _trusted(p, point):
+    for k in range(8):
+        p.cycle(0.05 * k, FRAME, gps_fix(0.1 * (k // 2)), k % 2 == 0, None, heading(), point)
+    return 0.4
+
+
+def test_an_angle_failure_stops_and_names_it():
+    p = pilot()
+    t = _trusted(p, lambda *_: SimpleNamespace(x_e=1.0, y_e=0.0, theta_e=0.0))
+
+    def broken():
+        raise CallFailed('Angle: timed out after 0.10 s')
+
+    cmd, why = p.cycle(t, FRAME, gps_fix(0.4), True, None, broken, no_point)
+    assert cmd == ZERO and why == 'Angle service failed: Angle: timed out after 0.10 s'
+
+
+def test_the_end_of_the_track_and_a_point_failure():
+    p = pilot()
+    t = _trusted(p, lambda *_: SimpleNamespace(x_e=1.0, y_e=0.0, theta_e=0.0))
+
+    def done(*_):
+        raise TrackDone()
+
+    def broken(*_):
+        raise CallFailed('point: connection refused')
+
+    assert p.cycle(t, FRAME, gps_fix(0.4), True, None, heading(), done) == \
+        (ZERO, 'track complete')
+    assert p.cycle(t + 0.05, FRAME, gps_fix(0.4), False, None, heading(), broken) == \
+        (ZERO, 'point service failed: point: connection refused')
+
+
+def test_held_by_a_stop_or_at_the_end_before_asking_for_a_point():
+    p = pilot()
+    t = _trusted(p, lambda *_: SimpleNamespace(x_e=1.0, y_e=0.0, theta_e=0.0))
+    assert p.cycle(t, FRAME, gps_fix(0.4), True, None, heading(), no_point,
+                   stopped='stop_topic is true') == (ZERO, 'stop_topic is true')
+    assert p.cycle(t + 0.05, FRAME, gps_fix(0.4), False, None, heading(), no_point,
+                   complete=True) == (ZERO, 'track complete')
+
+
+def test_a_non_finite_velocity_is_ignored_with_a_throttled_warning():
+    p = pilot()
+    vel = GpsVelocity(0.0, 0.0, math.nan, 0.0)
+    p.cycle(0.0, FRAME, gps_fix(0.0), True, vel, heading(), no_point)
+    assert ('throttled non-finite vel', 'odometry_source: ignoring non-finite vel') \
+        in p.log.lines
+
+
+def test_the_receivers_float_status_slows_the_robot():
+    # the fix shows RTK fixed by its covariance, gnss_status says float: the stricter
+    p = pilot()
+    point = lambda *_: SimpleNamespace(x_e=1.0, y_e=0.0, theta_e=0.0)   # noqa: E731
+    t = _trusted(p, point)
+    cmd, why = p.cycle(t, FRAME, gps_fix(0.4), True, None, heading(), point,
+                       gnss=('rtk_float', t))
+    assert p.policy_type == 'rtk_float'
+    assert why == '' and 0.0 < cmd[0] <= 0.2 + 1e-9        # the float speed cap
+
+
+def test_drives_a_line_to_its_end():
+    """The whole cycle with point_creator's tracker and a unicycle that does what it is
+    told: it reaches the end of a 4 m line (the authors' 18 mm point spacing)."""
+    xy = [(0.018 * i, 0.0) for i in range(223)]     # 0 .. 3.996 m
+    tracker = PointTracker(xy, 30, 0.5, 100, end_tolerance_m=0.05)   # as point_creator
+    p = pilot()
+    p.path = PathTracker(xy, stops_xy=[xy[-1]])
+    p.stops = [(xy[-1][0], 0.0, 1.0, 0.0)]
+
+    def point(x, y, theta):
+        try:
+            return tracker.update(x, y, theta)
+        except TrackComplete:
+            raise TrackDone() from None
+
+    x, y, th, why, fix = 0.0, 0.05, 0.0, '', None
+    for k in range(1200):
+        t = 0.05 * k
+        new = k % 2 == 0                # a fix at 10 Hz, the cycle at 20 Hz
+        if new:
+            fix = gps_fix(t, x, y)
+        cmd, why = p.cycle(t, FRAME, fix, new, None, heading(th, 0.0), point)
+        if why == 'track complete':
+            break
+        if why:
+            p.reset()
+        p.estimator.set_command(t, cmd)
+        x += cmd[0] * math.cos(th) * 0.05
+        y += cmd[0] * math.sin(th) * 0.05
+        th += cmd[1] * 0.05
+    assert why == 'track complete'
+    assert x == pytest.approx(xy[-1][0], abs=0.15) and abs(y) < 0.05
