@@ -156,3 +156,15 @@ def test_a_closed_track_keeps_its_stops_in_order():
     # the end once the robot is past the middle of the track
     t.preview(1.0, 3.0, -math.pi / 2)                     # on the last leg, heading south
     assert t.leg_for((0.0, 1.0)) == pytest.approx((12.0, 16.0))
+
+
+def test_an_empty_leg_searches_the_whole_path_not_the_window():
+    # a stop at station 0 and the target on it: leg_for gives the empty leg (0, 0); the
+    # preview then projects onto the whole path, as without a leg, not onto the window
+    # around the last station (5 m: 4.7 .. 7 m), which would put a robot at 7.5 m at 7 m
+    xy = [(0.1 * i, 0.0) for i in range(101)]
+    tr = PathTracker(xy, stops_xy=[(0.0, 0.0), (10.0, 0.0)])
+    tr.preview(5.0, 0.1, 0.0)
+    assert tr.leg_for((0.0, 0.0)) == (0.0, 0.0)
+    p = tr.preview(7.5, 0.1, 0.0, 0.0, 0.0)
+    assert p.station_m == pytest.approx(7.5)

@@ -127,9 +127,10 @@ FIX_TYPE_NAMES = {'rtk_fixed': 'RTK fixed', 'rtk_float': 'RTK float', 'dgps': 'D
 
 
 class RospyLog:
-    """The Autopilot's log through rospy; its throttled warnings are throttled per kind
-    here (rospy throttles per calling line, which would be this class's one line for
-    all)."""
+    """The Autopilot's log, through rospy.
+
+    Its throttled warnings are throttled per kind here: rospy throttles per calling line,
+    which would be this class's one line for all of them."""
 
     def __init__(self):
         self._last = {}             # kind -> ROS time (s) it was last logged
@@ -448,8 +449,9 @@ class OdometrySourceNode:
             self.diagnostics.force_update()     # why it stopped shows at once
 
     def _as_gps_fix(self, fix):
-        """The Autopilot's GpsFix of a stored (NavSatFix, receipt); the same object for the
-        same message (the cycle converts each fix once)."""
+        """The Autopilot's GpsFix of a stored (NavSatFix, receipt), or None.
+
+        The same object for the same message: the cycle converts each fix once."""
         if fix is None:
             return None
         msg, receipt = fix
@@ -476,9 +478,10 @@ class OdometrySourceNode:
             raise CallFailed(str(e)) from e
 
     def _point(self, x, y, theta):
-        """point_creator's eq. 1 errors for the pose; TrackDone when the call fails because
-        the track is complete (track_complete comes within COMPLETE_GRACE_S), CallFailed
-        when it fails otherwise."""
+        """point_creator's eq. 1 errors for the pose.
+
+        TrackDone when the call fails because the track is complete (track_complete comes
+        within COMPLETE_GRACE_S), CallFailed when it fails otherwise."""
         try:
             return self.point_srv.call(GetPointRequest(x=x, y=y, theta=theta))
         except ServiceFailed as e:

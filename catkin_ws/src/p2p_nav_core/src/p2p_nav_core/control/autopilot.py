@@ -16,8 +16,9 @@ One :meth:`Autopilot.cycle`, in order (the node's docstring says why each stop):
 * the heading (``angle()``, imu_driver's ``Angle``), less the bias estimated from the GPS
   course; without it the fix and the velocity are still fused, at their stamps;
 * the estimator's step (fusion at the stamps, the fix gate), then ``on_estimate()``;
-* the checks that stop it: no consistent fix for ``fix_timeout_s``, not yet trusted, the
-  fix-type policy, ``stopped`` (stop_topic, teleop), the track complete;
+* the checks that stop it: no consistent fix for ``fix_timeout_s``, not yet trusted,
+  ``stopped`` (stop_topic, teleop), the track complete, the fix-type policy (updated before
+  them, so that its hold runs while the robot is held);
 * eq. 1's errors (``point(x, y, theta)``, point_creator's ``GetPoint``), the target they
   point at, the turn in place at a corner, the path preview of the robot's leg, the
   controller, and the speed caps (fix type, bend ahead, approach to a stop).
@@ -36,8 +37,11 @@ import time
 import numpy as np
 
 from p2p_nav_core.control.base import ControlInput, controller_dt
-from p2p_nav_core.control.speed import approach_speed, curvature_speed, limit_speed
-from p2p_nav_core.estimation.estimator import Fix, Heading, Velocity
+from p2p_nav_core.control.speed import (DEFAULT_CURVATURE_PREVIEW_S, DEFAULT_END_DECEL_MPS2,
+                                        DEFAULT_END_SPEED_MPS, DEFAULT_MAX_LATERAL_ACCEL_MPS2,
+                                        DEFAULT_MAX_TURN_RATE_RADPS, approach_speed,
+                                        curvature_speed, limit_speed)
+from p2p_nav_core.estimation.estimator import DEFAULT_FIX_TIMEOUT_S, Fix, Heading, Velocity
 from p2p_nav_core.estimation.fix_policy import NAVSAT_FIX_TYPES
 from p2p_nav_core.estimation.measurements import (angle_variances, fix_covariance,
                                                   fix_problem, fix_type)
@@ -117,9 +121,11 @@ class Autopilot:
     """
 
     def __init__(self, estimator, gate, controller, pivot, fix_policy, heading_bias=None,
-                 period_s=0.05, fix_timeout_s=0.5, end_decel_mps2=0.1, end_speed_mps=0.2,
-                 max_lateral_accel_mps2=0.3, max_turn_rate_radps=1.0,
-                 curvature_preview_s=1.5, log=None, lock=None):
+                 *, period_s, fix_timeout_s=DEFAULT_FIX_TIMEOUT_S,
+                 end_decel_mps2=DEFAULT_END_DECEL_MPS2, end_speed_mps=DEFAULT_END_SPEED_MPS,
+                 max_lateral_accel_mps2=DEFAULT_MAX_LATERAL_ACCEL_MPS2,
+                 max_turn_rate_radps=DEFAULT_MAX_TURN_RATE_RADPS,
+                 curvature_preview_s=DEFAULT_CURVATURE_PREVIEW_S, log=None, lock=None):
         self.estimator, self.gate, self.controller = estimator, gate, controller
         self.pivot, self.fix_policy, self.heading_bias = pivot, fix_policy, heading_bias
         self.period_s, self.fix_timeout_s = float(period_s), float(fix_timeout_s)
@@ -148,8 +154,9 @@ class Autopilot:
               complete=False, gnss=None, on_estimate=None):
         """One cycle at ``now_s`` (s): the (v, omega) to command and why it is zero.
 
-        The reason is '' when the command is not zero for a reason. ``frame``: the map datum's LocalFrame (None: not known yet); ``fix``: the latest
-        :class:`GpsFix` or None and ``fix_new`` whether it came since the last cycle;
+        The reason is '' when the command is not held at zero. ``frame``: the map datum's
+        LocalFrame (None: not known yet); ``fix``: the latest :class:`GpsFix` or None and
+        ``fix_new`` whether it came since the last cycle;
         ``vel``: a :class:`GpsVelocity` new since the last cycle, or None; ``angle()``: the
         heading answer (``angle``, ``omega``, ``std_dev_ang``, ``std_dev_omega``);
         ``point(x, y, theta)``: eq. 1's errors (``x_e``, ``y_e``, ``theta_e``);
@@ -327,9 +334,10 @@ class Autopilot:
 
     # --- the parts of the cycle -----------------------------------------------------
     def _converted(self, frame, fix):
-        """The fix's map-frame position, covariance and whether that was defaulted, or the
-        GeodesyError; computed once per fix and frame (the cycle runs at twice the GPS
-        rate, and the conversion was a fifth of the cycle's work)."""
+        """The fix in the map frame: (position, covariance, defaulted) or the GeodesyError.
+
+        Computed once per fix and frame: the cycle runs at twice the GPS rate, and the
+        conversion was a fifth of the cycle's work."""
         cache = self._fix_cache
         if cache[0] is fix and cache[1] is frame and cache[2] is not None:
             return cache[2]
@@ -346,10 +354,12 @@ class Autopilot:
         return converted
 
     def _policy_fix_type(self, now_s, fix, gnss):
-        """The fix type the policy acts on: the stricter of the receiver's own (gnss_status,
-        while it comes with the fixes) and what the NavSatFix shows (RTK fixed or float by
-        its covariance). The stricter, because the two can be one epoch apart (a new float
-        fix with the last fixed status) and a NavSatFix from another driver has no status."""
+        """The fix type the policy acts on.
+
+        The stricter of the receiver's own (gnss_status, while it comes with the fixes) and
+        what the NavSatFix shows (RTK fixed or float by its covariance). The stricter,
+        because the two can be one epoch apart (a new float fix with the last fixed status)
+        and a NavSatFix from another driver has no status."""
         cache = self._fix_cache
         shown = cache[3] if cache[0] is fix else None
         if shown is None:                       # once per fix, not per cycle
@@ -362,8 +372,10 @@ class Autopilot:
         return shown
 
     def _without_heading(self, now_s, fix, fix_new, velocity):
-        """A cycle without a heading: the fix and the velocity are still fused at their
-        stamps (the filter keeps them for the next replay); returns a failure reason."""
+        """A cycle without a heading; returns a failure reason, or None.
+
+        The fix and the velocity are still fused at their stamps: the filter keeps them
+        for the next replay."""
         if not self.estimator.initialized:
             return None
         result, failed = self._estimate(self.estimator.step, now_s, fix, fix_new, velocity,
@@ -373,8 +385,9 @@ class Autopilot:
         return failed
 
     def _estimate(self, fn, *args):
-        """Run an estimator step; a numerical failure resets the filter (returns the
-        reason, or None)."""
+        """Run an estimator step: (its result, None), or (None, the reason) after a reset.
+
+        A numerical failure resets the filter."""
         try:
             return fn(*args), None
         except (ValueError, np.linalg.LinAlgError) as e:
@@ -382,8 +395,9 @@ class Autopilot:
             return None, f'estimation failed ({e}); filter reset'
 
     def _unbiased(self, now_s, yaw_rad):
-        """The IMU heading less the bias estimated from the GPS course (heading_bias), which
-        the heading updates; the heading as it is when off."""
+        """The IMU heading less the bias estimated from the GPS course (heading_bias).
+
+        The heading also updates the estimator; it is returned as it is when that is off."""
         est = self.heading_bias
         if est is None:
             return yaw_rad
@@ -414,8 +428,9 @@ class Autopilot:
         return None
 
     def _cap(self, cmd):
-        """The command under the fix-type policy's cap, the curvature ahead's and the
-        approach to the end; logs when what caps the speed changes."""
+        """The command under the speed caps: fix type, the curvature ahead, the approach.
+
+        Logs when what caps the speed changes."""
         cap, why, kind = self.decision.speed_limit_mps, self.decision.reason, 'fix type'
         bend = curvature_speed(self.preview, abs(cmd[0]), self.max_lateral_accel_mps2,
                                self.max_turn_rate_radps, self.curvature_preview_s)

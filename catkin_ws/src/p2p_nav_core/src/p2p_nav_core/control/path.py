@@ -203,8 +203,10 @@ class PathTracker:
             return 0.0, self.length_m
         from_m = None if self.station_m is None else self.station_m - self.behind_m
         cached = self._target_station
-        if (cached is not None and cached[0] == target_xy and from_m is not None
-                and cached[1] >= from_m - 1e-9):
+        # the target is rebuilt from each answer, so "the same" is to a micrometre
+        if (cached is not None and from_m is not None and cached[1] >= from_m - 1e-9
+                and abs(cached[0][0] - target_xy[0]) < 1e-6
+                and abs(cached[0][1] - target_xy[1]) < 1e-6):
             s = cached[1]                   # the same target, still ahead: the same vertex
         else:
             s = self.station_of(*target_xy, from_m=from_m)
@@ -292,29 +294,40 @@ class PathTracker:
         t = min(max((-qb + math.sqrt(disc)) / (2.0 * qa), 0.0), 1.0)
         return float(a[0] + t * seg[0]), float(a[1] + t * seg[1])
 
-    def _leg(self, horizon_m=math.inf, floor_m=-math.inf):
-        """(first, end) segment indices of the leg [``floor_m``, ``horizon_m``] (m): the
-        segments that start before the horizon and end after the floor; all of them when
-        none does. Found by bisection (the stations ascend), not by a scan per cycle."""
+    def _leg_range(self, horizon_m=math.inf, floor_m=-math.inf):
+        """The (first, end) segment indices of the leg [``floor_m``, ``horizon_m``] (m).
+
+        The segments that start before the horizon and end after the floor, found by
+        bisection (the stations ascend) instead of a scan per cycle; first >= end when
+        there is none."""
         st = self.polyline.stations
-        lo = int(np.searchsorted(st[1:], floor_m + 1e-9, side='right'))
-        hi = int(np.searchsorted(st[:-1], horizon_m - 1e-9, side='left'))
-        return (lo, hi) if lo < hi else (0, len(st) - 1)
+        return (int(np.searchsorted(st[1:], floor_m + 1e-9, side='right')),
+                int(np.searchsorted(st[:-1], horizon_m - 1e-9, side='left')))
+
+    def _leg(self, horizon_m=math.inf, floor_m=-math.inf):
+        """The leg's (first, end) segment indices, all of the path's when it has none."""
+        lo, hi = self._leg_range(horizon_m, floor_m)
+        return (lo, hi) if lo < hi else (0, len(self.polyline.stations) - 1)
 
     def _window(self, station_m, horizon_m=math.inf, floor_m=-math.inf):
-        """(first, end) segment indices from ``behind_m`` before ``station_m`` (m) to
-        ``window_m`` after it, within the leg [``floor_m``, ``horizon_m``] (m); the leg's
-        (or all) segments when none is there."""
+        """The (first, end) segment indices of the stretch around ``station_m`` (m).
+
+        From ``behind_m`` before it to ``window_m`` after it, within the leg
+        [``floor_m``, ``horizon_m``] (m); the leg's segments when none of them is there,
+        all of the path's when the leg has none."""
         st = self.polyline.stations
-        lo, hi = self._leg(horizon_m, floor_m)
+        lo, hi = self._leg_range(horizon_m, floor_m)
+        if lo >= hi:
+            return 0, len(st) - 1
         w_lo = int(np.searchsorted(st[1:], station_m - self.behind_m, side='left'))
         w_hi = int(np.searchsorted(st[:-1], station_m + self.window_m, side='right'))
         lo2, hi2 = max(lo, w_lo), min(hi, w_hi)
         return (lo2, hi2) if lo2 < hi2 else (lo, hi)
 
     def _nearest(self, q, segs):
-        """(segment, its parameter, offset from its start, distance) of the nearest of the
-        segments ``segs`` = (first, end) to the point ``q``."""
+        """The nearest of the segments ``segs`` = (first, end) to the point ``q``.
+
+        Returns (segment, its parameter, the offset from its start, the distance)."""
         pl = self.polyline
         lo, hi = segs
         a, d, ln = pl.points[lo:hi], pl._d[lo:hi], pl._len[lo:hi]

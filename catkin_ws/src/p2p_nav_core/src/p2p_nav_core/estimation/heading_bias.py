@@ -144,9 +144,10 @@ class HeadingBiasEstimator:
         return yaw, i0 + 0.5 * (y0 + yaw) * (t_s - t0)
 
     def _at_fix(self, fix):
-        """:meth:`_heading_at` the fix's time: kept from when it came, while the history is
-        the same one (the same values: a later heading does not move an interpolation
-        between two earlier ones)."""
+        """:meth:`_heading_at` the fix's time, kept from when the fix came.
+
+        Kept while the history is the same one: a later heading does not move an
+        interpolation between two earlier ones, so the value is the same."""
         kept = fix[3]
         if kept is not None and kept[0] == self._epoch:
             return kept[1]

@@ -72,9 +72,10 @@ def transition_matrix(ts, model='paper'):
 
 @functools.lru_cache(maxsize=64)
 def _transition(ts, model):
-    """F for (``ts``, ``model``), read-only and shared: the filter steps by a few distinct
-    ``ts`` (the cycle, the parts of one around a fix's stamp), so building it once each
-    saves a seventh of a predict."""
+    """F for (``ts``, ``model``), read-only and shared.
+
+    The filter steps mostly by whole cycles, so building F once per step length saves a
+    seventh of a predict; the split steps around a fix's stamp miss the cache."""
     f = np.eye(DIM_X)
     f[IX, IVX] = ts
     f[IY, IVY] = ts
@@ -104,8 +105,10 @@ def control_matrix(theta, ts, model='paper'):
 
 
 def _finite(v):
-    """Whether every value of the small array ``v`` is finite (without numpy's dispatch,
-    which costs more than the check for the 2 to 6 values of a measurement)."""
+    """Whether every value of the small array ``v`` is finite.
+
+    Without numpy's dispatch, which costs more than the check for the 2 to 6 values of a
+    measurement."""
     return all(math.isfinite(e) for e in v.tolist())
 
 
@@ -164,9 +167,8 @@ def kf_update(x, p, z, r, h):
         # (numpy's solve costs more than the rest of the update for this size)
         a, b, c, d = s[0, 0], s[0, 1], s[1, 0], s[1, 1]
         det = a * d - b * c
-        if not det > 0.0:               # S is a covariance: positive definite or broken
-            raise np.linalg.LinAlgError(f'innovation covariance not positive definite '
-                                        f'(det {det})')
+        if det == 0.0:                  # singular: numpy's inverse refuses it too
+            raise np.linalg.LinAlgError('singular innovation covariance')
         k = pht @ (np.array([[d, -b], [-c, a]]) / det)
     else:
         k = np.linalg.solve(s, pht.T).T
@@ -363,9 +365,8 @@ class PoseKalman:
         # r' S^-1 r for the 2x2 S written out (numpy's solve costs more than the rest here)
         a, b, c, d = s[0, 0], s[0, 1], s[1, 0], s[1, 1]
         det = a * d - b * c
-        if not det > 0.0:
-            raise np.linalg.LinAlgError(f'innovation covariance not positive definite '
-                                        f'(det {det})')
+        if det == 0.0:                  # singular: numpy's solve refuses it too
+            raise np.linalg.LinAlgError('singular innovation covariance')
         return float((r[0] * (d * r[0] - b * r[1]) + r[1] * (a * r[1] - c * r[0])) / det)
 
     def update_velocity(self, vx, vy, cov, antenna=(0.0, 0.0)):

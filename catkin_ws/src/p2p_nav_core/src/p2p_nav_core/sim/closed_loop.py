@@ -61,13 +61,11 @@ from p2p_nav_core.estimation.measurements import DEFAULT_PROCESS_NOISE
 from p2p_nav_core.geo.angles import yaw_to_quaternion
 from p2p_nav_core.geo.geodesy import LocalFrame
 from p2p_nav_core.nmea.parse import (DEFAULT_EPE_BY_QUALITY, GgaFix, GroundVelocity,
-                                     gnss_stamp, navsat_from_gga, parse_sentence)
+                                     gnss_stamp, gnss_status_from_gga, navsat_from_gga,
+                                     parse_sentence)
 from p2p_nav_core.nmea.write import DEFAULT_HDOP
 from p2p_nav_core.sim.plant import (DiffDrivePlant, GpsModel, GpsParams, ImuModel, ImuParams,
                                     PlantParams, SimRandom, StateHistory, gps_sentences)
-
-ZERO = (0.0, 0.0)
-
 
 @dataclass
 class LoopSettings:
@@ -262,7 +260,7 @@ def run_loop(track_xy, start, settings=None, plant_params=None, gps_params=None,
             continue
         fix, fix_new = gps_in.fix, gps_in.fix_new
         vel, gps_in.fix_new, gps_in.vel = gps_in.vel, False, None
-        cmd, why = pilot.cycle(t, frame, fix, fix_new, vel, angle, point)
+        cmd, why = pilot.cycle(t, frame, fix, fix_new, vel, angle, point, gnss=gps_in.gnss)
         if why == 'track complete':
             t_complete, finished, reason = t, True, 'complete'
         if why:
@@ -286,8 +284,9 @@ def run_loop(track_xy, start, settings=None, plant_params=None, gps_params=None,
 
 
 def _stop_points(tracker):
-    """point_creator's stop_points: (x, y, direction x, y) of each stop, facing into it, as
-    odometry_source reads them from the topic (the direction through its yaw)."""
+    """point_creator's stop_points: (x, y, direction x, y) of each stop, facing into it.
+
+    As odometry_source reads them from the topic: the direction through its yaw."""
     stops = []
     for index, direction in tracker.stops:
         if direction is None:           # a one-point track: no end line
@@ -299,16 +298,20 @@ def _stop_points(tracker):
 
 
 class _Receiver:
-    """reach_rs_driver for the loop: NMEA text in, the latest fix and velocity out, stamped
-    and converted as the node does (~stamp_source, the error table of ~epe_quality*)."""
+    """reach_rs_driver for the loop: NMEA text in, the latest fix, status and velocity out.
+
+    Stamped and converted as the node does (``~stamp_source``, the error table of
+    ``~epe_quality*``, gnss_status's fix type of each GGA)."""
 
     def __init__(self, cfg):
         self.cfg = cfg
         self.fix = None             # the latest GpsFix
         self.fix_new = False
         self.vel = None             # a GpsVelocity since the last cycle, or None
+        self.gnss = None            # gnss_status: (fix type, receipt time s) of the last GGA
 
     def _stamp(self, utc_s, receipt_s):
+        """A sentence's header.stamp (loop time, s), as the node's ~stamp_source has it."""
         if self.cfg.stamp_source != 'gnss' or utc_s is None:
             return receipt_s
         unix_s, _ = gnss_stamp(utc_s, self.cfg.start_time_unix_s + receipt_s)
@@ -326,6 +329,7 @@ class _Receiver:
                                   c.latitude, c.longitude, c.position_covariance,
                                   c.position_covariance_type)
                 self.fix_new = True
+                self.gnss = (gnss_status_from_gga(result).fix_type, receipt_s)
             elif isinstance(result, GroundVelocity):
                 self.vel = GpsVelocity(self._stamp(result.utc_s, receipt_s), receipt_s,
                                        result.east_mps, result.north_mps)
