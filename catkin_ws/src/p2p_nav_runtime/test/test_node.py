@@ -303,3 +303,36 @@ def test_help_prints_the_node_module_doc_and_exits_0_without_starting(capsys):
     out = capsys.readouterr().out
     assert out.startswith(__doc__.strip().splitlines()[0])
     assert '_param:=value' in out
+
+
+def test_exit_soon_ends_a_process_that_a_thread_holds(tmp_path):
+    # a non-daemon thread blocked for good (as rospy's registration thread in an XML-RPC
+    # call that is never answered): sys.exit alone would wait for it; exit_soon ends the
+    # process with the code within the grace
+    import subprocess
+    import time
+    script = tmp_path / 'held.py'
+    script.write_text(textwrap.dedent('''
+        import sys, threading
+        from p2p_nav_runtime.node import exit_soon
+        threading.Thread(target=threading.Event().wait).start()
+        exit_soon(3, grace_s=0.5)
+        sys.exit(3)
+    '''))
+    started = time.monotonic()
+    done = subprocess.run([sys.executable, str(script)], timeout=20, env=dict(os.environ))
+    took = time.monotonic() - started
+    assert done.returncode == 3
+    assert took < 10.0, f'{took:.1f} s'
+
+
+def test_exit_soon_does_not_touch_a_process_that_exits_by_itself(tmp_path):
+    import subprocess
+    script = tmp_path / 'free.py'
+    script.write_text(textwrap.dedent('''
+        import sys
+        from p2p_nav_runtime.node import exit_soon
+        exit_soon(3, grace_s=5.0)
+        sys.exit(0)
+    '''))
+    assert subprocess.run([sys.executable, str(script)], timeout=20).returncode == 0

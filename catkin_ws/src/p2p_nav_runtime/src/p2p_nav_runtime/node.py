@@ -21,7 +21,9 @@ Every node's script is two lines that name the node and its class::
    :data:`EXIT_MASTER_LOST`);
 4. spins: ``node.run()`` when the class has one (fake_robot is the clock; keyboard_steering
    reads the terminal), else ``rospy.spin()``;
-5. on shutdown, calls ``node.safe_output()`` (zero motion) and then ``node.close()``;
+5. on shutdown, calls ``node.safe_output()`` (zero motion) and then ``node.close()``; once
+   the node has ended, the process exits within :data:`EXIT_GRACE_S` even when a thread
+   still holds it (:func:`exit_soon`);
 6. an unexpected exception in a guarded callback (every :meth:`Runtime.timer`, and
    ``node.run``) writes the safe output at once, logs the traceback as fatal and ends the
    process with :data:`EXIT_INTERNAL_ERROR`, so that roslaunch's ``respawn`` brings the node
@@ -57,6 +59,24 @@ EXIT_HARDWARE = 4
 
 #: After a failure, the process ends this long later even if the shutdown hangs (s, wall).
 HARD_EXIT_AFTER_S = 2.0
+
+EXIT_GRACE_S = 2.0   # the process ends this long after the node ended, whatever thread holds it
+
+
+def exit_soon(code, grace_s=EXIT_GRACE_S):
+    """End the process with ``code`` within ``grace_s`` even if a thread keeps it alive.
+
+    For after the node has ended (rospy is shut down): Python's exit waits for every
+    non-daemon thread, and rospy's registration thread is one (it makes XML-RPC calls to
+    other nodes without a timeout). Once on a fresh machine fake_robot outlived roslaunch's
+    15 s SIGINT timeout that way: its log shows rospy shut down at the SIGINT, and the
+    process alive until the SIGKILL. A daemon timer ends the process with the same code
+    instead; a process that exits by itself first never sees it fire."""
+    timer = threading.Timer(grace_s, _hard_exit, (code,))
+    timer.daemon = True
+    timer.start()
+    return timer
+
 
 def _hard_exit(code):
     for stream in (sys.stdout, sys.stderr):
@@ -219,4 +239,6 @@ def main(name, node_class, ros=None, master_uri=None, exit=sys.exit, argv=None):
             ros.signal_shutdown(f'{name}: run() returned')
     else:
         ros.spin()
+    if exit is sys.exit:            # a real process, not a test's runner
+        exit_soon(runtime.exit_code)
     return exit(runtime.exit_code)
