@@ -1,5 +1,6 @@
 """The node runner and its guarded timer, driven with a fake ``ros`` (no master needed)."""
 import os
+import signal
 import sys
 import textwrap
 
@@ -336,3 +337,76 @@ def test_exit_soon_does_not_touch_a_process_that_exits_by_itself(tmp_path):
         sys.exit(0)
     '''))
     assert subprocess.run([sys.executable, str(script)], timeout=20).returncode == 0
+
+
+QUICK_EXIT_SCRIPT = '''
+import os, signal, sys, threading, time
+from p2p_nav_runtime.node import QuickExit
+
+
+class Core:
+    def __init__(self):
+        self.hooks = []
+
+    def add_shutdown_hook(self, hook):
+        self.hooks.append(hook)
+
+
+class Ros:
+    """rospy's shutdown as it matters here: hooks, then a join that takes its time."""
+
+    def __init__(self):
+        self.core = Core()
+        self.flag = False
+
+    def is_shutdown(self):
+        return self.flag
+
+    def signal_shutdown(self, reason):
+        print('shutdown:', reason, flush=True)
+        self.flag = True
+        for hook in self.core.hooks:
+            hook(reason)
+        threading.Event().wait()            # rospy's thread join, here for ever
+
+
+quick = QuickExit(Ros()).install()
+threading.Thread(target=threading.Event().wait).start()    # a thread that holds the process
+os.kill(os.getpid(), signal.SIGINT)
+quick.spin()
+print('spin returned', flush=True)
+quick.exit(5, grace_s=30.0)
+'''
+
+
+def test_quick_exit_ends_the_process_once_the_hooks_ran_not_after_the_joins(tmp_path):
+    # SIGINT: the shutdown runs in a thread of its own, spin() returns, and the process
+    # ends with the node's code as soon as the hooks have run; neither the never-ending
+    # join in signal_shutdown nor a non-daemon thread holds it, nor does the 30 s grace
+    import subprocess
+    import time
+    script = tmp_path / 'quick.py'
+    script.write_text(QUICK_EXIT_SCRIPT)
+    started = time.monotonic()
+    done = subprocess.run([sys.executable, str(script)], timeout=60, capture_output=True,
+                          text=True, env=dict(os.environ))
+    took = time.monotonic() - started
+    assert done.returncode == 5, done.stderr
+    assert done.stdout.splitlines() == [f'shutdown: signal-{int(signal.SIGINT)}',
+                                        'spin returned']
+    assert took < 10.0, f'{took:.1f} s'
+
+
+def test_quick_exit_waits_at_most_the_grace_for_hooks_that_never_end(tmp_path):
+    # the hooks never end (here: they never run, so nothing sets done): the process ends
+    # all the same, after the grace
+    import subprocess
+    script = tmp_path / 'hung.py'
+    script.write_text(QUICK_EXIT_SCRIPT.replace(
+        "            hook(reason)\n", "            pass\n").replace(
+        'grace_s=30.0', 'grace_s=0.5'))
+    done = subprocess.run([sys.executable, str(script)], timeout=60, capture_output=True,
+                          text=True, env=dict(os.environ))
+    assert done.returncode == 5, done.stderr
+    assert done.stdout.splitlines() == [f'shutdown: signal-{int(signal.SIGINT)}',
+                                        'spin returned']

@@ -22,8 +22,9 @@ Every node's script is two lines that name the node and its class::
 4. spins: ``node.run()`` when the class has one (fake_robot is the clock; keyboard_steering
    reads the terminal), else ``rospy.spin()``;
 5. on shutdown, calls ``node.safe_output()`` (zero motion) and then ``node.close()``; once
-   the node has ended, the process exits within :data:`EXIT_GRACE_S` even when a thread
-   still holds it (:func:`exit_soon`);
+   the node has ended and rospy's own shutdown hooks have run (unregistered from the master,
+   connections closed), the process exits at once, without waiting for rospy's threads
+   (:class:`QuickExit`; within :data:`EXIT_GRACE_S` even when a hook hangs);
 6. an unexpected exception in a guarded callback (every :meth:`Runtime.timer`, and
    ``node.run``) writes the safe output at once, logs the traceback as fatal and ends the
    process with :data:`EXIT_INTERNAL_ERROR`, so that roslaunch's ``respawn`` brings the node
@@ -42,7 +43,9 @@ The node protocol, all optional but ``__init__``: ``__init__(self, runtime)``,
 ``ros`` is the rospy module, duck-typed, so the unit tests drive the runner with a fake.
 """
 import importlib
+import logging
 import os
+import signal
 import sys
 import threading
 import traceback
@@ -76,6 +79,52 @@ def exit_soon(code, grace_s=EXIT_GRACE_S):
     timer.daemon = True
     timer.start()
     return timer
+
+
+class QuickExit:
+    """End a rospy process as soon as rospy's shutdown hooks have run, not 0.6-1 s later.
+
+    rospy's ``signal_shutdown`` runs the hooks (the node's, then its own: unregister from
+    the master, close the servers and connections) and then joins its registration thread,
+    which polls every 0.5 s and, woken by the unregistering before the shutdown flag is up,
+    usually sleeps a whole poll more; then sleeps 0.1 s ("hack for now"). The SIGINT
+    handler runs all that in the main thread, and ``rospy.spin()`` then finishes its own
+    0.5 s sleep. Every node took 0.9-1.0 s to end after roslaunch's SIGINT, a quarter of a
+    field line at speedup 20.
+
+    :meth:`install` (after ``init_node``) puts a hook behind rospy's own, which sets
+    :attr:`done`, and replaces rospy's SIGINT/SIGTERM handler by one that runs
+    ``signal_shutdown`` in a thread of its own, so the main thread goes on: ``spin`` and
+    a node's ``run()`` return when they see the shutdown, and :meth:`exit` ends the process
+    with the node's code once :attr:`done` is set (the node's code has ended: its hooks
+    wrote the safe output and closed it, ``run()`` returned). What is skipped is only
+    the thread join and the sleep; the log files are flushed first."""
+
+    def __init__(self, ros):
+        self.ros = ros
+        self.done = threading.Event()
+
+    def install(self):
+        """Hook in behind rospy's own shutdown hooks and take over SIGINT and SIGTERM."""
+        self.ros.core.add_shutdown_hook(lambda reason: self.done.set())
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, self._on_signal)
+        return self
+
+    def _on_signal(self, signum, frame):
+        threading.Thread(target=self.ros.signal_shutdown, args=(f'signal-{signum}',),
+                         name='signal_shutdown', daemon=True).start()
+
+    def spin(self):
+        """``rospy.spin()`` that returns as soon as the shutdown has begun."""
+        while not self.ros.is_shutdown():
+            self.done.wait(0.5)
+
+    def exit(self, code, grace_s=EXIT_GRACE_S):
+        """Wait (at most ``grace_s``) for rospy's hooks, then end the process with ``code``."""
+        self.done.wait(grace_s)
+        logging.shutdown()
+        _hard_exit(code)
 
 
 def _hard_exit(code):
@@ -228,6 +277,7 @@ def main(name, node_class, ros=None, master_uri=None, exit=sys.exit, argv=None):
                 ros.logerr(f'{name}: close failed: {type(exc).__name__}: {exc}')
 
     ros.on_shutdown(on_shutdown)
+    quick = QuickExit(ros).install() if exit is sys.exit and hasattr(ros, 'core') else None
     if master_uri is None:
         import rosgraph
         master_uri = rosgraph.get_master_uri()
@@ -237,8 +287,12 @@ def main(name, node_class, ros=None, master_uri=None, exit=sys.exit, argv=None):
         runtime.guard(spin, f'{name}.run')()
         if not ros.is_shutdown():
             ros.signal_shutdown(f'{name}: run() returned')
+    elif quick is not None:
+        quick.spin()
     else:
         ros.spin()
-    if exit is sys.exit:            # a real process, not a test's runner
+    if quick is not None:           # a real rospy process, not a test's runner
+        quick.exit(runtime.exit_code)
+    if exit is sys.exit:
         exit_soon(runtime.exit_code)
     return exit(runtime.exit_code)
