@@ -340,7 +340,7 @@ def test_exit_soon_does_not_touch_a_process_that_exits_by_itself(tmp_path):
 
 
 QUICK_EXIT_SCRIPT = '''
-import os, signal, sys, threading, time
+import atexit, os, signal, sys, threading, time
 from p2p_nav_runtime.node import QuickExit
 
 
@@ -353,7 +353,8 @@ class Core:
 
 
 class Ros:
-    """rospy's shutdown as it matters here: hooks, then a join that takes its time."""
+    """rospy's shutdown as it matters here: the flag, its own hooks (one slow), then a join
+    that takes its time."""
 
     def __init__(self):
         self.core = Core()
@@ -370,43 +371,55 @@ class Ros:
         threading.Event().wait()            # rospy's thread join, here for ever
 
 
-quick = QuickExit(Ros()).install()
+def unregister(reason):                     # rospy's own hook, before the runner's
+    time.sleep(1.0)                         # longer than spin's 0.5 s poll
+    print('unregistered', flush=True)
+
+
+ros = Ros()
+ros.core.add_shutdown_hook(unregister)
+quick = QuickExit(ros).install()
+atexit.register(lambda: print('atexit ran', flush=True))
 threading.Thread(target=threading.Event().wait).start()    # a thread that holds the process
 os.kill(os.getpid(), signal.SIGINT)
 quick.spin()
 print('spin returned', flush=True)
-quick.exit(5, grace_s=30.0)
+quick.exit(lambda: 5, grace_s=30.0)
 '''
+
+
+def run_script(tmp_path, text):
+    import subprocess
+    import time
+    script = tmp_path / 'quick.py'
+    script.write_text(text)
+    started = time.monotonic()
+    done = subprocess.run([sys.executable, str(script)], timeout=60, capture_output=True,
+                          text=True, env=dict(os.environ))
+    return done, time.monotonic() - started
 
 
 def test_quick_exit_ends_the_process_once_the_hooks_ran_not_after_the_joins(tmp_path):
     # SIGINT: the shutdown runs in a thread of its own, spin() returns, and the process
-    # ends with the node's code as soon as the hooks have run; neither the never-ending
-    # join in signal_shutdown nor a non-daemon thread holds it, nor does the 30 s grace
-    import subprocess
-    import time
-    script = tmp_path / 'quick.py'
-    script.write_text(QUICK_EXIT_SCRIPT)
-    started = time.monotonic()
-    done = subprocess.run([sys.executable, str(script)], timeout=60, capture_output=True,
-                          text=True, env=dict(os.environ))
-    took = time.monotonic() - started
+    # ends with the node's code once rospy's hooks have run (the slow one included) and
+    # the atexit handlers after them; neither the never-ending join in signal_shutdown nor
+    # a non-daemon thread holds it, nor does the 30 s grace
+    done, took = run_script(tmp_path, QUICK_EXIT_SCRIPT)
     assert done.returncode == 5, done.stderr
-    assert done.stdout.splitlines() == [f'shutdown: signal-{int(signal.SIGINT)}',
-                                        'spin returned']
+    lines = done.stdout.splitlines()
+    assert lines[0] == f'shutdown: signal-{int(signal.SIGINT)}'
+    assert sorted(lines[1:3]) == ['spin returned', 'unregistered']
+    assert lines[3:] == ['atexit ran']
     assert took < 10.0, f'{took:.1f} s'
 
 
 def test_quick_exit_waits_at_most_the_grace_for_hooks_that_never_end(tmp_path):
-    # the hooks never end (here: they never run, so nothing sets done): the process ends
-    # all the same, after the grace
-    import subprocess
-    script = tmp_path / 'hung.py'
-    script.write_text(QUICK_EXIT_SCRIPT.replace(
-        "            hook(reason)\n", "            pass\n").replace(
-        'grace_s=30.0', 'grace_s=0.5'))
-    done = subprocess.run([sys.executable, str(script)], timeout=60, capture_output=True,
-                          text=True, env=dict(os.environ))
+    # rospy's hooks never end (here: they never run, so nothing sets done): the process
+    # ends all the same, after the grace
+    done, took = run_script(tmp_path, QUICK_EXIT_SCRIPT.replace(
+        '            hook(reason)\n', '            pass\n').replace(
+        'grace_s=30.0', 'grace_s=1.0'))
     assert done.returncode == 5, done.stderr
     assert done.stdout.splitlines() == [f'shutdown: signal-{int(signal.SIGINT)}',
-                                        'spin returned']
+                                        'spin returned', 'atexit ran']
+    assert took >= 1.0

@@ -85,7 +85,8 @@ class FleetMonitor:
         if self.shutdown_on_end and not rospy.is_shutdown():
             if not end_roslaunch():
                 rospy.signal_shutdown('fleet run ended')
-        rospy.spin()
+        while not rospy.is_shutdown():      # not rospy.spin(): it looks every 0.5 s
+            time.sleep(POLL_S)
 
     def _report(self, sim_s, wall_s):
         with self._lock:

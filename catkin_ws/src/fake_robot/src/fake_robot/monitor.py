@@ -315,9 +315,11 @@ class SimMonitor:
         rospy.loginfo('sim_monitor: run ended (%s); the summary is on sim_summary',
                       s['reason'])
         text = yaml.safe_dump(s, sort_keys=False, default_flow_style=False)
-        self.pub_summary.publish(String(data=text))
+        # the file first: in a fleet, fleet_monitor ends the launch on the last summary it
+        # receives, and a node ends 0.1 s after the SIGINT (p2p_nav_runtime.node.QuickExit)
         if self.summary_file:
             write_summary(self.summary_file, s, text, 'sim_monitor')
+        self.pub_summary.publish(String(data=text))
         self._publish_paths()
         if self.shutdown_on_end:
             if not end_roslaunch():

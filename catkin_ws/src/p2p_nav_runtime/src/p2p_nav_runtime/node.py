@@ -24,7 +24,7 @@ Every node's script is two lines that name the node and its class::
 5. on shutdown, calls ``node.safe_output()`` (zero motion) and then ``node.close()``; once
    the node has ended and rospy's own shutdown hooks have run (unregistered from the master,
    connections closed), the process exits at once, without waiting for rospy's threads
-   (:class:`QuickExit`; within :data:`EXIT_GRACE_S` even when a hook hangs);
+   (:class:`QuickExit`), and within :data:`EXIT_GRACE_S` whatever thread still holds it;
 6. an unexpected exception in a guarded callback (every :meth:`Runtime.timer`, and
    ``node.run``) writes the safe output at once, logs the traceback as fatal and ends the
    process with :data:`EXIT_INTERNAL_ERROR`, so that roslaunch's ``respawn`` brings the node
@@ -42,6 +42,7 @@ The node protocol, all optional but ``__init__``: ``__init__(self, runtime)``,
 
 ``ros`` is the rospy module, duck-typed, so the unit tests drive the runner with a fake.
 """
+import atexit
 import importlib
 import logging
 import os
@@ -93,37 +94,52 @@ class QuickExit:
     field line at speedup 20.
 
     :meth:`install` (after ``init_node``) puts a hook behind rospy's own, which sets
-    :attr:`done`, and replaces rospy's SIGINT/SIGTERM handler by one that runs
-    ``signal_shutdown`` in a thread of its own, so the main thread goes on: ``spin`` and
-    a node's ``run()`` return when they see the shutdown, and :meth:`exit` ends the process
-    with the node's code once :attr:`done` is set (the node's code has ended: its hooks
-    wrote the safe output and closed it, ``run()`` returned). What is skipped is only
-    the thread join and the sleep; the log files are flushed first."""
+    :attr:`done`, and replaces rospy's SIGINT/SIGTERM handler by one that only writes the
+    signal to a pipe (async-signal-safe: no lock is taken in the handler); a daemon thread
+    reads it and runs ``signal_shutdown``, so the main thread goes on: ``spin`` and a node's
+    ``run()`` return when they see the shutdown. :meth:`exit` then waits for :attr:`done`
+    (the node's hooks wrote the safe output and closed it, rospy unregistered and closed its
+    connections), runs the ``atexit`` handlers (log files, gpiozero's pins) and ends the
+    process with the node's code. What is skipped is only rospy's thread join and sleep.
+    A hook that hangs is bounded by :func:`exit_soon`'s grace once ``run()`` or ``spin``
+    has returned; a client hook that hangs keeps rospy from raising its shutdown flag, as
+    it always did."""
 
     def __init__(self, ros):
         self.ros = ros
         self.done = threading.Event()
+        self._read_fd = self._write_fd = None
 
     def install(self):
         """Hook in behind rospy's own shutdown hooks and take over SIGINT and SIGTERM."""
         self.ros.core.add_shutdown_hook(lambda reason: self.done.set())
+        self._read_fd, self._write_fd = os.pipe()
+        threading.Thread(target=self._shutdown_on_signal, name='signal_shutdown',
+                         daemon=True).start()
         for sig in (signal.SIGINT, signal.SIGTERM):
             signal.signal(sig, self._on_signal)
         return self
 
     def _on_signal(self, signum, frame):
-        threading.Thread(target=self.ros.signal_shutdown, args=(f'signal-{signum}',),
-                         name='signal_shutdown', daemon=True).start()
+        os.write(self._write_fd, bytes((signum,)))
+
+    def _shutdown_on_signal(self):
+        signum = os.read(self._read_fd, 1)[0]
+        self.ros.signal_shutdown(f'signal-{signum}')
 
     def spin(self):
         """``rospy.spin()`` that returns as soon as the shutdown has begun."""
         while not self.ros.is_shutdown():
             self.done.wait(0.5)
 
-    def exit(self, code, grace_s=EXIT_GRACE_S):
-        """Wait (at most ``grace_s``) for rospy's hooks, then end the process with ``code``."""
+    def exit(self, code_of, grace_s=EXIT_GRACE_S):
+        """Wait (at most ``grace_s``) for rospy's hooks, then end the process with the code
+        ``code_of()`` gives then (a failure in a hook may still have set it)."""
         self.done.wait(grace_s)
-        logging.shutdown()
+        code = code_of()
+        exit_soon(code)             # should an atexit handler hang
+        run_exit_handlers = getattr(atexit, '_run_exitfuncs', logging.shutdown)
+        run_exit_handlers()
         _hard_exit(code)
 
 
@@ -292,7 +308,7 @@ def main(name, node_class, ros=None, master_uri=None, exit=sys.exit, argv=None):
     else:
         ros.spin()
     if quick is not None:           # a real rospy process, not a test's runner
-        quick.exit(runtime.exit_code)
+        quick.exit(lambda: runtime.exit_code)
     if exit is sys.exit:
         exit_soon(runtime.exit_code)
     return exit(runtime.exit_code)
