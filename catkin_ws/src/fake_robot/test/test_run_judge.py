@@ -183,3 +183,24 @@ def test_a_run_started_mid_track_finishes_and_says_where_it_began():
     assert s['progress_m'] == 10.0
     assert s['cross_track']['covered_fraction'] == pytest.approx(0.4)
     assert any('started at 6.0 m' in line for line in format_summary(s))
+
+
+def test_samples_off_either_end_are_not_scored_and_match_the_evaluation():
+    # 0.5 m off the line before its start and past its end, 0.02 m along it: those ends do
+    # not project onto the track and are dropped, as evaluation.cross_track_errors drops
+    # them; the judge reuses the projections it made as the samples came
+    import numpy as np
+    from p2p_nav_core.runs.evaluation import cross_track_errors
+    j = RunJudge()
+    j.set_track(LINE)
+    j.start(0.0)
+    drive(j, 0.0, 24.0, -1.0, 0.5, lambda x: 0.02 if 0.0 <= x <= 10.0 else 0.5)
+    j.check(12.0)                       # projects the first half as it comes
+    j.set_complete(24.0)
+    e, a = j.errors()
+    xs = [-1.0 + 0.5 * i * 0.1 for i in range(241)]
+    pts = np.array([[x, 0.02 if 0.0 <= x <= 10.0 else 0.5] for x in xs])
+    e_ref, a_ref = cross_track_errors(LINE, pts)
+    assert np.allclose(e, e_ref) and np.allclose(a, a_ref)
+    assert np.allclose(e, 0.02)
+    assert j.summary()['cross_track']['max_abs_error_m'] == pytest.approx(0.02, abs=1e-9)

@@ -26,7 +26,7 @@ import math
 import numpy as np
 
 from p2p_nav_core.geo.polyline import Polyline
-from p2p_nav_core.runs.evaluation import EvaluationError, cross_track_errors, error_stats
+from p2p_nav_core.runs.evaluation import EvaluationError, error_stats
 
 CHUNK = 400          # positions per projection batch (memory: CHUNK x segments)
 MOVING_MPS = 0.01    # a speed above this counts as motion
@@ -64,6 +64,8 @@ class RunJudge:
         self.stopped_after_end = None
         self._t, self._x, self._y, self._v = [], [], [], []
         self._along = []            # along-track station of each projected sample
+        self._cross = []            # its signed cross-track error (left +)
+        self._on_track = []         # whether it projects onto the track (not before/after)
         self._best_along = -math.inf  # furthest station reached
         self._mark_along = None       # station at the last progress mark
         self._t_progress = None
@@ -112,6 +114,8 @@ class RunJudge:
         for i in range(0, len(pts), CHUNK):
             r = self.line.project_many(pts[i:i + CHUNK])
             self._along.extend(float(a) for a in r['along_track_m'])
+            self._cross.extend(float(c) for c in r['cross_track_m'])
+            self._on_track.extend(bool(k) for k in ~(r['before_start'] | r['after_end']))
         for t, a in zip(self._t[n0:], self._along[n0:]):
             if self._mark_along is None:
                 self._mark_along = a            # where the robot starts
@@ -183,13 +187,11 @@ class RunJudge:
                if t0 <= t <= t1 and self._along[i] >= min_along_m]
         if not sel:
             raise EvaluationError('no ground-truth sample in the evaluated part of the run')
-        pts = np.column_stack([np.asarray(self._x)[sel], np.asarray(self._y)[sel]])
-        errs, alongs = [], []
-        for i in range(0, len(pts), CHUNK):
-            e, a = cross_track_errors(self.line, pts[i:i + CHUNK])
-            errs.append(e)
-            alongs.append(a)
-        return np.concatenate(errs), np.concatenate(alongs)
+        # the projections made as the samples came (_project_new), not made again: the
+        # same as evaluation.cross_track_errors, which keeps what projects onto the track
+        keep = [i for i in sel if self._on_track[i]]
+        return (np.asarray(self._cross, dtype=float)[keep],
+                np.asarray(self._along, dtype=float)[keep])
 
     def _stats(self, min_along_m=0.0):
         try:
