@@ -194,13 +194,28 @@ def test_samples_off_either_end_are_not_scored_and_match_the_evaluation():
     j = RunJudge()
     j.set_track(LINE)
     j.start(0.0)
-    drive(j, 0.0, 24.0, -1.0, 0.5, lambda x: 0.02 if 0.0 <= x <= 10.0 else 0.5)
-    j.check(12.0)                       # projects the first half as it comes
+    def y_of_x(x):
+        return 0.02 if 0.0 <= x <= 10.0 else 0.5
+    drive(j, 0.0, 12.0, -1.0, 0.5, y_of_x, dt=0.02)            # 601 samples
+    j.check(12.0)                       # projects them as they came (two chunks)
+    drive(j, 12.02, 24.0, 5.01, 0.5, y_of_x, dt=0.02)          # 600 more, projected later
     j.set_complete(24.0)
     e, a = j.errors()
-    xs = [-1.0 + 0.5 * i * 0.1 for i in range(241)]
-    pts = np.array([[x, 0.02 if 0.0 <= x <= 10.0 else 0.5] for x in xs])
+    xs = [-1.0 + 0.5 * i * 0.02 for i in range(1201)]
+    pts = np.array([[x, y_of_x(x)] for x in xs])
     e_ref, a_ref = cross_track_errors(LINE, pts)
+    assert len(e) == len(e_ref) > 900
     assert np.allclose(e, e_ref) and np.allclose(a, a_ref)
     assert np.allclose(e, 0.02)
     assert j.summary()['cross_track']['max_abs_error_m'] == pytest.approx(0.02, abs=1e-9)
+
+
+def test_a_new_track_is_scored_against_itself():
+    j = RunJudge()
+    j.set_track(LINE)
+    j.start(0.0)
+    drive(j, 0.0, 10.0, 0.0, 0.5, lambda x: 0.1)       # 0.1 m left of y = 0
+    j.check(10.0)
+    j.set_track([[0.0, 0.1], [10.0, 0.1]])            # the path as it came: y = 0.1
+    j.set_complete(10.0)
+    assert j.summary()['cross_track']['max_abs_error_m'] == pytest.approx(0.0, abs=1e-9)

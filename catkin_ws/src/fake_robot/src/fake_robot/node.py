@@ -500,22 +500,24 @@ class FakeRobot:
     def spin(self):
         """Step at the fixed rate, paced at ~speedup x wall time, until shutdown.
 
-        With /use_sim_time it never bursts to catch up by more than a tick of /clock: when
-        a step is late by more than a clock period and a step of wall time (this process
-        was not scheduled), the pace restarts from now, so sim time pauses with the stall
-        instead of jumping ahead after it (a jump would make every node's timer fire late
-        in sim time, and their stop deadlines with it). Within a tick the other nodes see
-        no difference, as they see sim time only through /clock; the bound was two steps
-        (1 ms of wall time at speedup 20), which every GIL hand-over of this process's
-        subscriber threads exceeded: the field line at speedup 20 ran at 17-18 x, now 18.4 x,
-        and "cannot keep up" is gone. On wall time the plant catches up for up to 0.25 s,
-        as a real robot keeps moving while a node stalls."""
+        With /use_sim_time it never bursts to catch up across a tick of /clock. The steps
+        between two ticks may catch up (the other nodes see sim time only through /clock;
+        what this node publishes meanwhile carries its own stamps, as always at most a tick
+        ahead of the last tick). Before the step that publishes the next tick, a pace late
+        by more than two steps of wall time (this process was not scheduled) restarts from
+        now: that tick goes out late and the next one a whole period after it, so sim time
+        pauses with the stall instead of jumping ahead after it (a jump would make every
+        node's timer fire late in sim time, and their stop deadlines with it). The check
+        used to be made at every step, which every GIL hand-over of this process's
+        subscriber threads failed at speedup 20 (two steps are 1 ms of wall time there).
+        On wall time the plant catches up for up to 0.25 s, as a real robot keeps moving
+        while a node stalls."""
         self._wait_for_subscribers()
         if self.follower:
             self._follow()
             return
         dt_wall = self.cfg.plant.step_s / self.speedup
-        max_behind_s = (self.clock_every + 1) * dt_wall if self.use_sim_time else 0.25
+        max_behind_s = 2.0 * dt_wall if self.use_sim_time else 0.25
         base_wall = time.monotonic()
         base_k = self.k
         lost_wall_s = 0.0
@@ -527,7 +529,8 @@ class FakeRobot:
             now = time.monotonic()
             if target > now:
                 time.sleep(target - now)
-            elif now - target > max_behind_s:
+            elif now - target > max_behind_s and (
+                    not self.use_sim_time or (self.k + 1) % self.clock_every == 0):
                 lost_wall_s += now - target
                 base_wall, base_k = now, self.k
                 if lost_wall_s > 0.25:

@@ -76,6 +76,10 @@ class RunJudge:
 
     def set_track(self, track_xy):
         self.line = track_xy if isinstance(track_xy, Polyline) else Polyline(track_xy)
+        # a new track: the samples are projected again, onto it, and progress restarts
+        self._along, self._cross, self._on_track = [], [], []
+        self._best_along = -math.inf
+        self._mark_along = None
 
     def start(self, t_s):
         if self.t_start is None:
