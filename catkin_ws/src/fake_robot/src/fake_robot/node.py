@@ -357,7 +357,7 @@ class FakeRobot:
         self.history.append(state)
         self.k += 1
         stamp = self._stamp()
-        if self.pub_clock is not None and self.k % self.clock_every == 0:
+        if self.pub_clock is not None and self._is_tick(self.k):
             self.pub_clock.publish(Clock(clock=stamp))
         self._start_pending_faults(state.t_s)
         self._announce_windows(state.t_s, stamp)
@@ -497,6 +497,10 @@ class FakeRobot:
                 return
             time.sleep(0.01)
 
+    def _is_tick(self, k):
+        """Whether step ``k`` publishes /clock (when this node owns it)."""
+        return k % self.clock_every == 0
+
     def spin(self):
         """Step at the fixed rate, paced at ~speedup x wall time, until shutdown.
 
@@ -530,7 +534,7 @@ class FakeRobot:
             if target > now:
                 time.sleep(target - now)
             elif now - target > max_behind_s and (
-                    not self.use_sim_time or (self.k + 1) % self.clock_every == 0):
+                    not self.use_sim_time or self._is_tick(self.k + 1)):
                 lost_wall_s += now - target
                 base_wall, base_k = now, self.k
                 if lost_wall_s > 0.25:

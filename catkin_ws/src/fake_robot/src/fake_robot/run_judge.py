@@ -63,11 +63,7 @@ class RunJudge:
         self.reason = None
         self.stopped_after_end = None
         self._t, self._x, self._y, self._v = [], [], [], []
-        self._along = []            # along-track station of each projected sample
-        self._cross = []            # its signed cross-track error (left +)
-        self._on_track = []         # whether it projects onto the track (not before/after)
-        self._best_along = -math.inf  # furthest station reached
-        self._mark_along = None       # station at the last progress mark
+        self._clear_projections()
         self._t_progress = None
         self.n_cmd = 0
         self.last_cmd = None
@@ -76,10 +72,15 @@ class RunJudge:
 
     def set_track(self, track_xy):
         self.line = track_xy if isinstance(track_xy, Polyline) else Polyline(track_xy)
-        # a new track: the samples are projected again, onto it, and progress restarts
-        self._along, self._cross, self._on_track = [], [], []
-        self._best_along = -math.inf
-        self._mark_along = None
+        self._clear_projections()     # a new track: project again, onto it
+
+    def _clear_projections(self):
+        """No sample projected yet, and progress from scratch."""
+        self._along = []            # along-track station of each projected sample
+        self._cross = []            # its signed cross-track error (left +)
+        self._on_track = []         # whether it projects onto the track (not before/after)
+        self._best_along = -math.inf  # furthest station reached
+        self._mark_along = None       # station at the last progress mark
 
     def start(self, t_s):
         if self.t_start is None:

@@ -52,7 +52,8 @@ import threading
 import traceback
 
 from p2p_nav_core.blas import limit_blas_threads
-from p2p_nav_runtime.master_watch import EXIT_CODE_MASTER_LOST, lost_after_param, watch_node
+from p2p_nav_runtime.master_watch import (EXIT_CODE_MASTER_LOST, _hard_exit, lost_after_param,
+                                          watch_node)
 from p2p_nav_runtime.params import ParamError, Params
 
 EXIT_OK = 0
@@ -141,15 +142,6 @@ class QuickExit:
         run_exit_handlers = getattr(atexit, '_run_exitfuncs', logging.shutdown)
         run_exit_handlers()
         _hard_exit(code)
-
-
-def _hard_exit(code):
-    for stream in (sys.stdout, sys.stderr):
-        try:
-            stream.flush()
-        except (OSError, ValueError):
-            pass
-    os._exit(code)
 
 
 class Runtime:
