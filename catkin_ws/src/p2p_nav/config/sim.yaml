@@ -126,6 +126,22 @@ imu_heading_drift_rad_per_sqrt_s: 0.0005
 imu_gyro_noise_radps: 0.005
 # Gyro z bias (rad/s) after the startup calibration; 0.002 = 0.1 deg/s.
 imu_gyro_bias_radps: 0.002
+# A slowly wandering yaw error, first-order Gauss-Markov: its standard deviation (rad) and
+# correlation time (s); 0 = none. Iron in the soil, a passing vehicle, the motors' changing
+# currents move the magnetometer's north over metres of travel (the calibrated twin,
+# config/twin_field.yaml, fits both to the field logs).
+imu_heading_wander_rad: 0.0
+imu_heading_wander_time_s: 10.0
+# A magnetometer's residual calibration error as a function of the true heading theta:
+# hard iron, amplitude (rad) * sin(theta + phase (rad)); soft iron, the same in 2 theta.
+# 0 = none. A constant on a straight line; on a curve it swings the heading.
+imu_heading_hard_iron_rad: 0.0
+imu_heading_hard_iron_phase_rad: 0.0
+imu_heading_soft_iron_rad: 0.0
+imu_heading_soft_iron_phase_rad: 0.0
+# The fused yaw lags the true heading by a first-order filter of this time constant (s);
+# 0 = none. The Razor's AHRS fuses its gyro with a magnetometer it trusts slowly.
+imu_heading_lag_s: 0.0
 # Output rate of sensor_msgs/Imu (Hz); razor_imu_9dof publishes at 50 Hz.
 imu_rate_hz: 50.0
 

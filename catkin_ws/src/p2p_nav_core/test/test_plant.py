@@ -448,3 +448,61 @@ def test_gps_flicker():
     assert [other.active(x) for x in t] != [ev.active(x) for x in t]
     with pytest.raises(ValueError, match='min_gap_s'):
         GpsEvent('flicker', 0.0, 5.0, float_s=0.5, min_gap_s=0.4)
+
+
+# -- the calibrated twin's IMU errors (issue 13) ------------------------------------------
+
+def test_imu_wander_is_gauss_markov_with_its_sigma_and_time():
+    # Stationary first-order Gauss-Markov: std sigma, correlation exp(-lag / tau).
+    p = ImuParams(heading_noise_rad=0.0, heading_wander_rad=0.05, heading_wander_time_s=2.0)
+    m = ImuModel(p, SimRandom(5).imu)
+    w = np.array([m.measure(PlantState(0.02 * i, 0, 0, 0.0))[0] for i in range(100000)])
+    assert np.std(w) == pytest.approx(0.05, rel=0.1)
+    lag = 100                           # 2 s at 50 Hz = one correlation time
+    r = np.corrcoef(w[:-lag], w[lag:])[0, 1]
+    assert r == pytest.approx(math.exp(-1.0), abs=0.08)
+
+
+def test_imu_without_wander_keeps_its_noise_stream():
+    # wander off draws nothing more: the yaw is theta + noise * the same normal draws
+    a = ImuModel(ImuParams(heading_wander_rad=0.0), SimRandom(3).imu)
+    rng = SimRandom(3).imu
+    for i in range(5):
+        yaw, _ = a.measure(PlantState(0.02 * i, 0, 0, 0.5))
+        n_yaw, _ = rng.standard_normal(2)
+        assert yaw == pytest.approx(0.5 + 0.005 * n_yaw, abs=1e-12)
+
+
+def test_imu_iron_error_is_a_sinusoid_of_the_heading():
+    p = ImuParams(heading_noise_rad=0.0, heading_hard_iron_rad=0.1,
+                  heading_hard_iron_phase_rad=0.5, heading_soft_iron_rad=0.02)
+    m = ImuModel(p, SimRandom(1).imu)
+    # hard iron 0.1 sin(theta + 0.5), soft iron 0.02 sin(2 theta)
+    for theta in (0.0, 1.0, -2.0):
+        want = 0.1 * math.sin(theta + 0.5) + 0.02 * math.sin(2 * theta)
+        assert m.iron_error(theta) == pytest.approx(want)
+    yaw, _ = m.measure(PlantState(0.0, 0, 0, math.pi / 2))
+    assert yaw == pytest.approx(math.pi / 2 + 0.1 * math.cos(0.5), abs=1e-12)
+
+
+def test_imu_lag_is_a_first_order_filter_of_the_heading():
+    # A step of the heading from 0 to 1 rad at t = 0: after one time constant the yaw
+    # has gone 1 - exp(-1) of the way (sampled at 50 Hz: exact for a discrete filter).
+    m = ImuModel(ImuParams(heading_noise_rad=0.0, heading_lag_s=0.5), SimRandom(1).imu)
+    assert m.measure(PlantState(0.0, 0, 0, 0.0))[0] == 0.0
+    for i in range(1, 26):
+        yaw, _ = m.measure(PlantState(0.02 * i, 0, 0, 1.0))
+    assert yaw == pytest.approx(1.0 - math.exp(-1.0), abs=1e-9)
+    # across +-pi it takes the short way
+    m = ImuModel(ImuParams(heading_noise_rad=0.0, heading_lag_s=0.5), SimRandom(1).imu)
+    m.measure(PlantState(0.0, 0, 0, 3.1))
+    yaw, _ = m.measure(PlantState(0.02, 0, 0, -3.1))
+    assert abs(yaw) > 3.0
+
+
+@pytest.mark.parametrize('kw', [{'heading_wander_rad': -0.1}, {'heading_wander_time_s': 0.0},
+                                {'heading_hard_iron_rad': -0.01}, {'heading_lag_s': -1.0},
+                                {'heading_soft_iron_phase_rad': float('nan')}])
+def test_imu_twin_params_are_checked(kw):
+    with pytest.raises(ValueError, match=next(iter(kw))):
+        ImuParams(**kw)

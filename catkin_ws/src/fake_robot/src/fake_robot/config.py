@@ -32,6 +32,13 @@ IMU_PARAMS = {
     'imu_heading_drift_rad_per_sqrt_s': 'heading_drift_rad_per_sqrt_s',
     'imu_gyro_noise_radps': 'gyro_noise_radps',
     'imu_gyro_bias_radps': 'gyro_bias_radps',
+    'imu_heading_wander_rad': 'heading_wander_rad',
+    'imu_heading_wander_time_s': 'heading_wander_time_s',
+    'imu_heading_hard_iron_rad': 'heading_hard_iron_rad',
+    'imu_heading_hard_iron_phase_rad': 'heading_hard_iron_phase_rad',
+    'imu_heading_soft_iron_rad': 'heading_soft_iron_rad',
+    'imu_heading_soft_iron_phase_rad': 'heading_soft_iron_phase_rad',
+    'imu_heading_lag_s': 'heading_lag_s',
 }
 
 # The node's own parameters and their defaults.

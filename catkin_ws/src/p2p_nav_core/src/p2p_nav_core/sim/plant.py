@@ -587,23 +587,85 @@ class ImuParams:
     heading_drift_rad_per_sqrt_s: float = 0.0
     gyro_noise_radps: float = 0.005
     gyro_bias_radps: float = 0.0
+    # a slowly wandering heading error (first-order Gauss-Markov): its standard deviation
+    # and correlation time; 0 = none (the magnetometer disturbed along the field)
+    heading_wander_rad: float = 0.0
+    heading_wander_time_s: float = 10.0
+    # a magnetometer's residual calibration error as a function of the true heading:
+    # hard iron, amplitude * sin(theta + phase); soft iron, the same in 2 theta
+    heading_hard_iron_rad: float = 0.0
+    heading_hard_iron_phase_rad: float = 0.0
+    heading_soft_iron_rad: float = 0.0
+    heading_soft_iron_phase_rad: float = 0.0
+    # the fused yaw lags the true heading: a first-order filter of this time constant (s);
+    # 0 = none (an AHRS filter trusting its magnetometer slowly)
+    heading_lag_s: float = 0.0
 
     def __post_init__(self):
         for name in ('heading_noise_rad', 'heading_bias_rad', 'heading_drift_rad_per_sqrt_s',
-                     'gyro_noise_radps', 'gyro_bias_radps'):
+                     'gyro_noise_radps', 'gyro_bias_radps', 'heading_wander_rad',
+                     'heading_wander_time_s', 'heading_hard_iron_rad',
+                     'heading_hard_iron_phase_rad', 'heading_soft_iron_rad',
+                     'heading_soft_iron_phase_rad', 'heading_lag_s'):
             _finite(name, getattr(self, name))
-        for name in ('heading_noise_rad', 'heading_drift_rad_per_sqrt_s', 'gyro_noise_radps'):
+        for name in ('heading_noise_rad', 'heading_drift_rad_per_sqrt_s', 'gyro_noise_radps',
+                     'heading_wander_rad', 'heading_hard_iron_rad', 'heading_soft_iron_rad',
+                     'heading_lag_s'):
             _check(getattr(self, name) >= 0, name, getattr(self, name), '>= 0')
+        _check(self.heading_wander_time_s > 0, 'heading_wander_time_s',
+               self.heading_wander_time_s, '> 0')
 
 
 class ImuModel:
-    """yaw = theta + bias + drift(t) + white noise; gyro = omega + bias + white noise."""
+    """The IMU's fused yaw and gyro z rate of a true state, with their errors.
+
+    yaw = lag(theta) + bias + drift(t) + wander(t) + iron(theta) + white noise; gyro =
+    omega + bias + white noise. drift is a random walk, wander a first-order Gauss-Markov process (its first value
+    drawn from its stationary law), iron the heading-dependent error of a magnetometer
+    (:meth:`iron_error`), lag a first-order filter of the true heading (the AHRS fusion).
+    The wander draws from the IMU stream only when it is on, so runs without it keep
+    their noise."""
 
     def __init__(self, params, rng):
         self.p = params
         self.rng = rng
         self.drift_rad = 0.0
+        self.wander_rad = None
+        self.lagged_rad = None
         self._last_t = None
+
+    def iron_error(self, theta_rad):
+        """The heading-dependent yaw error (rad) at true heading ``theta_rad``."""
+        p = self.p
+        return (p.heading_hard_iron_rad * math.sin(theta_rad + p.heading_hard_iron_phase_rad)
+                + p.heading_soft_iron_rad
+                * math.sin(2.0 * theta_rad + p.heading_soft_iron_phase_rad))
+
+    def _wander(self, t_s):
+        """The Gauss-Markov heading wander (rad) at ``t_s``."""
+        sigma = self.p.heading_wander_rad
+        if sigma == 0.0:
+            return 0.0
+        if self.wander_rad is None or self._last_t is None:
+            self.wander_rad = sigma * self.rng.standard_normal()
+        else:
+            a = math.exp(-max(t_s - self._last_t, 0.0) / self.p.heading_wander_time_s)
+            self.wander_rad = (a * self.wander_rad
+                               + sigma * math.sqrt(1.0 - a * a) * self.rng.standard_normal())
+        return self.wander_rad
+
+    def _lagged(self, state):
+        """The true heading through the first-order lag (rad; itself without a lag)."""
+        tau = self.p.heading_lag_s
+        if tau == 0.0:
+            return state.theta_rad
+        if self.lagged_rad is None or self._last_t is None:
+            self.lagged_rad = state.theta_rad
+        else:
+            a = 1.0 - math.exp(-max(state.t_s - self._last_t, 0.0) / tau)
+            self.lagged_rad = wrap_angle(
+                self.lagged_rad + a * wrap_angle(state.theta_rad - self.lagged_rad))
+        return self.lagged_rad
 
     def measure(self, state):
         """(yaw_rad wrapped, gyro_z_radps) of a true state."""
@@ -611,9 +673,12 @@ class ImuModel:
             dt = max(state.t_s - self._last_t, 0.0)
             self.drift_rad += (self.p.heading_drift_rad_per_sqrt_s * math.sqrt(dt)
                                * self.rng.standard_normal())
+        wander = self._wander(state.t_s)
+        theta = self._lagged(state)
         self._last_t = state.t_s
         n_yaw, n_gyro = self.rng.standard_normal(2)
-        yaw = wrap_angle(state.theta_rad + self.p.heading_bias_rad + self.drift_rad
+        yaw = wrap_angle(theta + self.p.heading_bias_rad + self.drift_rad + wander
+                         + self.iron_error(state.theta_rad)
                          + self.p.heading_noise_rad * n_yaw)
         gyro = state.omega_radps + self.p.gyro_bias_radps + self.p.gyro_noise_radps * n_gyro
         return yaw, gyro
