@@ -107,6 +107,7 @@ SAME_EPOCH_TOL_S = 0.001
 
 _NAN = float('nan')
 _ADDRESS = re.compile(r'^\$(?P<addr>[A-Z0-9]{2,10}),')
+_PRINTABLE = re.compile(r'[ -~]*')          # printable ASCII, ' ' to '~'
 _CHECKSUM = re.compile(r'^\$(?P<body>[^$*]*)\*(?P<cs>[0-9A-Fa-f]{2})$')
 _NUMBER = re.compile(r'^[+-]?(\d+\.?\d*|\.\d+)$')
 _UNSIGNED_INT = re.compile(r'^\d{1,4}$')
@@ -453,7 +454,7 @@ def _parse(line):
         return Rejected('empty line')
     if len(line) > MAX_LINE_CHARS:
         return Rejected(f'line of {len(line)} characters is longer than {MAX_LINE_CHARS}')
-    if not all(' ' <= c <= '~' for c in line):
+    if not _PRINTABLE.fullmatch(line):
         return Rejected(f'non-printable or non-ASCII characters in {_clip(line)!r}')
     if not line.startswith('$'):
         return Rejected(f'does not start with $: {_clip(line)!r}')

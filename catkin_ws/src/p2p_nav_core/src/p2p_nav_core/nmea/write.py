@@ -5,6 +5,7 @@ Reach-like stream) and the checksum; the parsing side lives in :mod:`p2p_nav_cor
 """
 import datetime
 from functools import reduce
+from operator import xor
 
 KNOTS_PER_MPS = 3600.0 / 1852.0
 
@@ -22,8 +23,14 @@ DEFAULT_HDOP = 0.6
 
 
 def checksum(body):
-    """XOR of the characters between '$' and '*', as two upper-case hex digits."""
-    return '%02X' % reduce(lambda acc, c: acc ^ ord(c), body, 0)
+    """XOR of the characters between '$' and '*', as two upper-case hex digits.
+
+    ASCII (every NMEA sentence) is XORed as bytes, in C; other text by code point."""
+    try:
+        data = body.encode('ascii')
+    except UnicodeEncodeError:
+        return '%02X' % reduce(lambda acc, c: acc ^ ord(c), body, 0)
+    return '%02X' % reduce(xor, data, 0)
 
 
 def with_checksum(body):

@@ -136,6 +136,8 @@ class LoopResult:
     controller: object                      # the controller, e.g. for its solve statistics
     bias_rad: float = float('nan')          # the heading-bias estimate at the end
     bias_history: np.ndarray = None         # (K, 2): t s, the estimate (rad) per cycle
+    fixes: np.ndarray = None                # (F, 3): receipt t s, lat, lon deg of each fix
+                                            # with a position (what a field log records)
 
 
 def _imu_answer(yaw_rad, gyro_radps, imu_params):
@@ -210,7 +212,9 @@ def run_loop(track_xy, start, settings=None, plant_params=None, gps_params=None,
 
     truth, cmds, compute, bias_hist = [], [], [], []
     gps_in = _Receiver(cfg)
-    imu_in = [None, None]               # imu_driver: the last Angle answer, its receipt
+    # imu_driver: the last reading (yaw, gyro), its receipt, and its Angle answer, which
+    # is computed when a cycle asks for it (20 Hz), not for every reading (50 Hz)
+    imu_in = [None, None, None]
 
     def angle():
         """imu_driver's Angle service."""
@@ -218,7 +222,9 @@ def run_loop(track_xy, start, settings=None, plant_params=None, gps_params=None,
                                 cfg.imu_timeout_s)
         if problem:
             raise CallFailed(problem)
-        return imu_in[0]
+        if imu_in[2] is None:
+            imu_in[2] = _imu_answer(*imu_in[0], ip)
+        return imu_in[2]
 
     def point(x, y, theta):
         """point_creator's GetPoint service."""
@@ -239,7 +245,7 @@ def run_loop(track_xy, start, settings=None, plant_params=None, gps_params=None,
         if k % truth_every == 0:
             truth.append((t, state.x_m, state.y_m, state.v_mps))
         if k % imu_every == 0:
-            imu_in[:] = _imu_answer(*imu.measure(state), ip), t
+            imu_in[:] = imu.measure(state), t, None
         if k % gps_every == 0:
             epoch = history.at(t - gp.latency_s)
             sample = gps.measure(epoch)
@@ -280,7 +286,8 @@ def run_loop(track_xy, start, settings=None, plant_params=None, gps_params=None,
     return LoopResult(finished, reason, t_motion, t_complete, np.array(truth),
                       np.array(cmds), np.array(compute), pilot.controller,
                       bias.bias_rad if bias is not None else float('nan'),
-                      np.array(bias_hist).reshape(-1, 2))
+                      np.array(bias_hist).reshape(-1, 2),
+                      np.array(gps_in.positions, dtype=float).reshape(-1, 3))
 
 
 def _stop_points(tracker):
@@ -309,6 +316,7 @@ class _Receiver:
         self.fix_new = False
         self.vel = None             # a GpsVelocity since the last cycle, or None
         self.gnss = None            # gnss_status: (fix type, receipt time s) of the last GGA
+        self.positions = []         # (receipt s, lat, lon) of every fix with a position
 
     def _stamp(self, utc_s, receipt_s):
         """A sentence's header.stamp (loop time, s), as the node's ~stamp_source has it."""
@@ -329,6 +337,8 @@ class _Receiver:
                                   c.latitude, c.longitude, c.position_covariance,
                                   c.position_covariance_type)
                 self.fix_new = True
+                if c.latitude is not None and math.isfinite(c.latitude):
+                    self.positions.append((receipt_s, c.latitude, c.longitude))
                 self.gnss = (gnss_status_from_gga(result).fix_type, receipt_s)
             elif isinstance(result, GroundVelocity):
                 self.vel = GpsVelocity(self._stamp(result.utc_s, receipt_s), receipt_s,
