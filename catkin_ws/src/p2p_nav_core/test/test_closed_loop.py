@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from p2p_nav_core.control import Command, Controller, register
+from p2p_nav_core.geo.geodesy import LocalFrame
 from p2p_nav_core.sim.closed_loop import LoopSettings, run_loop
 from p2p_nav_core.sim.plant import GpsParams, ImuParams, PlantParams
 
@@ -40,6 +41,12 @@ def test_the_authors_smc_drives_a_line_to_its_end():
     assert np.diff(r.commands[:, 0]) == pytest.approx(0.05)
     assert np.diff(r.truth[:, 0]) == pytest.approx(0.02)
     assert r.t_motion_s < 1.0                               # three consistent fixes, then go
+    # the fixes as a field log has them: 10 Hz, lat/lon of the antenna (here the centre)
+    assert np.diff(r.fixes[:, 0]) == pytest.approx(0.1)
+    frame = LocalFrame(LoopSettings().datum_lat, LoopSettings().datum_lon)
+    xy = frame.points_to_local(r.fixes[:, 1:3])
+    truth_at = np.interp(r.fixes[:, 0] - GpsParams().latency_s, r.truth[:, 0], r.truth[:, 1])
+    assert np.abs(xy[:, 0] - truth_at).max() < 0.1          # GPS noise and 50 Hz truth
 
 
 def test_a_seed_is_a_run():
@@ -132,3 +139,16 @@ def test_the_heading_bias_estimate_converges_to_a_5_degree_imu_bias():
     assert abs(r.bias_rad - bias) < math.radians(0.5)
     # with the bias removed, the robot holds the line as without one
     assert cross_track(r).max() < 0.1
+
+
+def test_drive_controller_converts_with_its_own_fit_not_the_motors():
+    # drive_controller's DAC fit is the robot's belief (robot.yaml); a twin's true motors
+    # may differ: 10 % more counts per m/s make every wheel ~10-15 % slower than asked
+    # (speed = (DAC - offset) / gain), so the same track takes longer
+    same = run_loop(straight(), (0.0, 0.0, 0.0), LoopSettings(), seed=1)
+    slow = run_loop(straight(), (0.0, 0.0, 0.0), LoopSettings(),
+                    PlantParams(dac_gain_per_mps=1.1 * 421.3), seed=1)
+    assert same.finished and slow.finished
+    t_same = same.t_complete_s - same.t_motion_s
+    t_slow = slow.t_complete_s - slow.t_motion_s
+    assert t_slow > 1.05 * t_same

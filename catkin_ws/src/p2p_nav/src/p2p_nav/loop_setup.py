@@ -94,7 +94,8 @@ def setup(track_file, seed=1, overrides=None, robot_yaml=ROBOT_YAML, sim_yaml=SI
         heading_bias_time_constant_s=od_cfg.heading_bias_time_constant_s,
         heading_bias_max_rad=od_cfg.heading_bias_max_rad,
         antenna_x_m=od_cfg.antenna_x_m, antenna_y_m=od_cfg.antenna_y_m,
-        allow_pivot=dc_cfg.allow_pivot)
+        allow_pivot=dc_cfg.allow_pivot, allow_reverse=dc_cfg.allow_reverse,
+        drive_fit=dc_cfg.fit, drive_wheel_track_m=dc_cfg.wheel_track_m)
     return xy, start, settings, sim_cfg.plant, sim_cfg.gps, sim_cfg.imu
 
 

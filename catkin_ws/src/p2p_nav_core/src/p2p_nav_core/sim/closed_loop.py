@@ -34,7 +34,7 @@ import numpy as np
 from p2p_nav_core.control import make_controller
 from p2p_nav_core.control.autopilot import (Autopilot, CallFailed, GpsFix, GpsVelocity,
                                             TrackDone)
-from p2p_nav_core.control.kinematics import dac_pair
+from p2p_nav_core.control.kinematics import WHEEL_TRACK_M, DacFit, dac_pair
 from p2p_nav_core.control.path import PathTracker
 from p2p_nav_core.control.pivot import (DEFAULT_ENTER_RAD, DEFAULT_EXIT_RAD,
                                         DEFAULT_OMEGA_RADPS, PivotTurn)
@@ -118,6 +118,11 @@ class LoopSettings:
     antenna_x_m: float = 0.0
     antenna_y_m: float = 0.0
     allow_pivot: bool = True                # drive_controller
+    allow_reverse: bool = False
+    # drive_controller's DAC fit and wheel track (m): what the robot believes its motors
+    # do, which a twin's true motors (PlantParams) may differ from
+    drive_fit: DacFit = field(default_factory=DacFit)
+    drive_wheel_track_m: float = WHEEL_TRACK_M
     max_time_s: float = 600.0               # sim time after which the run is abandoned
     stop_after_s: float = 1.0               # sim time kept after the track's completion
 
@@ -208,7 +213,7 @@ def run_loop(track_xy, start, settings=None, plant_params=None, gps_params=None,
     pilot.stops = _stop_points(tracker)
     pilot.path = PathTracker(track_xy, stops_xy=[(sx, sy) for sx, sy, _, _ in pilot.stops])
     frame = LocalFrame(cfg.datum_lat, cfg.datum_lon)
-    fit = pp.fit()
+    fit, wheel_track_m = cfg.drive_fit, cfg.drive_wheel_track_m
 
     truth, cmds, compute, bias_hist = [], [], [], []
     gps_in = _Receiver(cfg)
@@ -278,8 +283,8 @@ def run_loop(track_xy, start, settings=None, plant_params=None, gps_params=None,
         cmds.append((t, cmd[0], cmd[1]))
         if bias is not None:
             bias_hist.append((t, bias.bias_rad))
-        left, right = dac_pair(cmd[0], cmd[1], fit, pp.wheel_track_m,
-                               allow_pivot=cfg.allow_pivot)
+        left, right = dac_pair(cmd[0], cmd[1], fit, wheel_track_m, cfg.allow_reverse,
+                               cfg.allow_pivot)
         plant.set_dac(left, right)
         if math.isnan(t_motion) and (left or right):
             t_motion = t
