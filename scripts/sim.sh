@@ -6,6 +6,7 @@
 #   ./scripts/sim.sh                                  # the authors' straight field line
 #   ./scripts/sim.sh speedup:=5 seed:=3
 #   ./scripts/sim.sh track:=$PWD/data/field-data/tracks/slinger8.csv gui:=true
+#   ./scripts/sim.sh twin:=field                     # the calibrated twin (docs/twin.md)
 #   ./scripts/sim.sh start_yaw_rad:=1.5708 k1:=1 k2:=1 k3:=1
 #   ./scripts/sim.sh gps_events:="[{type: no_fix, start_s: 15, duration_s: 5}]"
 #   ./scripts/sim.sh summary_file:=/tmp/run.yaml bag:=/tmp/run.bag

@@ -9,6 +9,7 @@
     roslaunch p2p_nav sim.launch
     roslaunch p2p_nav sim.launch track:=$(rospack find p2p_nav)/data/field-data/tracks/slinger8.csv speedup:=5
     roslaunch p2p_nav sim.launch start_yaw_rad:=1.5708 gui:=true
+    roslaunch p2p_nav sim.launch twin:=field   (the calibrated twin of the authors' robot)
     roslaunch p2p_nav sim.launch gps_events:="[{type: no_fix, start_s: 15, duration_s: 5}]"
     roslaunch p2p_nav sim.launch imu_events:="[{type: silence, start_s: 10, duration_s: 1}]"
     rostopic pub -1 sim_fault std_msgs/String "data: '{type: jump, duration_s: 3, dx_m: 1.0}'"
@@ -17,7 +18,8 @@
     ./scripts/sim.sh [the same arguments]       (exits non-zero when the track was not finished)
 
   Parameters: config/robot.yaml for the real nodes (the same file robot.launch uses),
-  config/sim.yaml for fake_robot; the arguments below override them (an empty one keeps
+  config/sim.yaml for fake_robot (with twin:=field, config/twin_field.yaml over it: the
+  fitted robot, docs/twin.md); the arguments below override them (an empty one keeps
   the yaml). The real nodes get only what differs on the sim: the Reach is
   127.0.0.1:gps_port and stamps its fixes with their GNSS time (the sim clock is GNSS
   time), and the IMU publishes ENU yaw about z (yaw_offset_rad 0, omega_axis z).
@@ -86,6 +88,8 @@
        doc="put before the robot's own frames (base_link, gps, imu_link), e.g. robot2/; map is shared"/>
   <arg name="robot_config" default="$(find p2p_nav)/config/robot.yaml" doc="parameters of the real nodes"/>
   <arg name="sim_config" default="$(find p2p_nav)/config/sim.yaml" doc="parameters of fake_robot"/>
+  <arg name="twin" default="default"
+       doc="the robot fake_robot simulates: default (config/sim.yaml) | field (the calibrated twin of the authors' robot, config/twin_field.yaml over sim_config; scripts/calibrate_twin, docs/twin.md; the nodes keep robot.yaml, i.e. today's software on the authors' robot) | NAME (config/twin_NAME.yaml)"/>
 
   <param name="/use_sim_time" value="$(arg use_sim_time)"/>
   <!-- as robot.launch: while unset, every rospy log call asks the master for it (tens of
@@ -98,6 +102,8 @@
 
     <node pkg="fake_robot" type="fake_robot" name="fake_robot" output="screen" required="true">
       <rosparam command="load" file="$(arg sim_config)"/>
+      <rosparam if="$(eval arg('twin') != 'default')" command="load"
+                file="$(find p2p_nav)/config/twin_$(arg twin).yaml"/>
       <param name="track_file" type="str" value="$(arg track)"/>
       <param name="seed" type="int" value="$(arg seed)"/>
       <param name="speedup" type="double" value="$(arg speedup)"/>

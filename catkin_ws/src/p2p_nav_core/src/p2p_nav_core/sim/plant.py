@@ -620,11 +620,11 @@ class ImuModel:
     """The IMU's fused yaw and gyro z rate of a true state, with their errors.
 
     yaw = lag(theta) + bias + drift(t) + wander(t) + iron(theta) + white noise; gyro =
-    omega + bias + white noise. drift is a random walk, wander a first-order Gauss-Markov process (its first value
-    drawn from its stationary law), iron the heading-dependent error of a magnetometer
-    (:meth:`iron_error`), lag a first-order filter of the true heading (the AHRS fusion).
-    The wander draws from the IMU stream only when it is on, so runs without it keep
-    their noise."""
+    omega + bias + white noise. drift is a random walk, wander a first-order Gauss-Markov
+    process (its first value drawn from its stationary law), iron the heading-dependent
+    error of a magnetometer (:meth:`iron_error`), lag a first-order filter of the true
+    heading (the AHRS fusion). The wander draws from the IMU stream only when it is on, so
+    runs without it keep their noise."""
 
     def __init__(self, params, rng):
         self.p = params

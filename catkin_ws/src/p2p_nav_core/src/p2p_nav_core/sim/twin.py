@@ -1,0 +1,170 @@
+"""The calibrated twin's arithmetic: start poses from logs, error shape, design and loss.
+
+ROS-free and small, so that ``scripts/calibrate_twin`` and ``scripts/twin_predict`` (which
+run the closed loop of :mod:`p2p_nav_core.sim.closed_loop` through p2p_nav's
+``loop_setup``) and the unit tests share one definition of each step:
+
+* :func:`start_from_fixes`: the only per-run input a prediction may take from a field log,
+  the start pose, from its first fixes;
+* :func:`error_wavelength_m`: the dominant wavelength of the cross-track error along the
+  track (the FFT peak), the "shape" the twin must reproduce besides max and RMS;
+* :func:`band`: median and 5-95 % band over seeds;
+* :func:`latin_hypercube` and :class:`TwinParameter`: the bounded, space-filling design
+  the calibration evaluates once; a fit is the design point of least :func:`run_loss`, so
+  a leave-one-out fit is the same search with one run left out of the sum.
+"""
+from dataclasses import dataclass
+import math
+
+import numpy as np
+
+
+class TwinError(ValueError):
+    """A log, track or parameter the twin cannot use (the message names it)."""
+
+
+@dataclass(frozen=True)
+class TwinParameter:
+    """One fitted physical parameter: fake_robot's name, bounds, unit and why the bounds."""
+
+    name: str           # the fake_robot parameter (config/sim.yaml)
+    lo: float
+    hi: float
+    unit: str
+    bound: str          # why the bound is physically plausible
+    periodic: bool = False      # an angle over its whole circle: no bound to sit at
+
+    def __post_init__(self):
+        if not (math.isfinite(self.lo) and math.isfinite(self.hi) and self.lo < self.hi):
+            raise TwinError(f'{self.name}: bounds [{self.lo}, {self.hi}] are not lo < hi')
+
+    def value(self, u):
+        """The value at ``u`` in [0, 1] of the range."""
+        return self.lo + (self.hi - self.lo) * float(u)
+
+    def at_bound(self, value, frac=0.02):
+        """Whether ``value`` lies within ``frac`` of the range from either bound.
+
+        Never for a periodic parameter, whose bounds are the same point."""
+        if self.periodic:
+            return False
+        span = self.hi - self.lo
+        return value <= self.lo + frac * span or value >= self.hi - frac * span
+
+
+def latin_hypercube(n, dim, seed):
+    """``n`` points in [0, 1]^``dim``, one per row and stratum of each axis (reproducible).
+
+    A Latin hypercube: each axis is cut into ``n`` equal strata and every stratum holds
+    exactly one point, so even a small design covers each parameter's whole range."""
+    if n < 1 or dim < 1:
+        raise TwinError(f'a design needs n >= 1 and dim >= 1, got n={n}, dim={dim}')
+    rng = np.random.default_rng(seed)
+    u = (rng.random((n, dim)) + np.arange(n)[:, None]) / n
+    for j in range(dim):
+        u[:, j] = u[rng.permutation(n), j]
+    return u
+
+
+def start_from_fixes(xy, still_m=0.05, heading_chord_m=1.0):
+    """(x m, y m, theta rad) of a run's start from its first fix positions (map frame).
+
+    The position is the mean of the leading fixes within ``still_m`` of the first one
+    (the robot standing at the start, its RTK noise averaged; a log that begins already
+    moving gives the first fix or two). The heading is the direction from there to the
+    first fix ``heading_chord_m`` away (the first metre driven, which the start heading
+    and the first steering both shape; a log of positions holds nothing better). Raises
+    :class:`TwinError` when the run never gets that far.
+    """
+    p = np.asarray(xy, dtype=float).reshape(-1, 2)
+    if len(p) < 2:
+        raise TwinError(f'{len(p)} fix(es): a start pose needs a run that moves')
+    d0 = np.hypot(*(p - p[0]).T)
+    moved = np.nonzero(d0 > still_m)[0]
+    if len(moved) == 0:
+        raise TwinError(f'the fixes never move {still_m} m from the first: no start pose')
+    x, y = p[:int(moved[0])].mean(axis=0)
+    d = np.hypot(p[:, 0] - x, p[:, 1] - y)
+    far = np.nonzero(d >= heading_chord_m)[0]
+    if len(far) == 0:
+        raise TwinError(f'the fixes never get {heading_chord_m} m from the start: '
+                        f'no start heading')
+    fx, fy = p[far[0]]
+    return float(x), float(y), math.atan2(fy - y, fx - x)
+
+
+def error_wavelength_m(errors_m, along_m, grid_m=0.05):
+    """The wavelength (m) of the largest FFT peak of the error against the station.
+
+    The error is averaged per ``grid_m`` cell of station and interpolated over the cells
+    without a sample, its mean removed, and the power spectrum's largest non-zero bin k
+    gives the wavelength span / k. A trend over the whole run is k = 1: the span itself.
+    NaN with fewer than 8 cells.
+    """
+    e = np.asarray(errors_m, dtype=float)
+    s = np.asarray(along_m, dtype=float)
+    if e.size == 0:
+        return float('nan')
+    lo, hi = float(s.min()), float(s.max())
+    n = int((hi - lo) / grid_m) + 1
+    if n < 8:
+        return float('nan')
+    cell = np.minimum(((s - lo) / grid_m).astype(int), n - 1)
+    total = np.bincount(cell, weights=e, minlength=n)
+    count = np.bincount(cell, minlength=n)
+    have = count > 0
+    grid = np.arange(n)
+    y = np.interp(grid, grid[have], total[have] / count[have])
+    power = np.abs(np.fft.rfft(y - y.mean())) ** 2
+    k = int(np.argmax(power[1:])) + 1
+    return n * grid_m / k
+
+
+BAND_KEYS = ('median', 'p05', 'p95', 'min', 'max')
+
+
+def band(values):
+    """{median, p05, p95, min, max} of the finite values (NaN each when there are none)."""
+    v = np.asarray([x for x in values if x is not None and math.isfinite(x)], dtype=float)
+    if v.size == 0:
+        return {k: float('nan') for k in BAND_KEYS}
+    return {'median': float(np.median(v)), 'p05': float(np.percentile(v, 5)),
+            'p95': float(np.percentile(v, 95)), 'min': float(v.min()), 'max': float(v.max())}
+
+
+# the weights of the three terms of run_loss: RMS, max and wavelength
+LOSS_WEIGHTS = {'rms_error_m': 1.0, 'max_abs_error_m': 0.5, 'wavelength_m': 0.25}
+# the spread over seeds that run_loss adds in quadrature (log units: 0.15 = 15 %)
+LOSS_SPREAD_FLOOR = 0.15
+# an unfinished seed: more than a finished run off by a factor of 100 on every statistic
+UNFINISHED_LOSS = (sum(LOSS_WEIGHTS.values()) * math.log(100.0) ** 2
+                   / (2.0 * LOSS_SPREAD_FLOOR ** 2))
+
+
+def run_loss(twin_runs, field):
+    """How unlikely a field run is under a twin: a weighted negative log-likelihood.
+
+    ``twin_runs``: the twin's scores of the run, one dict per seed (max_abs_error_m,
+    rms_error_m, wavelength_m, finished); ``field``: the field run's. For each statistic,
+    the log of the twin's values over seeds is taken as normal, mean m and standard
+    deviation s (:data:`LOSS_SPREAD_FLOOR` added in quadrature, so that a few seeds that
+    agree by chance do not make a tiny band), and the field's log value x costs
+    (x - m)^2 / (2 s^2) + log s. So the fit wants the field inside the twin's band and the
+    band no wider than the runs need: a twin that is right on average but never varies,
+    or varies wildly, loses. Logs make a factor 2 too much as bad as a factor 2 too
+    little. An unfinished seed costs :data:`UNFINISHED_LOSS`, more than any finished run
+    within a factor of 100 (the fit must never prefer a twin that fails a run).
+    """
+    if not twin_runs or not all(r.get('finished', False) for r in twin_runs):
+        return UNFINISHED_LOSS
+    loss = 0.0
+    for key, w in LOSS_WEIGHTS.items():
+        x = field.get(key)
+        vals = [r.get(key) for r in twin_runs]
+        if x is None or not x > 0 or not all(v is not None and v > 0 for v in vals):
+            return UNFINISHED_LOSS
+        logs = np.log(np.asarray(vals, dtype=float))
+        m = float(logs.mean())
+        s2 = (float(logs.var(ddof=1)) if len(logs) > 1 else 0.0) + LOSS_SPREAD_FLOOR ** 2
+        loss += w * ((math.log(x) - m) ** 2 / (2.0 * s2) + 0.5 * math.log(s2))
+    return loss

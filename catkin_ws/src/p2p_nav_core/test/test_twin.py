@@ -1,0 +1,95 @@
+"""The calibrated twin's arithmetic (p2p_nav_core.sim.twin), against hand-worked values."""
+import math
+
+import numpy as np
+import pytest
+
+from p2p_nav_core.sim.twin import (LOSS_SPREAD_FLOOR, LOSS_WEIGHTS, UNFINISHED_LOSS,
+                                   TwinError, TwinParameter, band, error_wavelength_m,
+                                   latin_hypercube, run_loss, start_from_fixes)
+
+
+def test_latin_hypercube_has_one_point_per_stratum_of_each_axis():
+    u = latin_hypercube(10, 3, seed=4)
+    assert u.shape == (10, 3)
+    for j in range(3):
+        assert sorted((u[:, j] * 10).astype(int)) == list(range(10))
+    assert np.array_equal(u, latin_hypercube(10, 3, seed=4))
+    assert not np.array_equal(u, latin_hypercube(10, 3, seed=5))
+    with pytest.raises(TwinError):
+        latin_hypercube(0, 3, seed=1)
+
+
+def test_twin_parameter_maps_the_unit_range_and_knows_its_bounds():
+    p = TwinParameter('x', -1.0, 3.0, 'm', 'why')
+    assert p.value(0.0) == -1.0 and p.value(0.25) == 0.0 and p.value(1.0) == 3.0
+    assert p.at_bound(-0.95) and p.at_bound(2.95) and not p.at_bound(1.0)
+    with pytest.raises(TwinError, match='x'):
+        TwinParameter('x', 1.0, 1.0, 'm', 'why')
+
+
+def test_start_from_fixes_standing_then_driving_at_30_deg():
+    # five fixes standing at (1, 2) (+-1 cm), then driving at 30 deg in 0.1 m steps
+    rng = np.random.default_rng(1)
+    stand = np.array([1.0, 2.0]) + rng.uniform(-0.01, 0.01, (5, 2))
+    h = math.radians(30.0)
+    drive = np.array([[1.0 + 0.1 * k * math.cos(h), 2.0 + 0.1 * k * math.sin(h)]
+                      for k in range(1, 20)])
+    x, y, theta = start_from_fixes(np.vstack([stand, drive]))
+    assert (x, y) == (pytest.approx(1.0, abs=0.01), pytest.approx(2.0, abs=0.01))
+    assert theta == pytest.approx(h, abs=0.02)
+
+
+def test_start_from_fixes_refuses_a_robot_that_never_moves():
+    with pytest.raises(TwinError, match='never move'):
+        start_from_fixes(np.zeros((50, 2)))
+    with pytest.raises(TwinError):
+        start_from_fixes(np.zeros((1, 2)))
+
+
+def test_error_wavelength_of_a_sine_a_trend_and_too_few_cells():
+    s = np.linspace(0.0, 16.0, 400, endpoint=False)
+    assert error_wavelength_m(0.2 * np.sin(2 * math.pi * s / 4.0), s) == pytest.approx(4.0)
+    # a trend over the whole run: k = 1, the span (16 m rounded to the 5 cm grid)
+    assert error_wavelength_m(0.01 * s, s) == pytest.approx(16.0, abs=0.1)
+    # gaps are interpolated: the same sine with two metres missing
+    keep = ~np.isin(s.astype(int), (5, 9))
+    assert error_wavelength_m(np.sin(2 * math.pi * s[keep] / 4.0), s[keep]) == \
+        pytest.approx(4.0, rel=0.05)
+    assert math.isnan(error_wavelength_m([0.1, 0.2], [0.0, 0.1]))
+    assert math.isnan(error_wavelength_m([], []))
+
+
+def test_band_quantiles_and_non_finite_values():
+    b = band(list(range(1, 21)) + [float('nan'), None])
+    assert b == {'median': 10.5, 'p05': pytest.approx(1.95), 'p95': pytest.approx(19.05),
+                 'min': 1.0, 'max': 20.0}
+    assert all(math.isnan(v) for v in band([float('nan')]).values())
+
+
+def _runs(rms, mx, wl, finished=True):
+    return [{'rms_error_m': r, 'max_abs_error_m': m, 'wavelength_m': w, 'finished': finished}
+            for r, m, w in zip(rms, mx, wl)]
+
+
+def test_run_loss_of_a_twin_on_the_field_value_is_the_spread_term_only():
+    field = {'rms_error_m': 0.1, 'max_abs_error_m': 0.3, 'wavelength_m': 5.0}
+    # one seed exactly on the field: each term w * log(floor) (the (x-m)^2 term is 0)
+    want = sum(LOSS_WEIGHTS.values()) * math.log(LOSS_SPREAD_FLOOR)
+    assert run_loss(_runs([0.1], [0.3], [5.0]), field) == pytest.approx(want)
+    # twice too much RMS: + 1.0 * log(2)^2 / (2 floor^2)
+    off = run_loss(_runs([0.2], [0.3], [5.0]), field)
+    assert off - want == pytest.approx(math.log(2.0) ** 2 / (2 * LOSS_SPREAD_FLOOR ** 2))
+    # a factor 2 too little costs the same as a factor 2 too much
+    assert run_loss(_runs([0.05], [0.3], [5.0]), field) == pytest.approx(off)
+
+
+def test_run_loss_prefers_a_band_that_covers_the_field_and_punishes_unfinished_runs():
+    field = {'rms_error_m': 0.1, 'max_abs_error_m': 0.3, 'wavelength_m': 5.0}
+    narrow = _runs([0.2, 0.2, 0.2], [0.3] * 3, [5.0] * 3)        # sure, and wrong
+    wide = _runs([0.1, 0.2, 0.4], [0.3] * 3, [5.0] * 3)          # the field in its band
+    assert run_loss(wide, field) < run_loss(narrow, field)
+    assert run_loss(_runs([0.1], [0.3], [5.0], finished=False), field) == UNFINISHED_LOSS
+    # ... which costs more than a finished twin 10x off on every statistic
+    assert UNFINISHED_LOSS > run_loss(_runs([1.0], [3.0], [50.0]), field)
+    assert run_loss([], field) == UNFINISHED_LOSS
