@@ -66,3 +66,25 @@ def test_an_unknown_track_or_controller_is_named(bench):
         bench.main(['--tracks', 'moon', '--controllers', 'smc', '--seeds', '1'])
     with pytest.raises(ValueError, match='unknown controller'):
         bench.main(['--tracks', 'line', '--controllers', 'nope', '--seeds', '1'])
+
+
+def test_the_benchmark_runs_on_a_twin_file(bench, tmp_path, capsys):
+    # a twin of a robot pulling hard to one side: the benchmark says so and does worse
+    twin = tmp_path / 'twin.yaml'
+    twin.write_text('motor_gain_mismatch_frac: 0.05\nimu_heading_bias_rad: 0.05\n')
+    out_default, out_twin = tmp_path / 'd.json', tmp_path / 't.json'
+    for out, extra in ((out_default, []), (out_twin, ['--twin', str(twin)])):
+        rc = bench.main(['--tracks', 'corner', '--controllers', 'smc', '--seeds', '1',
+                         '--jobs', '1', '--json', str(out)] + extra)
+        assert rc == 0
+    assert f'Twin {twin}' in capsys.readouterr().out
+    d, t = (json.loads(p.read_text()) for p in (out_default, out_twin))
+    assert d['twin'] == 'default' and t['twin'] == str(twin)
+    assert t['runs'][0]['rms_m'] > d['runs'][0]['rms_m']
+
+
+def test_a_misspelt_twin_parameter_is_refused(bench, tmp_path):
+    twin = tmp_path / 'twin.yaml'
+    twin.write_text('motor_gain_mismatch: 0.05\n')
+    with pytest.raises(SystemExit):
+        bench.main(['--tracks', 'corner', '--controllers', 'smc', '--twin', str(twin)])
