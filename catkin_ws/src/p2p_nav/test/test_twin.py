@@ -137,18 +137,31 @@ def test_twin_predict_refuses_bad_input(tmp_path):
 
 
 def test_a_tiny_calibration_writes_a_twin_inside_its_bounds(tmp_path, capsys):
+    # two of the field runs (the full ten take ~40 min; this checks the behaviour)
+    field = tmp_path / 'field'
+    field.mkdir()
+    for d in ('tracks', 'logs'):
+        (field / d).symlink_to(os.path.join(T.FIELD_DIR, d))
+    with open(T.RUNS_YAML) as f:
+        runs = yaml.safe_load(f)
+    runs['runs'] = {k: runs['runs'][k] for k in ('line1.1', 'line1.7')}
+    (field / 'runs.yaml').write_text(yaml.safe_dump(runs))
     cal = load_script(os.path.join(SCRIPTS, 'calibrate_twin'))
     out_yaml, out_doc = tmp_path / 'twin.yaml', tmp_path / 'twin.md'
-    rc = cal.main(['--design', '2', '--local', '0', '--fit-seeds', '1', '--seeds', '2',
-                   '--no-ablation', '--jobs', '2', '--out-yaml', str(out_yaml),
-                   '--out-doc', str(out_doc), '--plot-dir', str(tmp_path / 'plots')])
+    out_doc.write_text('old tables\n' + cal.KEEP_MARKER + '\nmy reading\n')
+    rc = cal.main(['--runs', str(field / 'runs.yaml'), '--design', '3', '--local', '2',
+                   '--fit-seeds', '1', '--seeds', '2', '--no-ablation', '--jobs', '2',
+                   '--out-yaml', str(out_yaml), '--out-doc', str(out_doc),
+                   '--plot-dir', str(tmp_path / 'plots')])
     assert rc == 0
     twin = yaml.safe_load(out_yaml.read_text())
     for p in T.PARAMETERS:
         assert p.lo <= twin[p.name] <= p.hi
     doc = out_doc.read_text()
-    assert '## Leave-one-out' in doc and '| line1.1 |' in doc and '| slinger8.1 |' in doc
-    assert len(list((tmp_path / 'plots').glob('*.png'))) == 10
+    assert '## Leave-one-out' in doc and '| line1.1 |' in doc and '| line1.7 |' in doc
+    # the hand-written part is kept, the old tables are not
+    assert doc.endswith(cal.KEEP_MARKER + '\nmy reading\n') and 'old tables' not in doc
+    assert len(list((tmp_path / 'plots').glob('*.png'))) == 2
     assert 'runs pass all three' in capsys.readouterr().out
 
 
