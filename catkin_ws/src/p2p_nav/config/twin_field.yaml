@@ -7,14 +7,16 @@
 # with its own gains and track, its start pose from its first fixes); a Latin
 # hypercube over the bounds, then one around its best (docs/twin.md). "rank corr."
 # is the rank correlation of the value with the fit's loss over the first stage:
-# near 0 = the logs hardly constrain it (then the value is one of several that fit
-# as well); large = well identified. Bounds: p2p_nav.twin.PARAMETERS.
+# large = the loss moves with it one way (well identified); near 0 = either the
+# logs hardly constrain it or its best value lies inside the range (the loss rises
+# on both sides): docs/twin.md's ablations tell which. Bounds:
+# p2p_nav.twin.PARAMETERS.
 
 # [0, 0.2] rad: the wandering yaw error of a magnetometer-fused AHRS on a mast: motor currents, iron in the soil, and the tilt-compensation error as the mast sways over rough ground; 5-10 deg is common for a Razor near motors, at most 11.5 deg. rank corr. +0.00
 imu_heading_wander_rad: 0.0889531
 # [0.5, 30] s: from half a second (the mast swaying, motor-current swings) to half a minute (iron along the field at 0.3-0.4 m/s). rank corr. +0.29
 imu_heading_wander_time_s: 6.6007
-# [0, 0.01] rad/sqrt(s): a random walk of the yaw between magnetometer corrections: at most 0.01, i.e. ~3.7 deg over a 45 s run (a trend over the whole line). rank corr. -0.06
+# [0, 0.01] rad/sqrt(s): a random walk of the yaw between magnetometer corrections: at most 0.01, i.e. ~3.8 deg over a 45 s run (a trend over the whole line). rank corr. -0.06
 imu_heading_drift_rad_per_sqrt_s: 0.00517527
 # [-0.09, 0.09] rad: the constant yaw error left by a magnetometer calibration: +-5 deg. rank corr. +0.11
 imu_heading_bias_rad: -0.0791119
@@ -34,7 +36,7 @@ motor_time_constant_s: 0.572664
 dac_deadband: 17.9263
 # [380, 465] counts/(m/s): the true DAC-to-speed slope within +-10 % of the authors' tachometer fit (421.3). rank corr. +0.04
 dac_gain_per_mps: 462.111
-# [-90, -50] counts: the fit's offset (-71.43) +-20 counts (+-0.05 m/s at the wheel). rank corr. -0.12
+# [-90, -50] counts: the fit's offset (-71.43) within about +-20 counts (+-0.05 m/s at the wheel). rank corr. -0.12
 dac_offset: -79.6634
 # [0, 0.1] -: longitudinal slip on grass: 0-10 %. rank corr. +0.09
 slip_frac: 0.0500708

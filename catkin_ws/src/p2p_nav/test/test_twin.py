@@ -49,7 +49,7 @@ def test_the_start_pose_is_the_logs():
     x, y, theta = T.log_start(LOG, frame)
     first = frame.points_to_local(load_log(LOG).latlon[:1])[0]
     assert math.hypot(x - first[0], y - first[1]) < 0.02
-    # the field line runs about east-north-east: its own heading from first to last point
+    # the field line runs north-west (127 deg ENU): its heading from first to last point
     track = frame.points_to_local(np.loadtxt(LINE, delimiter=','))
     line_heading = math.atan2(*(track[-1] - track[0])[::-1])
     assert abs(math.remainder(theta - line_heading, 2 * math.pi)) < 0.15
@@ -137,7 +137,7 @@ def test_twin_predict_refuses_bad_input(tmp_path):
 
 
 def test_a_tiny_calibration_writes_a_twin_inside_its_bounds(tmp_path, capsys):
-    # two of the field runs (the full ten take ~40 min; this checks the behaviour)
+    # two of the field runs (the full fit on ten takes ~54 min; this checks the behaviour)
     field = tmp_path / 'field'
     field.mkdir()
     for d in ('tracks', 'logs'):

@@ -211,7 +211,7 @@ PARAMETERS = (
                   'minute (iron along the field at 0.3-0.4 m/s)'),
     TwinParameter('imu_heading_drift_rad_per_sqrt_s', 0.0, 0.01, 'rad/sqrt(s)',
                   'a random walk of the yaw between magnetometer corrections: at most '
-                  '0.01, i.e. ~3.7 deg over a 45 s run (a trend over the whole line)'),
+                  '0.01, i.e. ~3.8 deg over a 45 s run (a trend over the whole line)'),
     TwinParameter('imu_heading_bias_rad', -0.09, 0.09, 'rad',
                   'the constant yaw error left by a magnetometer calibration: +-5 deg'),
     TwinParameter('imu_heading_hard_iron_rad', 0.0, 0.1, 'rad',
@@ -235,7 +235,8 @@ PARAMETERS = (
                   'the true DAC-to-speed slope within +-10 % of the authors\' tachometer '
                   'fit (421.3)'),
     TwinParameter('dac_offset', -90.0, -50.0, 'counts',
-                  'the fit\'s offset (-71.43) +-20 counts (+-0.05 m/s at the wheel)'),
+                  'the fit\'s offset (-71.43) within about +-20 counts (+-0.05 m/s at the '
+                  'wheel)'),
     TwinParameter('slip_frac', 0.0, 0.1, '-', 'longitudinal slip on grass: 0-10 %'),
     TwinParameter('turn_slip_frac', 0.0, 0.4, '-',
                   'skid-steer turning loss: an effective track 1-1.67x the wheel track'),
