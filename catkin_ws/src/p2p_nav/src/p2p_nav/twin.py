@@ -166,14 +166,14 @@ def predict_once(track_file, start_log, twin, seed, gains=None, point=None, cont
         start = (ax - (fx * c - ly * s), ay - (fx * s + ly * c), th)
     result = run_loop(xy, start, settings, plant, gps, imu, seed=seed)
     track = np.asarray(read_track(track_file), dtype=float)
-    if len(result.fixes) == 0:
-        return ({'finished': False, **{k: float('nan') for k in STAT_KEYS}},
+    unscored = ({'finished': False, **{k: float('nan') for k in STAT_KEYS}},
                 np.empty(0), np.empty(0), result)
+    if len(result.fixes) == 0:
+        return unscored
     try:
         stats, err, along = score(track, result.fixes[:, 1:3])
     except RunError:
-        return ({'finished': False, **{k: float('nan') for k in STAT_KEYS}},
-                np.empty(0), np.empty(0), result)
+        return unscored
     stats['finished'] = bool(result.finished)
     return stats, err, along, result
 
@@ -184,12 +184,6 @@ def summarise(per_seed):
     out['finished'] = all(r['finished'] for r in per_seed)
     out['seeds'] = len(per_seed)
     return out
-
-
-def predict(track_file, start_log, twin, seeds, **kw):
-    """:func:`summarise` of :func:`predict_once` over ``seeds``, in this process."""
-    return summarise([predict_once(track_file, start_log, twin, int(s), **kw)[0]
-                      for s in seeds])
 
 
 # --------------------------------------------------------------------------------------
