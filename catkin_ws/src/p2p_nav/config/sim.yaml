@@ -120,6 +120,10 @@ imu_heading_noise_rad: 0.0087
 # (motor currents and the battery disturb the field; the paper mounts the IMU high up
 # for this reason).
 imu_heading_bias_rad: 0.0175
+# The bias's spread over start-ups (rad): each start of fake_robot adds one draw of this
+# standard deviation to imu_heading_bias_rad (the AHRS settles to another offset at every
+# power-up); 0 = none, the same bias every run.
+imu_heading_bias_sd_rad: 0.0
 # Random-walk drift of the yaw (rad/sqrt(s)); 0.0005 wanders ~0.2 deg over a 60 s run.
 imu_heading_drift_rad_per_sqrt_s: 0.0005
 # White noise of the gyro z rate (rad/s); 0.005 = 0.3 deg/s with vibration.

@@ -29,6 +29,7 @@ GPS_PARAMS = {
 IMU_PARAMS = {
     'imu_heading_noise_rad': 'heading_noise_rad',
     'imu_heading_bias_rad': 'heading_bias_rad',
+    'imu_heading_bias_sd_rad': 'heading_bias_sd_rad',
     'imu_heading_drift_rad_per_sqrt_s': 'heading_drift_rad_per_sqrt_s',
     'imu_gyro_noise_radps': 'gyro_noise_radps',
     'imu_gyro_bias_radps': 'gyro_bias_radps',

@@ -584,6 +584,9 @@ class ImuParams:
 
     heading_noise_rad: float = 0.005
     heading_bias_rad: float = 0.0
+    # the bias of each start-up: heading_bias_rad plus a draw of this standard deviation,
+    # once per model (the AHRS settles to another offset at every power-up); 0 = none
+    heading_bias_sd_rad: float = 0.0
     heading_drift_rad_per_sqrt_s: float = 0.0
     gyro_noise_radps: float = 0.005
     gyro_bias_radps: float = 0.0
@@ -602,14 +605,14 @@ class ImuParams:
     heading_lag_s: float = 0.0
 
     def __post_init__(self):
-        for name in ('heading_noise_rad', 'heading_bias_rad', 'heading_drift_rad_per_sqrt_s',
-                     'gyro_noise_radps', 'gyro_bias_radps', 'heading_wander_rad',
+        for name in ('heading_noise_rad', 'heading_bias_rad', 'heading_bias_sd_rad',
+                     'heading_drift_rad_per_sqrt_s', 'gyro_noise_radps', 'gyro_bias_radps', 'heading_wander_rad',
                      'heading_wander_time_s', 'heading_hard_iron_rad',
                      'heading_hard_iron_phase_rad', 'heading_soft_iron_rad',
                      'heading_soft_iron_phase_rad', 'heading_lag_s'):
             _finite(name, getattr(self, name))
-        for name in ('heading_noise_rad', 'heading_drift_rad_per_sqrt_s', 'gyro_noise_radps',
-                     'heading_wander_rad', 'heading_hard_iron_rad', 'heading_soft_iron_rad',
+        for name in ('heading_noise_rad', 'heading_bias_sd_rad',
+                     'heading_drift_rad_per_sqrt_s', 'gyro_noise_radps', 'heading_wander_rad', 'heading_hard_iron_rad', 'heading_soft_iron_rad',
                      'heading_lag_s'):
             _check(getattr(self, name) >= 0, name, getattr(self, name), '>= 0')
         _check(self.heading_wander_time_s > 0, 'heading_wander_time_s',
@@ -620,7 +623,9 @@ class ImuModel:
     """The IMU's fused yaw and gyro z rate of a true state, with their errors.
 
     yaw = lag(theta) + bias + drift(t) + wander(t) + iron(theta) + white noise; gyro =
-    omega + bias + white noise. drift is a random walk, wander a first-order Gauss-Markov
+    omega + bias + white noise. The yaw's bias is ``heading_bias_rad`` plus, when
+    ``heading_bias_sd_rad`` > 0, one draw per model (per start-up, at its first reading).
+    drift is a random walk, wander a first-order Gauss-Markov
     process (its first value drawn from its stationary law), iron the heading-dependent
     error of a magnetometer (:meth:`iron_error`), lag a first-order filter of the true
     heading (the AHRS fusion). The wander draws from the IMU stream only when it is on, so
@@ -632,6 +637,7 @@ class ImuModel:
         self.drift_rad = 0.0
         self.wander_rad = None
         self.lagged_rad = None
+        self.startup_bias_rad = None    # this start-up's draw, at the first reading
         self._last_t = None
 
     def iron_error(self, theta_rad):
@@ -669,6 +675,9 @@ class ImuModel:
 
     def measure(self, state):
         """(yaw_rad wrapped, gyro_z_radps) of a true state."""
+        if self.startup_bias_rad is None:
+            sd = self.p.heading_bias_sd_rad
+            self.startup_bias_rad = sd * self.rng.standard_normal() if sd > 0.0 else 0.0
         if self._last_t is not None and self.p.heading_drift_rad_per_sqrt_s > 0.0:
             dt = max(state.t_s - self._last_t, 0.0)
             self.drift_rad += (self.p.heading_drift_rad_per_sqrt_s * math.sqrt(dt)
@@ -677,7 +686,8 @@ class ImuModel:
         theta = self._lagged(state)
         self._last_t = state.t_s
         n_yaw, n_gyro = self.rng.standard_normal(2)
-        yaw = wrap_angle(theta + self.p.heading_bias_rad + self.drift_rad + wander
+        yaw = wrap_angle(theta + self.p.heading_bias_rad + self.startup_bias_rad
+                         + self.drift_rad + wander
                          + self.iron_error(state.theta_rad)
                          + self.p.heading_noise_rad * n_yaw)
         gyro = state.omega_radps + self.p.gyro_bias_radps + self.p.gyro_noise_radps * n_gyro
