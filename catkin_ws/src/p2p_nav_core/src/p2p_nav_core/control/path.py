@@ -16,6 +16,7 @@ Curvature is the change of direction over a chord (``curvature_chord_m``, 0.5 m)
 segment: a track resampled every 2 cm has heading steps of noise that 1/0.02 m would turn
 into large curvatures. A corner of angle a shows as a / chord over one chord.
 """
+import bisect
 from dataclasses import dataclass
 import math
 from typing import NamedTuple
@@ -127,6 +128,9 @@ class PathTracker:
         self.window_m, self.behind_m = float(window_m), float(behind_m)
         self.curvature_chord_m = float(curvature_chord_m)
         pl = self.polyline
+        # the stations as floats: a scalar search by bisect costs a tenth of numpy's
+        # searchsorted, and the tracker searches a dozen times per cycle
+        self._st = pl.stations.tolist()
         self._seg_heading = np.arctan2(pl._d[:, 1], pl._d[:, 0])
         self._seg_mid = pl.stations[:-1] + 0.5 * pl._len
         self.set_stops(stops_xy)
@@ -183,7 +187,7 @@ class PathTracker:
         pl = self.polyline
         if from_m is not None:
             # the vertices at or after from_m: a tail of the ascending stations
-            i0 = int(np.searchsorted(pl.stations, from_m - 1e-9, side='left'))
+            i0 = bisect.bisect_left(self._st, from_m - 1e-9)
             if i0 < len(pl.stations):
                 pts = pl.points[i0:]
                 d2 = (pts[:, 0] - x_m) ** 2 + (pts[:, 1] - y_m) ** 2
@@ -241,7 +245,7 @@ class PathTracker:
         """The path's point (x, y) at arc length ``station_m`` (m), clamped to the path."""
         pl = self.polyline
         s = min(max(float(station_m), 0.0), pl.length_m)
-        i = min(max(int(np.searchsorted(pl.stations, s, side='right')) - 1, 0), len(pl._len) - 1)
+        i = min(max(bisect.bisect_right(self._st, s) - 1, 0), len(pl._len) - 1)
         t = (s - pl.stations[i]) / pl._len[i]
         return (float(pl.points[i, 0] + t * pl._d[i, 0]),
                 float(pl.points[i, 1] + t * pl._d[i, 1]))
@@ -259,11 +263,10 @@ class PathTracker:
 
     def max_abs_curvature(self, from_m, to_m):
         """The largest |curvature| (1/m) between two arc lengths (m), ends included."""
-        st = self.polyline.stations
         lo, hi = sorted((float(from_m), float(to_m)))
         # the vertices in [lo, hi]: a slice of the ascending stations
-        inside = np.abs(self._curvature[np.searchsorted(st, lo, side='left'):
-                                        np.searchsorted(st, hi, side='right')])
+        inside = np.abs(self._curvature[bisect.bisect_left(self._st, lo):
+                                        bisect.bisect_right(self._st, hi)])
         ends = max(abs(self.curvature_at(lo)), abs(self.curvature_at(hi)))
         return float(max(inside.max(initial=0.0), ends))
 
@@ -274,10 +277,9 @@ class PathTracker:
         the vertices and refined on the segment; the point at ``until_m`` (the path's
         end by default) when all of the path up to it is nearer."""
         pl = self.polyline
-        i0 = int(np.clip(np.searchsorted(pl.stations, from_station_m, side='right') - 1,
-                         0, len(pl._len) - 1))
-        last = len(pl.points) if math.isinf(until_m) else int(
-            np.searchsorted(pl.stations, until_m + 1e-9, side='right'))
+        i0 = min(max(bisect.bisect_right(self._st, from_station_m) - 1, 0), len(pl._len) - 1)
+        last = (len(pl.points) if math.isinf(until_m)
+                else bisect.bisect_right(self._st, until_m + 1e-9))
         pts = pl.points[i0 + 1:last]
         d = np.hypot(pts[:, 0] - x_m, pts[:, 1] - y_m)
         beyond = np.nonzero(d >= distance_m)[0]
@@ -300,9 +302,9 @@ class PathTracker:
         The segments that start before the horizon and end after the floor, found by
         bisection (the stations ascend) instead of a scan per cycle; first >= end when
         there is none."""
-        st = self.polyline.stations
-        return (int(np.searchsorted(st[1:], floor_m + 1e-9, side='right')),
-                int(np.searchsorted(st[:-1], horizon_m - 1e-9, side='left')))
+        st = self._st       # st[1:] and st[:-1] searched in place
+        return (bisect.bisect_right(st, floor_m + 1e-9, 1) - 1,
+                bisect.bisect_left(st, horizon_m - 1e-9, 0, max(len(st) - 1, 0)))
 
     def _leg(self, horizon_m=math.inf, floor_m=-math.inf):
         """The leg's (first, end) segment indices, all of the path's when it has none."""
@@ -315,12 +317,12 @@ class PathTracker:
         From ``behind_m`` before it to ``window_m`` after it, within the leg
         [``floor_m``, ``horizon_m``] (m); the leg's segments when none of them is there,
         all of the path's when the leg has none."""
-        st = self.polyline.stations
+        st = self._st       # st[1:] and st[:-1] searched in place
         lo, hi = self._leg_range(horizon_m, floor_m)
         if lo >= hi:
             return 0, len(st) - 1
-        w_lo = int(np.searchsorted(st[1:], station_m - self.behind_m, side='left'))
-        w_hi = int(np.searchsorted(st[:-1], station_m + self.window_m, side='right'))
+        w_lo = bisect.bisect_left(st, station_m - self.behind_m, 1) - 1
+        w_hi = bisect.bisect_right(st, station_m + self.window_m, 0, max(len(st) - 1, 0))
         lo2, hi2 = max(lo, w_lo), min(hi, w_hi)
         return (lo2, hi2) if lo2 < hi2 else (lo, hi)
 

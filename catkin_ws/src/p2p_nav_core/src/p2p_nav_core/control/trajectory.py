@@ -53,6 +53,7 @@ the heading error jumps by the corner's angle and the robot turns in place
 ``corner_angle_rad`` the window runs through corners, cutting them by an arc as the
 authors' tracker did.
 """
+import bisect
 import math
 from typing import NamedTuple
 
@@ -269,6 +270,7 @@ class PointTracker:
                         find_corners(pts, self.corner_angle_rad, corner_simplify_m))
         # the stops: every corner, then the last point (its index is len - 1)
         self._stops = np.array([c.index for c in self.corners] + [len(pts) - 1])
+        self._stop_list = self._stops.tolist()      # searched by bisect at every step
         self._corner_dirs = {c.index: np.array(c.direction_in) for c in self.corners}
         self.arrlength = int(arrlength)
         self.d_switch = float(d_switch)
@@ -332,7 +334,7 @@ class PointTracker:
     @property
     def next_stop_index(self):
         """Index of the next stop at or after the target: a corner or the last point."""
-        return int(self._stops[np.searchsorted(self._stops, self._index)])
+        return self._stop_list[bisect.bisect_left(self._stop_list, self._index)]
 
     def stop_direction(self, index):
         """Unit (x, y) direction into the stop at ``index``; its end line is across it.

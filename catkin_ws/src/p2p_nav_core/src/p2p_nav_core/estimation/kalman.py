@@ -123,7 +123,7 @@ def _as_cov(cov, n, what):
         return _eye(n) * cov            # one variance for every component
     if isinstance(cov, (list, tuple)) and len(cov) == n and all(
             isinstance(v, float) and 0.0 <= v < math.inf for v in cov):
-        return np.diag(cov)             # the common case, checked without numpy
+        return _diag(tuple(cov))        # the common case, checked without numpy
     if type(cov) is np.ndarray and cov.shape == (n, n) and n <= 2:
         # a fix's or a velocity's covariance: checked element by element (numpy's checks
         # cost more than the update for 2 x 2)
@@ -174,6 +174,16 @@ def kf_update(x, p, z, r, h):
         k = np.linalg.solve(s, pht.T).T
     i_kh = _eye(len(x)) - k @ h
     return x + k @ (z - h @ x), i_kh @ p @ i_kh.T + k @ r @ k.T
+
+
+@functools.lru_cache(maxsize=64)
+def _diag(variances):
+    """The diagonal matrix of a tuple of variances, read-only and shared.
+
+    A sensor's variances repeat from message to message, so the matrix is built once."""
+    d = np.diag(variances)
+    d.setflags(write=False)
+    return d
 
 
 @functools.lru_cache(maxsize=8)
