@@ -500,7 +500,36 @@ def test_imu_lag_is_a_first_order_filter_of_the_heading():
     assert abs(yaw) > 3.0
 
 
+def test_imu_startup_bias_is_one_draw_per_model():
+    # heading_bias_sd_rad: one draw at the first reading, then the same offset at every
+    # reading; another start-up (model) draws another; over many start-ups the draws have
+    # the given standard deviation around heading_bias_rad
+    p = ImuParams(heading_noise_rad=0.0, heading_bias_rad=0.01, heading_bias_sd_rad=0.05)
+    m = ImuModel(p, SimRandom(4).imu)
+    yaws = [m.measure(PlantState(0.02 * i, 0, 0, 0.3))[0] for i in range(50)]
+    assert max(yaws) - min(yaws) < 1e-12
+    assert yaws[0] == pytest.approx(0.3 + 0.01 + m.startup_bias_rad, abs=1e-12)
+    draws = []
+    for seed in range(400):
+        m = ImuModel(p, SimRandom(seed).imu)
+        draws.append(m.measure(PlantState(0.0, 0, 0, 0.0))[0] - 0.01)
+    assert np.std(draws) == pytest.approx(0.05, rel=0.12)
+    assert abs(np.mean(draws)) < 4 * 0.05 / math.sqrt(400)
+    assert len(set(draws)) == 400
+
+
+def test_imu_without_startup_spread_draws_nothing():
+    # heading_bias_sd_rad 0: the yaw is theta + bias + noise * the same normal draws
+    a = ImuModel(ImuParams(heading_bias_rad=0.02), SimRandom(3).imu)
+    rng = SimRandom(3).imu
+    for i in range(3):
+        yaw, _ = a.measure(PlantState(0.02 * i, 0, 0, 0.5))
+        n_yaw, _ = rng.standard_normal(2)
+        assert yaw == pytest.approx(0.52 + 0.005 * n_yaw, abs=1e-12)
+
+
 @pytest.mark.parametrize('kw', [{'heading_wander_rad': -0.1}, {'heading_wander_time_s': 0.0},
+                                {'heading_bias_sd_rad': -0.01},
                                 {'heading_hard_iron_rad': -0.01}, {'heading_lag_s': -1.0},
                                 {'heading_soft_iron_phase_rad': float('nan')}])
 def test_imu_twin_params_are_checked(kw):
