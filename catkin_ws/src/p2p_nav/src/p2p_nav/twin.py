@@ -14,6 +14,8 @@ and scores the twin's fixes exactly as ``evaluate_run`` scores a field log
 project onto the track), plus the dominant wavelength of that error.
 """
 from dataclasses import dataclass
+import functools
+import json
 import math
 import os
 
@@ -144,6 +146,28 @@ def _merge(*layers):
     return out
 
 
+@functools.lru_cache(maxsize=16)
+def _prepare(track_file, start_log, over_json):
+    """The loop's inputs for a run of one twin, and the track (lat, lon): the same for
+    every seed, so read once per process for the seeds of a prediction.
+
+    ``over_json``: the overrides as JSON (hashable). The seed does not enter them: it is
+    only the loop's noise streams. run_loop reads these and changes none of them."""
+    over = json.loads(over_json)
+    xy, start, settings, plant, gps, imu = loop_setup.setup(track_file, 1, over)
+    if start_log is not None:
+        frame = LocalFrame(settings.datum_lat, settings.datum_lon)
+        ax, ay, th = log_start(start_log, frame)
+        # the log has the antenna; the plant starts with its turning centre
+        fx, ly = gps.antenna_offset_m, gps.antenna_offset_left_m
+        c, s = math.cos(th), math.sin(th)
+        start = (ax - (fx * c - ly * s), ay - (fx * s + ly * c), th)
+    track = np.asarray(read_track(track_file), dtype=float)
+    for shared in (xy, track):      # shared by the seeds: a change would raise, not leak
+        shared.setflags(write=False)
+    return xy, start, settings, plant, gps, imu, track
+
+
 def predict_once(track_file, start_log, twin, seed, gains=None, point=None, controller=None,
                  software=AUTHORS_SOFTWARE):
     """One twin run: (scores dict with ``finished``, errors, stations, LoopResult).
@@ -156,16 +180,9 @@ def predict_once(track_file, start_log, twin, seed, gains=None, point=None, cont
         od['controller'] = controller
     over = _merge(software, {'fake_robot': dict(twin), 'odometry_source': od,
                              'point_creator': dict(point or {})})
-    xy, start, settings, plant, gps, imu = loop_setup.setup(track_file, seed, over)
-    if start_log is not None:
-        frame = LocalFrame(settings.datum_lat, settings.datum_lon)
-        ax, ay, th = log_start(start_log, frame)
-        # the log has the antenna; the plant starts with its turning centre
-        fx, ly = gps.antenna_offset_m, gps.antenna_offset_left_m
-        c, s = math.cos(th), math.sin(th)
-        start = (ax - (fx * c - ly * s), ay - (fx * s + ly * c), th)
+    xy, start, settings, plant, gps, imu, track = _prepare(
+        track_file, start_log, json.dumps(over, sort_keys=True))
     result = run_loop(xy, start, settings, plant, gps, imu, seed=seed)
-    track = np.asarray(read_track(track_file), dtype=float)
     unscored = ({'finished': False, **{k: float('nan') for k in STAT_KEYS}},
                 np.empty(0), np.empty(0), result)
     if len(result.fixes) == 0:
