@@ -606,14 +606,14 @@ class ImuParams:
 
     def __post_init__(self):
         for name in ('heading_noise_rad', 'heading_bias_rad', 'heading_bias_sd_rad',
-                     'heading_drift_rad_per_sqrt_s', 'gyro_noise_radps', 'gyro_bias_radps', 'heading_wander_rad',
-                     'heading_wander_time_s', 'heading_hard_iron_rad',
+                     'heading_drift_rad_per_sqrt_s', 'gyro_noise_radps', 'gyro_bias_radps',
+                     'heading_wander_rad', 'heading_wander_time_s', 'heading_hard_iron_rad',
                      'heading_hard_iron_phase_rad', 'heading_soft_iron_rad',
                      'heading_soft_iron_phase_rad', 'heading_lag_s'):
             _finite(name, getattr(self, name))
-        for name in ('heading_noise_rad', 'heading_bias_sd_rad',
-                     'heading_drift_rad_per_sqrt_s', 'gyro_noise_radps', 'heading_wander_rad', 'heading_hard_iron_rad', 'heading_soft_iron_rad',
-                     'heading_lag_s'):
+        for name in ('heading_noise_rad', 'heading_bias_sd_rad', 'heading_drift_rad_per_sqrt_s',
+                     'gyro_noise_radps', 'heading_wander_rad', 'heading_hard_iron_rad',
+                     'heading_soft_iron_rad', 'heading_lag_s'):
             _check(getattr(self, name) >= 0, name, getattr(self, name), '>= 0')
         _check(self.heading_wander_time_s > 0, 'heading_wander_time_s',
                self.heading_wander_time_s, '> 0')
