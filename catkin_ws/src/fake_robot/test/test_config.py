@@ -7,7 +7,7 @@ import pytest
 import yaml
 
 from fake_robot.config import (GPS_PARAMS, IMU_PARAMS, NODE_DEFAULTS, PLANT_PARAMS,
-                               ConfigError, parse_fault, read_config)
+                               ConfigError, parse_fault, read_config, unread_params)
 from p2p_nav_core.sim.plant import GpsEvent, ImuFault
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -139,3 +139,20 @@ def test_imu_events_and_injected_faults():
                       ('outage', 'mapping')):
         with pytest.raises(ValueError, match=what):
             parse_fault(bad, 0.0)
+
+
+def test_unread_params_are_named():
+    # every name read_config asks for is known; a typo (or a nested unknown) is named once
+    asked = set()
+
+    def get(name, default):
+        asked.add(name)
+        return {'track_file': 'x.csv'}.get(name, default)
+
+    read_config(get)
+    assert {'imu_heading_bias_sd_rad', 'imu_heading_wander_rad', 'gps_latency_s',
+            'seed'} <= asked
+    given = ['track_file', 'imu_heading_wander_rad', 'imu_heading_wandr_rad',
+             'gps_events/0/kind', 'foo/bar']
+    assert unread_params(given, asked) == ['foo', 'imu_heading_wandr_rad']
+    assert unread_params([], asked) == []

@@ -185,6 +185,15 @@ def parse_fault(d, start_s):
                      f'IMU: {list(IMU_FAULT_KINDS)}')
 
 
+def unread_params(private_names, asked):
+    """The node's private parameters that no reader asked for: typos, or another node's.
+
+    ``private_names``: the names under the node's namespace, without it (``a/b`` for a
+    nested one); ``asked``: the names :func:`read_config` asked its ``get`` for. Sorted,
+    top-level names only (``gps_events/0`` is ``gps_events``)."""
+    return sorted({n.strip('/').split('/')[0] for n in private_names} - set(asked) - {''})
+
+
 def read_config(get):
     """:class:`SimConfig` from ``get(name, default)``; raises :class:`ConfigError`."""
     p = Params(get)

@@ -92,7 +92,7 @@ from p2p_nav_core.sim.plant import (DiffDrivePlant, GpsEvent, GpsModel, ImuModel
                                     StateHistory, gps_sentences, start_pose)
 from p2p_nav_runtime.params import ParamError
 
-from fake_robot.config import parse_fault, read_config
+from fake_robot.config import parse_fault, read_config, unread_params
 from fake_robot.nmea_server import NmeaServer
 
 NS_PER_S = 1000000000
@@ -108,8 +108,20 @@ class FakeRobot:
     BAD_INPUT = (WaypointError, GeodesyError, ValueError)   # the track file, the datum
 
     def __init__(self, runtime):
-        self.cfg = read_config(lambda n, d: rospy.get_param('~' + n, d))
+        asked = set()
+
+        def get(name, default):
+            asked.add(name)
+            return rospy.get_param('~' + name, default)
+
+        self.cfg = read_config(get)
         cfg = self.cfg
+        ns = rospy.get_name().rstrip('/') + '/'
+        for name in unread_params([n[len(ns):] for n in rospy.get_param_names()
+                                   if n.startswith(ns)], asked):
+            # a twin file's typo would otherwise run the default model without a word
+            rospy.logwarn('fake_robot: ~%s is not a parameter of fake_robot: ignored '
+                          '(config/sim.yaml lists them all)', name)
         track = load_waypoints(cfg.track_file)
         if cfg.datum_lat is not None:
             self.frame = LocalFrame(cfg.datum_lat, cfg.datum_lon)
