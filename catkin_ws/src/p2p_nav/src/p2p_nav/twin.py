@@ -225,19 +225,10 @@ PARAMETERS = (
                   '0.01, i.e. ~3.8 deg over a 45 s run (a trend over the whole line)'),
     TwinParameter('imu_heading_bias_rad', -0.09, 0.09, 'rad',
                   'the constant yaw error left by a magnetometer calibration: +-5 deg'),
-    TwinParameter('imu_heading_bias_sd_rad', 0.0, 0.1, 'rad',
-                  'the spread of that error over start-ups: the AHRS settles to another '
-                  'offset at every power-up (its gyro bias estimate, the tilt at rest, a '
-                  'tool or battery placed elsewhere); one draw per run, at most ~6 deg'),
     TwinParameter('imu_heading_hard_iron_rad', 0.0, 0.1, 'rad',
                   'residual hard-iron error after calibration, amplitude of sin(theta + '
                   'phase): at most ~6 deg'),
     TwinParameter('imu_heading_hard_iron_phase_rad', -PI, PI, 'rad', 'any phase',
-                  periodic=True),
-    TwinParameter('imu_heading_soft_iron_rad', 0.0, 0.1, 'rad',
-                  'residual soft-iron error, amplitude of sin(2 theta + phase): at most ~6 '
-                  'deg; on a line a constant, on a curve a swing at twice the heading rate'),
-    TwinParameter('imu_heading_soft_iron_phase_rad', -PI, PI, 'rad', 'any phase',
                   periodic=True),
     TwinParameter('imu_heading_lag_s', 0.0, 1.0, 's',
                   'the AHRS filter\'s lag of the yaw: up to a second'),
