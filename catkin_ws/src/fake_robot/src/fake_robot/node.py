@@ -90,6 +90,7 @@ from p2p_nav_core.geo.waypoints import WaypointError, load_waypoints
 from p2p_nav_core.nmea.write import with_checksum
 from p2p_nav_core.sim.plant import (DiffDrivePlant, GpsEvent, GpsModel, ImuModel, SimRandom,
                                     StateHistory, gps_sentences, start_pose)
+from p2p_nav_runtime.master_watch import PARAM_NAME as MASTER_WATCH_PARAM
 from p2p_nav_runtime.params import ParamError
 
 from fake_robot.config import parse_fault, read_config, unread_params
@@ -108,7 +109,7 @@ class FakeRobot:
     BAD_INPUT = (WaypointError, GeodesyError, ValueError)   # the track file, the datum
 
     def __init__(self, runtime):
-        asked = set()
+        asked = {MASTER_WATCH_PARAM}     # the runtime reads it for every node
 
         def get(name, default):
             asked.add(name)
