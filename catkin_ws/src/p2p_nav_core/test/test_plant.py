@@ -464,14 +464,19 @@ def test_imu_wander_is_gauss_markov_with_its_sigma_and_time():
     assert r == pytest.approx(math.exp(-1.0), abs=0.08)
 
 
-def test_imu_without_wander_keeps_its_noise_stream():
-    # wander off draws nothing more: the yaw is theta + noise * the same normal draws
-    a = ImuModel(ImuParams(heading_wander_rad=0.0), SimRandom(3).imu)
+@pytest.mark.parametrize('params, base', [
+    (ImuParams(heading_wander_rad=0.0), 0.5),       # wander off
+    (ImuParams(heading_bias_rad=0.02), 0.52),       # no start-up spread (sd 0)
+])
+def test_imu_without_wander_or_spread_keeps_its_noise_stream(params, base):
+    # an IMU error that is off draws nothing more: the yaw is theta (+ bias) + noise * the
+    # same normal draws
+    a = ImuModel(params, SimRandom(3).imu)
     rng = SimRandom(3).imu
     for i in range(5):
         yaw, _ = a.measure(PlantState(0.02 * i, 0, 0, 0.5))
         n_yaw, _ = rng.standard_normal(2)
-        assert yaw == pytest.approx(0.5 + 0.005 * n_yaw, abs=1e-12)
+        assert yaw == pytest.approx(base + 0.005 * n_yaw, abs=1e-12)
 
 
 def test_imu_iron_error_is_a_sinusoid_of_the_heading():
@@ -517,16 +522,6 @@ def test_imu_startup_bias_is_one_draw_per_model():
     assert np.std(draws) == pytest.approx(0.05, rel=0.12)
     assert abs(np.mean(draws)) < 4 * 0.05 / math.sqrt(400)
     assert len(set(draws)) == 400
-
-
-def test_imu_without_startup_spread_draws_nothing():
-    # heading_bias_sd_rad 0: the yaw is theta + bias + noise * the same normal draws
-    a = ImuModel(ImuParams(heading_bias_rad=0.02), SimRandom(3).imu)
-    rng = SimRandom(3).imu
-    for i in range(3):
-        yaw, _ = a.measure(PlantState(0.02 * i, 0, 0, 0.5))
-        n_yaw, _ = rng.standard_normal(2)
-        assert yaw == pytest.approx(0.52 + 0.005 * n_yaw, abs=1e-12)
 
 
 @pytest.mark.parametrize('kw', [{'heading_wander_rad': -0.1}, {'heading_wander_time_s': 0.0},
