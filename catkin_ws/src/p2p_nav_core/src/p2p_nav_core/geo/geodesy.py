@@ -26,7 +26,17 @@ def check_latlon(lat, lon, what='position'):
     """Raise :class:`GeodesyError` unless lat/lon are finite and in range.
 
     ``lat``, ``lon``: degrees, scalars or arrays; ``what`` names the input in the message.
+    A pair of plain floats (a fix, 10 times a second in every node and loop) is checked
+    without numpy, which costs more than the projection for one point.
     """
+    if type(lat) is float and type(lon) is float:
+        if not (math.isfinite(lat) and math.isfinite(lon)):
+            raise GeodesyError(f'{what}: latitude/longitude must be finite numbers')
+        if abs(lat) > 90.0:
+            raise GeodesyError(f'{what}: latitude must be within [-90, 90] degrees')
+        if abs(lon) > 180.0:
+            raise GeodesyError(f'{what}: longitude must be within [-180, 180] degrees')
+        return
     lat_a = np.asarray(lat, dtype=float)
     lon_a = np.asarray(lon, dtype=float)
     if not (np.all(np.isfinite(lat_a)) and np.all(np.isfinite(lon_a))):
