@@ -41,6 +41,8 @@ def test_field_scores_are_evaluate_runs():
     assert stats['max_abs_error_m'] == pytest.approx(0.3453, abs=1e-3)
     assert stats['rms_error_m'] == pytest.approx(0.1080, abs=1e-3)
     assert 3.0 <= stats['wavelength_m'] <= 8.0
+    # 4.2 cm between moving fixes: 0.42 m/s at the logs' 10 Hz, near vr 0.4
+    assert stats['fix_step_m'] == pytest.approx(0.0417, abs=1e-3)
     assert len(err) == len(along) == 410
 
 
@@ -116,9 +118,10 @@ def test_twin_predict_json(tmp_path):
     assert p.returncode == 0, p.stderr
     out = json.loads(p.stdout)
     assert set(out) == {'max_abs_error_m', 'rms_error_m', 'p95_abs_error_m', 'wavelength_m',
-                        'finished', 'seeds'}
+                        'fix_step_m', 'finished', 'seeds'}
     assert out['seeds'] == 3 and out['finished'] is True
-    for k in ('max_abs_error_m', 'rms_error_m', 'p95_abs_error_m', 'wavelength_m'):
+    for k in ('max_abs_error_m', 'rms_error_m', 'p95_abs_error_m', 'wavelength_m',
+              'fix_step_m'):
         b = out[k]
         assert set(b) == {'median', 'p05', 'p95', 'min', 'max'}
         assert b['min'] <= b['p05'] <= b['median'] <= b['p95'] <= b['max']

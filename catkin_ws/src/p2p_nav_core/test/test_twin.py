@@ -6,7 +6,7 @@ import pytest
 
 from p2p_nav_core.sim.twin import (LOSS_SPREAD_FLOOR, LOSS_WEIGHTS, UNFINISHED_LOSS,
                                    TwinError, TwinParameter, band, error_wavelength_m,
-                                   latin_hypercube, run_loss, start_from_fixes)
+                                   fix_step_m, latin_hypercube, run_loss, start_from_fixes)
 
 
 def test_latin_hypercube_has_one_point_per_stratum_of_each_axis():
@@ -67,13 +67,30 @@ def test_band_quantiles_and_non_finite_values():
     assert all(math.isnan(v) for v in band([float('nan')]).values())
 
 
-def _runs(rms, mx, wl, finished=True):
-    return [{'rms_error_m': r, 'max_abs_error_m': m, 'wavelength_m': w, 'finished': finished}
-            for r, m, w in zip(rms, mx, wl)]
+def _runs(rms, mx, wl, finished=True, step=0.04):
+    return [{'rms_error_m': r, 'max_abs_error_m': m, 'wavelength_m': w, 'fix_step_m': step,
+             'finished': finished} for r, m, w in zip(rms, mx, wl)]
+
+
+def test_fix_step_is_the_median_moving_step_between_fixes():
+    # 4 cm north per fix (0.4 m/s at 10 Hz), then standing still: the standing steps
+    # (0 and 2 mm of noise) are left out, so the pace is the moving one
+    lat0, lon0 = 50.98, 3.78
+    dlat = math.degrees(0.04 / 6371008.8)
+    moving = [(lat0 + i * dlat, lon0) for i in range(20)]
+    standing = [(moving[-1][0] + (0.002 / 0.04) * dlat * (i % 2), lon0) for i in range(30)]
+    assert fix_step_m(moving + standing) == pytest.approx(0.04, rel=1e-6)
+    # east: a degree of longitude is cos(lat) shorter
+    dlon = math.degrees(0.03 / (6371008.8 * math.cos(math.radians(lat0))))
+    assert fix_step_m([(lat0, lon0 + i * dlon) for i in range(5)]) == pytest.approx(0.03,
+                                                                                rel=1e-6)
+    assert math.isnan(fix_step_m(standing))
+    assert math.isnan(fix_step_m([(lat0, lon0)]))
 
 
 def test_run_loss_of_a_twin_on_the_field_value_is_the_spread_term_only():
-    field = {'rms_error_m': 0.1, 'max_abs_error_m': 0.3, 'wavelength_m': 5.0}
+    field = {'rms_error_m': 0.1, 'max_abs_error_m': 0.3, 'wavelength_m': 5.0,
+             'fix_step_m': 0.04}
     # one seed exactly on the field: each term w * log(floor) (the (x-m)^2 term is 0)
     want = sum(LOSS_WEIGHTS.values()) * math.log(LOSS_SPREAD_FLOOR)
     assert run_loss(_runs([0.1], [0.3], [5.0]), field) == pytest.approx(want)
@@ -85,7 +102,8 @@ def test_run_loss_of_a_twin_on_the_field_value_is_the_spread_term_only():
 
 
 def test_run_loss_prefers_a_band_that_covers_the_field_and_punishes_unfinished_runs():
-    field = {'rms_error_m': 0.1, 'max_abs_error_m': 0.3, 'wavelength_m': 5.0}
+    field = {'rms_error_m': 0.1, 'max_abs_error_m': 0.3, 'wavelength_m': 5.0,
+             'fix_step_m': 0.04}
     narrow = _runs([0.2, 0.2, 0.2], [0.3] * 3, [5.0] * 3)        # sure, and wrong
     wide = _runs([0.1, 0.2, 0.4], [0.3] * 3, [5.0] * 3)          # the field in its band
     assert run_loss(wide, field) < run_loss(narrow, field)

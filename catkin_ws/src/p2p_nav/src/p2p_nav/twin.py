@@ -28,20 +28,34 @@ from p2p_nav_core.geo.tracks import read_track
 from p2p_nav_core.runs.run import RunError, evaluate_run, load_log, make_run
 from p2p_nav_core.sim.closed_loop import run_loop
 from p2p_nav_core.sim.twin import (TwinError, TwinParameter, band, error_wavelength_m,
-                                   latin_hypercube, run_loss, start_from_fixes)
+                                   fix_step_m, latin_hypercube, run_loss,
+                                   start_from_fixes)
 
 PACKAGE = loop_setup.PACKAGE
 FIELD_DIR = os.path.join(PACKAGE, 'data', 'field-data')
 RUNS_YAML = os.path.join(FIELD_DIR, 'runs.yaml')
 TWIN_YAML = os.path.join(PACKAGE, 'config', 'twin_field.yaml')
 
-# What the authors' odometry_source did not have, switched off for their runs: the IMU
-# heading-bias estimator (issue 17) removes a slow IMU heading error that the authors'
-# robot drove with. Everything else of config/robot.yaml is the paper's algorithm or
-# acts only at the ends of the track, which the evaluation trims.
-AUTHORS_SOFTWARE = {'odometry_source': {'heading_bias_time_constant_s': 0.0}}
+# Where today's software differs from the authors' in a way that shows on their runs:
+# * odometry_source's IMU heading-bias estimator (issue 17), which removes a slow IMU
+#   heading error that the authors' robot drove with: off;
+# * point_creator dropped one point per call (their point_creator.cpp pops the list's
+#   first point once per GetPoint call), which on their 1.8 cm tracks moves the target on
+#   at 0.36 m/s at 20 Hz whatever k1 asks: their logs show it, every vr 0.4 run at
+#   0.40-0.43 m/s (fix spacing at the logs' 10 Hz) for k1 0.3 and 0.6 alike, where
+#   today's tracker drives 0.49 and 0.62 m/s (docs/twin.md).
+# Everything else of config/robot.yaml is the paper's algorithm or acts only at the ends
+# of the track, which the evaluation trims.
+AUTHORS_SOFTWARE = {'odometry_source': {'heading_bias_time_constant_s': 0.0},
+                    'point_creator': {'max_advance_per_call': 1}}
 
-STAT_KEYS = ('max_abs_error_m', 'rms_error_m', 'p95_abs_error_m', 'wavelength_m')
+# A run started from its log starts where the log does, with the robot on its way: the
+# log of slinger7.1 begins 3.8 m along its track, and the robot drove on from there. So
+# point_creator takes the nearest point ahead (start_at nearest), not point 0 behind the
+# robot, which would turn the twin round for a detour the field robot never drove.
+FROM_LOG = {'point_creator': {'start_at': 'nearest'}}
+
+STAT_KEYS = ('max_abs_error_m', 'rms_error_m', 'p95_abs_error_m', 'wavelength_m', 'fix_step_m')
 
 
 @dataclass(frozen=True)
@@ -111,15 +125,17 @@ def load_twin(path=TWIN_YAML):
 
 
 def score(track_latlon, latlon, name='twin'):
-    """evaluate_run's statistics of positions against a track, plus the error wavelength.
+    """evaluate_run's statistics of positions against a track, the error wavelength, the pace.
 
-    Returns {max_abs_error_m, rms_error_m, p95_abs_error_m, wavelength_m}, the errors and
-    stations (for plots)."""
+    Returns {max_abs_error_m, rms_error_m, p95_abs_error_m, wavelength_m, fix_step_m (the
+    median step between moving fixes, the speed at the GPS rate)}, the errors and stations
+    (for plots)."""
     ev = evaluate_run(track_latlon, make_run(name, latlon))
     s = ev.stats
     return ({'max_abs_error_m': s.max_abs_error_m, 'rms_error_m': s.rms_error_m,
              'p95_abs_error_m': s.p95_abs_error_m,
-             'wavelength_m': error_wavelength_m(ev.errors_m, ev.along_m)},
+             'wavelength_m': error_wavelength_m(ev.errors_m, ev.along_m),
+             'fix_step_m': fix_step_m(latlon)},
             ev.errors_m, ev.along_m)
 
 
@@ -178,8 +194,9 @@ def predict_once(track_file, start_log, twin, seed, gains=None, point=None, cont
     od = dict(gains or {})
     if controller:
         od['controller'] = controller
-    over = _merge(software, {'fake_robot': dict(twin), 'odometry_source': od,
-                             'point_creator': dict(point or {})})
+    over = _merge(software, FROM_LOG if start_log is not None else None,
+                  {'fake_robot': dict(twin), 'odometry_source': od,
+                   'point_creator': dict(point or {})})
     xy, start, settings, plant, gps, imu, track = _prepare(
         track_file, start_log, json.dumps(over, sort_keys=True))
     result = run_loop(xy, start, settings, plant, gps, imu, seed=seed)

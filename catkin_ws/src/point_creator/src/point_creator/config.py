@@ -7,7 +7,8 @@ from dataclasses import dataclass
 
 from p2p_nav_core.control.trajectory import (DEFAULT_ARRLENGTH, DEFAULT_CORNER_ANGLE_RAD,
                                              DEFAULT_CORNER_SIMPLIFY_M, DEFAULT_D_E_SWITCH,
-                                             DEFAULT_D_SWITCH_M, DEFAULT_END_TOLERANCE_M)
+                                             DEFAULT_D_SWITCH_M, DEFAULT_END_TOLERANCE_M,
+                                             DEFAULT_MAX_ADVANCE_PER_CALL)
 from p2p_nav_core.geo.waypoints import DEFAULT_MAX_GAP_M
 from p2p_nav_runtime.params import REQUIRED, ParamError
 
@@ -61,6 +62,7 @@ class PointCreatorConfig:
     end_tolerance_m: float = DEFAULT_END_TOLERANCE_M    # the end: this far before it (m)
     corner_angle_rad: float = DEFAULT_CORNER_ANGLE_RAD  # a stop-and-turn corner (rad; 0 off)
     corner_simplify_m: float = DEFAULT_CORNER_SIMPLIFY_M    # corner finding tolerance (m)
+    max_advance_per_call: int = DEFAULT_MAX_ADVANCE_PER_CALL  # points per call, 0 = no limit
 
 
 def read_config(params):
@@ -87,7 +89,9 @@ def read_config(params):
                                      hi=3.0)
     corner_simplify_m = params.number('corner_simplify_m', DEFAULT_CORNER_SIMPLIFY_M,
                                       positive=True)
+    max_advance_per_call = params.integer('max_advance_per_call',
+                                          DEFAULT_MAX_ADVANCE_PER_CALL, lo=0, hi=1000000)
     return PointCreatorConfig(waypoint_file, arrlength, d_switch, d_e_switch, d_traject,
                               max_gap_m, frame_id, datum_lat, datum_lon, start_at,
                               live['line_offset_m'], end_tolerance_m, corner_angle_rad,
-                              corner_simplify_m)
+                              corner_simplify_m, max_advance_per_call)

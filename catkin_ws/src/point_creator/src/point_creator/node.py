@@ -76,7 +76,8 @@ class PointCreator:
         self.tracker = PointTracker(points, cfg.arrlength, cfg.d_switch, cfg.d_e_switch,
                                     end_tolerance_m=cfg.end_tolerance_m,
                                     corner_angle_rad=cfg.corner_angle_rad,
-                                    corner_simplify_m=cfg.corner_simplify_m)
+                                    corner_simplify_m=cfg.corner_simplify_m,
+                                    max_advance_per_call=cfg.max_advance_per_call)
         self._locked = cfg.start_at == 'first'     # nearest: at the first point call
         self._lock = threading.Lock()
         self._calls = 0             # point service calls answered

@@ -8,8 +8,11 @@ frame, metres). Each :meth:`PointTracker.update` with the robot pose (x, y, thet
 
    * while the robot is within ``d_switch`` of the target (d < d_switch). All points
      inside the circle are skipped in the same call, so after a call the target is at
-     least ``d_switch`` away (the authors dropped one point per call, which lets the
-     target fall inside the circle on dense tracks);
+     least ``d_switch`` away. The authors' point_creator dropped one point per call
+     (``max_advance_per_call`` 1), which lets the target fall inside the circle on dense
+     tracks and caps how fast it moves on: one track spacing per call, 1.8 cm x 20 Hz =
+     0.36 m/s on their tracks, whatever the controller asks (docs/twin.md: their field
+     runs drove at that speed);
    * once, when the distance has "not changed" for ``d_e_switch`` consecutive calls: a call
      counts as unchanged when |d - d_previous| <= ``d_e_tol_m`` (1 mm by default: the
      robot is stuck or not moving) and the heading did not change by more than
@@ -75,6 +78,9 @@ DEFAULT_CORNER_SIMPLIFY_M = 0.05
 #: motor lag; docs/interfaces.md). :class:`PointTracker`'s own default is None (the
 #: authors' rule).
 DEFAULT_END_TOLERANCE_M = 0.05
+#: point_creator's ``~max_advance_per_call``: at most this many points dropped per call
+#: [points]; 0 = no limit (every point within d_switch at once), 1 = the authors' rule.
+DEFAULT_MAX_ADVANCE_PER_CALL = 0
 #: A call whose heading changed by more than this (rad) is progress, not stagnation.
 STAGNANT_TURN_RAD = 0.01
 
@@ -241,13 +247,21 @@ class PointTracker:
     (0.5 m) the robot stopped 0.4 m short of the end of every line. ``corner_angle_rad``
     (rad, or None: no corners, the authors' tracker) and ``corner_simplify_m`` (m): the
     corners where the robot stops and turns (module doc, :func:`find_corners`).
+    ``max_advance_per_call``: at most this many points dropped per :meth:`update` by the
+    d_switch and stagnation rules (0: no limit; 1: the authors' point_creator).
     """
 
     def __init__(self, points_xy, arrlength=DEFAULT_ARRLENGTH, d_switch=DEFAULT_D_SWITCH_M,
                  d_e_switch=DEFAULT_D_E_SWITCH, d_e_tol_m=DEFAULT_D_E_TOL_M,
                  end_tolerance_m=None, corner_angle_rad=None,
-                 corner_simplify_m=DEFAULT_CORNER_SIMPLIFY_M):
+                 corner_simplify_m=DEFAULT_CORNER_SIMPLIFY_M,
+                 max_advance_per_call=DEFAULT_MAX_ADVANCE_PER_CALL):
         pts = _check_points(points_xy)
+        if isinstance(max_advance_per_call, bool) or \
+                int(max_advance_per_call) != max_advance_per_call or max_advance_per_call < 0:
+            raise ValueError(f'max_advance_per_call must be an integer >= 0 (points; 0 = no '
+                             f'limit), got {max_advance_per_call!r}')
+        self.max_advance_per_call = int(max_advance_per_call)
         if isinstance(arrlength, bool) or int(arrlength) != arrlength or arrlength < 1:
             raise ValueError(f'arrlength must be an integer >= 1, got {arrlength!r}')
         if not (math.isfinite(d_switch) and d_switch > 0.0):
@@ -427,6 +441,7 @@ class PointTracker:
         if self._complete:
             raise TrackComplete('the last point of the track was already reached')
         d = self._distance(x, y)
+        first = self._index
         turned = (self._theta_prev is not None
                   and abs(wrap_angle(theta - self._theta_prev)) > STAGNANT_TURN_RAD)
         self._theta_prev = theta
@@ -477,6 +492,9 @@ class PointTracker:
                     f'{d:.3f} m from it)')
             if d >= self.d_switch:
                 break
+            if self.max_advance_per_call and \
+                    self._index - first >= self.max_advance_per_call:
+                break           # the authors' rule: the rest at the next calls
             self._advance()
             d = self._distance(x, y)
         if self._d_prev is None:

@@ -27,6 +27,7 @@ the commands and the controller's compute time per cycle; score it with fake_rob
 ``RunJudge`` as sim_monitor does.
 """
 from dataclasses import dataclass, field
+import functools
 import math
 
 import numpy as np
@@ -44,7 +45,8 @@ from p2p_nav_core.control.speed import (DEFAULT_CURVATURE_PREVIEW_S, DEFAULT_END
 from p2p_nav_core.control.trajectory import (DEFAULT_ARRLENGTH, DEFAULT_CORNER_ANGLE_RAD,
                                              DEFAULT_CORNER_SIMPLIFY_M, DEFAULT_D_E_SWITCH,
                                              DEFAULT_D_SWITCH_M, DEFAULT_END_TOLERANCE_M,
-                                             PointTracker, TrackComplete)
+                                             DEFAULT_MAX_ADVANCE_PER_CALL, PointTracker,
+                                             TrackComplete)
 from p2p_nav_core.estimation.estimator import DEFAULT_FIX_TIMEOUT_S, PoseEstimator
 from p2p_nav_core.estimation.fix_gate import (DEFAULT_CONSISTENT_FIXES, DEFAULT_GATE_CHI2,
                                               DEFAULT_MAX_REJECTED_S, FixGate)
@@ -93,6 +95,8 @@ class LoopSettings:
     end_tolerance_m: float = DEFAULT_END_TOLERANCE_M
     corner_angle_rad: float = DEFAULT_CORNER_ANGLE_RAD
     corner_simplify_m: float = DEFAULT_CORNER_SIMPLIFY_M
+    max_advance_per_call: int = DEFAULT_MAX_ADVANCE_PER_CALL
+    start_at: str = 'first'                 # first | nearest (at the first call)
     kalman_model: str = DEFAULT_MODEL       # odometry_source
     process_noise: tuple = DEFAULT_PROCESS_NOISE
     gate_chi2: float = DEFAULT_GATE_CHI2
@@ -190,7 +194,9 @@ def run_loop(track_xy, start, settings=None, plant_params=None, gps_params=None,
     tracker = PointTracker(track_xy, cfg.arrlength, cfg.d_switch, cfg.d_e_switch,
                            end_tolerance_m=cfg.end_tolerance_m,
                            corner_angle_rad=cfg.corner_angle_rad,
-                           corner_simplify_m=cfg.corner_simplify_m)
+                           corner_simplify_m=cfg.corner_simplify_m,
+                           max_advance_per_call=cfg.max_advance_per_call)
+    locked = [cfg.start_at == 'first']      # nearest: point_creator locks on at call 1
     gate = FixGate(cfg.gate_chi2, cfg.max_rejected_s, cfg.consistent_fixes)
     est = PoseEstimator(cfg.kalman_model, cfg.process_noise, gate, period,
                         history_s=max(1.0, cfg.fix_timeout_s + 2 * period),
@@ -212,7 +218,7 @@ def run_loop(track_xy, start, settings=None, plant_params=None, gps_params=None,
     # the path odometry_source builds from reference_path split at them
     pilot.stops = _stop_points(tracker)
     pilot.path = PathTracker(track_xy, stops_xy=[(sx, sy) for sx, sy, _, _ in pilot.stops])
-    frame = LocalFrame(cfg.datum_lat, cfg.datum_lon)
+    frame = _frame(cfg.datum_lat, cfg.datum_lon)
     fit, wheel_track_m = cfg.drive_fit, cfg.drive_wheel_track_m
 
     truth, cmds, compute, bias_hist = [], [], [], []
@@ -233,6 +239,9 @@ def run_loop(track_xy, start, settings=None, plant_params=None, gps_params=None,
 
     def point(x, y, theta):
         """point_creator's GetPoint service."""
+        if not locked[0]:
+            locked[0] = True
+            tracker.lock_on(x, y, theta)
         try:
             return tracker.update(x, y, theta)
         except TrackComplete as done:
@@ -293,6 +302,16 @@ def run_loop(track_xy, start, settings=None, plant_params=None, gps_params=None,
                       bias.bias_rad if bias is not None else float('nan'),
                       np.array(bias_hist).reshape(-1, 2),
                       np.array(gps_in.positions, dtype=float).reshape(-1, 3))
+
+
+@functools.lru_cache(maxsize=8)
+def _frame(datum_lat, datum_lon):
+    """The map frame of a datum, shared by the runs of a process.
+
+    Building its two pyproj transformers takes 20 ms, a twentieth of a field line's run;
+    the loop is single-threaded and a LocalFrame keeps no state of its own, so the
+    runs of a fit or a prediction can share one."""
+    return LocalFrame(datum_lat, datum_lon)
 
 
 def _stop_points(tracker):

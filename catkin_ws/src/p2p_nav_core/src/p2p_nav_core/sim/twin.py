@@ -120,6 +120,29 @@ def error_wavelength_m(errors_m, along_m, grid_m=0.05):
     return n * grid_m / k
 
 
+#: a step between consecutive fixes shorter than this is standing still (m): RTK noise
+#: moves a standing antenna by millimetres, the robot at its slowest (0.25 m/s) 2.5 cm
+STANDSTILL_STEP_M = 0.01
+_EARTH_RADIUS_M = 6371008.8
+
+
+def fix_step_m(latlon):
+    """The median distance (m) between consecutive fixes of a run while it moves.
+
+    ``latlon``: (N, 2) degrees, one row per fix. At the GPS's fixed rate this is the
+    robot's speed, which a log without stamps still holds: the authors' logs are at 10
+    Hz (data/field-data/README.upstream.md), as is the twin's GPS. Steps shorter than
+    :data:`STANDSTILL_STEP_M` (standing) are left out; NaN when no step is longer. The
+    distance is the local equirectangular one, within 0.1 % over a field."""
+    ll = np.radians(np.asarray(latlon, dtype=float).reshape(-1, 2))
+    if len(ll) < 2:
+        return float('nan')
+    d = np.diff(ll, axis=0)
+    step = _EARTH_RADIUS_M * np.hypot(d[:, 0], d[:, 1] * np.cos(ll[:-1, 0]))
+    moving = step[step > STANDSTILL_STEP_M]
+    return float(np.median(moving)) if moving.size else float('nan')
+
+
 BAND_KEYS = ('median', 'p05', 'p95', 'min', 'max')
 
 
@@ -132,8 +155,9 @@ def band(values):
             'p95': float(np.percentile(v, 95)), 'min': float(v.min()), 'max': float(v.max())}
 
 
-# the weights of the three terms of run_loss: RMS, max and wavelength
-LOSS_WEIGHTS = {'rms_error_m': 1.0, 'max_abs_error_m': 0.5, 'wavelength_m': 0.25}
+# the weights of the terms of run_loss: RMS, max, wavelength and the robot's pace
+LOSS_WEIGHTS = {'rms_error_m': 1.0, 'max_abs_error_m': 0.5, 'wavelength_m': 0.25,
+                'fix_step_m': 0.25}
 # the spread over seeds that run_loss adds in quadrature (log units: 0.15 = 15 %)
 LOSS_SPREAD_FLOOR = 0.15
 # an unfinished seed: more than a finished run off by a factor of 100 on every statistic
