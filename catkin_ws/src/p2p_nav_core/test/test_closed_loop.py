@@ -57,6 +57,36 @@ def test_a_seed_is_a_run():
     assert not np.array_equal(a.truth, c.truth)
 
 
+@pytest.mark.parametrize('start_at', ['first', 'nearest'])
+def test_a_start_mid_line_drives_on_with_start_at_nearest(start_at):
+    # 3 m along the 8 m line, facing along it: start_at first aims at point 0 behind the
+    # robot, which turns round for it; nearest locks on to the point ahead and drives on
+    settings = LoopSettings(start_at=start_at)
+    r = run_loop(straight(), (3.0, 0.0, 0.0), settings, seed=1)
+    assert r.finished
+    least_x = r.truth[:, 1].min()
+    if start_at == 'nearest':
+        assert least_x > 2.95
+    else:
+        assert least_x < 1.0
+
+
+def test_one_point_per_call_paces_the_robot():
+    # k1 0.6 at vr 0.4 asks for ~0.7 m/s with the target d_switch ahead; dropped one
+    # point per call (2 cm at 20 Hz: 0.4 m/s) the target holds the robot near that pace
+    gains = {'k1': 0.6, 'k2': 0.6, 'k3': 0.0, 'vr': 0.4}
+    free = run_loop(straight(), (0.0, 0.0, 0.0), LoopSettings(gains=gains), seed=1)
+    paced = run_loop(straight(), (0.0, 0.0, 0.0),
+                     LoopSettings(gains=gains, max_advance_per_call=1), seed=1)
+    assert free.finished and paced.finished
+
+    def cruise(r):
+        t = r.truth
+        return float(np.median(t[(t[:, 1] > 2.0) & (t[:, 1] < 6.0), 3]))
+    assert cruise(free) > 0.6
+    assert cruise(paced) == pytest.approx(0.4, abs=0.04)
+
+
 def test_mpc_turns_a_corner_in_place_and_finishes():
     r = run_loop(corner(), (0.0, 0.0, 0.0), LoopSettings(controller='mpc'), seed=1)
     assert r.finished

@@ -65,6 +65,48 @@ def test_skips_every_point_inside_the_circle():
     assert t.lookahead_index == 6
 
 
+def test_the_authors_rule_drops_one_point_per_call():
+    pts = [(0.2 * i, 0.0) for i in range(11)]     # 0, 0.2, ..., 2.0
+    t = PointTracker(pts, arrlength=4, d_switch=0.5, max_advance_per_call=1)
+    # robot at (0, 0): points 0, 1, 2 are inside 0.5 m; one is dropped per call, so the
+    # target is point 1 (0.2 m ahead, inside the circle), then 2, then 3 (0.6 m) and stays
+    e = t.update(0.0, 0.0, 0.0)
+    assert t.index == 1 and e.x_e == pytest.approx(0.2)
+    assert t.lookahead_index == 4
+    t.update(0.0, 0.0, 0.0)
+    assert t.index == 2
+    e = t.update(0.0, 0.0, 0.0)
+    assert t.index == 3 and e.x_e == pytest.approx(0.6)
+    t.update(0.0, 0.0, 0.0)
+    assert t.index == 3
+
+
+def test_one_point_per_call_paces_the_target():
+    # a robot that drives 3 cm per call along 2 cm spacing outruns a target dropped one
+    # point per call: after 30 calls the target has moved 30 points (0.6 m) and the robot
+    # 0.9 m, so it is 0.3 m past it (x_e < 0 slows the SMC down); without the limit the
+    # target stays d_switch ahead
+    pts = [(0.02 * i, 0.0) for i in range(301)]
+    paced = PointTracker(pts, arrlength=30, d_switch=0.5, max_advance_per_call=1)
+    free = PointTracker(pts, arrlength=30, d_switch=0.5)
+    for k in range(1, 31):
+        x = 0.03 * k
+        e_paced = paced.update(x, 0.0, 0.0)
+        e_free = free.update(x, 0.0, 0.0)
+    assert paced.index == 30 and e_paced.x_e == pytest.approx(0.6 - 0.9)
+    assert e_free.x_e == pytest.approx(0.5, abs=0.02)
+    # once it is d_switch past, the target is left behind for good (the authors' rule has
+    # no way back but the stagnation count): at call k the gap is 0.03 k - 0.02 (k - 1)
+    # = 0.01 k + 0.02 m, which reaches 0.5 m at k = 48
+    for k in range(31, 51):
+        paced.update(0.03 * k, 0.0, 0.0)
+    left_at = paced.index
+    assert left_at in (47, 48)
+    for k in range(51, 61):
+        paced.update(0.03 * k, 0.0, 0.0)
+    assert paced.index == left_at
+
+
 def test_advances_after_d_e_switch_unchanged_calls():
     t = PointTracker(LINE, arrlength=2, d_switch=0.5, d_e_switch=3)
     # robot parked at (-5, 0): distance to (0, 0) is 5 m every call.
@@ -174,7 +216,8 @@ def test_non_finite_pose_is_refused_without_changing_state():
 
 @pytest.mark.parametrize('kwargs', [
     {'arrlength': 0}, {'arrlength': 2.5}, {'d_switch': 0.0}, {'d_switch': float('nan')},
-    {'d_e_switch': 0}, {'d_e_tol_m': -1.0},
+    {'d_e_switch': 0}, {'d_e_tol_m': -1.0}, {'max_advance_per_call': -1},
+    {'max_advance_per_call': 1.5}, {'max_advance_per_call': True},
 ])
 def test_parameter_validation(kwargs):
     with pytest.raises(ValueError):
