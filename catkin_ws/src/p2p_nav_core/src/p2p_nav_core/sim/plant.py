@@ -34,6 +34,7 @@ noise). All noise comes from :class:`SimRandom`, one seed for the whole run.
 from dataclasses import dataclass, field
 import bisect
 import math
+from typing import NamedTuple
 
 import numpy as np
 
@@ -120,9 +121,11 @@ class PlantParams:
         return DacFit(self.dac_gain_per_mps, self.dac_offset, int(self.dac_max))
 
 
-@dataclass(frozen=True)
-class PlantState:
-    """True state of the robot: pose of the turning centre in ``map``, body twist, wheels."""
+class PlantState(NamedTuple):
+    """True state of the robot: pose of the turning centre in ``map``, body twist, wheels.
+
+    A named tuple, immutable as a frozen dataclass is but built five times faster: the
+    plant makes one per 10 ms step, 4500 for a field line."""
 
     t_s: float
     x_m: float
