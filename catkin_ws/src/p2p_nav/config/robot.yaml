@@ -48,6 +48,7 @@ point_creator:
   end_tolerance_m: 0.05      # the last point is reached this far before it along the track, or past it [m]; the robot's stop covers the rest (docs/interfaces.md)
   corner_angle_rad: 0.785    # a track vertex turning more than this is a corner: the robot stops there and turns in place (odometry_source pivot_*); 0 = no corners, the window cuts them by an arc as the authors' did [rad] (45 deg)
   max_advance_per_call: 0    # at most this many points dropped per call; 0 = no limit (all within d_switch at once), 1 = the authors' point_creator, which caps the target's pace at one spacing per call [points]
+  authors_axes: false        # true = eq. 1 as the authors' point_creator computed it with their north-based IMU yaw: x_e = the target's offset to the right, y_e its distance ahead (docs/twin.md; the twin drives their runs so) [-]
   corner_simplify_m: 0.05    # corners are found on the track simplified by Douglas-Peucker at this tolerance: only curves tighter than ~0.65 m radius have one [m]
 
 odometry_source:

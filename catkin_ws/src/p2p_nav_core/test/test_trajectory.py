@@ -4,8 +4,8 @@ import math
 import numpy as np
 import pytest
 
-from p2p_nav_core.control.trajectory import (PointTracker, TrackComplete, nearest_ahead,
-                                             tracking_errors)
+from p2p_nav_core.control.trajectory import (PointTracker, TrackComplete, authors_axes,
+                                             nearest_ahead, tracking_errors)
 
 LINE = [(float(i), 0.0) for i in range(5)]        # (0,0), (1,0), ..., (4,0)
 
@@ -105,6 +105,21 @@ def test_one_point_per_call_paces_the_target():
     for k in range(51, 61):
         paced.update(0.03 * k, 0.0, 0.0)
     assert paced.index == left_at
+
+
+def test_the_authors_axes_swap_x_e_and_y_e():
+    # robot (0, 0) facing north (ENU pi/2), target (1, 2): the paper's eq. 1 gives x_e 2
+    # (ahead) and y_e -1 (1 m to the right). The authors' point_creator rotated by their
+    # north-based yaw, 0 here: x_e = dX = 1 (the target's offset to the right) and
+    # y_e = dY = 2 (ahead); theta_e is the same in both
+    paper = tracking_errors(0.0, 0.0, math.pi / 2, (1.0, 2.0), (1.0, 2.0))
+    theirs = authors_axes(paper)
+    assert theirs == pytest.approx((1.0, 2.0, paper.theta_e), abs=1e-12)
+    t = PointTracker(LINE, arrlength=3, d_switch=0.5, authors_axes=True)
+    # robot (-1, 1) facing east, target (0, 0): paper (1, -1); theirs (1, 1): the target
+    # 1 m to the right, 1 m ahead
+    assert t.update(-1.0, 1.0, 0.0) == pytest.approx((1.0, 1.0, math.atan2(-1, 3)),
+                                                     abs=1e-12)
 
 
 def test_advances_after_d_e_switch_unchanged_calls():

@@ -39,15 +39,17 @@ TWIN_YAML = os.path.join(PACKAGE, 'config', 'twin_field.yaml')
 # Where today's software differs from the authors' in a way that shows on their runs:
 # * odometry_source's IMU heading-bias estimator (issue 17), which removes a slow IMU
 #   heading error that the authors' robot drove with: off;
-# * point_creator dropped one point per call (their point_creator.cpp pops the list's
-#   first point once per GetPoint call), which on their 1.8 cm tracks moves the target on
-#   at 0.36 m/s at 20 Hz whatever k1 asks: their logs show it, every vr 0.4 run at
-#   0.40-0.43 m/s (fix spacing at the logs' 10 Hz) for k1 0.3 and 0.6 alike, where
-#   today's tracker drives 0.49 and 0.62 m/s (docs/twin.md).
+# * their point_creator.cpp computed eq. 1 with their IMU's north-based yaw, so its x_e
+#   was the target's offset to the right and its y_e the distance ahead
+#   (p2p_nav_core.control.trajectory.authors_axes): their logs show it, the speed
+#   following the robot's left offset as v = v_r + k1 e in every run (docs/twin.md),
+#   where today's tracker drives at v_r + k1 d_switch, 0.49-0.62 m/s for their 0.40-0.43;
+# * it dropped one point per call (the list's first point, once per GetPoint call),
+#   which paces the target at one track spacing per call.
 # Everything else of config/robot.yaml is the paper's algorithm or acts only at the ends
 # of the track, which the evaluation trims.
 AUTHORS_SOFTWARE = {'odometry_source': {'heading_bias_time_constant_s': 0.0},
-                    'point_creator': {'max_advance_per_call': 1}}
+                    'point_creator': {'max_advance_per_call': 1, 'authors_axes': True}}
 
 # A run started from its log starts where the log does, with the robot on its way: the
 # log of slinger7.1 begins 3.8 m along its track, and the robot drove on from there. So

@@ -63,6 +63,7 @@ class PointCreatorConfig:
     corner_angle_rad: float = DEFAULT_CORNER_ANGLE_RAD  # a stop-and-turn corner (rad; 0 off)
     corner_simplify_m: float = DEFAULT_CORNER_SIMPLIFY_M    # corner finding tolerance (m)
     max_advance_per_call: int = DEFAULT_MAX_ADVANCE_PER_CALL  # points per call, 0 = no limit
+    authors_axes: bool = False  # eq. 1 in the authors' axes (trajectory.authors_axes)
 
 
 def read_config(params):
@@ -94,4 +95,5 @@ def read_config(params):
     return PointCreatorConfig(waypoint_file, arrlength, d_switch, d_e_switch, d_traject,
                               max_gap_m, frame_id, datum_lat, datum_lon, start_at,
                               live['line_offset_m'], end_tolerance_m, corner_angle_rad,
-                              corner_simplify_m, max_advance_per_call)
+                              corner_simplify_m, max_advance_per_call,
+                              params.boolean('authors_axes', False))

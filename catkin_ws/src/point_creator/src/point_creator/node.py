@@ -77,7 +77,8 @@ class PointCreator:
                                     end_tolerance_m=cfg.end_tolerance_m,
                                     corner_angle_rad=cfg.corner_angle_rad,
                                     corner_simplify_m=cfg.corner_simplify_m,
-                                    max_advance_per_call=cfg.max_advance_per_call)
+                                    max_advance_per_call=cfg.max_advance_per_call,
+                                    authors_axes=cfg.authors_axes)
         self._locked = cfg.start_at == 'first'     # nearest: at the first point call
         self._lock = threading.Lock()
         self._calls = 0             # point service calls answered

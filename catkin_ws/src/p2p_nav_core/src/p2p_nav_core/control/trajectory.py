@@ -112,6 +112,21 @@ def tracking_errors(x, y, theta, target_xy, lookahead_xy):
     return TrackingErrors(x_e, y_e, wrap_angle(bearing - theta))
 
 
+def authors_axes(errors):
+    """Eq. 1 as the authors' point_creator computed it: x_e and y_e in their axes.
+
+    Their GetPoint request carried the yaw of their IMU driver, 0 at north and CCW
+    positive (the Razor's), and point_creator.cpp used it both in eq. 1's rotation and
+    against its bearing ``-atan2(dX, dY)``, which is also north-based: so theta_e was
+    right, but eq. 1 rotated by a yaw 90 deg short of the ENU heading. Its "x_e" was the
+    target's offset to the RIGHT of the robot and its "y_e" the target's distance ahead:
+    (x_e, y_e) = (-y_e, x_e) of the ENU eq. 1. Their field logs show it: in every run the
+    speed follows the robot's left offset e as v = v_r + k1 e (slope 0.15-0.7 for k1
+    0.2-0.6, correlation 0.6-0.8; docs/twin.md), which eq. 5's k1 sat(x_e) does with this
+    x_e and cannot with the ENU one."""
+    return TrackingErrors(-errors.y_e, errors.x_e, errors.theta_e)
+
+
 class LockOn(NamedTuple):
     """Where :func:`nearest_ahead` starts the tracker, and why."""
 
@@ -249,14 +264,17 @@ class PointTracker:
     corners where the robot stops and turns (module doc, :func:`find_corners`).
     ``max_advance_per_call``: at most this many points dropped per :meth:`update` by the
     d_switch and stagnation rules (0: no limit; 1: the authors' point_creator).
+    ``authors_axes``: :meth:`update` returns eq. 1 in the authors' axes
+    (:func:`authors_axes`; False: the paper's).
     """
 
     def __init__(self, points_xy, arrlength=DEFAULT_ARRLENGTH, d_switch=DEFAULT_D_SWITCH_M,
                  d_e_switch=DEFAULT_D_E_SWITCH, d_e_tol_m=DEFAULT_D_E_TOL_M,
                  end_tolerance_m=None, corner_angle_rad=None,
                  corner_simplify_m=DEFAULT_CORNER_SIMPLIFY_M,
-                 max_advance_per_call=DEFAULT_MAX_ADVANCE_PER_CALL):
+                 max_advance_per_call=DEFAULT_MAX_ADVANCE_PER_CALL, authors_axes=False):
         pts = _check_points(points_xy)
+        self.authors_axes = bool(authors_axes)
         if isinstance(max_advance_per_call, bool) or \
                 int(max_advance_per_call) != max_advance_per_call or max_advance_per_call < 0:
             raise ValueError(f'max_advance_per_call must be an integer >= 0 (points; 0 = no '
@@ -507,4 +525,5 @@ class PointTracker:
             # in on it (a 2 cm offset 5 cm short is 22 deg): aim along the track beyond it
             lookahead = (float(self.points[self._index][0] + self.d_switch * direction[0]),
                          float(self.points[self._index][1] + self.d_switch * direction[1]))
-        return tracking_errors(x, y, theta, self.points[self._index], lookahead)
+        e = tracking_errors(x, y, theta, self.points[self._index], lookahead)
+        return authors_axes(e) if self.authors_axes else e

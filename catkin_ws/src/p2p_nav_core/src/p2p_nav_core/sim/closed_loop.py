@@ -97,6 +97,7 @@ class LoopSettings:
     corner_simplify_m: float = DEFAULT_CORNER_SIMPLIFY_M
     max_advance_per_call: int = DEFAULT_MAX_ADVANCE_PER_CALL
     start_at: str = 'first'                 # first | nearest (at the first call)
+    authors_axes: bool = False              # eq. 1 in the authors' axes
     kalman_model: str = DEFAULT_MODEL       # odometry_source
     process_noise: tuple = DEFAULT_PROCESS_NOISE
     gate_chi2: float = DEFAULT_GATE_CHI2
@@ -195,7 +196,8 @@ def run_loop(track_xy, start, settings=None, plant_params=None, gps_params=None,
                            end_tolerance_m=cfg.end_tolerance_m,
                            corner_angle_rad=cfg.corner_angle_rad,
                            corner_simplify_m=cfg.corner_simplify_m,
-                           max_advance_per_call=cfg.max_advance_per_call)
+                           max_advance_per_call=cfg.max_advance_per_call,
+                           authors_axes=cfg.authors_axes)
     locked = [cfg.start_at == 'first']      # nearest: point_creator locks on at call 1
     gate = FixGate(cfg.gate_chi2, cfg.max_rejected_s, cfg.consistent_fixes)
     est = PoseEstimator(cfg.kalman_model, cfg.process_noise, gate, period,
