@@ -127,3 +127,16 @@ def test_local_distances_agree_with_utm_over_a_field():
     e2, n2, _ = to_utm(*q, zone=z)
     k = 0.9996 * (1 + ((e1 - 500000) / 6371000) ** 2 / 2)   # point scale of UTM here
     assert dl == pytest.approx(math.hypot(e2 - e1, n2 - n1) / k, abs=0.01)
+
+
+def test_frames_of_a_datum_share_their_transformers_within_a_thread():
+    import threading
+    a, b = LocalFrame(50.98, 3.78), LocalFrame(50.98, 3.78)
+    assert a._fwd is b._fwd and a._inv is b._inv           # built once (20 ms each)
+    assert LocalFrame(50.99, 3.78)._fwd is not a._fwd      # another datum: its own
+    other = []
+    t = threading.Thread(target=lambda: other.append(LocalFrame(50.98, 3.78)))
+    t.start()
+    t.join()
+    assert other[0]._fwd is not a._fwd                     # pyproj < 3.1 is not thread-safe
+    assert other[0].to_local(50.981, 3.781) == a.to_local(50.981, 3.781)

@@ -10,7 +10,9 @@
   below 1e-8 within a kilometre.
 """
 from dataclasses import dataclass
+import functools
 import math
+import threading
 
 import numpy as np
 from pyproj import CRS, Transformer
@@ -139,6 +141,21 @@ def from_utm(easting, northing, zone):
     return float(lat), float(lon)
 
 
+@functools.lru_cache(maxsize=64)
+def _transformers(datum_lat, datum_lon, thread_id):
+    """The (forward, inverse) pyproj transformers of a datum's local frame, per thread.
+
+    Building them takes 20 ms, as long as a whole run of the closed loop takes to score
+    (evaluate_run builds a frame per run). pyproj's transformers are thread-safe from 3.1
+    on, Ubuntu 20.04's 2.5 is not: hence one pair per thread (``thread_id``; a dead
+    thread's id may come back, and its pair with it, which no other thread holds)."""
+    crs = CRS.from_proj4(
+        f'+proj=tmerc +lat_0={datum_lat!r} +lon_0={datum_lon!r} '
+        '+k=1 +x_0=0 +y_0=0 +ellps=WGS84 +units=m +no_defs')
+    return (Transformer.from_crs(WGS84, crs, always_xy=True),
+            Transformer.from_crs(crs, WGS84, always_xy=True))
+
+
 class LocalFrame:
     """The local ENU ``map`` frame: metres east/north of a datum.
 
@@ -151,11 +168,8 @@ class LocalFrame:
             raise GeodesyError('datum too close to a pole for a local east/north frame')
         self.datum_lat = float(datum_lat)
         self.datum_lon = float(datum_lon)
-        crs = CRS.from_proj4(
-            f'+proj=tmerc +lat_0={self.datum_lat!r} +lon_0={self.datum_lon!r} '
-            '+k=1 +x_0=0 +y_0=0 +ellps=WGS84 +units=m +no_defs')
-        self._fwd = Transformer.from_crs(WGS84, crs, always_xy=True)
-        self._inv = Transformer.from_crs(crs, WGS84, always_xy=True)
+        self._fwd, self._inv = _transformers(self.datum_lat, self.datum_lon,
+                                             threading.get_ident())
 
     @classmethod
     def from_points(cls, latlon):

@@ -27,7 +27,6 @@ the commands and the controller's compute time per cycle; score it with fake_rob
 ``RunJudge`` as sim_monitor does.
 """
 from dataclasses import dataclass, field
-import functools
 import math
 
 import numpy as np
@@ -220,7 +219,7 @@ def run_loop(track_xy, start, settings=None, plant_params=None, gps_params=None,
     # the path odometry_source builds from reference_path split at them
     pilot.stops = _stop_points(tracker)
     pilot.path = PathTracker(track_xy, stops_xy=[(sx, sy) for sx, sy, _, _ in pilot.stops])
-    frame = _frame(cfg.datum_lat, cfg.datum_lon)
+    frame = LocalFrame(cfg.datum_lat, cfg.datum_lon)
     fit, wheel_track_m = cfg.drive_fit, cfg.drive_wheel_track_m
 
     truth, cmds, compute, bias_hist = [], [], [], []
@@ -304,16 +303,6 @@ def run_loop(track_xy, start, settings=None, plant_params=None, gps_params=None,
                       bias.bias_rad if bias is not None else float('nan'),
                       np.array(bias_hist).reshape(-1, 2),
                       np.array(gps_in.positions, dtype=float).reshape(-1, 3))
-
-
-@functools.lru_cache(maxsize=8)
-def _frame(datum_lat, datum_lon):
-    """The map frame of a datum, shared by the runs of a process.
-
-    Building its two pyproj transformers takes 20 ms, a twentieth of a field line's run;
-    the loop is single-threaded and a LocalFrame keeps no state of its own, so the
-    runs of a fit or a prediction can share one."""
-    return LocalFrame(datum_lat, datum_lon)
 
 
 def _stop_points(tracker):
