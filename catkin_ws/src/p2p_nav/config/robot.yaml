@@ -86,6 +86,7 @@ odometry_source:
   curvature_preview_s: 1.5   # ... over the path the robot covers in this time (at least 0.15 m), so it slows before the bend [s]
   antenna_x_m: 0.0           # GNSS antenna ahead of the turning centre, in base_link [m]
   antenna_y_m: 0.0           # GNSS antenna left of the turning centre, in base_link [m]
+  authors_axes: false        # point's x_e, y_e are in the authors' axes: must be point_creator's authors_axes (robot.launch's authors_axes arg sets both) [-]
   # Turning in place (p2p_nav_core/control/pivot.py): v = 0, the wheels in opposite
   # directions (drive_controller allow_pivot), at a start far off the line and at the
   # track's corners (point_creator corner_angle_rad).

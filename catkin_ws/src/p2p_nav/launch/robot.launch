@@ -64,6 +64,7 @@
   <arg name="d_switch" default="yaml" doc="point_creator switch distance [m] (yaml: keep config/robot.yaml's; '' too)"/>
   <arg name="d_e_switch" default="yaml" doc="point_creator stall count [calls] (yaml: keep config/robot.yaml's; '' too)"/>
   <arg name="arrlength" default="yaml" doc="point_creator window length [points] (yaml: keep config/robot.yaml's; '' too)"/>
+  <arg name="authors_axes" default="yaml" doc="true: eq. 1 in the authors' axes (x_e right, y_e ahead), set on point_creator and odometry_source alike (yaml: keep config/robot.yaml's; '' too)"/>
   <arg name="start_at" default="yaml" doc="point_creator start: first | nearest (the nearest point ahead) (yaml: keep config/robot.yaml's; '' too)"/>
 
   <arg name="respawn" default="true" doc="restart the nodes (not point_creator) 1 s after they exit (see above)"/>
@@ -103,11 +104,13 @@
       <param if="$(eval arg('d_e_switch') not in ('', 'yaml'))" name="d_e_switch" type="int" value="$(arg d_e_switch)"/>
       <param if="$(eval arg('arrlength') not in ('', 'yaml'))" name="arrlength" type="int" value="$(arg arrlength)"/>
       <param if="$(eval arg('start_at') not in ('', 'yaml'))" name="start_at" type="str" value="$(arg start_at)"/>
+      <param if="$(eval arg('authors_axes') not in ('', 'yaml'))" name="authors_axes" type="bool" value="$(arg authors_axes)"/>
     </node>
 
     <node if="$(arg autopilot)" pkg="odometry_source" type="odometry_source" name="odometry_source" output="screen"
           respawn="$(arg respawn)" respawn_delay="1">
       <param if="$(eval arg('controller') not in ('', 'yaml'))" name="controller" type="str" value="$(arg controller)"/>
+      <param if="$(eval arg('authors_axes') not in ('', 'yaml'))" name="authors_axes" type="bool" value="$(arg authors_axes)"/>
       <param if="$(eval arg('k1') not in ('', 'yaml'))" name="k1" type="double" value="$(arg k1)"/>
       <param if="$(eval arg('k2') not in ('', 'yaml'))" name="k2" type="double" value="$(arg k2)"/>
       <param if="$(eval arg('k3') not in ('', 'yaml'))" name="k3" type="double" value="$(arg k3)"/>

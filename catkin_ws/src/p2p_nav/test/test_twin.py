@@ -41,8 +41,8 @@ def test_field_scores_are_evaluate_runs():
     assert stats['max_abs_error_m'] == pytest.approx(0.3453, abs=1e-3)
     assert stats['rms_error_m'] == pytest.approx(0.1080, abs=1e-3)
     assert 3.0 <= stats['wavelength_m'] <= 8.0
-    # 4.2 cm between moving fixes: 0.42 m/s at the logs' 10 Hz, near vr 0.4
-    assert stats['fix_step_m'] == pytest.approx(0.0417, abs=1e-3)
+    # 4.1 cm per fix over one-second windows: 0.41 m/s at the logs' 10 Hz, vr 0.4
+    assert stats['fix_step_m'] == pytest.approx(0.0414, abs=1e-3)
     assert len(err) == len(along) == 410
 
 
@@ -64,13 +64,25 @@ def test_a_prediction_scores_the_twins_fixes_like_a_field_log():
     # 10 Hz fixes over a ~26 s run, the ends trimmed
     assert 200 < len(err) < len(result.fixes)
     assert stats['rms_error_m'] == pytest.approx(float(np.sqrt(np.mean(err ** 2))))
-    # the default sim (config/sim.yaml) holds the line within a few cm: far from the field
-    assert stats['max_abs_error_m'] < 0.15
-    # a twin with a wandering compass does worse, from the same start
+    # the authors' software (their eq. 1 axes) holds even the default sim (config/sim.yaml)
+    # to the left of the line: eq. 5's omega is zero for theta_e = -k2 atan(v_r d) /
+    # (k2 + k3 + v_r^2 / (1 + (v_r d)^2)) with d = y_e, the target d_switch 0.5 m ahead:
+    # -0.157 rad, which on the line is -atan(e / L) with L ~1.04 m to the look-ahead
+    # point (0.5 m + 30 points of 1.8 cm): e = 0.165 m
+    mid = (along > 3.0) & (along < 14.0)
+    assert float(np.mean(err[mid])) == pytest.approx(0.165, abs=0.03)
+    # ... and the SMC's k1 sat(x_e) is then k1 e: v = 0.4 + 0.6 * 0.165 = 0.50 m/s,
+    # 4.8 cm per 10 Hz fix after sim.yaml's 3 % slip and motor gains
+    assert stats['fix_step_m'] == pytest.approx(0.048, abs=0.004)
+    # today's software holds the line within a few cm, at v_r + k1 d_switch (0.7 m/s)
+    today = T.predict_once(LINE, LOG, {}, 1, gains={'k1': 0.6, 'k2': 0.6, 'k3': 0.0,
+                                                     'vr': 0.4}, software={})[0]
+    assert today['max_abs_error_m'] < 0.1 and today['fix_step_m'] > 0.06
+    # a twin with a wandering compass swings about that offset, from the same start
     wander = T.predict_once(LINE, LOG, {'imu_heading_wander_rad': 0.15,
                                         'imu_heading_wander_time_s': 2.0}, 1,
-                            gains={'k1': 0.6, 'k2': 0.6, 'k3': 0.0, 'vr': 0.4})[0]
-    assert wander['rms_error_m'] > 2 * stats['rms_error_m']
+                            gains={'k1': 0.6, 'k2': 0.6, 'k3': 0.0, 'vr': 0.4})[1]
+    assert np.std(wander) > 2 * np.std(err)
 
 
 def test_every_fitted_parameter_is_one_of_fake_robots():

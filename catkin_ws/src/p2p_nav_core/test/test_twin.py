@@ -72,20 +72,27 @@ def _runs(rms, mx, wl, finished=True, step=0.04):
              'finished': finished} for r, m, w in zip(rms, mx, wl)]
 
 
-def test_fix_step_is_the_median_moving_step_between_fixes():
-    # 4 cm north per fix (0.4 m/s at 10 Hz), then standing still: the standing steps
-    # (0 and 2 mm of noise) are left out, so the pace is the moving one
+def test_fix_step_is_the_median_pace_over_ten_fixes():
+    # 4 cm north per fix (0.4 m/s at 10 Hz) for 20 fixes, then standing still with 2 mm
+    # of noise: of the 40 ten-fix windows, 0-9 move 0.4 m (0.04 per fix), 10-16 part of it
+    # (0.036 .. 0.012), 17-39 less than 0.1 m (standing, left out): the median of the 17
+    # kept is 0.04
     lat0, lon0 = 50.98, 3.78
     dlat = math.degrees(0.04 / 6371008.8)
     moving = [(lat0 + i * dlat, lon0) for i in range(20)]
     standing = [(moving[-1][0] + (0.002 / 0.04) * dlat * (i % 2), lon0) for i in range(30)]
     assert fix_step_m(moving + standing) == pytest.approx(0.04, rel=1e-6)
+    # 3 cm of noise on every fix hardly moves the pace: 0.03 / 10 per fix at most
+    rng = np.random.default_rng(1)
+    noisy = [(la + math.degrees(0.03 / 6371008.8) * rng.standard_normal(), lo)
+             for la, lo in moving]
+    assert fix_step_m(noisy) == pytest.approx(0.04, abs=0.006)
     # east: a degree of longitude is cos(lat) shorter
     dlon = math.degrees(0.03 / (6371008.8 * math.cos(math.radians(lat0))))
-    assert fix_step_m([(lat0, lon0 + i * dlon) for i in range(5)]) == pytest.approx(0.03,
-                                                                                rel=1e-6)
+    assert fix_step_m([(lat0, lon0 + i * dlon) for i in range(15)]) == pytest.approx(0.03,
+                                                                                 rel=1e-6)
     assert math.isnan(fix_step_m(standing))
-    assert math.isnan(fix_step_m([(lat0, lon0)]))
+    assert math.isnan(fix_step_m(moving[:10]))          # no ten-fix window
 
 
 def test_run_loss_of_a_twin_on_the_field_value_is_the_spread_term_only():
@@ -111,3 +118,16 @@ def test_run_loss_prefers_a_band_that_covers_the_field_and_punishes_unfinished_r
     # ... which costs more than a finished twin 10x off on every statistic
     assert UNFINISHED_LOSS > run_loss(_runs([1.0], [3.0], [50.0]), field)
     assert run_loss([], field) == UNFINISHED_LOSS
+
+
+def test_run_loss_leaves_out_what_the_field_run_does_not_tell():
+    field = {'rms_error_m': 0.1, 'max_abs_error_m': 0.3, 'wavelength_m': 5.0,
+             'fix_step_m': 0.04}
+    runs = _runs([0.1, 0.2], [0.3, 0.4], [5.0, 6.0])
+    without = run_loss(runs, dict(field, fix_step_m=float('nan')))
+    # the pace term alone, one seed exactly on it: 0.25 * log(spread) with no miss term
+    logs = np.log([0.04, 0.04])
+    pace = LOSS_WEIGHTS['fix_step_m'] * 0.5 * math.log(logs.var(ddof=1)
+                                                       + LOSS_SPREAD_FLOOR ** 2)
+    assert run_loss(runs, field) - without == pytest.approx(pace)
+    assert without < UNFINISHED_LOSS

@@ -65,6 +65,8 @@ class OdometryConfig:
     # the GNSS antenna in base_link: forward, left of the turning centre (m)
     antenna_x_m: float = 0.0
     antenna_y_m: float = 0.0
+    # point's x_e, y_e in the authors' axes (point_creator's ~authors_axes: the same)
+    authors_axes: bool = False
     # turning in place (p2p_nav_core.control.pivot): above this |theta_e| (rad, 0 = never),
     # down to this one, at this rate (rad/s)
     pivot_enter_rad: float = DEFAULT_ENTER_RAD
@@ -148,6 +150,7 @@ def read_config(params):
                                           nonnegative=True),
         antenna_x_m=params.number('antenna_x_m', 0.0, lo=-5.0, hi=5.0),
         antenna_y_m=params.number('antenna_y_m', 0.0, lo=-5.0, hi=5.0),
+        authors_axes=params.boolean('authors_axes', False),
         heading_bias_time_constant_s=params.number(
             'heading_bias_time_constant_s', DEFAULT_TIME_CONSTANT_S, nonnegative=True),
         heading_bias_max_rad=params.number('heading_bias_max_rad', DEFAULT_MAX_BIAS_RAD,

@@ -185,7 +185,8 @@ class OdometrySourceNode:
             fix_timeout_s=cfg.fix_timeout_s, end_decel_mps2=cfg.end_decel_mps2,
             end_speed_mps=cfg.end_speed_mps, max_lateral_accel_mps2=cfg.max_lateral_accel_mps2,
             max_turn_rate_radps=cfg.max_turn_rate_radps,
-            curvature_preview_s=cfg.curvature_preview_s, log=RospyLog(), lock=self._lock)
+            curvature_preview_s=cfg.curvature_preview_s, log=RospyLog(), lock=self._lock,
+            authors_axes=cfg.authors_axes)
         self._fix = None            # (msg, receipt time)
         self._fix_new = False
         self._vel = None

@@ -125,8 +125,12 @@ class Autopilot:
                  end_decel_mps2=DEFAULT_END_DECEL_MPS2, end_speed_mps=DEFAULT_END_SPEED_MPS,
                  max_lateral_accel_mps2=DEFAULT_MAX_LATERAL_ACCEL_MPS2,
                  max_turn_rate_radps=DEFAULT_MAX_TURN_RATE_RADPS,
-                 curvature_preview_s=DEFAULT_CURVATURE_PREVIEW_S, log=None, lock=None):
+                 curvature_preview_s=DEFAULT_CURVATURE_PREVIEW_S, log=None, lock=None,
+                 authors_axes=False):
         self.estimator, self.gate, self.controller = estimator, gate, controller
+        # point's errors are in the authors' axes (p2p_nav_core.control.trajectory
+        # .authors_axes: x_e to the right, y_e ahead): point_creator's ~authors_axes
+        self.authors_axes = bool(authors_axes)
         self.pivot, self.fix_policy, self.heading_bias = pivot, fix_policy, heading_bias
         self.period_s, self.fix_timeout_s = float(period_s), float(fix_timeout_s)
         self.end_decel_mps2, self.end_speed_mps = end_decel_mps2, end_speed_mps
@@ -260,7 +264,8 @@ class Autopilot:
         # the target from the answer itself (eq. 1's errors to it, in the robot frame of the
         # pose asked with), not target_point, which can be a cycle old
         c, s = math.cos(theta), math.sin(theta)
-        self.target = (x + c * err.x_e - s * err.y_e, y + s * err.x_e + c * err.y_e)
+        ahead, left = (err.y_e, -err.x_e) if self.authors_axes else (err.x_e, err.y_e)
+        self.target = (x + c * ahead - s * left, y + s * ahead + c * left)
         # the target just left a corner (point_creator's stop): turn in place down to the
         # exit threshold, also for a corner below pivot_enter_rad (PivotTurn.arm)
         stop = self._stop_ahead()

@@ -10,9 +10,8 @@ frame, metres). Each :meth:`PointTracker.update` with the robot pose (x, y, thet
      inside the circle are skipped in the same call, so after a call the target is at
      least ``d_switch`` away. The authors' point_creator dropped one point per call
      (``max_advance_per_call`` 1), which lets the target fall inside the circle on dense
-     tracks and caps how fast it moves on: one track spacing per call, 1.8 cm x 20 Hz =
-     0.36 m/s on their tracks, whatever the controller asks (docs/twin.md: their field
-     runs drove at that speed);
+     tracks and caps how fast it moves on: one track spacing per call (1.8 cm x 20 Hz =
+     0.36 m/s on their tracks; their loop called faster than that, docs/twin.md);
    * once, when the distance has "not changed" for ``d_e_switch`` consecutive calls: a call
      counts as unchanged when |d - d_previous| <= ``d_e_tol_m`` (1 mm by default: the
      robot is stuck or not moving) and the heading did not change by more than

@@ -214,7 +214,7 @@ def run_loop(track_xy, start, settings=None, plant_params=None, gps_params=None,
         end_decel_mps2=cfg.end_decel_mps2, end_speed_mps=cfg.end_speed_mps,
         max_lateral_accel_mps2=cfg.max_lateral_accel_mps2,
         max_turn_rate_radps=cfg.max_turn_rate_radps,
-        curvature_preview_s=cfg.curvature_preview_s)
+        curvature_preview_s=cfg.curvature_preview_s, authors_axes=cfg.authors_axes)
     # point_creator's stop_points (every corner and the last point, facing into it) and
     # the path odometry_source builds from reference_path split at them
     pilot.stops = _stop_points(tracker)

@@ -120,25 +120,29 @@ def error_wavelength_m(errors_m, along_m, grid_m=0.05):
     return n * grid_m / k
 
 
-#: a step between consecutive fixes shorter than this is standing still (m): RTK noise
-#: moves a standing antenna by millimetres, the robot at its slowest (0.25 m/s) 2.5 cm
+#: fix_step_m's baseline: the displacement over this many fixes (1 s at 10 Hz), so that
+#: the fixes' own noise (up to 4 cm per axis in the twin's bounds) hardly enters it
+PACE_BASELINE_FIXES = 10
+#: ... and a mean step shorter than this is standing still (m per fix; 0.1 m/s at 10 Hz)
 STANDSTILL_STEP_M = 0.01
 _EARTH_RADIUS_M = 6371008.8
 
 
-def fix_step_m(latlon):
-    """The median distance (m) between consecutive fixes of a run while it moves.
+def fix_step_m(latlon, baseline=PACE_BASELINE_FIXES):
+    """The median distance (m) the robot moves per fix while it drives: its pace.
 
     ``latlon``: (N, 2) degrees, one row per fix. At the GPS's fixed rate this is the
     robot's speed, which a log without stamps still holds: the authors' logs are at 10
-    Hz (data/field-data/README.upstream.md), as is the twin's GPS. Steps shorter than
-    :data:`STANDSTILL_STEP_M` (standing) are left out; NaN when no step is longer. The
-    distance is the local equirectangular one, within 0.1 % over a field."""
+    Hz (data/field-data/README.upstream.md), as is the twin's GPS. Each fix's
+    displacement to the fix ``baseline`` later, divided by ``baseline``; those below
+    :data:`STANDSTILL_STEP_M` (standing) are left out; NaN when none is longer or the run
+    has no more than ``baseline`` fixes. The distance is the local equirectangular one,
+    within 0.1 % over a field."""
     ll = np.radians(np.asarray(latlon, dtype=float).reshape(-1, 2))
-    if len(ll) < 2:
+    if len(ll) <= baseline:
         return float('nan')
-    d = np.diff(ll, axis=0)
-    step = _EARTH_RADIUS_M * np.hypot(d[:, 0], d[:, 1] * np.cos(ll[:-1, 0]))
+    d = ll[baseline:] - ll[:-baseline]
+    step = _EARTH_RADIUS_M * np.hypot(d[:, 0], d[:, 1] * np.cos(ll[:-baseline, 0])) / baseline
     moving = step[step > STANDSTILL_STEP_M]
     return float(np.median(moving)) if moving.size else float('nan')
 
@@ -177,15 +181,19 @@ def run_loss(twin_runs, field):
     band no wider than the runs need: a twin that is right on average but never varies,
     or varies wildly, loses. Logs make a factor 2 too much as bad as a factor 2 too
     little. An unfinished seed costs :data:`UNFINISHED_LOSS`, more than any finished run
-    within a factor of 100 (the fit must never prefer a twin that fails a run).
+    within a factor of 100 (the fit must never prefer a twin that fails a run). A statistic
+    the field run does not have (NaN: a log too short or too slow for its pace) is left
+    out of the sum.
     """
     if not twin_runs or not all(r.get('finished', False) for r in twin_runs):
         return UNFINISHED_LOSS
     loss = 0.0
     for key, w in LOSS_WEIGHTS.items():
         x = field.get(key)
+        if x is None or not (x > 0 and math.isfinite(x)):
+            continue                    # the field run does not tell this statistic
         vals = [r.get(key) for r in twin_runs]
-        if x is None or not x > 0 or not all(v is not None and v > 0 for v in vals):
+        if not all(v is not None and v > 0 for v in vals):
             return UNFINISHED_LOSS
         logs = np.log(np.asarray(vals, dtype=float))
         m = float(logs.mean())
