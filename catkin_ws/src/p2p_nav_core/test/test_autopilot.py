@@ -40,11 +40,12 @@ class RecordingLog:
         self.lines.append(('throttled ' + kind, text))
 
 
-def pilot(log=None):
+def pilot(log=None, authors_axes=False):
     gate = FixGate(18.42, 1.0, 3)
     est = PoseEstimator('cv', [1e-4, 0.25, 1e-4, 0.25, 1.0, 1.0], gate, 0.05)
     return Autopilot(est, gate, make_controller('smc'), PivotTurn(), FixTypePolicy(),
-                     period_s=0.05, fix_timeout_s=0.5, log=log or RecordingLog())
+                     period_s=0.05, fix_timeout_s=0.5, log=log or RecordingLog(),
+                     authors_axes=authors_axes)
 
 
 def gps_fix(t_s, x_m=0.0, y_m=0.0, status=2, cov=RTK, receipt_s=None):
@@ -101,6 +102,16 @@ def test_three_consistent_fixes_then_the_point_service_is_asked():
     assert asked and abs(asked[-1][0]) < 0.05 and abs(asked[-1][1]) < 0.05
     assert ('info', 'odometry_source: filter initialised at x 0.000 y 0.000 theta 0.000') \
         in p.log.lines
+
+
+@pytest.mark.parametrize('authors_axes', [False, True])
+def test_the_target_is_rebuilt_in_the_axes_of_the_answer(authors_axes):
+    # the robot stands at (0, 0) facing east; the target is (1, 2): 1 m ahead, 2 m left.
+    # The paper's eq. 1 answers (1, 2); the authors' axes (x_e right, y_e ahead) (-2, 1)
+    p = pilot(authors_axes=authors_axes)
+    answer = (-2.0, 1.0) if authors_axes else (1.0, 2.0)
+    _trusted(p, lambda *_: SimpleNamespace(x_e=answer[0], y_e=answer[1], theta_e=0.0))
+    assert p.target == pytest.approx((1.0, 2.0), abs=0.05)
 
 
 def _trusted(p, point):

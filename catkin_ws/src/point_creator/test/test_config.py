@@ -1,4 +1,4 @@
-"""point_creator.config: start_at and the live line_offset_m (no ROS master needed)."""
+"""point_creator.config: start_at, line_offset_m, the authors' tracker options (no ROS master)."""
 import pytest
 
 from p2p_nav_runtime.params import ParamError, Params
@@ -20,7 +20,17 @@ def test_start_at_and_line_offset_defaults_and_values():
     assert cfg(line_offset_m=2.0).line_offset_m == 2.0
 
 
+def test_the_authors_tracker_options_default_to_todays():
+    c = cfg()
+    assert c.max_advance_per_call == 0 and c.authors_axes is False
+    c = cfg(max_advance_per_call=1, authors_axes=True)
+    assert c.max_advance_per_call == 1 and c.authors_axes is True
+
+
 @pytest.mark.parametrize('params, name', [
+    ({'max_advance_per_call': -1}, '~max_advance_per_call'),
+    ({'max_advance_per_call': 1.5}, '~max_advance_per_call'),
+    ({'authors_axes': 'yes'}, '~authors_axes'),
     ({'start_at': 'middle'}, '~start_at'),
     ({'start_at': 3}, '~start_at'),
     ({'line_offset_m': 2.5}, '~line_offset_m'),
