@@ -6,7 +6,8 @@ import pytest
 
 from p2p_nav_core.sim.twin import (LOSS_SPREAD_FLOOR, LOSS_WEIGHTS, UNFINISHED_LOSS,
                                    TwinError, TwinParameter, band, error_wavelength_m,
-                                   fix_step_m, latin_hypercube, run_loss, start_from_fixes)
+                                   fix_step_m, latin_hypercube, run_loss, speed_offset_fit,
+                                   start_from_fixes)
 
 
 def test_latin_hypercube_has_one_point_per_stratum_of_each_axis():
@@ -131,3 +132,20 @@ def test_run_loss_leaves_out_what_the_field_run_does_not_tell():
                                                        + LOSS_SPREAD_FLOOR ** 2)
     assert run_loss(runs, field) - without == pytest.approx(pace)
     assert without < UNFINISHED_LOSS
+
+
+def test_speed_against_the_offset_is_a_straight_line():
+    # 0.4 m/s + 0.6 x a 0.1 m swing of 5 m wavelength, at 10 Hz: the stations advance by
+    # v / 10 per fix; the fit finds a 0.4, b 0.6 (up to the centred difference's
+    # smoothing of a 1 s window, 0.4 % of b here) and a correlation of 1
+    e, s = [], [0.0]
+    for _ in range(600):
+        e.append(0.1 * math.sin(2 * math.pi * s[-1] / 5.0))
+        s.append(s[-1] + (0.4 + 0.6 * e[-1]) / 10.0)
+    a, b, r = speed_offset_fit(e, s[:-1])
+    assert a == pytest.approx(0.4, abs=0.005) and b == pytest.approx(0.6, rel=0.02)
+    assert r == pytest.approx(1.0, abs=1e-3)
+    # the speed does not follow the offset: no slope
+    flat = speed_offset_fit(e, [0.04 * i for i in range(600)])
+    assert flat[0] == pytest.approx(0.4) and abs(flat[1]) < 1e-9 and flat[2] == 0.0
+    assert all(math.isnan(x) for x in speed_offset_fit(e[:15], s[:15]))

@@ -147,6 +147,35 @@ def fix_step_m(latlon, baseline=PACE_BASELINE_FIXES):
     return float(np.median(moving)) if moving.size else float('nan')
 
 
+def speed_offset_fit(errors_m, along_m, rate_hz=10.0, half_window=5, min_speed_mps=0.15,
+                     margin_m=1.0):
+    """The straight line v = a + b e through a run's speed against its left offset.
+
+    ``errors_m``: the signed cross-track error of each fix (left positive), ``along_m``:
+    its station, both in fix order (evaluate_run's); ``rate_hz``: the fix rate. The speed
+    at a fix is the station's centred difference over ``half_window`` fixes either side;
+    fixes slower than ``min_speed_mps`` or within ``margin_m`` of either end are left out.
+    Returns (a m/s, b 1/s, the correlation of v and e), NaN each with fewer than 20 fixes.
+
+    The fingerprint of the authors' eq. 1 axes: their SMC's k1 sat(x_e) had the robot's
+    left offset for x_e, so v = v_r + k1 e, a slope b near k1; with the paper's axes x_e
+    is the distance to the target ahead, and the speed does not follow the offset."""
+    e = np.asarray(errors_m, dtype=float)
+    s = np.asarray(along_m, dtype=float)
+    k = int(half_window)
+    nan = (float('nan'),) * 3
+    if e.size <= 2 * k:
+        return nan
+    v = (s[2 * k:] - s[:-2 * k]) * rate_hz / (2 * k)
+    em, sm = e[k:-k], s[k:-k]
+    keep = (v > min_speed_mps) & (sm > s.min() + margin_m) & (sm < s.max() - margin_m)
+    if keep.sum() < 20 or np.ptp(em[keep]) == 0.0:
+        return nan
+    b, a = np.polyfit(em[keep], v[keep], 1)
+    r = 0.0 if np.std(v[keep]) < 1e-9 else float(np.corrcoef(em[keep], v[keep])[0, 1])
+    return float(a), float(b), r
+
+
 BAND_KEYS = ('median', 'p05', 'p95', 'min', 'max')
 
 
