@@ -160,7 +160,8 @@ def nearest_ahead(points_xy, x, y, theta, max_heading_diff_rad=DEFAULT_MAX_HEADI
     the start is the next point, so the robot is never sent back. The tracker's own
     d_switch rule then skips every point within d_switch of the robot, so the first target
     is the first point ahead at least d_switch away, the target it would have had driving
-    there from point 0. Returns :class:`LockOn`.
+    there from point 0 (with ``max_advance_per_call`` set, one or so point per call
+    towards it). Returns :class:`LockOn`.
     """
     pts = _check_points(points_xy)
     if not all(math.isfinite(v) for v in (x, y, theta)):
