@@ -120,6 +120,13 @@ class PointCreator:
                           ', '.join(f'point {c.index} ({math.degrees(c.turn_rad):+.0f} deg)'
                                     for c in corners[:10])
                           + (', ...' if len(corners) > 10 else ''))
+        if cfg.max_advance_per_call or cfg.authors_axes:
+            rospy.logwarn('point_creator: the authors\' tracker: %s%s (reproducing their '
+                          'runs; odometry_source must have the same authors_axes)',
+                          f'at most {cfg.max_advance_per_call} point(s) dropped per call'
+                          if cfg.max_advance_per_call else 'no per-call limit',
+                          ', eq. 1 in their axes (x_e right, y_e ahead)'
+                          if cfg.authors_axes else '')
 
     def _diagnose(self, stat):
         """track: always OK (point_creator has no fault of its own: a bad file stops it at
