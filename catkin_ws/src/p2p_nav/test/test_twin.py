@@ -152,7 +152,7 @@ def test_twin_predict_refuses_bad_input(tmp_path):
 
 
 def test_a_tiny_calibration_writes_a_twin_inside_its_bounds(tmp_path, capsys):
-    # two of the field runs (the full fit on ten takes ~54 min; this checks the behaviour)
+    # two of the field runs (the full fit on ten takes ~42 min; this checks the behaviour)
     field = tmp_path / 'field'
     field.mkdir()
     for d in ('tracks', 'logs'):
@@ -233,3 +233,14 @@ def test_sim_launch_twin_field_loads_the_twin_over_sim_yaml():
     # the nodes keep robot.yaml: today's software on the twin
     assert field['/odometry_source/heading_bias_time_constant_s'] == \
         default['/odometry_source/heading_bias_time_constant_s']
+
+
+def test_the_authors_axes_must_be_set_on_both_nodes():
+    from p2p_nav import loop_setup
+    from p2p_nav_runtime.params import ParamError
+    # point_creator answering in the authors' axes to an odometry_source that rebuilds the
+    # target in the paper's: the loop refuses it, naming the parameter
+    with pytest.raises(ParamError, match='authors_axes'):
+        loop_setup.setup(LINE, 1, {'point_creator': {'authors_axes': True}})
+    assert T.AUTHORS_SOFTWARE['odometry_source']['authors_axes'] is True
+    assert T.AUTHORS_SOFTWARE['point_creator']['authors_axes'] is True

@@ -18,7 +18,7 @@ from imu_driver.config import read_config as read_imu_config
 from odometry_source.config import read_config as read_odometry_config
 from p2p_nav_core.sim.closed_loop import LoopSettings, run_loop
 from p2p_nav_core.sim.plant import start_pose
-from p2p_nav_runtime.params import Params
+from p2p_nav_runtime.params import ParamError, Params
 from point_creator.config import read_config as read_point_config
 from point_creator.track import load_map_track
 from reach_rs_driver.config import read_config as read_reach_config
@@ -56,6 +56,10 @@ def setup(track_file, seed=1, overrides=None, robot_yaml=ROBOT_YAML, sim_yaml=SI
     pc_cfg = read_point_config(Params(_getter(pc)))
     od = dict(robot.get('odometry_source', {}), **over.get('odometry_source', {}))
     od_cfg = read_odometry_config(Params(_getter(od)))
+    if od_cfg.authors_axes != pc_cfg.authors_axes:
+        # the graph would rebuild the target in other axes than point_creator answers in
+        raise ParamError(f'~authors_axes: point_creator has {pc_cfg.authors_axes}, '
+                         f'odometry_source {od_cfg.authors_axes}; they must be the same')
     dc = dict(robot.get('drive_controller', {}), **over.get('drive_controller', {}))
     dc_cfg = read_drive_config(Params(_getter(dc)))
     imu = dict(robot.get('imu_driver', {}), **over.get('imu_driver', {}))

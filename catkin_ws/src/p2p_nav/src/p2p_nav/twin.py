@@ -43,14 +43,16 @@ TWIN_YAML = os.path.join(PACKAGE, 'config', 'twin_field.yaml')
 #   was the target's offset to the right and its y_e the distance ahead
 #   (p2p_nav_core.control.trajectory.authors_axes): their logs show it, the speed
 #   following the robot's left offset as v = v_r + k1 e in every run (docs/twin.md),
-#   where today's tracker drives at v_r + k1 d_switch, 0.49-0.62 m/s for their 0.40-0.43;
+#   where today's tracker drives at v_r + k1 d_switch (the twin: 0.57-0.72 m/s at v_r 0.4
+#   against their 0.41-0.43); odometry_source rebuilds the target in the same axes;
 # * it dropped one point per call (the list's first point, once per GetPoint call), but
 #   that did not bind: their loop slept 5 ms between calls, and their vr 0.4 runs drove
 #   0.40-0.43 m/s, faster than one 1.8 cm point per 20 Hz call (0.36 m/s) would let them,
 #   so the twin drops every point within d_switch (max_advance_per_call 0, as today).
 # Everything else of config/robot.yaml is the paper's algorithm or acts only at the ends
 # of the track, which the evaluation trims.
-AUTHORS_SOFTWARE = {'odometry_source': {'heading_bias_time_constant_s': 0.0},
+AUTHORS_SOFTWARE = {'odometry_source': {'heading_bias_time_constant_s': 0.0,
+                                        'authors_axes': True},
                     'point_creator': {'authors_axes': True}}
 
 # A run started from its log starts where the log does, with the robot on its way: the
