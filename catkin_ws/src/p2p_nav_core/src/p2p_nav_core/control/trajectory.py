@@ -121,8 +121,8 @@ def authors_axes(errors):
     target's offset to the RIGHT of the robot and its "y_e" the target's distance ahead:
     (x_e, y_e) = (-y_e, x_e) of the ENU eq. 1. Their field logs show it: in every run the
     speed follows the robot's left offset e as v = v_r + k1 e (intercept about v_r, slope
-    0.16-0.72 for k1 0.2-0.6, correlation 0.64-0.86; docs/twin.md), which eq. 5's k1 sat(x_e) does with this
-    x_e and cannot with the ENU one."""
+    0.16-0.72 for k1 0.2-0.6, correlation 0.64-0.86; docs/twin.md), which eq. 5's
+    k1 sat(x_e) does with this x_e and cannot with the ENU one."""
     return TrackingErrors(-errors.y_e, errors.x_e, errors.theta_e)
 
 
