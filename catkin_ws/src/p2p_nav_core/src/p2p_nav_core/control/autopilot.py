@@ -41,6 +41,7 @@ from p2p_nav_core.control.speed import (DEFAULT_CURVATURE_PREVIEW_S, DEFAULT_END
                                         DEFAULT_END_SPEED_MPS, DEFAULT_MAX_LATERAL_ACCEL_MPS2,
                                         DEFAULT_MAX_TURN_RATE_RADPS, approach_speed,
                                         curvature_speed, limit_speed)
+from p2p_nav_core.control.trajectory import paper_axes
 from p2p_nav_core.estimation.estimator import DEFAULT_FIX_TIMEOUT_S, Fix, Heading, Velocity
 from p2p_nav_core.estimation.fix_policy import NAVSAT_FIX_TYPES
 from p2p_nav_core.estimation.measurements import (angle_variances, fix_covariance,
@@ -264,8 +265,8 @@ class Autopilot:
         # the target from the answer itself (eq. 1's errors to it, in the robot frame of the
         # pose asked with), not target_point, which can be a cycle old
         c, s = math.cos(theta), math.sin(theta)
-        ahead, left = (err.y_e, -err.x_e) if self.authors_axes else (err.x_e, err.y_e)
-        self.target = (x + c * ahead - s * left, y + s * ahead + c * left)
+        e = paper_axes(err) if self.authors_axes else err
+        self.target = (x + c * e.x_e - s * e.y_e, y + s * e.x_e + c * e.y_e)
         # the target just left a corner (point_creator's stop): turn in place down to the
         # exit threshold, also for a corner below pivot_enter_rad (PivotTurn.arm)
         stop = self._stop_ahead()

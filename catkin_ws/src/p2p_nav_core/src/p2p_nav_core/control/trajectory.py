@@ -126,6 +126,13 @@ def authors_axes(errors):
     return TrackingErrors(-errors.y_e, errors.x_e, errors.theta_e)
 
 
+def paper_axes(errors):
+    """The inverse of :func:`authors_axes`: errors in the authors' axes back to eq. 1's.
+
+    ``errors``: anything with ``x_e``, ``y_e`` and ``theta_e`` (a GetPoint answer)."""
+    return TrackingErrors(errors.y_e, -errors.x_e, errors.theta_e)
+
+
 class LockOn(NamedTuple):
     """Where :func:`nearest_ahead` starts the tracker, and why."""
 

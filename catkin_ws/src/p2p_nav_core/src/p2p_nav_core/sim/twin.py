@@ -18,6 +18,8 @@ import math
 
 import numpy as np
 
+from p2p_nav_core.geo.geodesy import haversine_m
+
 
 class TwinError(ValueError):
     """A log, track or parameter the twin cannot use (the message names it)."""
@@ -125,7 +127,6 @@ def error_wavelength_m(errors_m, along_m, grid_m=0.05):
 PACE_BASELINE_FIXES = 10
 #: ... and a mean step shorter than this is standing still (m per fix; 0.1 m/s at 10 Hz)
 STANDSTILL_STEP_M = 0.01
-_EARTH_RADIUS_M = 6371008.8
 
 
 def fix_step_m(latlon, baseline=PACE_BASELINE_FIXES):
@@ -136,13 +137,12 @@ def fix_step_m(latlon, baseline=PACE_BASELINE_FIXES):
     Hz (data/field-data/README.upstream.md), as is the twin's GPS. Each fix's
     displacement to the fix ``baseline`` later, divided by ``baseline``; those below
     :data:`STANDSTILL_STEP_M` (standing) are left out; NaN when none is longer or the run
-    has no more than ``baseline`` fixes. The distance is the local equirectangular one,
-    within 0.1 % over a field."""
-    ll = np.radians(np.asarray(latlon, dtype=float).reshape(-1, 2))
+    has no more than ``baseline`` fixes. The distance is geodesy's great-circle one."""
+    ll = np.asarray(latlon, dtype=float).reshape(-1, 2).tolist()
     if len(ll) <= baseline:
         return float('nan')
-    d = ll[baseline:] - ll[:-baseline]
-    step = _EARTH_RADIUS_M * np.hypot(d[:, 0], d[:, 1] * np.cos(ll[:-baseline, 0])) / baseline
+    step = np.array([haversine_m(a[0], a[1], b[0], b[1]) for a, b in zip(ll, ll[baseline:])])
+    step /= baseline
     moving = step[step > STANDSTILL_STEP_M]
     return float(np.median(moving)) if moving.size else float('nan')
 
