@@ -416,3 +416,16 @@ def test_lock_on_a_closed_loop_at_its_start_does_not_end_it():
     # an open line: a robot past its end still ends it at once
     line = [(float(i), 0.0) for i in range(5)]
     assert nearest_ahead(line, 4.3, 0.0, 0.0).index == 4
+
+
+def test_start_at_nearest_locks_on_at_the_first_call_only():
+    # the robot stands 2 m along the line facing east: nearest locks on there, once
+    t = PointTracker(LINE, arrlength=3, d_switch=0.5, start_at='nearest')
+    now, lock = t.lock_on_first_call(2.0, 0.1, 0.0)
+    assert now and lock is not None and t.points[lock.index][0] >= 2.0 - 1e-9
+    assert t.lock_on_first_call(0.0, 0.0, 0.0) == (False, None)
+    first = PointTracker(LINE, arrlength=3, d_switch=0.5)          # start_at first
+    assert first.lock_on_first_call(2.0, 0.1, 0.0) == (False, None)
+    assert first.index == 0
+    with pytest.raises(ValueError, match='start_at'):
+        PointTracker(LINE, start_at='closest')

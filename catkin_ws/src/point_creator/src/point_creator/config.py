@@ -8,7 +8,7 @@ from dataclasses import dataclass
 from p2p_nav_core.control.trajectory import (DEFAULT_ARRLENGTH, DEFAULT_CORNER_ANGLE_RAD,
                                              DEFAULT_CORNER_SIMPLIFY_M, DEFAULT_D_E_SWITCH,
                                              DEFAULT_D_SWITCH_M, DEFAULT_END_TOLERANCE_M,
-                                             DEFAULT_MAX_ADVANCE_PER_CALL)
+                                             DEFAULT_MAX_ADVANCE_PER_CALL, START_AT)
 from p2p_nav_core.geo.waypoints import DEFAULT_MAX_GAP_M
 from p2p_nav_runtime.params import REQUIRED, ParamError
 
@@ -30,9 +30,7 @@ LIVE = {
                       'shift the whole line sideways, left positive [m]'),
 }
 
-#: ``~start_at``: ``first`` = point 0 (the authors' rule), ``nearest`` = at the first point
-#: call, the nearest point ahead of the robot (p2p_nav_core.control.trajectory.nearest_ahead).
-START_AT = ('first', 'nearest')
+#: ``~start_at``: p2p_nav_core.control.trajectory.START_AT (``first``, ``nearest``).
 
 
 def read_live(params):

@@ -78,8 +78,8 @@ class PointCreator:
                                     corner_angle_rad=cfg.corner_angle_rad,
                                     corner_simplify_m=cfg.corner_simplify_m,
                                     max_advance_per_call=cfg.max_advance_per_call,
-                                    authors_axes=cfg.authors_axes)
-        self._locked = cfg.start_at == 'first'     # nearest: at the first point call
+                                    authors_axes=cfg.authors_axes,
+                                    start_at=cfg.start_at)
         self._lock = threading.Lock()
         self._calls = 0             # point service calls answered
         self._config = None         # the dynamic_reconfigure configuration in force
@@ -299,10 +299,8 @@ class PointCreator:
                 f'request pose must be finite, got x={req.x}, y={req.y}, theta={req.theta}')
         with self._lock:
             self._calls += 1
-            lock = None
-            if not self._locked:
-                self._locked = True
-                lock = self.tracker.lock_on(req.x, req.y, req.theta)
+            locked_now, lock = self.tracker.lock_on_first_call(req.x, req.y, req.theta)
+            if locked_now:
                 self._log_lock_on(lock, req)
             before = self.tracker.index
             try:

@@ -70,6 +70,9 @@ DEFAULT_D_SWITCH_M = 0.5
 DEFAULT_D_E_SWITCH = 100
 DEFAULT_D_E_TOL_M = 0.001
 DEFAULT_MAX_HEADING_DIFF_RAD = math.pi / 2
+#: Where the tracker starts: ``first`` = point 0 (the authors' rule), ``nearest`` = at the
+#: first call, the nearest point ahead of the robot (:func:`nearest_ahead`).
+START_AT = ('first', 'nearest')
 DEFAULT_CORNER_ANGLE_RAD = 0.785          # 45 deg
 DEFAULT_CORNER_SIMPLIFY_M = 0.05
 #: point_creator's ``~end_tolerance_m``: the last point is reached this far before it along
@@ -272,16 +275,24 @@ class PointTracker:
     ``max_advance_per_call``: at most this many points dropped per :meth:`update` by the
     d_switch and stagnation rules (0: no limit; 1: the authors' point_creator).
     ``authors_axes``: :meth:`update` returns eq. 1 in the authors' axes
-    (:func:`authors_axes`; False: the paper's).
+    (:func:`authors_axes`; False: the paper's). ``start_at``: ``'first'`` starts at point 0;
+    ``'nearest'`` locks on (:meth:`lock_on`) at the first :meth:`lock_on_first_call`, which
+    point_creator and the ROS-free loop both make before each :meth:`update`.
     """
 
     def __init__(self, points_xy, arrlength=DEFAULT_ARRLENGTH, d_switch=DEFAULT_D_SWITCH_M,
                  d_e_switch=DEFAULT_D_E_SWITCH, d_e_tol_m=DEFAULT_D_E_TOL_M,
                  end_tolerance_m=None, corner_angle_rad=None,
                  corner_simplify_m=DEFAULT_CORNER_SIMPLIFY_M,
-                 max_advance_per_call=DEFAULT_MAX_ADVANCE_PER_CALL, authors_axes=False):
+                 max_advance_per_call=DEFAULT_MAX_ADVANCE_PER_CALL, authors_axes=False,
+                 start_at='first'):
         pts = _check_points(points_xy)
         self.authors_axes = bool(authors_axes)
+        if start_at not in START_AT:
+            raise ValueError(f'start_at must be one of {", ".join(START_AT)}, got '
+                             f'{start_at!r}')
+        self.start_at = start_at
+        self._lock_pending = start_at == 'nearest'
         if isinstance(max_advance_per_call, bool) or \
                 int(max_advance_per_call) != max_advance_per_call or max_advance_per_call < 0:
             raise ValueError(f'max_advance_per_call must be an integer >= 0 (points; 0 = no '
@@ -324,6 +335,16 @@ class PointTracker:
         self._same = 0
         self._d_prev = None
         self._theta_prev = None
+
+    def lock_on_first_call(self, x, y, theta):
+        """With start_at ``nearest``, :meth:`lock_on` at the first call: (now, its LockOn).
+
+        ``now`` is True at that call only (its LockOn may be None: no point ahead); every
+        other call, and every call with start_at ``first``, returns (False, None)."""
+        if not self._lock_pending:
+            return False, None
+        self._lock_pending = False
+        return True, self.lock_on(x, y, theta)
 
     def lock_on(self, x, y, theta, max_heading_diff_rad=DEFAULT_MAX_HEADING_DIFF_RAD):
         """Start from the point :func:`nearest_ahead` gives for the pose instead of point 0.

@@ -196,8 +196,7 @@ def run_loop(track_xy, start, settings=None, plant_params=None, gps_params=None,
                            corner_angle_rad=cfg.corner_angle_rad,
                            corner_simplify_m=cfg.corner_simplify_m,
                            max_advance_per_call=cfg.max_advance_per_call,
-                           authors_axes=cfg.authors_axes)
-    locked = [cfg.start_at == 'first']      # nearest: point_creator locks on at call 1
+                           authors_axes=cfg.authors_axes, start_at=cfg.start_at)
     gate = FixGate(cfg.gate_chi2, cfg.max_rejected_s, cfg.consistent_fixes)
     est = PoseEstimator(cfg.kalman_model, cfg.process_noise, gate, period,
                         history_s=max(1.0, cfg.fix_timeout_s + 2 * period),
@@ -240,9 +239,7 @@ def run_loop(track_xy, start, settings=None, plant_params=None, gps_params=None,
 
     def point(x, y, theta):
         """point_creator's GetPoint service."""
-        if not locked[0]:
-            locked[0] = True
-            tracker.lock_on(x, y, theta)
+        tracker.lock_on_first_call(x, y, theta)
         try:
             return tracker.update(x, y, theta)
         except TrackComplete as done:
