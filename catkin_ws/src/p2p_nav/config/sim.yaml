@@ -61,6 +61,11 @@ dac_max: 300
 # the fit's own rule (DAC <= 0 stops): the fit gives 0.17 m/s at DAC 1, so the drivers
 # already have a large built-in deadband in speed.
 dac_deadband: 0.0
+# Left/right offset mismatch (counts): the left driver's offset is dac_offset + m/2, the
+# right one's dac_offset - m/2 (positive = the right wheel faster by m / dac_gain_per_mps
+# m/s at every speed = the robot pulls left). With the gain mismatch below the turn-rate
+# error is a + b v. 0 = one fit for both.
+dac_offset_mismatch: 0.0
 # First-order motor lag, time constant (s): the 4-Q-EC drivers in speed mode with their
 # acceleration ramp on a ~30 kg platform; a few tenths of a second.
 motor_time_constant_s: 0.2

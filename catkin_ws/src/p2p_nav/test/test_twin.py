@@ -244,3 +244,12 @@ def test_the_authors_axes_must_be_set_on_both_nodes():
         loop_setup.setup(LINE, 1, {'point_creator': {'authors_axes': True}})
     assert T.AUTHORS_SOFTWARE['odometry_source']['authors_axes'] is True
     assert T.AUTHORS_SOFTWARE['point_creator']['authors_axes'] is True
+
+
+def test_the_authors_pose_reaches_the_loop_and_the_twin_drives_with_it():
+    from p2p_nav import loop_setup
+    settings = loop_setup.setup(LINE, 1, None)[2]
+    assert settings.authors_pose is False                # robot.yaml: today's filter
+    settings = loop_setup.setup(LINE, 1, {'odometry_source': {'authors_pose': True}})[2]
+    assert settings.authors_pose is True
+    assert T.AUTHORS_SOFTWARE['odometry_source']['authors_pose'] is True

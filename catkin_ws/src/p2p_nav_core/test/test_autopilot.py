@@ -3,6 +3,7 @@ order of its checks, the services' failures, and a drive to the end of a line.""
 from types import SimpleNamespace
 import math
 
+import numpy as np
 import pytest
 
 from p2p_nav_core.control import make_controller
@@ -14,7 +15,7 @@ from p2p_nav_core.control.trajectory import PointTracker, TrackComplete
 from p2p_nav_core.estimation.estimator import PoseEstimator
 from p2p_nav_core.estimation.fix_gate import FixGate
 from p2p_nav_core.estimation.fix_policy import FixTypePolicy
-from p2p_nav_core.geo.geodesy import LocalFrame
+from p2p_nav_core.geo.geodesy import Float32Utm, LocalFrame
 
 FRAME = LocalFrame(50.98, 3.78)
 # reach_rs_driver's RTK fixed: status GBAS (2), (0.6 x 0.02 m)^2 approximated (type 1)
@@ -40,12 +41,12 @@ class RecordingLog:
         self.lines.append(('throttled ' + kind, text))
 
 
-def pilot(log=None, authors_axes=False):
+def pilot(log=None, authors_axes=False, authors_pose=False):
     gate = FixGate(18.42, 1.0, 3)
     est = PoseEstimator('cv', [1e-4, 0.25, 1e-4, 0.25, 1.0, 1.0], gate, 0.05)
     return Autopilot(est, gate, make_controller('smc'), PivotTurn(), FixTypePolicy(),
                      period_s=0.05, fix_timeout_s=0.5, log=log or RecordingLog(),
-                     authors_axes=authors_axes)
+                     authors_axes=authors_axes, authors_pose=authors_pose)
 
 
 def gps_fix(t_s, x_m=0.0, y_m=0.0, status=2, cov=RTK, receipt_s=None):
@@ -112,6 +113,30 @@ def test_the_target_is_rebuilt_in_the_axes_of_the_answer(authors_axes):
     answer = (-2.0, 1.0) if authors_axes else (1.0, 2.0)
     _trusted(p, lambda *_: SimpleNamespace(x_e=answer[0], y_e=answer[1], theta_e=0.0))
     assert p.target == pytest.approx((1.0, 2.0), abs=0.05)
+
+
+@pytest.mark.parametrize('grid', [False, True])
+def test_the_authors_pose_asks_with_the_pose_on_their_grid(grid):
+    # The robot stands at (0.1, 0.2) m of FRAME: UTM 31N easting ~554.7 km, northing
+    # ~5648.9 km, where single precision steps by 2^-4 = 0.0625 m and 2^-1 = 0.5 m.
+    p = pilot(authors_pose=grid)
+    asked = []
+
+    def point(x, y, theta):
+        asked.append((x, y))
+        return SimpleNamespace(x_e=1.0, y_e=0.0, theta_e=0.0)
+
+    for k in range(8):
+        p.cycle(0.05 * k, FRAME, gps_fix(0.1 * (k // 2), 0.1, 0.2), k % 2 == 0, None,
+                heading(), point)
+    x, y = asked[-1]
+    e, n = Float32Utm(FRAME).utm(x, y)
+    on_grid = float(np.float32(e)) == pytest.approx(e, abs=1e-6) and \
+        float(np.float32(n)) == pytest.approx(n, abs=1e-6)
+    assert on_grid is grid
+    # the pose moves by at most half a grid step, and the target is rebuilt from it
+    assert abs(x - 0.1) <= 0.0625 / 2 + 0.01 and abs(y - 0.2) <= 0.25 + 0.01
+    assert p.target == pytest.approx((x + 1.0, y), abs=1e-9)
 
 
 def _trusted(p, point):

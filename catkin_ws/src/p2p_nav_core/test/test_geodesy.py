@@ -4,8 +4,8 @@ import math
 import numpy as np
 import pytest
 
-from p2p_nav_core.geo.geodesy import (GeodesyError, LocalFrame, UtmZone, from_utm, haversine_m,
-                                      to_utm, utm_zone)
+from p2p_nav_core.geo.geodesy import (Float32Utm, GeodesyError, LocalFrame, UtmZone, from_utm,
+                                      haversine_m, to_utm, utm_zone)
 
 # WGS84
 A = 6378137.0
@@ -140,3 +140,25 @@ def test_frames_of_a_datum_share_their_transformers_within_a_thread():
     t.join()
     assert other[0]._fwd is not a._fwd                     # pyproj < 3.1 is not thread-safe
     assert other[0].to_local(50.981, 3.781) == a.to_local(50.981, 3.781)
+
+
+def test_float32_utm_is_the_projection_near_the_datum_and_rounds_to_its_grid():
+    # the authors' field (track_18mm_line's first point): UTM 31N 554607.54 E 5648161.32 N,
+    # where single precision steps by 2^(19-23) = 0.0625 m east and 2^(22-23) = 0.5 m north
+    frame = LocalFrame(50.9824501559, 3.7779337071)
+    grid = Float32Utm(frame)
+    assert grid.zone == UtmZone(31, False)
+    for x, y in ((0.0, 0.0), (100.0, 0.0), (0.0, -100.0), (-70.0, 70.0)):
+        lat, lon = frame.to_geodetic(x, y)
+        e, n, _ = to_utm(lat, lon)
+        assert grid.utm(x, y) == pytest.approx((e, n), abs=1e-3)      # the affine map
+        qx, qy = grid.round(x, y)
+        qe, qn = grid.utm(qx, qy)
+        assert qe == pytest.approx(float(np.float32(e)), abs=1e-6)
+        assert qn == pytest.approx(float(np.float32(n)), abs=1e-6)
+        assert abs(qe - e) <= 0.0625 / 2 and abs(qn - n) <= 0.5 / 2
+    assert np.spacing(np.float32(grid.origin[0])) == 0.0625
+    assert np.spacing(np.float32(grid.origin[1])) == 0.5
+    # at the datum itself: 554607.54 -> 554607.5625 (+0.0225 m), 5648161.32 -> 5648161.5
+    qe, qn = grid.utm(*grid.round(0.0, 0.0))
+    assert (qe, qn) == pytest.approx((554607.5625, 5648161.5), abs=1e-6)

@@ -63,6 +63,22 @@ def test_dac_deadband_cap_and_reverse():
     assert q.dac_to_speed(21) == pytest.approx(92.43 / 421.3)
 
 
+def test_the_offset_mismatch_splits_the_fit_between_the_wheels():
+    # offset -71.43 -/+ 2 counts: left (80 + 69.43) / 421.3, right (80 + 73.43) / 421.3
+    p = DiffDrivePlant(PlantParams(dac_offset_mismatch=4.0, motor_time_constant_s=0.0,
+                                   slip_frac=0.0, turn_slip_frac=0.0))
+    assert p.dac_to_speed(80, 0) == pytest.approx(149.43 / 421.3)
+    assert p.dac_to_speed(80, 1) == pytest.approx(153.43 / 421.3)
+    assert p.dac_to_speed(-80, 1) == pytest.approx(-153.43 / 421.3)
+    # the same DAC value on both: the right wheel 4 / 421.3 = 0.0095 m/s faster, so the
+    # robot turns left at 0.0095 / 0.46 = 0.0206 rad/s, whatever the speed
+    for dac in (40, 150):
+        q = DiffDrivePlant(PlantParams(dac_offset_mismatch=4.0, motor_time_constant_s=0.0))
+        q.set_dac(dac, dac)
+        s = q.step()
+        assert s.omega_radps == pytest.approx(4.0 / 421.3 / 0.46, rel=1e-6)
+
+
 def test_zero_dac_stops_the_robot():
     p = DiffDrivePlant(PlantParams(motor_time_constant_s=0.1))
     p.set_dac(150, 150)

@@ -67,6 +67,9 @@ class OdometryConfig:
     antenna_y_m: float = 0.0
     # point's x_e, y_e in the authors' axes (point_creator's ~authors_axes: the same)
     authors_axes: bool = False
+    # point asked with the authors' pose: the last fix on their single-precision UTM grid
+    # (p2p_nav_core.geo.geodesy.Float32Utm: 0.5 m of northing on their field), the IMU yaw
+    authors_pose: bool = False
     # turning in place (p2p_nav_core.control.pivot): above this |theta_e| (rad, 0 = never),
     # down to this one, at this rate (rad/s)
     pivot_enter_rad: float = DEFAULT_ENTER_RAD
@@ -151,6 +154,7 @@ def read_config(params):
         antenna_x_m=params.number('antenna_x_m', 0.0, lo=-5.0, hi=5.0),
         antenna_y_m=params.number('antenna_y_m', 0.0, lo=-5.0, hi=5.0),
         authors_axes=params.boolean('authors_axes', False),
+        authors_pose=params.boolean('authors_pose', False),
         heading_bias_time_constant_s=params.number(
             'heading_bias_time_constant_s', DEFAULT_TIME_CONSTANT_S, nonnegative=True),
         heading_bias_max_rad=params.number('heading_bias_max_rad', DEFAULT_MAX_BIAS_RAD,

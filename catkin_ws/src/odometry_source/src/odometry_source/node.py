@@ -186,7 +186,7 @@ class OdometrySourceNode:
             end_speed_mps=cfg.end_speed_mps, max_lateral_accel_mps2=cfg.max_lateral_accel_mps2,
             max_turn_rate_radps=cfg.max_turn_rate_radps,
             curvature_preview_s=cfg.curvature_preview_s, log=RospyLog(), lock=self._lock,
-            authors_axes=cfg.authors_axes)
+            authors_axes=cfg.authors_axes, authors_pose=cfg.authors_pose)
         self._fix = None            # (msg, receipt time)
         self._fix_new = False
         self._vel = None

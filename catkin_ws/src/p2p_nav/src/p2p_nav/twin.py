@@ -48,11 +48,15 @@ TWIN_YAML = os.path.join(PACKAGE, 'config', 'twin_field.yaml')
 # * it dropped one point per call (the list's first point, once per GetPoint call), but
 #   that did not bind: their loop slept 5 ms between calls, and their vr 0.4 runs drove
 #   0.40-0.43 m/s, faster than one 1.8 cm point per 20 Hz call (0.36 m/s) would let them,
-#   so the twin drops every point within d_switch (max_advance_per_call 0, as today).
+#   so the twin drops every point within d_switch (max_advance_per_call 0, as today);
+# * their odometry_source asked point_creator with the last fix, not a prediction (its
+#   Kalman gain was 1), held in an Eigen::MatrixXf, UTM in single precision: on a grid
+#   of 0.0625 m east and 0.5 m north, with the IMU's yaw (odometry_source authors_pose,
+#   p2p_nav_core.geo.geodesy.Float32Utm).
 # Everything else of config/robot.yaml is the paper's algorithm or acts only at the ends
 # of the track, which the evaluation trims.
 AUTHORS_SOFTWARE = {'odometry_source': {'heading_bias_time_constant_s': 0.0,
-                                        'authors_axes': True},
+                                        'authors_axes': True, 'authors_pose': True},
                     'point_creator': {'authors_axes': True}}
 
 # A run started from its log starts where the log does, with the robot on its way: the
@@ -265,6 +269,9 @@ PARAMETERS = (
     TwinParameter('dac_deadband', 0.0, 40.0, 'counts',
                   'static friction: up to 40 counts (0.1 m/s of the authors\' fit) more '
                   'than the fit\'s own zero'),
+    TwinParameter('dac_offset_mismatch', -10.0, 10.0, 'counts',
+                  'two drivers on two DAC channels, each trimmed by hand: the offsets of '
+                  'their set-value inputs differ by up to 10 counts (0.024 m/s)'),
     TwinParameter('dac_gain_per_mps', 380.0, 465.0, 'counts/(m/s)',
                   'the true DAC-to-speed slope within +-10 % of the authors\' tachometer '
                   'fit (421.3)'),

@@ -46,7 +46,7 @@ from p2p_nav_core.estimation.estimator import DEFAULT_FIX_TIMEOUT_S, Fix, Headin
 from p2p_nav_core.estimation.fix_policy import NAVSAT_FIX_TYPES
 from p2p_nav_core.estimation.measurements import (angle_variances, fix_covariance,
                                                   fix_problem, fix_type)
-from p2p_nav_core.geo.geodesy import GeodesyError
+from p2p_nav_core.geo.geodesy import Float32Utm, GeodesyError
 
 ZERO = (0.0, 0.0)
 NO_CAP = (float('inf'), '', '')     # no speed cap: (m/s, why, what caps it)
@@ -127,11 +127,19 @@ class Autopilot:
                  max_lateral_accel_mps2=DEFAULT_MAX_LATERAL_ACCEL_MPS2,
                  max_turn_rate_radps=DEFAULT_MAX_TURN_RATE_RADPS,
                  curvature_preview_s=DEFAULT_CURVATURE_PREVIEW_S, log=None, lock=None,
-                 authors_axes=False):
+                 authors_axes=False, authors_pose=False):
         self.estimator, self.gate, self.controller = estimator, gate, controller
         # point's errors are in the authors' axes (p2p_nav_core.control.trajectory
         # .authors_axes: x_e to the right, y_e ahead): point_creator's ~authors_axes
         self.authors_axes = bool(authors_axes)
+        # point is asked with the authors' pose (their odometry_source, for the twin of
+        # their runs): the last fix, not the estimate, on the single-precision UTM grid of
+        # their Eigen::MatrixXf filter (p2p_nav_core.geo.geodesy.Float32Utm), and the
+        # IMU's heading. Their filter's Q = I against the fix's centimetre R made its gain
+        # 1: its position was the last fix, neither predicted to its stamp's present nor
+        # moved by the 2 mm per 5 ms cycle of dead reckoning that single precision lost.
+        self.authors_pose = bool(authors_pose)
+        self._float32 = (None, None)    # (frame, its Float32Utm)
         self.pivot, self.fix_policy, self.heading_bias = pivot, fix_policy, heading_bias
         self.period_s, self.fix_timeout_s = float(period_s), float(fix_timeout_s)
         self.end_decel_mps2, self.end_speed_mps = end_decel_mps2, end_speed_mps
@@ -255,7 +263,11 @@ class Autopilot:
             return ZERO, 'track complete'
         if self.decision.action == 'stop':
             return ZERO, self.decision.reason
-        x, y, theta = self.estimator.pose
+        if self.authors_pose:
+            x, y = self._float32_grid(frame).round(pos[0], pos[1])
+            theta = heading
+        else:
+            x, y, theta = self.estimator.pose
         try:
             err = point(x, y, theta)
         except TrackDone:
@@ -339,6 +351,12 @@ class Autopilot:
         self._last_control_s = None
 
     # --- the parts of the cycle -----------------------------------------------------
+    def _float32_grid(self, frame):
+        """The :class:`Float32Utm` of ``frame``, built once per frame."""
+        if self._float32[0] is not frame:
+            self._float32 = (frame, Float32Utm(frame))
+        return self._float32[1]
+
     def _converted(self, frame, fix):
         """The fix in the map frame: (position, covariance, defaulted) or the GeodesyError.
 

@@ -202,6 +202,54 @@ class LocalFrame:
         return f'LocalFrame(datum_lat={self.datum_lat!r}, datum_lon={self.datum_lon!r})'
 
 
+class Float32Utm:
+    """Map-frame positions rounded to the single-precision UTM grid the authors' filter held.
+
+    The authors' odometry_source kept its Kalman state in an ``Eigen::MatrixXf``: UTM
+    easting and northing in single precision, 24 bits of mantissa. On their field (zone 31,
+    easting 5.5e5 m, northing 5.6e6 m) that is a grid of 0.0625 m east and 0.5 m north,
+    and the pose it asked point_creator with lay on that grid: the fix was rounded to it,
+    and the 2 mm each 5 ms cycle's prediction added were lost in the rounding. The errors
+    eq. 1 gave them jumped with it, up to 0.25 m along the northing.
+
+    ``frame``: the :class:`LocalFrame`; ``zone``: the UTM zone (default: the datum's, as
+    the fix decides it; the authors hard-coded 31, the datum's zone in Belgium). Near the
+    datum the map frame and the UTM grid differ by a rotation (the grid convergence) and a
+    scale: the affine map fitted at the datum is within a millimetre of the projection
+    within 100 m of it (tested), far below the grid, and costs no projection per cycle.
+    """
+
+    def __init__(self, frame, zone=None):
+        lat0, lon0 = frame.datum_lat, frame.datum_lon
+        self.zone = zone if zone is not None else utm_zone(lat0, lon0)
+        proj = UtmProjection(self.zone)
+        step = 10.0                         # m: central differences over +-10 m
+        pts = [(0.0, 0.0), (step, 0.0), (-step, 0.0), (0.0, step), (0.0, -step)]
+        lat, lon = frame.to_geodetic(np.array([p[0] for p in pts]),
+                                     np.array([p[1] for p in pts]))
+        e, n = proj.forward(np.asarray(lat), np.asarray(lon))
+        self.origin = (float(e[0]), float(n[0]))
+        # d(easting, northing) / d(x, y): columns are x and y
+        self._j = ((float(e[1] - e[2]) / (2 * step), float(e[3] - e[4]) / (2 * step)),
+                   (float(n[1] - n[2]) / (2 * step), float(n[3] - n[4]) / (2 * step)))
+        (a, b), (c, d) = self._j
+        det = a * d - b * c
+        self._inv = ((d / det, -b / det), (-c / det, a / det))
+
+    def utm(self, x_m, y_m):
+        """The (easting, northing) in metres of a map-frame position (the affine map)."""
+        (a, b), (c, d) = self._j
+        return self.origin[0] + a * x_m + b * y_m, self.origin[1] + c * x_m + d * y_m
+
+    def round(self, x_m, y_m):
+        """The map-frame position whose UTM easting and northing are the float32 ones."""
+        e, n = self.utm(x_m, y_m)
+        de = float(np.float32(e)) - e
+        dn = float(np.float32(n)) - n
+        (a, b), (c, d) = self._inv
+        return x_m + a * de + b * dn, y_m + c * de + d * dn
+
+
 def haversine_m(lat1, lon1, lat2, lon2, radius_m=6371008.8):
     """Great-circle distance in metres (mean Earth radius); fine for gap checks.
 

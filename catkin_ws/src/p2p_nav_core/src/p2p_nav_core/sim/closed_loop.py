@@ -97,6 +97,7 @@ class LoopSettings:
     max_advance_per_call: int = DEFAULT_MAX_ADVANCE_PER_CALL
     start_at: str = 'first'                 # first | nearest (at the first call)
     authors_axes: bool = False              # eq. 1 in the authors' axes
+    authors_pose: bool = False              # odometry_source: point asked as they did
     kalman_model: str = DEFAULT_MODEL       # odometry_source
     process_noise: tuple = DEFAULT_PROCESS_NOISE
     gate_chi2: float = DEFAULT_GATE_CHI2
@@ -213,7 +214,8 @@ def run_loop(track_xy, start, settings=None, plant_params=None, gps_params=None,
         end_decel_mps2=cfg.end_decel_mps2, end_speed_mps=cfg.end_speed_mps,
         max_lateral_accel_mps2=cfg.max_lateral_accel_mps2,
         max_turn_rate_radps=cfg.max_turn_rate_radps,
-        curvature_preview_s=cfg.curvature_preview_s, authors_axes=cfg.authors_axes)
+        curvature_preview_s=cfg.curvature_preview_s, authors_axes=cfg.authors_axes,
+        authors_pose=cfg.authors_pose)
     # point_creator's stop_points (every corner and the last point, facing into it) and
     # the path odometry_source builds from reference_path split at them
     pilot.stops = _stop_points(tracker)

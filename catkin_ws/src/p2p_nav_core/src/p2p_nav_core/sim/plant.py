@@ -11,9 +11,15 @@ Plant (:class:`DiffDrivePlant`), integrated at a fixed step ``step_s``:
    ``dac_max``, a negative value drives the wheel backwards. Alternatively a body twist
    (``set_twist``) gives the wheel speeds through :func:`kinematics.wheel_speeds`, capped
    at the fit's top speed.
+   Each side has its own offset (two drivers, two DAC channels): the left fit's offset
+   is ``dac_offset + dac_offset_mismatch / 2``, the right one's
+   ``dac_offset - dac_offset_mismatch / 2`` (positive: at the same DAC value the right
+   wheel runs faster, by ``dac_offset_mismatch / dac_gain_per_mps`` m/s at any speed).
 2. motor gain mismatch: the left motor runs at ``1 - motor_gain_mismatch_frac / 2``, the
    right one at ``1 + motor_gain_mismatch_frac / 2`` of the commanded speed (positive:
-   the right side is faster, so the robot curves to the left).
+   the right side is faster, so the robot curves to the left). With the offset mismatch
+   the robot's turn-rate error is ``a + b v``: the two are told apart by runs at
+   different speeds.
 3. first-order motor lag with time constant ``motor_time_constant_s``, discretised exactly:
    ``w += (u - w) * (1 - exp(-step_s / tau))``.
 4. slip: the ground moves at ``(1 - slip_frac)`` of the wheel surface speed, and skid
@@ -91,6 +97,7 @@ class PlantParams:
     dac_offset: float = DAC_OFFSET
     dac_max: int = DAC_MAX
     dac_deadband: float = 0.0
+    dac_offset_mismatch: float = 0.0
     motor_time_constant_s: float = 0.15
     motor_gain_mismatch_frac: float = 0.0
     slip_frac: float = 0.0
@@ -99,7 +106,8 @@ class PlantParams:
 
     def __post_init__(self):
         for name in ('step_s', 'wheel_track_m', 'dac_gain_per_mps', 'dac_offset',
-                     'dac_deadband', 'motor_time_constant_s', 'motor_gain_mismatch_frac',
+                     'dac_deadband', 'dac_offset_mismatch', 'motor_time_constant_s',
+                     'motor_gain_mismatch_frac',
                      'slip_frac', 'turn_slip_frac', 'pivot_slip_frac'):
             _finite(name, getattr(self, name))
         _check(self.step_s > 0, 'step_s', self.step_s, '> 0')
@@ -119,6 +127,12 @@ class PlantParams:
     def fit(self):
         """The :class:`DacFit` of these parameters (DAC gain, offset and ``dac_max``)."""
         return DacFit(self.dac_gain_per_mps, self.dac_offset, int(self.dac_max))
+
+    def wheel_fits(self):
+        """The (left, right) :class:`DacFit`: the offset split by ``dac_offset_mismatch``."""
+        half = 0.5 * self.dac_offset_mismatch
+        return (DacFit(self.dac_gain_per_mps, self.dac_offset + half, int(self.dac_max)),
+                DacFit(self.dac_gain_per_mps, self.dac_offset - half, int(self.dac_max)))
 
 
 class PlantState(NamedTuple):
@@ -147,6 +161,7 @@ class DiffDrivePlant:
     def __init__(self, params=None, x_m=0.0, y_m=0.0, theta_rad=0.0, t_s=0.0):
         self.p = params if params is not None else PlantParams()
         self._fit = self.p.fit()
+        self._wheel_fits = self.p.wheel_fits()
         for name, v in (('x_m', x_m), ('y_m', y_m), ('theta_rad', theta_rad), ('t_s', t_s)):
             _finite(name, v)
         self._t = float(t_s)
@@ -164,16 +179,19 @@ class DiffDrivePlant:
 
     # -- commands ---------------------------------------------------------------------
 
-    def dac_to_speed(self, dac_value):
-        """Signed wheel speed (m/s) a DAC value asks for, before gain mismatch and lag."""
+    def dac_to_speed(self, dac_value, side=0):
+        """Signed wheel speed (m/s) a DAC value asks for, before gain mismatch and lag.
+
+        ``side``: 0 the left wheel, 1 the right one (their offsets differ by
+        ``dac_offset_mismatch``)."""
         d = float(dac_value)
         if not math.isfinite(d) or abs(d) <= self.p.dac_deadband:
             return 0.0
-        return math.copysign(self._fit.to_speed(abs(d)), d)
+        return math.copysign(self._wheel_fits[side].to_speed(abs(d)), d)
 
     def set_dac(self, left, right):
         """Hold DAC values ``left``, ``right`` (negative = reverse) until the next command."""
-        self._set_wheels(self.dac_to_speed(left), self.dac_to_speed(right))
+        self._set_wheels(self.dac_to_speed(left, 0), self.dac_to_speed(right, 1))
 
     def set_twist(self, v_mps, omega_radps):
         """Hold a body twist (for controllers that bypass drive_controller).
