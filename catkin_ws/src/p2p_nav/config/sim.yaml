@@ -63,7 +63,7 @@ dac_max: 300
 dac_deadband: 0.0
 # Left/right offset mismatch (counts): the left driver's offset is dac_offset + m/2, the
 # right one's dac_offset - m/2 (positive = the right wheel faster by m / dac_gain_per_mps
-# m/s at every speed = the robot pulls left). With the gain mismatch below the turn-rate
+# m/s wherever both wheels turn = the robot pulls left; DAC commands only, not a twist). With the gain mismatch below the turn-rate
 # error is a + b v. 0 = one fit for both.
 dac_offset_mismatch: 0.0
 # First-order motor lag, time constant (s): the 4-Q-EC drivers in speed mode with their

@@ -116,27 +116,42 @@ def test_the_target_is_rebuilt_in_the_axes_of_the_answer(authors_axes):
 
 
 @pytest.mark.parametrize('grid', [False, True])
-def test_the_authors_pose_asks_with_the_pose_on_their_grid(grid):
+def test_the_authors_pose_is_the_last_fix_on_their_grid_and_the_imu_yaw(grid):
     # The robot stands at (0.1, 0.2) m of FRAME: UTM 31N easting ~554.7 km, northing
-    # ~5648.9 km, where single precision steps by 2^-4 = 0.0625 m and 2^-1 = 0.5 m.
+    # ~5647.9 km, where single precision steps by 2^-4 = 0.0625 m and 2^-1 = 0.5 m. Then a
+    # fix 0.3 m east, 25 sigma off, which the gate rejects: the estimate stays, the
+    # authors' pose (no gate, the last fix) takes it.
     p = pilot(authors_pose=grid)
     asked = []
 
     def point(x, y, theta):
-        asked.append((x, y))
+        asked.append((x, y, theta))
         return SimpleNamespace(x_e=1.0, y_e=0.0, theta_e=0.0)
 
     for k in range(8):
         p.cycle(0.05 * k, FRAME, gps_fix(0.1 * (k // 2), 0.1, 0.2), k % 2 == 0, None,
-                heading(), point)
-    x, y = asked[-1]
-    e, n = Float32Utm(FRAME).utm(x, y)
+                heading(0.01), point)
+    p.cycle(0.4, FRAME, gps_fix(0.4, 0.4, 0.2), True, None, heading(0.01), point)
+    x, y, theta = asked[-1]
+    grid_of = Float32Utm(FRAME)
+    e, n = grid_of.utm(x, y)
     on_grid = float(np.float32(e)) == pytest.approx(e, abs=1e-6) and \
         float(np.float32(n)) == pytest.approx(n, abs=1e-6)
     assert on_grid is grid
-    # the pose moves by at most half a grid step, and the target is rebuilt from it
-    assert abs(x - 0.1) <= 0.0625 / 2 + 0.01 and abs(y - 0.2) <= 0.25 + 0.01
-    assert p.target == pytest.approx((x + 1.0, y), abs=1e-9)
+    if grid:
+        assert (x, y) == pytest.approx(grid_of.round(0.4, 0.2), abs=1e-9)
+        assert theta == 0.01                                # the IMU's yaw itself
+    else:
+        assert (x, y) == pytest.approx((0.1, 0.2), abs=0.03)  # the estimate
+    # the target is rebuilt from the pose asked with
+    assert p.target == pytest.approx((x + math.cos(theta), y + math.sin(theta)), abs=1e-9)
+
+
+def test_the_authors_grid_follows_a_new_map_frame():
+    p = pilot(authors_pose=True)
+    other = LocalFrame(50.99, 3.79)
+    assert p._float32_grid(FRAME) is p._float32_grid(FRAME)
+    assert p._float32_grid(other).origin_m == Float32Utm(other).origin_m
 
 
 def _trusted(p, point):

@@ -157,8 +157,15 @@ def test_float32_utm_is_the_projection_near_the_datum_and_rounds_to_its_grid():
         assert qe == pytest.approx(float(np.float32(e)), abs=1e-6)
         assert qn == pytest.approx(float(np.float32(n)), abs=1e-6)
         assert abs(qe - e) <= 0.0625 / 2 and abs(qn - n) <= 0.5 / 2
-    assert np.spacing(np.float32(grid.origin[0])) == 0.0625
-    assert np.spacing(np.float32(grid.origin[1])) == 0.5
+    assert np.spacing(np.float32(grid.origin_m[0])) == 0.0625
+    assert np.spacing(np.float32(grid.origin_m[1])) == 0.5
     # at the datum itself: 554607.54 -> 554607.5625 (+0.0225 m), 5648161.32 -> 5648161.5
     qe, qn = grid.utm(*grid.round(0.0, 0.0))
     assert (qe, qn) == pytest.approx((554607.5625, 5648161.5), abs=1e-6)
+
+
+def test_float32_utm_takes_a_zone_number():
+    frame = LocalFrame(50.9824501559, 3.7779337071)
+    assert Float32Utm(frame, 31).zone == UtmZone(31, False)
+    # the neighbouring zone's grid: another easting, the same 0.5 m of northing
+    assert Float32Utm(frame, 32).origin_m[0] < 200000.0

@@ -52,15 +52,15 @@ def test_straight_drive_along_any_heading():
 
 def test_dac_deadband_cap_and_reverse():
     p = DiffDrivePlant(PlantParams())
-    assert p.dac_to_speed(0) == 0.0
-    assert p.dac_to_speed(-0.0) == 0.0
-    assert p.dac_to_speed(1) == pytest.approx(72.43 / 421.3)      # 0.1719 m/s: smallest speed
-    assert p.dac_to_speed(400) == pytest.approx(V300)             # capped at DAC 300
-    assert p.dac_to_speed(-100) == pytest.approx(-V100)           # reverse
-    assert p.dac_to_speed(float('nan')) == 0.0
+    assert p.dac_to_speed(0, 0) == 0.0
+    assert p.dac_to_speed(-0.0, 0) == 0.0
+    assert p.dac_to_speed(1, 0) == pytest.approx(72.43 / 421.3)  # 0.1719 m/s: smallest speed
+    assert p.dac_to_speed(400, 0) == pytest.approx(V300)  # capped at DAC 300
+    assert p.dac_to_speed(-100, 0) == pytest.approx(-V100)  # reverse
+    assert p.dac_to_speed(float('nan'), 0) == 0.0
     q = DiffDrivePlant(PlantParams(dac_deadband=20))
-    assert q.dac_to_speed(20) == 0.0                              # static friction
-    assert q.dac_to_speed(21) == pytest.approx(92.43 / 421.3)
+    assert q.dac_to_speed(20, 0) == 0.0                              # static friction
+    assert q.dac_to_speed(21, 0) == pytest.approx(92.43 / 421.3)
 
 
 def test_the_offset_mismatch_splits_the_fit_between_the_wheels():

@@ -429,3 +429,13 @@ def test_start_at_nearest_locks_on_at_the_first_call_only():
     assert first.index == 0
     with pytest.raises(ValueError, match='start_at'):
         PointTracker(LINE, start_at='closest')
+
+
+def test_update_locks_on_itself_and_reset_locks_on_again():
+    t = PointTracker(LINE, arrlength=3, d_switch=0.5, start_at='nearest')
+    t.update(2.2, 0.1, 0.0)                 # no lock_on_first_call: update makes it
+    assert t.index >= 3
+    assert t.lock_on_first_call(0.0, 0.0, 0.0) == (False, None)
+    t.reset()
+    now, lock = t.lock_on_first_call(1.2, 0.0, 0.0)
+    assert now and lock.index == 2

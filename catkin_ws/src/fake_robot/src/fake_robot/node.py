@@ -354,8 +354,8 @@ class FakeRobot:
             return
         if cmd[0] == 'dac':
             self.plant.set_dac(cmd[1], cmd[2])
-            moving = (self.plant.dac_to_speed(cmd[1]) != 0.0
-                      or self.plant.dac_to_speed(cmd[2]) != 0.0)
+            moving = (self.plant.dac_to_speed(cmd[1], 0) != 0.0
+                      or self.plant.dac_to_speed(cmd[2], 1) != 0.0)
         else:
             self.plant.set_twist(cmd[1], cmd[2])
             moving = cmd[1] != 0.0 or cmd[2] != 0.0

@@ -219,6 +219,10 @@ class OdometrySourceNode:
         rospy.Subscriber('track_complete', Bool, self._on_complete, queue_size=1)
         rospy.Subscriber('stop_topic', Bool, self._on_stop, queue_size=10, tcp_nodelay=True)
         rospy.Subscriber('teleop_lock', Bool, self._on_teleop_lock, queue_size=10)
+        if cfg.authors_pose:
+            rospy.logwarn('odometry_source: ~authors_pose is on: point is asked with the last '
+                          'fix on the authors\' single-precision UTM grid (0.5 m of northing), '
+                          'not the estimate (reproducing their runs, never for driving)')
         if cfg.fault_injection:
             rospy.Subscriber('~inject_fault', String, self._on_inject, queue_size=1)
             rospy.logwarn('odometry_source: ~fault_injection is on: a message on %s makes '

@@ -30,7 +30,6 @@ LIVE = {
                       'shift the whole line sideways, left positive [m]'),
 }
 
-#: ``~start_at``: p2p_nav_core.control.trajectory.START_AT (``first``, ``nearest``).
 
 
 def read_live(params):
@@ -83,6 +82,7 @@ def read_config(params):
     datum_lon = params.number('datum_lon', REQUIRED) if has_lon else None
     end_tolerance_m = params.number('end_tolerance_m', DEFAULT_END_TOLERANCE_M,
                                     nonnegative=True)
+    # ~start_at: p2p_nav_core.control.trajectory.START_AT (first, nearest)
     start_at = params.string('start_at', 'first', choices=START_AT, lower=True)
     corner_angle_rad = params.number('corner_angle_rad', DEFAULT_CORNER_ANGLE_RAD, lo=0.0,
                                      hi=3.0)

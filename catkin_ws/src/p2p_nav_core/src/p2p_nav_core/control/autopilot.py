@@ -135,9 +135,12 @@ class Autopilot:
         # point is asked with the authors' pose (their odometry_source, for the twin of
         # their runs): the last fix, not the estimate, on the single-precision UTM grid of
         # their Eigen::MatrixXf filter (p2p_nav_core.geo.geodesy.Float32Utm), and the
-        # IMU's heading. Their filter's Q = I against the fix's centimetre R made its gain
+        # heading as corrected (the IMU's yaw without the heading-bias estimator, as their
+        # robot drove). Their filter's Q = I against the fix's centimetre R made its gain
         # 1: its position was the last fix, neither predicted to its stamp's present nor
         # moved by the 2 mm per 5 ms cycle of dead reckoning that single precision lost.
+        # They had no gate either: a fix the gate rejects is still the pose asked with,
+        # while the stop rules keep following the gated estimate.
         self.authors_pose = bool(authors_pose)
         self._float32 = (None, None)    # (frame, its Float32Utm)
         self.pivot, self.fix_policy, self.heading_bias = pivot, fix_policy, heading_bias

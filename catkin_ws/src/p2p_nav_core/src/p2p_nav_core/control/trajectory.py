@@ -276,8 +276,9 @@ class PointTracker:
     d_switch and stagnation rules (0: no limit; 1: the authors' point_creator).
     ``authors_axes``: :meth:`update` returns eq. 1 in the authors' axes
     (:func:`authors_axes`; False: the paper's). ``start_at``: ``'first'`` starts at point 0;
-    ``'nearest'`` locks on (:meth:`lock_on`) at the first :meth:`lock_on_first_call`, which
-    point_creator and the ROS-free loop both make before each :meth:`update`.
+    ``'nearest'`` locks on (:meth:`lock_on`) at the first call after creation or
+    :meth:`reset`: :meth:`lock_on_first_call`, which :meth:`update` makes itself and
+    point_creator makes first to log the LockOn.
     """
 
     def __init__(self, points_xy, arrlength=DEFAULT_ARRLENGTH, d_switch=DEFAULT_D_SWITCH_M,
@@ -292,7 +293,6 @@ class PointTracker:
             raise ValueError(f'start_at must be one of {", ".join(START_AT)}, got '
                              f'{start_at!r}')
         self.start_at = start_at
-        self._lock_pending = start_at == 'nearest'
         if isinstance(max_advance_per_call, bool) or \
                 int(max_advance_per_call) != max_advance_per_call or max_advance_per_call < 0:
             raise ValueError(f'max_advance_per_call must be an integer >= 0 (points; 0 = no '
@@ -329,7 +329,8 @@ class PointTracker:
         self.reset()
 
     def reset(self):
-        """Back to the first point of the track."""
+        """Back to the first point of the track (start_at ``nearest``: locks on again)."""
+        self._lock_pending = self.start_at == 'nearest'
         self._index = 0
         self._complete = False
         self._same = 0
@@ -339,8 +340,9 @@ class PointTracker:
     def lock_on_first_call(self, x, y, theta):
         """With start_at ``nearest``, :meth:`lock_on` at the first call: (now, its LockOn).
 
-        ``now`` is True at that call only (its LockOn may be None: no point ahead); every
-        other call, and every call with start_at ``first``, returns (False, None)."""
+        ``now`` is True at the first call after creation or :meth:`reset` only (its LockOn
+        may be None: no point ahead); every other call, and every call with start_at
+        ``first``, returns (False, None)."""
         if not self._lock_pending:
             return False, None
         self._lock_pending = False
@@ -486,6 +488,8 @@ class PointTracker:
             raise ValueError(f'pose must be finite, got x={x}, y={y}, theta={theta}')
         if self._complete:
             raise TrackComplete('the last point of the track was already reached')
+        if self._lock_pending:
+            self.lock_on_first_call(x, y, theta)
         d = self._distance(x, y)
         first = self._index
         turned = (self._theta_prev is not None

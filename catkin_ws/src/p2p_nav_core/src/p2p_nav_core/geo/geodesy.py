@@ -8,6 +8,8 @@
   transverse Mercator projection centred on the datum with scale 1, so its axes point
   true east / true north at the datum (no UTM grid convergence) and its scale error is
   below 1e-8 within a kilometre.
+* :class:`Float32Utm` rounds map-frame positions to the single-precision UTM grid the
+  authors' filter held (for the twin of their runs).
 """
 from dataclasses import dataclass
 import functools
@@ -212,8 +214,9 @@ class Float32Utm:
     and the 2 mm each 5 ms cycle's prediction added were lost in the rounding. The errors
     eq. 1 gave them jumped with it, up to 0.25 m along the northing.
 
-    ``frame``: the :class:`LocalFrame`; ``zone``: the UTM zone (default: the datum's, as
-    the fix decides it; the authors hard-coded 31, the datum's zone in Belgium). Near the
+    ``frame``: the :class:`LocalFrame`; ``zone``: the UTM zone, a :class:`UtmZone` or a
+    northern zone's number (default: the datum's; the authors hard-coded 31, the datum's
+    zone on their Belgian field). Near the
     datum the map frame and the UTM grid differ by a rotation (the grid convergence) and a
     scale: the affine map fitted at the datum is within a millimetre of the projection
     within 100 m of it (tested), far below the grid, and costs no projection per cycle.
@@ -221,14 +224,18 @@ class Float32Utm:
 
     def __init__(self, frame, zone=None):
         lat0, lon0 = frame.datum_lat, frame.datum_lon
-        self.zone = zone if zone is not None else utm_zone(lat0, lon0)
+        if zone is None:
+            zone = utm_zone(lat0, lon0)
+        elif not isinstance(zone, UtmZone):
+            zone = UtmZone(int(zone), lat0 < 0.0)
+        self.zone = zone
         proj = UtmProjection(self.zone)
         step = 10.0                         # m: central differences over +-10 m
         pts = [(0.0, 0.0), (step, 0.0), (-step, 0.0), (0.0, step), (0.0, -step)]
         lat, lon = frame.to_geodetic(np.array([p[0] for p in pts]),
                                      np.array([p[1] for p in pts]))
         e, n = proj.forward(np.asarray(lat), np.asarray(lon))
-        self.origin = (float(e[0]), float(n[0]))
+        self.origin_m = (float(e[0]), float(n[0]))
         # d(easting, northing) / d(x, y): columns are x and y
         self._j = ((float(e[1] - e[2]) / (2 * step), float(e[3] - e[4]) / (2 * step)),
                    (float(n[1] - n[2]) / (2 * step), float(n[3] - n[4]) / (2 * step)))
@@ -239,7 +246,7 @@ class Float32Utm:
     def utm(self, x_m, y_m):
         """The (easting, northing) in metres of a map-frame position (the affine map)."""
         (a, b), (c, d) = self._j
-        return self.origin[0] + a * x_m + b * y_m, self.origin[1] + c * x_m + d * y_m
+        return self.origin_m[0] + a * x_m + b * y_m, self.origin_m[1] + c * x_m + d * y_m
 
     def round(self, x_m, y_m):
         """The map-frame position whose UTM easting and northing are the float32 ones."""

@@ -241,7 +241,6 @@ def run_loop(track_xy, start, settings=None, plant_params=None, gps_params=None,
 
     def point(x, y, theta):
         """point_creator's GetPoint service."""
-        tracker.lock_on_first_call(x, y, theta)
         try:
             return tracker.update(x, y, theta)
         except TrackComplete as done:

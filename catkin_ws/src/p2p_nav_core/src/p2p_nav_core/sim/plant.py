@@ -11,10 +11,12 @@ Plant (:class:`DiffDrivePlant`), integrated at a fixed step ``step_s``:
    ``dac_max``, a negative value drives the wheel backwards. Alternatively a body twist
    (``set_twist``) gives the wheel speeds through :func:`kinematics.wheel_speeds`, capped
    at the fit's top speed.
-   Each side has its own offset (two drivers, two DAC channels): the left fit's offset
+   A DAC command (not a body twist) meets each side's own offset (two drivers, two DAC
+   channels): the left fit's offset
    is ``dac_offset + dac_offset_mismatch / 2``, the right one's
    ``dac_offset - dac_offset_mismatch / 2`` (positive: at the same DAC value the right
-   wheel runs faster, by ``dac_offset_mismatch / dac_gain_per_mps`` m/s at any speed).
+   wheel runs faster, by ``dac_offset_mismatch / dac_gain_per_mps`` m/s wherever both
+   wheels are out of the dead band).
 2. motor gain mismatch: the left motor runs at ``1 - motor_gain_mismatch_frac / 2``, the
    right one at ``1 + motor_gain_mismatch_frac / 2`` of the commanded speed (positive:
    the right side is faster, so the robot curves to the left). With the offset mismatch
@@ -179,7 +181,7 @@ class DiffDrivePlant:
 
     # -- commands ---------------------------------------------------------------------
 
-    def dac_to_speed(self, dac_value, side=0):
+    def dac_to_speed(self, dac_value, side):
         """Signed wheel speed (m/s) a DAC value asks for, before gain mismatch and lag.
 
         ``side``: 0 the left wheel, 1 the right one (their offsets differ by
