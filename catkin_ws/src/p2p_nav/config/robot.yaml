@@ -94,6 +94,7 @@ odometry_source:
   pivot_enter_rad: 1.0       # turn in place when |theta_e| exceeds this; 0 = never [rad] (57 deg)
   pivot_exit_rad: 0.15       # ... until |theta_e| is below this; the rest is the controller's [rad] (8.6 deg)
   pivot_omega_radps: 1.0     # the pivot's turn rate: wheels -/+ 0.23 m/s on the 0.46 m track, above the dead band of 0.17 m/s [rad/s]
+  pivot_max_omega_radps: 2.0 # a pivot that stalls (the gyro under a quarter of the rate for 1 s: a dead band the fit does not know) raises its rate by 0.5 rad/s per s up to this, and keeps the rate that turned it; = pivot_omega_radps: no ramp [rad/s]
   heading_bias_time_constant_s: 20.0   # the IMU heading bias is estimated from the GPS course while driving (chords of >= 1 m of RTK-fixed, accepted fixes against the IMU yaw averaged over them by distance, p2p_nav_core/estimation/heading_bias.py) with this time constant, and removed; 0 = trust the IMU heading [s]
   heading_bias_max_rad: 0.35 # cap of that estimate: a larger IMU error is a calibration to redo (scripts/heading_check) [rad] (20 deg)
 

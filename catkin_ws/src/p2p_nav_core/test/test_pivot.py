@@ -98,3 +98,44 @@ def test_leaving_a_corner_arms_a_pivot_above_the_exit():
     q.arm()
     assert q.update(0.1) is None
     assert q.update(0.5) is None
+
+
+def test_a_stalled_pivot_ramps_its_rate_until_it_turns_then_keeps_it():
+    p = PivotTurn(1.0, 0.15, 1.0, 2.0)
+    # standing (gyro 0): 1 rad/s for the first STALL_S = 1 s after the first slow cycle
+    for k in range(21):                 # 0.0 .. 1.0 s at 20 Hz
+        assert p.update(1.5, 0.05 * k, 0.0) == pytest.approx(1.0)
+    assert not p.ramping
+    # then +0.5 rad/s per second: 1.5 s later 1.75 rad/s
+    for k in range(21, 51):
+        rate = p.update(1.5, 0.05 * k, 0.0)
+    assert rate == pytest.approx(1.0 + 0.5 * (0.05 * 50 - 1.0))
+    assert p.ramping
+    # it turns (the gyro 0.8 rad/s > a quarter of 1.75): the rate stays, also later
+    assert p.update(1.4, 2.55, 0.8) == pytest.approx(rate)
+    assert p.update(1.3, 5.0, 0.8) == pytest.approx(rate)
+    # the ceiling: stalled for long, at most max_omega_radps
+    for k in range(200):
+        top = p.update(1.2, 5.05 + 0.05 * k, 0.0)
+    assert top == pytest.approx(2.0)
+    # the pivot ends below the exit: the next one starts at 1 rad/s again
+    assert p.update(0.1, 20.0, 0.0) is None
+    assert p.update(-1.5, 20.05, 0.0) == pytest.approx(-1.0) and not p.ramping
+
+
+def test_a_pivot_that_turns_never_ramps_and_a_turn_the_wrong_way_is_a_stall():
+    p = PivotTurn(1.0, 0.15, 1.0, 2.0)
+    for k in range(100):                # the gyro at 0.8 of the rate: no ramp
+        assert p.update(-1.5, 0.05 * k, -0.8) == pytest.approx(-1.0)
+    q = PivotTurn(1.0, 0.15, 1.0, 2.0)
+    for k in range(60):                 # turning at 0.8 rad/s, but the other way
+        rate = q.update(-1.5, 0.05 * k, 0.8)
+    assert q.ramping and rate < -1.0
+    # no ramp without the gyro, and none with max_omega_radps = omega_radps
+    r = PivotTurn(1.0, 0.15, 1.0, 1.0)
+    s = PivotTurn()
+    for k in range(100):
+        assert r.update(1.5, 0.05 * k, 0.0) == pytest.approx(1.0)
+        assert s.update(1.5) == pytest.approx(1.0)
+    with pytest.raises(ValueError, match='pivot_max_omega_radps'):
+        PivotTurn(1.0, 0.15, 1.0, 0.5)

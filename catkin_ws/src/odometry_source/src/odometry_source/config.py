@@ -12,7 +12,8 @@ from dataclasses import dataclass
 
 from p2p_nav_core.control import make_controller
 from p2p_nav_core.control.pivot import (DEFAULT_ENTER_RAD, DEFAULT_EXIT_RAD,
-                                        DEFAULT_OMEGA_RADPS, PivotTurn)
+                                        DEFAULT_MAX_OMEGA_RADPS, DEFAULT_OMEGA_RADPS,
+                                        PivotTurn)
 from p2p_nav_core.control.speed import (DEFAULT_CURVATURE_PREVIEW_S, DEFAULT_END_DECEL_MPS2,
                                         DEFAULT_END_SPEED_MPS, DEFAULT_MAX_LATERAL_ACCEL_MPS2,
                                         DEFAULT_MAX_TURN_RATE_RADPS)
@@ -71,10 +72,11 @@ class OdometryConfig:
     # (p2p_nav_core.geo.geodesy.Float32Utm: 0.5 m of northing on their field), the IMU yaw
     authors_pose: bool = False
     # turning in place (p2p_nav_core.control.pivot): above this |theta_e| (rad, 0 = never),
-    # down to this one, at this rate (rad/s)
+    # down to this one, at this rate (rad/s), raised up to the last one when it stalls
     pivot_enter_rad: float = DEFAULT_ENTER_RAD
     pivot_exit_rad: float = DEFAULT_EXIT_RAD
     pivot_omega_radps: float = DEFAULT_OMEGA_RADPS
+    pivot_max_omega_radps: float = DEFAULT_MAX_OMEGA_RADPS
     # the IMU heading bias from the GPS course (p2p_nav_core.estimation.heading_bias):
     # its time constant (s, 0 = not estimated) and its cap (rad)
     heading_bias_time_constant_s: float = DEFAULT_TIME_CONSTANT_S
@@ -128,9 +130,11 @@ def read_config(params):
     fault_injection = params.boolean('fault_injection', False)
     pivot = {k: params.number(k, d) for k, d in (
         ('pivot_enter_rad', DEFAULT_ENTER_RAD), ('pivot_exit_rad', DEFAULT_EXIT_RAD),
-        ('pivot_omega_radps', DEFAULT_OMEGA_RADPS))}
+        ('pivot_omega_radps', DEFAULT_OMEGA_RADPS),
+        ('pivot_max_omega_radps', DEFAULT_MAX_OMEGA_RADPS))}
     try:
-        PivotTurn(pivot['pivot_enter_rad'], pivot['pivot_exit_rad'], pivot['pivot_omega_radps'])
+        PivotTurn(pivot['pivot_enter_rad'], pivot['pivot_exit_rad'], pivot['pivot_omega_radps'],
+                  pivot['pivot_max_omega_radps'])
     except ValueError as e:
         raise ParamError(f'~{e}') from None
     policy = {k: params.string(k, d, choices=ACTIONS) for k, d in (

@@ -171,7 +171,8 @@ class OdometrySourceNode:
                               f'DAC dead band of the authors\' fit ({dead_band_mps:.2f} m/s): '
                               f'a straight wheel command that slow does not turn the wheels')
         self.gate = gate
-        self.pivot = PivotTurn(cfg.pivot_enter_rad, cfg.pivot_exit_rad, cfg.pivot_omega_radps)
+        self.pivot = PivotTurn(cfg.pivot_enter_rad, cfg.pivot_exit_rad, cfg.pivot_omega_radps,
+                               cfg.pivot_max_omega_radps)
         self.heading_bias = (HeadingBiasEstimator(cfg.heading_bias_time_constant_s,
                                                   max_bias_rad=cfg.heading_bias_max_rad)
                              if cfg.heading_bias_time_constant_s > 0.0 else None)

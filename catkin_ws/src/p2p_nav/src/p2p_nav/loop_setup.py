@@ -98,6 +98,7 @@ def setup(track_file, seed=1, overrides=None, robot_yaml=ROBOT_YAML, sim_yaml=SI
         curvature_preview_s=od_cfg.curvature_preview_s,
         pivot_enter_rad=od_cfg.pivot_enter_rad, pivot_exit_rad=od_cfg.pivot_exit_rad,
         pivot_omega_radps=od_cfg.pivot_omega_radps,
+        pivot_max_omega_radps=od_cfg.pivot_max_omega_radps,
         heading_bias_time_constant_s=od_cfg.heading_bias_time_constant_s,
         heading_bias_max_rad=od_cfg.heading_bias_max_rad,
         antenna_x_m=od_cfg.antenna_x_m, antenna_y_m=od_cfg.antenna_y_m,

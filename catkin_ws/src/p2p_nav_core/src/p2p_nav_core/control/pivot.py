@@ -12,6 +12,11 @@ are driven fast enough to leave the dead band. :class:`PivotTurn` decides that:
 * while pivoting the command is v = 0 and omega = ``omega_radps`` towards the target: the
   wheels run at -/+ omega * track / 2 (0.23 m/s at 1 rad/s on the 0.46 m track, above the
   dead band; p2p_nav/test/test_defaults.py checks the configured value against the fit);
+* a pivot that stalls (the gyro shows less than ``STALL_FRACTION`` of the rate for
+  ``STALL_S``: the wheels are still in a dead band the fit does not know, static friction
+  on grass) raises its rate by ``RAMP_RADPS2`` until it turns, up to ``max_omega_radps``,
+  and keeps the rate that turned it for the rest of the pivot (the calibrated twin's dead
+  band of 0.24 m/s held a 1 rad/s pivot, wheels 0.23 m/s, standing until the fix timeout);
 * the turn direction is chosen when the pivot starts and kept, so a heading error near
   180 deg, whose sign flips with noise, does not reverse the turn half way; a pivot that
   overshoots (the error changed sign, within 90 deg) ends too.
@@ -30,6 +35,10 @@ import math
 DEFAULT_ENTER_RAD = 1.0         # 57 deg
 DEFAULT_EXIT_RAD = 0.15         # 8.6 deg
 DEFAULT_OMEGA_RADPS = 1.0
+DEFAULT_MAX_OMEGA_RADPS = 2.0   # the stall ramp's ceiling: wheels -/+ 0.46 m/s
+STALL_S = 1.0                   # a pivot turning slower than STALL_FRACTION of its rate
+STALL_FRACTION = 0.25           # for this long (s) has stalled (the motors' lag: 0.3 s) ...
+RAMP_RADPS2 = 0.5               # ... and its rate then rises by this much per second
 
 
 class PivotTurn:
@@ -37,20 +46,23 @@ class PivotTurn:
 
     ``enter_rad``: start a pivot above this |heading error| (rad, 0 = never pivot);
     ``exit_rad``: end it below this (rad, < enter_rad); ``omega_radps``: the pivot's turn
-    rate (rad/s, > 0).
+    rate (rad/s, > 0); ``max_omega_radps``: the stall ramp's ceiling (rad/s, at least
+    ``omega_radps``; equal: no ramp).
     """
 
     def __init__(self, enter_rad=DEFAULT_ENTER_RAD, exit_rad=DEFAULT_EXIT_RAD,
-                 omega_radps=DEFAULT_OMEGA_RADPS):
-        self.set_params(enter_rad, exit_rad, omega_radps)
+                 omega_radps=DEFAULT_OMEGA_RADPS, max_omega_radps=DEFAULT_MAX_OMEGA_RADPS):
+        self.set_params(enter_rad, exit_rad, omega_radps, max_omega_radps)
         self.reset()
 
-    def set_params(self, enter_rad, exit_rad, omega_radps):
-        """Change the thresholds and the rate; the state stays.
+    def set_params(self, enter_rad, exit_rad, omega_radps,
+                   max_omega_radps=DEFAULT_MAX_OMEGA_RADPS):
+        """Change the thresholds and the rates; the state stays.
 
         ValueError naming a bad one."""
         for name, v in (('pivot_enter_rad', enter_rad), ('pivot_exit_rad', exit_rad),
-                        ('pivot_omega_radps', omega_radps)):
+                        ('pivot_omega_radps', omega_radps),
+                        ('pivot_max_omega_radps', max_omega_radps)):
             if not (isinstance(v, (int, float)) and math.isfinite(v)):
                 raise ValueError(f'{name} must be a finite number, got {v!r}')
         if not 0.0 <= enter_rad <= math.pi:
@@ -60,19 +72,31 @@ class PivotTurn:
                              f'got {exit_rad}')
         if not omega_radps > 0.0:
             raise ValueError(f'pivot_omega_radps must be > 0, got {omega_radps}')
+        if not max_omega_radps >= omega_radps:
+            raise ValueError(f'pivot_max_omega_radps must be >= pivot_omega_radps '
+                             f'{omega_radps:g}, got {max_omega_radps}')
         self.enter_rad, self.exit_rad = float(enter_rad), float(exit_rad)
         self.omega_radps = float(omega_radps)
+        self.max_omega_radps = float(max_omega_radps)
 
     def reset(self):
         """No pivot in progress, none to resume (a new start)."""
         self._direction = 0.0
         self._resume = False
         self.resumed = False        # the last update resumed an interrupted pivot
+        self._end_pivot()
+
+    def _end_pivot(self):
+        self.rate_radps = self.omega_radps  # the rate of the pivot in progress (rad/s)
+        self.ramping = False        # the stall ramp raised it in this pivot
+        self._slow_since = None     # since when it turns slower than STALL_FRACTION (s)
+        self._ramp_from = self.omega_radps
 
     def interrupt(self):
         """A stop: no pivot now, but one in progress resumes after it (module doc)."""
         self._resume = self._resume or self.active
         self._direction = 0.0
+        self._end_pivot()
 
     def arm(self):
         """The target just left a corner: the next update pivots above ``exit_rad``.
@@ -87,10 +111,12 @@ class PivotTurn:
         """True while a pivot is in progress."""
         return self._direction != 0.0
 
-    def update(self, theta_e_rad):
+    def update(self, theta_e_rad, now_s=None, measured_omega_radps=None):
         """The pivot's turn rate (rad/s, CCW positive) for this heading error, or None.
 
-        None when the controller drives; also for a non-finite error (no pivot then)."""
+        None when the controller drives; also for a non-finite error (no pivot then).
+        ``now_s`` (s) and ``measured_omega_radps`` (the gyro, rad/s CCW) feed the stall
+        ramp (module doc); without them the rate stays ``omega_radps``."""
         if self.enter_rad == 0.0 or not math.isfinite(theta_e_rad):
             self.reset()
             return None
@@ -100,10 +126,29 @@ class PivotTurn:
             overshot = theta_e_rad * self._direction < 0.0 and abs(theta_e_rad) < math.pi / 2
             if abs(theta_e_rad) < self.exit_rad or overshot:
                 self._direction = 0.0
+                self._end_pivot()
                 return None
         elif abs(theta_e_rad) > (self.exit_rad if resume else self.enter_rad):
             self._direction = 1.0 if theta_e_rad > 0.0 else -1.0
             self.resumed = resume
+            self._end_pivot()
         else:
             return None
-        return self._direction * self.omega_radps
+        self._ramp(now_s, measured_omega_radps)
+        return self._direction * self.rate_radps
+
+    def _ramp(self, now_s, measured_omega_radps):
+        """The stall ramp (module doc): raise :attr:`rate_radps` while the robot stands."""
+        if now_s is None or measured_omega_radps is None or \
+                not (math.isfinite(now_s) and math.isfinite(measured_omega_radps)):
+            return
+        if measured_omega_radps * self._direction >= STALL_FRACTION * self.rate_radps:
+            self._slow_since = None             # it turns: keep the rate that turned it
+            return
+        if self._slow_since is None:
+            self._slow_since, self._ramp_from = now_s, self.rate_radps
+            return
+        over_s = now_s - self._slow_since - STALL_S
+        if over_s > 0.0 and self.rate_radps < self.max_omega_radps:
+            self.rate_radps = min(self.max_omega_radps, self._ramp_from + RAMP_RADPS2 * over_s)
+            self.ramping = True

@@ -37,7 +37,8 @@ from p2p_nav_core.control.autopilot import (Autopilot, CallFailed, GpsFix, GpsVe
 from p2p_nav_core.control.kinematics import WHEEL_TRACK_M, DacFit, dac_pair
 from p2p_nav_core.control.path import PathTracker
 from p2p_nav_core.control.pivot import (DEFAULT_ENTER_RAD, DEFAULT_EXIT_RAD,
-                                        DEFAULT_OMEGA_RADPS, PivotTurn)
+                                        DEFAULT_MAX_OMEGA_RADPS, DEFAULT_OMEGA_RADPS,
+                                        PivotTurn)
 from p2p_nav_core.control.speed import (DEFAULT_CURVATURE_PREVIEW_S, DEFAULT_END_DECEL_MPS2,
                                         DEFAULT_END_SPEED_MPS, DEFAULT_MAX_LATERAL_ACCEL_MPS2,
                                         DEFAULT_MAX_TURN_RATE_RADPS)
@@ -118,6 +119,7 @@ class LoopSettings:
     pivot_enter_rad: float = DEFAULT_ENTER_RAD
     pivot_exit_rad: float = DEFAULT_EXIT_RAD
     pivot_omega_radps: float = DEFAULT_OMEGA_RADPS
+    pivot_max_omega_radps: float = DEFAULT_MAX_OMEGA_RADPS
     heading_bias_time_constant_s: float = DEFAULT_TIME_CONSTANT_S
     heading_bias_max_rad: float = DEFAULT_MAX_BIAS_RAD
     antenna_x_m: float = 0.0
@@ -207,7 +209,8 @@ def run_loop(track_xy, start, settings=None, plant_params=None, gps_params=None,
             if cfg.heading_bias_time_constant_s > 0.0 else None)
     pilot = Autopilot(
         est, gate, make_controller(cfg.controller, **cfg.gains),
-        PivotTurn(cfg.pivot_enter_rad, cfg.pivot_exit_rad, cfg.pivot_omega_radps),
+        PivotTurn(cfg.pivot_enter_rad, cfg.pivot_exit_rad, cfg.pivot_omega_radps,
+                  cfg.pivot_max_omega_radps),
         FixTypePolicy(cfg.on_float, cfg.on_dgps, cfg.on_single, cfg.float_speed_mps,
                       cfg.fix_type_hold_s),
         bias, period_s=period, fix_timeout_s=cfg.fix_timeout_s,
