@@ -247,3 +247,21 @@ def test_drives_a_line_to_its_end():
         th += cmd[1] * 0.05
     assert why == 'track complete'
     assert x == pytest.approx(xy[-1][0], abs=0.15) and abs(y) < 0.05
+
+
+def test_a_stalled_turn_in_place_ramps_and_says_so():
+    # the target 86 deg to the left; the gyro shows no rotation: after STALL_S the rate
+    # rises above pivot_omega_radps, with a (throttled) warning naming the stall
+    p = pilot()
+    ahead = lambda *_: SimpleNamespace(x_e=0.0, y_e=1.0, theta_e=1.5)     # noqa: E731
+    t = _trusted(p, ahead)
+    cmds = []
+    for k in range(40):
+        t = 0.4 + 0.05 * k
+        cmds.append(p.cycle(t, FRAME, gps_fix(0.4 + 0.1 * (k // 2)), k % 2 == 0, None,
+                            heading(0.0, 0.0), ahead))
+    assert cmds[0] == ((0.0, 1.0), '')
+    (v, omega), why = cmds[-1]
+    assert why == '' and v == 0.0 and 1.2 < omega <= 2.0
+    warned = [text for level, text in p.log.lines if level == 'throttled pivot stalled']
+    assert warned and 'raising its rate up to 2 rad/s' in warned[0]

@@ -3,7 +3,7 @@ import math
 
 import pytest
 
-from p2p_nav_core.control.pivot import PivotTurn
+from p2p_nav_core.control.pivot import DEFAULT_MAX_OMEGA_RADPS, MAX_RAMP_STEP_S, PivotTurn
 
 
 def test_enters_above_the_threshold_and_leaves_below_the_exit():
@@ -102,25 +102,43 @@ def test_leaving_a_corner_arms_a_pivot_above_the_exit():
 
 def test_a_stalled_pivot_ramps_its_rate_until_it_turns_then_keeps_it():
     p = PivotTurn(1.0, 0.15, 1.0, 2.0)
-    # standing (gyro 0): 1 rad/s for the first STALL_S = 1 s after the first slow cycle
+    # standing (gyro 0): 1 rad/s until STALL_S = 1 s after the first slow cycle
     for k in range(21):                 # 0.0 .. 1.0 s at 20 Hz
-        assert p.update(1.5, 0.05 * k, 0.0) == pytest.approx(1.0)
-    assert not p.ramping
+        rate = p.update(1.5, 0.05 * k, 0.0)
+    assert rate == pytest.approx(1.0) and p.stalled and not p.ramping
     # then +0.5 rad/s per second: 1.5 s later 1.75 rad/s
     for k in range(21, 51):
         rate = p.update(1.5, 0.05 * k, 0.0)
-    assert rate == pytest.approx(1.0 + 0.5 * (0.05 * 50 - 1.0))
+    assert rate == pytest.approx(1.0 + 0.5 * 1.5)
     assert p.ramping
     # it turns (the gyro 0.8 rad/s > a quarter of 1.75): the rate stays, also later
-    assert p.update(1.4, 2.55, 0.8) == pytest.approx(rate)
+    assert p.update(1.4, 2.55, 0.8) == pytest.approx(rate) and not p.stalled
     assert p.update(1.3, 5.0, 0.8) == pytest.approx(rate)
-    # the ceiling: stalled for long, at most max_omega_radps
+    # stalled again for long: at most max_omega_radps
     for k in range(200):
         top = p.update(1.2, 5.05 + 0.05 * k, 0.0)
-    assert top == pytest.approx(2.0)
-    # the pivot ends below the exit: the next one starts at 1 rad/s again
+    assert top == pytest.approx(2.0) and p.stalled
+    # the pivot ends below the exit; the next one starts at the rate that turned the
+    # robot (1.75 rad/s), clockwise
     assert p.update(0.1, 20.0, 0.0) is None
-    assert p.update(-1.5, 20.05, 0.0) == pytest.approx(-1.0) and not p.ramping
+    assert p.update(-1.5, 20.05, 0.0) == pytest.approx(-1.75) and not p.ramping
+
+
+def test_a_stop_keeps_the_rate_and_restarts_the_stall_count():
+    p = PivotTurn(1.0, 0.15, 1.0, 2.0)
+    for k in range(41):                 # 2 s standing: 1 s of ramp, 1.5 rad/s
+        rate = p.update(-1.5, 0.05 * k, 0.0)
+    assert rate == pytest.approx(-1.5)
+    p.interrupt()                       # a lost fix: the pivot resumes after it
+    assert p.update(-1.4, 10.0, 0.0) == pytest.approx(-1.5)       # its rate, no jump
+    assert p.resumed and not p.stalled                           # the stall counts afresh
+    assert p.update(-1.4, 10.5, 0.0) == pytest.approx(-1.5)
+    # a gap of seconds between cycles ramps by at most 0.5 * MAX_RAMP_STEP_S
+    assert p.update(-1.4, 11.0, 0.0) == pytest.approx(-1.5)
+    assert p.update(-1.4, 16.0, 0.0) == pytest.approx(-1.5 - 0.5 * MAX_RAMP_STEP_S)
+    # a gyro that reads NaN (or none) does not ramp
+    for k in range(40):
+        assert p.update(-1.4, 16.05 + 0.05 * k, math.nan) == pytest.approx(-1.6)
 
 
 def test_a_pivot_that_turns_never_ramps_and_a_turn_the_wrong_way_is_a_stall():
@@ -139,3 +157,6 @@ def test_a_pivot_that_turns_never_ramps_and_a_turn_the_wrong_way_is_a_stall():
         assert s.update(1.5) == pytest.approx(1.0)
     with pytest.raises(ValueError, match='pivot_max_omega_radps'):
         PivotTurn(1.0, 0.15, 1.0, 0.5)
+    # without a ceiling given, a rate above the default ceiling is its own ceiling
+    assert PivotTurn(1.0, 0.15, 2.5).max_omega_radps == 2.5
+    assert PivotTurn().max_omega_radps == DEFAULT_MAX_OMEGA_RADPS

@@ -37,11 +37,11 @@ import time
 import numpy as np
 
 from p2p_nav_core.control.base import ControlInput, controller_dt
+from p2p_nav_core.control.pivot import STALL_S
 from p2p_nav_core.control.speed import (DEFAULT_CURVATURE_PREVIEW_S, DEFAULT_END_DECEL_MPS2,
                                         DEFAULT_END_SPEED_MPS, DEFAULT_MAX_LATERAL_ACCEL_MPS2,
                                         DEFAULT_MAX_TURN_RATE_RADPS, approach_speed,
                                         curvature_speed, limit_speed)
-from p2p_nav_core.control.pivot import STALL_S
 from p2p_nav_core.control.trajectory import paper_axes
 from p2p_nav_core.estimation.estimator import DEFAULT_FIX_TIMEOUT_S, Fix, Heading, Velocity
 from p2p_nav_core.estimation.fix_policy import NAVSAT_FIX_TYPES
@@ -290,13 +290,17 @@ class Autopilot:
         if self._last_corner is not None and corner != self._last_corner:
             self.pivot.arm()                    # (also from one corner straight to the next)
         self._last_corner = corner
-        was_pivoting, was_ramping = self.pivot.active, self.pivot.ramping
+        was_pivoting = self.pivot.active
         turn = self.pivot.update(err.theta_e, now_s, ang.omega)
         if turn is not None:
-            if self.pivot.ramping and not was_ramping:
-                self.log.warn(f'odometry_source: the turn in place stalls (gyro '
-                              f'{ang.omega:+.2f} rad/s for {STALL_S:g} s): raising its rate '
-                              f'up to {self.pivot.max_omega_radps:g} rad/s')
+            if self.pivot.stalled:
+                at_max = self.pivot.rate_radps >= self.pivot.max_omega_radps
+                self.log.warn_throttle(
+                    'pivot stalled', 10.0,
+                    f'odometry_source: the turn in place stalls (gyro {ang.omega:+.2f} rad/s '
+                    f'for {STALL_S:g} s at {turn:+.2f} rad/s): ' +
+                    ('at pivot_max_omega_radps, the wheels do not turn the robot' if at_max
+                     else f'raising its rate up to {self.pivot.max_omega_radps:g} rad/s'))
             if not was_pivoting:
                 why = ('the turn resumed after a stop' if self.pivot.resumed else
                        f'> {math.degrees(self.pivot.enter_rad):.0f} deg')

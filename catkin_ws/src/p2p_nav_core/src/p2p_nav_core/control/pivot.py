@@ -14,9 +14,12 @@ are driven fast enough to leave the dead band. :class:`PivotTurn` decides that:
   dead band; p2p_nav/test/test_defaults.py checks the configured value against the fit);
 * a pivot that stalls (the gyro shows less than ``STALL_FRACTION`` of the rate for
   ``STALL_S``: the wheels are still in a dead band the fit does not know, static friction
-  on grass) raises its rate by ``RAMP_RADPS2`` until it turns, up to ``max_omega_radps``,
-  and keeps the rate that turned it for the rest of the pivot (the calibrated twin's dead
-  band of 0.24 m/s held a 1 rad/s pivot, wheels 0.23 m/s, standing until the fix timeout);
+  on grass) raises its rate by ``RAMP_RADPS2`` per second until it turns, up to
+  ``max_omega_radps``; the rate that turned it is kept through a stop and is where later
+  pivots start (the ground's friction does not change from one corner to the next; the
+  calibrated twin's dead band of 0.24 m/s held a 1 rad/s pivot, wheels 0.23 m/s, standing
+  until the fix timeout). A pivot stalled at the ceiling keeps trying (the stop rules
+  still hold) and the autopilot warns;
 * the turn direction is chosen when the pivot starts and kept, so a heading error near
   180 deg, whose sign flips with noise, does not reverse the turn half way; a pivot that
   overshoots (the error changed sign, within 90 deg) ends too.
@@ -35,10 +38,15 @@ import math
 DEFAULT_ENTER_RAD = 1.0         # 57 deg
 DEFAULT_EXIT_RAD = 0.15         # 8.6 deg
 DEFAULT_OMEGA_RADPS = 1.0
-DEFAULT_MAX_OMEGA_RADPS = 2.0   # the stall ramp's ceiling: wheels -/+ 0.46 m/s
-STALL_S = 1.0                   # a pivot turning slower than STALL_FRACTION of its rate
-STALL_FRACTION = 0.25           # for this long (s) has stalled (the motors' lag: 0.3 s) ...
-RAMP_RADPS2 = 0.5               # ... and its rate then rises by this much per second
+DEFAULT_MAX_OMEGA_RADPS = 2.0   # the stall ramp's ceiling (rad/s): wheels -/+ 0.46 m/s
+# The stall ramp's fixed constants: a pivot whose gyro shows less than STALL_FRACTION of
+# its rate for STALL_S (s; the motors' lag is 0.3 s) has stalled; its rate then rises by
+# RAMP_RADPS2 (rad/s per s), by at most RAMP_RADPS2 * MAX_RAMP_STEP_S (s) per update (a
+# cycle late by seconds does not jump the rate to the ceiling).
+STALL_S = 1.0
+STALL_FRACTION = 0.25
+RAMP_RADPS2 = 0.5
+MAX_RAMP_STEP_S = 0.2
 
 
 class PivotTurn:
@@ -47,19 +55,23 @@ class PivotTurn:
     ``enter_rad``: start a pivot above this |heading error| (rad, 0 = never pivot);
     ``exit_rad``: end it below this (rad, < enter_rad); ``omega_radps``: the pivot's turn
     rate (rad/s, > 0); ``max_omega_radps``: the stall ramp's ceiling (rad/s, at least
-    ``omega_radps``; equal: no ramp).
+    ``omega_radps``; equal: no ramp; None: the larger of DEFAULT_MAX_OMEGA_RADPS and
+    ``omega_radps``).
     """
 
     def __init__(self, enter_rad=DEFAULT_ENTER_RAD, exit_rad=DEFAULT_EXIT_RAD,
-                 omega_radps=DEFAULT_OMEGA_RADPS, max_omega_radps=DEFAULT_MAX_OMEGA_RADPS):
+                 omega_radps=DEFAULT_OMEGA_RADPS, max_omega_radps=None):
+        self._learned_radps = 0.0   # the rate that turned a stalled pivot (rad/s; 0: none)
         self.set_params(enter_rad, exit_rad, omega_radps, max_omega_radps)
         self.reset()
 
-    def set_params(self, enter_rad, exit_rad, omega_radps,
-                   max_omega_radps=DEFAULT_MAX_OMEGA_RADPS):
+    def set_params(self, enter_rad, exit_rad, omega_radps, max_omega_radps=None):
         """Change the thresholds and the rates; the state stays.
 
-        ValueError naming a bad one."""
+        ``max_omega_radps`` None: the larger of DEFAULT_MAX_OMEGA_RADPS and
+        ``omega_radps``. ValueError naming a bad one."""
+        if max_omega_radps is None and isinstance(omega_radps, (int, float)):
+            max_omega_radps = max(DEFAULT_MAX_OMEGA_RADPS, omega_radps)
         for name, v in (('pivot_enter_rad', enter_rad), ('pivot_exit_rad', exit_rad),
                         ('pivot_omega_radps', omega_radps),
                         ('pivot_max_omega_radps', max_omega_radps)):
@@ -84,19 +96,26 @@ class PivotTurn:
         self._direction = 0.0
         self._resume = False
         self.resumed = False        # the last update resumed an interrupted pivot
-        self._end_pivot()
+        self._start_pivot()
 
-    def _end_pivot(self):
-        self.rate_radps = self.omega_radps  # the rate of the pivot in progress (rad/s)
-        self.ramping = False        # the stall ramp raised it in this pivot
-        self._slow_since = None     # since when it turns slower than STALL_FRACTION (s)
-        self._ramp_from = self.omega_radps
+    def _start_pivot(self):
+        """The stall ramp's state at the start of a pivot: the rate that turned the last."""
+        self.rate_radps = min(self.max_omega_radps,      # this pivot's rate (rad/s)
+                              max(self.omega_radps, self._learned_radps))
+        self.ramping = False        # the stall ramp is raising it in this pivot
+        self._restart_stall()
+
+    def _restart_stall(self):
+        """Count the stall afresh (a stop: the robot stood for another reason)."""
+        self.stalled = False        # turning slower than STALL_FRACTION for STALL_S
+        self._slow_since_s = None   # since when it turns slower than that (s)
+        self._last_s = None         # the time of the last update with a gyro reading (s)
 
     def interrupt(self):
-        """A stop: no pivot now, but one in progress resumes after it (module doc)."""
+        """A stop: no pivot now, but one in progress resumes after it, at its rate."""
         self._resume = self._resume or self.active
         self._direction = 0.0
-        self._end_pivot()
+        self._restart_stall()
 
     def arm(self):
         """The target just left a corner: the next update pivots above ``exit_rad``.
@@ -126,12 +145,12 @@ class PivotTurn:
             overshot = theta_e_rad * self._direction < 0.0 and abs(theta_e_rad) < math.pi / 2
             if abs(theta_e_rad) < self.exit_rad or overshot:
                 self._direction = 0.0
-                self._end_pivot()
                 return None
         elif abs(theta_e_rad) > (self.exit_rad if resume else self.enter_rad):
             self._direction = 1.0 if theta_e_rad > 0.0 else -1.0
             self.resumed = resume
-            self._end_pivot()
+            if not resume:
+                self._start_pivot()
         else:
             return None
         self._ramp(now_s, measured_omega_radps)
@@ -141,14 +160,22 @@ class PivotTurn:
         """The stall ramp (module doc): raise :attr:`rate_radps` while the robot stands."""
         if now_s is None or measured_omega_radps is None or \
                 not (math.isfinite(now_s) and math.isfinite(measured_omega_radps)):
+            self._last_s = None
             return
+        step_s = 0.0 if self._last_s is None else min(max(now_s - self._last_s, 0.0),
+                                                      MAX_RAMP_STEP_S)
+        self._last_s = now_s
         if measured_omega_radps * self._direction >= STALL_FRACTION * self.rate_radps:
-            self._slow_since = None             # it turns: keep the rate that turned it
+            self._slow_since_s = None           # it turns: keep the rate that turned it
+            self.stalled = False
+            if self.ramping:
+                self._learned_radps = self.rate_radps
             return
-        if self._slow_since is None:
-            self._slow_since, self._ramp_from = now_s, self.rate_radps
-            return
-        over_s = now_s - self._slow_since - STALL_S
+        if self._slow_since_s is None:
+            self._slow_since_s = now_s
+        over_s = now_s - self._slow_since_s - STALL_S      # stalled for this long (s)
+        self.stalled = over_s >= 0.0
         if over_s > 0.0 and self.rate_radps < self.max_omega_radps:
-            self.rate_radps = min(self.max_omega_radps, self._ramp_from + RAMP_RADPS2 * over_s)
+            self.rate_radps = min(self.max_omega_radps,
+                                  self.rate_radps + RAMP_RADPS2 * min(step_s, over_s))
             self.ramping = True
