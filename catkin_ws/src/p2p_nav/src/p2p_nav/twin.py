@@ -13,6 +13,7 @@ and scores the twin's fixes exactly as ``evaluate_run`` scores a field log
 (:func:`p2p_nav_core.runs.run.evaluate_run`, the ends trimmed where the positions do not
 project onto the track), plus the dominant wavelength of that error.
 """
+import dataclasses
 from dataclasses import dataclass
 import functools
 import json
@@ -64,6 +65,14 @@ AUTHORS_SOFTWARE = {'odometry_source': {'heading_bias_time_constant_s': 0.0,
 # point_creator takes the nearest point ahead (start_at nearest), not point 0 behind the
 # robot, which would turn the twin round for a detour the field robot never drove.
 FROM_LOG = {'point_creator': {'start_at': 'nearest'}}
+
+# A run predicted from its log is abandoned after this many times the log's duration (its
+# fixes at LOG_RATE_HZ), at least MIN_TIME_CAP_S: a twin that slow is not the robot of the
+# log, and a twin that stalls would drive the loop to its 600 s timeout, 9 s of CPU a run,
+# a third of the fit's time. Such a run is unfinished, as a stalled one is.
+TIME_CAP_FACTOR = 3.0
+MIN_TIME_CAP_S = 60.0
+LOG_RATE_HZ = 10.0
 
 STAT_KEYS = ('max_abs_error_m', 'rms_error_m', 'p95_abs_error_m', 'wavelength_m', 'fix_step_m')
 
@@ -188,6 +197,9 @@ def _prepare(track_file, start_log, over_json):
         fx, ly = gps.antenna_offset_m, gps.antenna_offset_left_m
         c, s = math.cos(th), math.sin(th)
         start = (ax - (fx * c - ly * s), ay - (fx * s + ly * c), th)
+        duration_s = len(load_log(start_log).latlon) / LOG_RATE_HZ
+        settings = dataclasses.replace(settings, max_time_s=min(
+            settings.max_time_s, max(MIN_TIME_CAP_S, TIME_CAP_FACTOR * duration_s)))
     track = np.asarray(read_track(track_file), dtype=float)
     for shared in (xy, track):      # shared by the seeds: a change would raise, not leak
         shared.setflags(write=False)
