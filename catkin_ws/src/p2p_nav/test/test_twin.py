@@ -246,10 +246,21 @@ def test_the_authors_axes_must_be_set_on_both_nodes():
     assert T.AUTHORS_SOFTWARE['point_creator']['authors_axes'] is True
 
 
-def test_the_authors_pose_reaches_the_loop_and_the_twin_drives_with_it():
+def test_the_authors_pose_reaches_the_loop():
     from p2p_nav import loop_setup
     settings = loop_setup.setup(LINE, 1, None)[2]
     assert settings.authors_pose is False                # robot.yaml: today's filter
     settings = loop_setup.setup(LINE, 1, {'odometry_source': {'authors_pose': True}})[2]
     assert settings.authors_pose is True
-    assert T.AUTHORS_SOFTWARE['odometry_source']['authors_pose'] is True
+    # the fit with it predicted the held-out runs worse: kept as an option, not in the twin
+    assert 'authors_pose' not in T.AUTHORS_SOFTWARE['odometry_source']
+
+
+def test_a_run_from_its_log_is_abandoned_at_three_times_the_log():
+    # line1.1's log: its fixes at 10 Hz; the loop gives up at 3 times that (at least 60 s)
+    n = len(load_log(LOG).latlon)
+    over = json.dumps({'fake_robot': {}}, sort_keys=True)
+    settings = T._prepare(LINE, LOG, over)[2]
+    assert settings.max_time_s == pytest.approx(max(60.0, 3.0 * n / 10.0))
+    assert settings.max_time_s < 600.0
+    assert T._prepare(LINE, None, over)[2].max_time_s == 600.0     # sim.launch's start

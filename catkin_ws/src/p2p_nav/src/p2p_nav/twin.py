@@ -53,11 +53,12 @@ TWIN_YAML = os.path.join(PACKAGE, 'config', 'twin_field.yaml')
 # * their odometry_source asked point_creator with the last fix, not a prediction (its
 #   Kalman gain was 1), held in an Eigen::MatrixXf, UTM in single precision: on a grid
 #   of 0.0625 m east and 0.5 m north, with the IMU's yaw (odometry_source authors_pose,
-#   p2p_nav_core.geo.geodesy.Float32Utm).
+#   p2p_nav_core.geo.geodesy.Float32Utm). Not set here: the fit with it predicted the
+#   held-out runs worse (4 of 10 against 5, docs/twin.md "Tried, and not kept").
 # Everything else of config/robot.yaml is the paper's algorithm or acts only at the ends
 # of the track, which the evaluation trims.
 AUTHORS_SOFTWARE = {'odometry_source': {'heading_bias_time_constant_s': 0.0,
-                                        'authors_axes': True, 'authors_pose': True},
+                                        'authors_axes': True},
                     'point_creator': {'authors_axes': True}}
 
 # A run started from its log starts where the log does, with the robot on its way: the
@@ -281,9 +282,6 @@ PARAMETERS = (
     TwinParameter('dac_deadband', 0.0, 40.0, 'counts',
                   'static friction: up to 40 counts (0.1 m/s of the authors\' fit) more '
                   'than the fit\'s own zero'),
-    TwinParameter('dac_offset_mismatch', -10.0, 10.0, 'counts',
-                  'two drivers on two DAC channels, each trimmed by hand: the offsets of '
-                  'their set-value inputs differ by up to 10 counts (0.024 m/s)'),
     TwinParameter('dac_gain_per_mps', 380.0, 465.0, 'counts/(m/s)',
                   'the true DAC-to-speed slope within +-10 % of the authors\' tachometer '
                   'fit (421.3)'),
