@@ -169,3 +169,4 @@ def test_float32_utm_takes_a_zone_number():
     assert Float32Utm(frame, 31).zone == UtmZone(31, False)
     # the neighbouring zone's grid: another easting, the same 0.5 m of northing
     assert Float32Utm(frame, 32).origin_m[0] < 200000.0
+    assert np.spacing(np.float32(Float32Utm(frame, 32).origin_m[1])) == 0.5

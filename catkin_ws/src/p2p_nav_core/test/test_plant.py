@@ -64,7 +64,8 @@ def test_dac_deadband_cap_and_reverse():
 
 
 def test_the_offset_mismatch_splits_the_fit_between_the_wheels():
-    # offset -71.43 -/+ 2 counts: left (80 + 69.43) / 421.3, right (80 + 73.43) / 421.3
+    # offset -71.43 +/- 2 counts (left +, right -): left (80 + 69.43) / 421.3, right
+    # (80 + 73.43) / 421.3
     p = DiffDrivePlant(PlantParams(dac_offset_mismatch=4.0, motor_time_constant_s=0.0,
                                    slip_frac=0.0, turn_slip_frac=0.0))
     assert p.dac_to_speed(80, 0) == pytest.approx(149.43 / 421.3)

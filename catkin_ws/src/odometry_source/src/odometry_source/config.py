@@ -9,6 +9,7 @@ The controller and its gains are read the same way at start-up and live
 that the controller accepts, or the change is refused naming it.
 """
 from dataclasses import dataclass
+import math
 
 from p2p_nav_core.control import make_controller
 from p2p_nav_core.control.pivot import (DEFAULT_ENTER_RAD, DEFAULT_EXIT_RAD,
@@ -130,8 +131,12 @@ def read_config(params):
     fault_injection = params.boolean('fault_injection', False)
     pivot = {k: params.number(k, d) for k, d in (
         ('pivot_enter_rad', DEFAULT_ENTER_RAD), ('pivot_exit_rad', DEFAULT_EXIT_RAD),
-        ('pivot_omega_radps', DEFAULT_OMEGA_RADPS),
-        ('pivot_max_omega_radps', DEFAULT_MAX_OMEGA_RADPS))}
+        ('pivot_omega_radps', DEFAULT_OMEGA_RADPS))}
+    # the stall ramp's ceiling: by default the larger of its own and the pivot's rate
+    omega = pivot['pivot_omega_radps']
+    pivot['pivot_max_omega_radps'] = params.number(
+        'pivot_max_omega_radps', max(DEFAULT_MAX_OMEGA_RADPS, omega)
+        if isinstance(omega, (int, float)) and math.isfinite(omega) else DEFAULT_MAX_OMEGA_RADPS)
     try:
         PivotTurn(pivot['pivot_enter_rad'], pivot['pivot_exit_rad'], pivot['pivot_omega_radps'],
                   pivot['pivot_max_omega_radps'])

@@ -31,7 +31,6 @@ LIVE = {
 }
 
 
-
 def read_live(params):
     """The live parameters ({name: value}) read with ``params``, within their bounds."""
     out = {}

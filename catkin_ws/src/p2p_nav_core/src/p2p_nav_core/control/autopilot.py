@@ -133,7 +133,7 @@ class Autopilot:
         # point's errors are in the authors' axes (p2p_nav_core.control.trajectory
         # .authors_axes: x_e to the right, y_e ahead): point_creator's ~authors_axes
         self.authors_axes = bool(authors_axes)
-        # point is asked with the authors' pose (their odometry_source, for the twin of
+        # point is asked with the authors' pose (their odometry_source, to reproduce
         # their runs): the last fix, not the estimate, on the single-precision UTM grid of
         # their Eigen::MatrixXf filter (p2p_nav_core.geo.geodesy.Float32Utm), and the
         # heading as corrected (the IMU's yaw without the heading-bias estimator, as their

@@ -18,7 +18,7 @@ are driven fast enough to leave the dead band. :class:`PivotTurn` decides that:
   ``max_omega_radps``; the rate that turned it is kept through a stop and is where later
   pivots start (the ground's friction does not change from one corner to the next; the
   calibrated twin's dead band of 0.24 m/s held a 1 rad/s pivot, wheels 0.23 m/s, standing
-  until the fix timeout). A pivot stalled at the ceiling keeps trying (the stop rules
+  to the run's 600 s timeout). A pivot stalled at the ceiling keeps trying (the stop rules
   still hold) and the autopilot warns;
 * the turn direction is chosen when the pivot starts and kept, so a heading error near
   180 deg, whose sign flips with noise, does not reverse the turn half way; a pivot that
@@ -40,9 +40,10 @@ DEFAULT_EXIT_RAD = 0.15         # 8.6 deg
 DEFAULT_OMEGA_RADPS = 1.0
 DEFAULT_MAX_OMEGA_RADPS = 2.0   # the stall ramp's ceiling (rad/s): wheels -/+ 0.46 m/s
 # The stall ramp's fixed constants: a pivot whose gyro shows less than STALL_FRACTION of
-# its rate for STALL_S (s; the motors' lag is 0.3 s) has stalled; its rate then rises by
-# RAMP_RADPS2 (rad/s per s), by at most RAMP_RADPS2 * MAX_RAMP_STEP_S (s) per update (a
-# cycle late by seconds does not jump the rate to the ceiling).
+# its rate for STALL_S (s; the twin's motor lag is 0.29 s, sim.yaml's 0.2 s) has stalled;
+# its rate then rises by RAMP_RADPS2 (rad/s per s), by at most RAMP_RADPS2 *
+# MAX_RAMP_STEP_S (s) per update (a cycle late by seconds does not jump the rate to the
+# ceiling).
 STALL_S = 1.0
 STALL_FRACTION = 0.25
 RAMP_RADPS2 = 0.5
@@ -135,7 +136,8 @@ class PivotTurn:
 
         None when the controller drives; also for a non-finite error (no pivot then).
         ``now_s`` (s) and ``measured_omega_radps`` (the gyro, rad/s CCW) feed the stall
-        ramp (module doc); without them the rate stays ``omega_radps``."""
+        ramp (module doc); without them the rate does not ramp (it starts at ``omega_radps``
+        or at the rate a stalled pivot learned)."""
         if self.enter_rad == 0.0 or not math.isfinite(theta_e_rad):
             self.reset()
             return None

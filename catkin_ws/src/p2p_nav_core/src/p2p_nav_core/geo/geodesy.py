@@ -9,7 +9,7 @@
   true east / true north at the datum (no UTM grid convergence) and its scale error is
   below 1e-8 within a kilometre.
 * :class:`Float32Utm` rounds map-frame positions to the single-precision UTM grid the
-  authors' filter held (for the twin of their runs).
+  authors' filter held (to reproduce their runs).
 """
 from dataclasses import dataclass
 import functools
@@ -215,11 +215,11 @@ class Float32Utm:
     eq. 1 gave them jumped with it, up to 0.25 m along the northing.
 
     ``frame``: the :class:`LocalFrame`; ``zone``: the UTM zone, a :class:`UtmZone` or a
-    northern zone's number (default: the datum's; the authors hard-coded 31, the datum's
-    zone on their Belgian field). Near the
-    datum the map frame and the UTM grid differ by a rotation (the grid convergence) and a
-    scale: the affine map fitted at the datum is within a millimetre of the projection
-    within 100 m of it (tested), far below the grid, and costs no projection per cycle.
+    zone number in the datum's hemisphere (default: the datum's; the authors hard-coded 31,
+    the datum's zone on their Belgian field). Near the datum the map frame and the UTM
+    grid differ by a rotation (the grid convergence) and a scale: the affine map fitted at
+    the datum is within a millimetre of the projection within 100 m of it (tested), far
+    below the grid, and costs no projection per cycle.
     """
 
     def __init__(self, frame, zone=None):
@@ -230,15 +230,15 @@ class Float32Utm:
             zone = UtmZone(int(zone), lat0 < 0.0)
         self.zone = zone
         proj = UtmProjection(self.zone)
-        step = 10.0                         # m: central differences over +-10 m
-        pts = [(0.0, 0.0), (step, 0.0), (-step, 0.0), (0.0, step), (0.0, -step)]
+        step_m = 10.0                       # central differences over +-10 m
+        pts = [(0.0, 0.0), (step_m, 0.0), (-step_m, 0.0), (0.0, step_m), (0.0, -step_m)]
         lat, lon = frame.to_geodetic(np.array([p[0] for p in pts]),
                                      np.array([p[1] for p in pts]))
         e, n = proj.forward(np.asarray(lat), np.asarray(lon))
         self.origin_m = (float(e[0]), float(n[0]))
         # d(easting, northing) / d(x, y): columns are x and y
-        self._j = ((float(e[1] - e[2]) / (2 * step), float(e[3] - e[4]) / (2 * step)),
-                   (float(n[1] - n[2]) / (2 * step), float(n[3] - n[4]) / (2 * step)))
+        self._j = ((float(e[1] - e[2]) / (2 * step_m), float(e[3] - e[4]) / (2 * step_m)),
+                   (float(n[1] - n[2]) / (2 * step_m), float(n[3] - n[4]) / (2 * step_m)))
         (a, b), (c, d) = self._j
         det = a * d - b * c
         self._inv = ((d / det, -b / det), (-c / det, a / det))
