@@ -165,9 +165,17 @@ def field_scores(run):
     return score(track, load_log(run.log_file).latlon, run.name)
 
 
+@functools.lru_cache(maxsize=32)
+def _log_latlon(log_file):
+    """A log's fixes (N, 2 lat/lon), read once per process: its start and its duration."""
+    latlon = load_log(log_file).latlon
+    latlon.setflags(write=False)
+    return latlon
+
+
 def log_start(log_file, frame):
     """The antenna's start (x m, y m, theta rad) in ``frame`` from a log's first fixes."""
-    latlon = load_log(log_file).latlon
+    latlon = _log_latlon(log_file)
     try:
         return start_from_fixes(frame.points_to_local(latlon))
     except TwinError as e:
@@ -198,7 +206,7 @@ def _prepare(track_file, start_log, over_json):
         fx, ly = gps.antenna_offset_m, gps.antenna_offset_left_m
         c, s = math.cos(th), math.sin(th)
         start = (ax - (fx * c - ly * s), ay - (fx * s + ly * c), th)
-        duration_s = len(load_log(start_log).latlon) / LOG_RATE_HZ
+        duration_s = len(_log_latlon(start_log)) / LOG_RATE_HZ
         settings = dataclasses.replace(settings, max_time_s=min(
             settings.max_time_s, max(MIN_TIME_CAP_S, TIME_CAP_FACTOR * duration_s)))
     track = np.asarray(read_track(track_file), dtype=float)
