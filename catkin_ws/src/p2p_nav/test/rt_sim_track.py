@@ -21,7 +21,10 @@ evaluate_run --field) is at least min_coverage, every swath and turn was driven 
 path's sections reach the last one), and every swath's cross-track error after 1 m of
 settling is at most max_swath_error_m; the closed loop, when loop_agreement_rel and
 loop_agreement_abs_m are set: the ROS-free loop on the same parameters and seed gives the
-same max and RMS within that share of the graph's or that many metres.
+same max and RMS within that share of the graph's or that many metres; with loop_band_seeds
+N as well, the graph's max and RMS lie instead inside the band of the loop's over seeds
+1..N, widened by that share and those metres (for a plant so sensitive that a fix reaching
+odometry_source a cycle later makes the graph's run another draw: the calibrated twin).
 """
 import math
 import sys
@@ -195,7 +198,8 @@ class SimTrack(unittest.TestCase):
         """The ROS-free closed loop (p2p_nav_core.sim.closed_loop) on this run's own
         parameters (read back from the parameter server) and seed gives the same max and
         RMS as the graph, within loop_agreement_rel of the graph's or loop_agreement_abs_m,
-        whichever is larger."""
+        whichever is larger; with loop_band_seeds, the graph's lie inside the loop's band
+        over those seeds, widened the same way."""
         if not rospy.has_param('~loop_agreement_rel'):
             self.skipTest('loop_agreement_rel not set')
         self.assertTrue(self.ended)
@@ -203,19 +207,37 @@ class SimTrack(unittest.TestCase):
         nodes = ('fake_robot', 'point_creator', 'odometry_source', 'drive_controller',
                  'imu_driver', 'reach_rs_driver')
         over = {n: rospy.get_param(n, {}) for n in nodes}
-        summary, _ = loop_setup.run(over['fake_robot']['track_file'],
-                                    int(over['fake_robot'].get('seed', 0)), over)
-        self.assertTrue(summary['finished'], f'the closed loop did not finish: {summary}')
+        track, seed = over['fake_robot']['track_file'], int(over['fake_robot'].get('seed', 0))
+        band_seeds = int(param('loop_band_seeds', 0))
+        seeds = sorted(set(range(1, band_seeds + 1)) | {seed})
+        loops = {}
+        for s in seeds:
+            summary, _ = loop_setup.run(track, s, over)
+            self.assertTrue(summary['finished'], f'the closed loop (seed {s}) did not finish: '
+                                                 f'{summary}')
+            loops[s] = dict(summary['cross_track'], time_s=summary['time_s'])
         rel, abs_m = float(param('loop_agreement_rel')), float(param('loop_agreement_abs_m'))
-        graph, loop = self.rec.summary['cross_track'], summary['cross_track']
-        print('MEASURED graph / closed loop: max %.4f / %.4f m, RMS %.4f / %.4f m, time '
-              '%s / %s s' % (graph['max_abs_error_m'], loop['max_abs_error_m'],
-                             graph['rms_error_m'], loop['rms_error_m'],
-                             self.rec.summary['time_s'], summary['time_s']), flush=True)
+        graph, loop = self.rec.summary['cross_track'], loops[seed]
+        print('MEASURED graph / closed loop (seed %d): max %.4f / %.4f m, RMS %.4f / %.4f m, '
+              'time %s / %s s' % (seed, graph['max_abs_error_m'], loop['max_abs_error_m'],
+                                  graph['rms_error_m'], loop['rms_error_m'],
+                                  self.rec.summary['time_s'], loop['time_s']), flush=True)
         for key in ('max_abs_error_m', 'rms_error_m'):
-            self.assertLessEqual(abs(loop[key] - graph[key]), max(rel * graph[key], abs_m),
-                                 f'{key}: graph {graph[key]}, closed loop {loop[key]}')
-
+            if not band_seeds:
+                self.assertLessEqual(abs(loop[key] - graph[key]),
+                                     max(rel * graph[key], abs_m),
+                                     f'{key}: graph {graph[key]}, closed loop {loop[key]}')
+                continue
+            values = [loops[s][key] for s in seeds]
+            low = min(min(values) * (1 - rel), min(values) - abs_m)
+            high = max(max(values) * (1 + rel), max(values) + abs_m)
+            print(f'MEASURED {key}: graph {graph[key]:.4f}, the loop over seeds 1-{band_seeds} '
+                  f'{min(values):.4f}-{max(values):.4f} (median {np.median(values):.4f}), '
+                  f'band {low:.4f}-{high:.4f}', flush=True)
+            self.assertTrue(low <= graph[key] <= high,
+                            f'{key}: graph {graph[key]:.4f} outside {low:.4f}-{high:.4f}, the '
+                            f'closed loop over seeds 1-{band_seeds} ({min(values):.4f}-'
+                            f'{max(values):.4f}) widened by {rel:.0%} or {abs_m} m')
 
 if __name__ == '__main__':
     rostest.rosrun(PKG, 'sim_track_check', SimTrack, sys.argv)
