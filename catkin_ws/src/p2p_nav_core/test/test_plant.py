@@ -116,6 +116,27 @@ def test_slip_reduces_speed_and_turn_rate():
     assert steady(prm, 100, 100).v_mps == pytest.approx(0.366216, abs=1e-6)
 
 
+def test_turn_deadband_takes_a_constant_off_the_turn_rate():
+    # dead band 0.1 rad/s after turn slip 0.2: one wheel still (0, 100) turns at
+    # 0.8 * 0.406907 / 0.46 - 0.1 = 0.607665 rad/s, the mirror image at -0.607665; DAC
+    # (100, 102) asks 0.8 * (2 / 421.3) / 0.46 = 0.008256 rad/s: below the band, no turn,
+    # and the speed is that of the wheels; a pivot (-100, +100) with pivot slip 0.25 loses
+    # the band first: (0.8 * 1.769161 - 0.1) * 0.75 = 0.986497 rad/s.
+    prm = PlantParams(motor_time_constant_s=0.0, turn_slip_frac=0.2, turn_deadband_radps=0.1)
+    assert steady(prm, 0, 100).omega_radps == pytest.approx(0.607665, abs=1e-5)
+    assert steady(prm, 100, 0).omega_radps == pytest.approx(-0.607665, abs=1e-5)
+    nearly = steady(prm, 100, 102)
+    assert nearly.omega_radps == 0.0
+    assert nearly.theta_rad == 0.0
+    assert nearly.v_mps == pytest.approx(0.5 * (0.406907 + 102 / 421.3 + 71.43 / 421.3),
+                                         abs=1e-5)
+    pivot = PlantParams(motor_time_constant_s=0.0, turn_slip_frac=0.2, pivot_slip_frac=0.25,
+                        turn_deadband_radps=0.1)
+    assert steady(pivot, -100, 100).omega_radps == pytest.approx(0.986497, abs=1e-5)
+    with pytest.raises(ValueError, match='turn_deadband_radps'):
+        PlantParams(turn_deadband_radps=-0.01)
+
+
 def test_pivot_slip_only_when_the_wheels_turn_in_opposite_directions():
     # pivot_slip 0.25 on top of turn slip 0.2: a pure pivot (-100, +100) turns at
     # 0.75 * 0.8 * 1.769161 = 1.061497 rad/s; one wheel still (0, 100): no pivot loss,

@@ -32,6 +32,11 @@ Plant (:class:`DiffDrivePlant`), integrated at a fixed step ``step_s``:
    sideways) loses a further ``pivot_slip_frac`` of omega, in proportion to how opposite
    the wheels are: ``omega *= 1 - pivot_slip_frac * max(0, -w_l w_r) / max(w_l^2, w_r^2)``
    (the whole of it for w_l = -w_r, none with one wheel still or both forward).
+   The four wheels resist a turn: the tyres must skid sideways before the body yaws, so a
+   skid-steer platform on grass answers a small wheel-speed difference with no turn at
+   all. ``turn_deadband_radps`` (Coulomb yaw friction) takes that much off the turn rate
+   above, towards zero: ``omega = sign(omega) max(|omega| - turn_deadband, 0)`` (before the
+   pivot loss; 0 by default: no dead band).
 5. pose of the turning centre integrated along the exact arc of each step.
 
 Sensors: :class:`GpsModel` (antenna offset, Gauss-Markov position noise per fix quality,
@@ -105,12 +110,14 @@ class PlantParams:
     slip_frac: float = 0.0
     turn_slip_frac: float = 0.0
     pivot_slip_frac: float = 0.0
+    turn_deadband_radps: float = 0.0
 
     def __post_init__(self):
         for name in ('step_s', 'wheel_track_m', 'dac_gain_per_mps', 'dac_offset',
                      'dac_deadband', 'dac_offset_mismatch', 'motor_time_constant_s',
                      'motor_gain_mismatch_frac',
-                     'slip_frac', 'turn_slip_frac', 'pivot_slip_frac'):
+                     'slip_frac', 'turn_slip_frac', 'pivot_slip_frac',
+                     'turn_deadband_radps'):
             _finite(name, getattr(self, name))
         _check(self.step_s > 0, 'step_s', self.step_s, '> 0')
         _check(self.wheel_track_m > 0, 'wheel_track_m', self.wheel_track_m, '> 0')
@@ -124,6 +131,8 @@ class PlantParams:
                'in [0, 1)')
         _check(0.0 <= self.pivot_slip_frac < 1.0, 'pivot_slip_frac', self.pivot_slip_frac,
                'in [0, 1)')
+        _check(self.turn_deadband_radps >= 0, 'turn_deadband_radps', self.turn_deadband_radps,
+               '>= 0')
         self.fit()  # validates gain and dac_max
 
     def fit(self):
@@ -222,6 +231,8 @@ class DiffDrivePlant:
         v = keep * 0.5 * (self._w[0] + self._w[1])
         wl, wr = self._w
         om = keep * (1.0 - self.p.turn_slip_frac) * (wr - wl) / self.p.wheel_track_m
+        if self.p.turn_deadband_radps:
+            om = math.copysign(max(abs(om) - self.p.turn_deadband_radps, 0.0), om)
         if self.p.pivot_slip_frac and wl * wr < 0.0:
             om *= 1.0 - self.p.pivot_slip_frac * (-wl * wr) / max(wl * wl, wr * wr)
         self._x, self._y, th1 = unicycle_arc(self._x, self._y, self._th, v, om, dt)
