@@ -9,12 +9,11 @@ The controller and its gains are read the same way at start-up and live
 that the controller accepts, or the change is refused naming it.
 """
 from dataclasses import dataclass
-import math
 
 from p2p_nav_core.control import make_controller
 from p2p_nav_core.control.pivot import (DEFAULT_ENTER_RAD, DEFAULT_EXIT_RAD,
                                         DEFAULT_MAX_OMEGA_RADPS, DEFAULT_OMEGA_RADPS,
-                                        PivotTurn)
+                                        PivotTurn, default_max_omega_radps)
 from p2p_nav_core.control.speed import (DEFAULT_CURVATURE_PREVIEW_S, DEFAULT_END_DECEL_MPS2,
                                         DEFAULT_END_SPEED_MPS, DEFAULT_MAX_LATERAL_ACCEL_MPS2,
                                         DEFAULT_MAX_TURN_RATE_RADPS)
@@ -132,11 +131,8 @@ def read_config(params):
     pivot = {k: params.number(k, d) for k, d in (
         ('pivot_enter_rad', DEFAULT_ENTER_RAD), ('pivot_exit_rad', DEFAULT_EXIT_RAD),
         ('pivot_omega_radps', DEFAULT_OMEGA_RADPS))}
-    # the stall ramp's ceiling: by default the larger of its own and the pivot's rate
-    omega = pivot['pivot_omega_radps']
     pivot['pivot_max_omega_radps'] = params.number(
-        'pivot_max_omega_radps', max(DEFAULT_MAX_OMEGA_RADPS, omega)
-        if isinstance(omega, (int, float)) and math.isfinite(omega) else DEFAULT_MAX_OMEGA_RADPS)
+        'pivot_max_omega_radps', default_max_omega_radps(pivot['pivot_omega_radps']))
     try:
         PivotTurn(pivot['pivot_enter_rad'], pivot['pivot_exit_rad'], pivot['pivot_omega_radps'],
                   pivot['pivot_max_omega_radps'])

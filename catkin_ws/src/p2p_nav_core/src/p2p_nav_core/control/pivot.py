@@ -39,6 +39,11 @@ DEFAULT_ENTER_RAD = 1.0         # 57 deg
 DEFAULT_EXIT_RAD = 0.15         # 8.6 deg
 DEFAULT_OMEGA_RADPS = 1.0
 DEFAULT_MAX_OMEGA_RADPS = 2.0   # the stall ramp's ceiling (rad/s): wheels -/+ 0.46 m/s
+
+
+def default_max_omega_radps(omega_radps):
+    """The stall ramp's ceiling when none is given: the larger of the default and the rate."""
+    return max(DEFAULT_MAX_OMEGA_RADPS, omega_radps)
 # The stall ramp's fixed constants: a pivot whose gyro shows less than STALL_FRACTION of
 # its rate for STALL_S (s; the twin's motor lag is 0.29 s, sim.yaml's 0.2 s) has stalled;
 # its rate then rises by RAMP_RADPS2 (rad/s per s), by at most RAMP_RADPS2 *
@@ -72,7 +77,7 @@ class PivotTurn:
         ``max_omega_radps`` None: the larger of DEFAULT_MAX_OMEGA_RADPS and
         ``omega_radps``. ValueError naming a bad one."""
         if max_omega_radps is None and isinstance(omega_radps, (int, float)):
-            max_omega_radps = max(DEFAULT_MAX_OMEGA_RADPS, omega_radps)
+            max_omega_radps = default_max_omega_radps(omega_radps)
         for name, v in (('pivot_enter_rad', enter_rad), ('pivot_exit_rad', exit_rad),
                         ('pivot_omega_radps', omega_radps),
                         ('pivot_max_omega_radps', max_omega_radps)):
