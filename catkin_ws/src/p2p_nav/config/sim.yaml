@@ -84,8 +84,8 @@ turn_slip_frac: 0.2
 # (sim/plant.py). 0.15: a 1 rad/s pivot command turns at 0.66 rad/s with turn_slip_frac.
 pivot_slip_frac: 0.15
 # Coulomb yaw friction of the four skidding tyres (rad/s): this much is taken off the turn
-# rate, towards zero, so a smaller wheel-speed difference does not turn the robot at all
-# (sim/plant.py). 0 = none.
+# rate, towards zero, so a wheel-speed difference that asks for less than this turn rate
+# does not turn the robot at all (sim/plant.py). 0 = none.
 turn_deadband_radps: 0.0
 
 # ---------------------------------------------------------------- GPS (Reach RTK)

@@ -209,7 +209,8 @@ class SimTrack(unittest.TestCase):
         over = {n: rospy.get_param(n, {}) for n in nodes}
         track, seed = over['fake_robot']['track_file'], int(over['fake_robot'].get('seed', 0))
         band_seeds = int(param('loop_band_seeds', 0))
-        seeds = sorted(set(range(1, band_seeds + 1)) | {seed})
+        band = list(range(1, band_seeds + 1))
+        seeds = sorted(set(band) | {seed})      # the run's own seed, for the comparison
         loops = {}
         for s in seeds:
             summary, _ = loop_setup.run(track, s, over)
@@ -228,7 +229,7 @@ class SimTrack(unittest.TestCase):
                                      max(rel * graph[key], abs_m),
                                      f'{key}: graph {graph[key]}, closed loop {loop[key]}')
                 continue
-            values = [loops[s][key] for s in seeds]
+            values = [loops[s][key] for s in band]
             low = min(min(values) * (1 - rel), min(values) - abs_m)
             high = max(max(values) * (1 + rel), max(values) + abs_m)
             print(f'MEASURED {key}: graph {graph[key]:.4f}, the loop over seeds 1-{band_seeds} '

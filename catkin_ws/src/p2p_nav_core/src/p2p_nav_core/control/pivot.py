@@ -40,10 +40,6 @@ DEFAULT_EXIT_RAD = 0.15         # 8.6 deg
 DEFAULT_OMEGA_RADPS = 1.0
 DEFAULT_MAX_OMEGA_RADPS = 2.0   # the stall ramp's ceiling (rad/s): wheels -/+ 0.46 m/s
 
-
-def default_max_omega_radps(omega_radps):
-    """The stall ramp's ceiling when none is given: the larger of the default and the rate."""
-    return max(DEFAULT_MAX_OMEGA_RADPS, omega_radps)
 # The stall ramp's fixed constants: a pivot whose gyro shows less than STALL_FRACTION of
 # its rate for STALL_S (s; the twin's motor lag is 0.29 s, sim.yaml's 0.2 s) has stalled;
 # its rate then rises by RAMP_RADPS2 (rad/s per s), by at most RAMP_RADPS2 *
@@ -53,6 +49,11 @@ STALL_S = 1.0
 STALL_FRACTION = 0.25
 RAMP_RADPS2 = 0.5
 MAX_RAMP_STEP_S = 0.2
+
+
+def default_max_omega_radps(omega_radps):
+    """The stall ramp's ceiling when none is given: the larger of the default and the rate."""
+    return max(DEFAULT_MAX_OMEGA_RADPS, omega_radps)
 
 
 class PivotTurn:
