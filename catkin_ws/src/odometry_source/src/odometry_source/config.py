@@ -11,7 +11,8 @@ that the controller accepts, or the change is refused naming it.
 from dataclasses import dataclass
 
 from p2p_nav_core.control import make_controller
-from p2p_nav_core.control.pivot import (DEFAULT_ENTER_RAD, DEFAULT_EXIT_RAD, DEFAULT_OMEGA_RADPS,
+from p2p_nav_core.control.pivot import (DEFAULT_ENTER_RAD, DEFAULT_EXIT_RAD,
+                                        DEFAULT_MAX_OMEGA_RADPS, DEFAULT_OMEGA_RADPS,
                                         PivotTurn, default_max_omega_radps)
 from p2p_nav_core.control.speed import (DEFAULT_CURVATURE_PREVIEW_S, DEFAULT_END_DECEL_MPS2,
                                         DEFAULT_END_SPEED_MPS, DEFAULT_MAX_LATERAL_ACCEL_MPS2,
@@ -75,7 +76,7 @@ class OdometryConfig:
     pivot_enter_rad: float = DEFAULT_ENTER_RAD
     pivot_exit_rad: float = DEFAULT_EXIT_RAD
     pivot_omega_radps: float = DEFAULT_OMEGA_RADPS
-    pivot_max_omega_radps: float = None     # None: pivot.default_max_omega_radps
+    pivot_max_omega_radps: float = DEFAULT_MAX_OMEGA_RADPS
     # the IMU heading bias from the GPS course (p2p_nav_core.estimation.heading_bias):
     # its time constant (s, 0 = not estimated) and its cap (rad)
     heading_bias_time_constant_s: float = DEFAULT_TIME_CONSTANT_S

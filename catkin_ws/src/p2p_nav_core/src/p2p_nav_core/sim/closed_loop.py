@@ -36,7 +36,8 @@ from p2p_nav_core.control.autopilot import (Autopilot, CallFailed, GpsFix, GpsVe
                                             TrackDone)
 from p2p_nav_core.control.kinematics import WHEEL_TRACK_M, DacFit, dac_pair
 from p2p_nav_core.control.path import PathTracker
-from p2p_nav_core.control.pivot import (DEFAULT_ENTER_RAD, DEFAULT_EXIT_RAD, DEFAULT_OMEGA_RADPS,
+from p2p_nav_core.control.pivot import (DEFAULT_ENTER_RAD, DEFAULT_EXIT_RAD,
+                                        DEFAULT_MAX_OMEGA_RADPS, DEFAULT_OMEGA_RADPS,
                                         PivotTurn)
 from p2p_nav_core.control.speed import (DEFAULT_CURVATURE_PREVIEW_S, DEFAULT_END_DECEL_MPS2,
                                         DEFAULT_END_SPEED_MPS, DEFAULT_MAX_LATERAL_ACCEL_MPS2,
@@ -118,7 +119,7 @@ class LoopSettings:
     pivot_enter_rad: float = DEFAULT_ENTER_RAD
     pivot_exit_rad: float = DEFAULT_EXIT_RAD
     pivot_omega_radps: float = DEFAULT_OMEGA_RADPS
-    pivot_max_omega_radps: float = None     # None: pivot.default_max_omega_radps
+    pivot_max_omega_radps: float = DEFAULT_MAX_OMEGA_RADPS
     heading_bias_time_constant_s: float = DEFAULT_TIME_CONSTANT_S
     heading_bias_max_rad: float = DEFAULT_MAX_BIAS_RAD
     antenna_x_m: float = 0.0
