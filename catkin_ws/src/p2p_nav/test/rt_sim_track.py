@@ -240,5 +240,6 @@ class SimTrack(unittest.TestCase):
                             f'closed loop over seeds 1-{band_seeds} ({min(values):.4f}-'
                             f'{max(values):.4f}) widened by {rel:.0%} or {abs_m} m')
 
+
 if __name__ == '__main__':
     rostest.rosrun(PKG, 'sim_track_check', SimTrack, sys.argv)
