@@ -159,18 +159,18 @@ def score(track_latlon, latlon, name='twin'):
             ev.errors_m, ev.along_m)
 
 
-def field_scores(run):
-    """:func:`score` of a field run's log."""
-    track = np.asarray(read_track(run.track_file), dtype=float)
-    return score(track, load_log(run.log_file).latlon, run.name)
-
-
 @functools.lru_cache(maxsize=32)
 def _log_latlon(log_file):
-    """A log's fixes (N, 2 lat/lon), read once per process: its start and its duration."""
+    """A log's fixes (N, 2 lat/lon), read once per process: its scores, start, duration."""
     latlon = load_log(log_file).latlon
     latlon.setflags(write=False)
     return latlon
+
+
+def field_scores(run):
+    """:func:`score` of a field run's log."""
+    track = np.asarray(read_track(run.track_file), dtype=float)
+    return score(track, _log_latlon(run.log_file), run.name)
 
 
 def log_start(log_file, frame):
