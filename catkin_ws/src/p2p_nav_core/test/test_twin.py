@@ -4,7 +4,8 @@ import math
 import numpy as np
 import pytest
 
-from p2p_nav_core.sim.twin import (LOSS_SPREAD_FLOOR, LOSS_WEIGHTS, UNFINISHED_LOSS,
+from p2p_nav_core.sim.twin import (LOSS_SPREAD_FLOOR, LOSS_SPREAD_FLOORS, LOSS_WEIGHTS,
+                                   PACE_SPREAD_FLOOR, UNFINISHED_LOSS,
                                    TwinError, TwinParameter, band, error_wavelength_m,
                                    fix_step_m, latin_hypercube, run_loss, speed_offset_fit,
                                    start_from_fixes)
@@ -100,13 +101,19 @@ def test_run_loss_of_a_twin_on_the_field_value_is_the_spread_term_only():
     field = {'rms_error_m': 0.1, 'max_abs_error_m': 0.3, 'wavelength_m': 5.0,
              'fix_step_m': 0.04}
     # one seed exactly on the field: each term w * log(floor) (the (x-m)^2 term is 0)
-    want = sum(LOSS_WEIGHTS.values()) * math.log(LOSS_SPREAD_FLOOR)
+    want = (sum(LOSS_WEIGHTS.values()) - LOSS_WEIGHTS['fix_step_m']) * math.log(
+        LOSS_SPREAD_FLOOR) + LOSS_WEIGHTS['fix_step_m'] * math.log(PACE_SPREAD_FLOOR)
     assert run_loss(_runs([0.1], [0.3], [5.0]), field) == pytest.approx(want)
     # twice too much RMS: + 1.0 * log(2)^2 / (2 floor^2)
     off = run_loss(_runs([0.2], [0.3], [5.0]), field)
     assert off - want == pytest.approx(math.log(2.0) ** 2 / (2 * LOSS_SPREAD_FLOOR ** 2))
     # a factor 2 too little costs the same as a factor 2 too much
     assert run_loss(_runs([0.05], [0.3], [5.0]), field) == pytest.approx(off)
+    # a pace 10 % too fast: 0.25 * log(1.1)^2 / (2 * 0.03^2) = 1.262 (its floor is 3 %, the
+    # error statistics' 15 %, where the same 10 % would cost 0.050)
+    assert LOSS_SPREAD_FLOORS['fix_step_m'] == 0.03
+    fast = run_loss(_runs([0.1], [0.3], [5.0], step=0.044), field)
+    assert fast - want == pytest.approx(1.262, abs=1e-3)
 
 
 def test_run_loss_prefers_a_band_that_covers_the_field_and_punishes_unfinished_runs():
@@ -129,7 +136,7 @@ def test_run_loss_leaves_out_what_the_field_run_does_not_tell():
     # the pace term alone, one seed exactly on it: 0.25 * log(spread) with no miss term
     logs = np.log([0.04, 0.04])
     pace = LOSS_WEIGHTS['fix_step_m'] * 0.5 * math.log(logs.var(ddof=1)
-                                                       + LOSS_SPREAD_FLOOR ** 2)
+                                                       + PACE_SPREAD_FLOOR ** 2)
     assert run_loss(runs, field) - without == pytest.approx(pace)
     assert without < UNFINISHED_LOSS
 

@@ -191,11 +191,18 @@ def band(values):
 # the weights of the terms of run_loss: RMS, max, wavelength and the robot's pace
 LOSS_WEIGHTS = {'rms_error_m': 1.0, 'max_abs_error_m': 0.5, 'wavelength_m': 0.25,
                 'fix_step_m': 0.25}
-# the spread over seeds that run_loss adds in quadrature (log units: 0.15 = 15 %)
+# the spread over seeds that run_loss adds in quadrature to each error statistic (log
+# units: 0.15 = 15 %)
 LOSS_SPREAD_FLOOR = 0.15
+# ... and to the pace: the twin's own spread of it over seeds is 2-3 %, the field's v_r 0.4
+# lines spread by 2 % (0.0408-0.0430 m per fix), so a 15 % floor would let the twin drive
+# 10 % too fast at no cost
+PACE_SPREAD_FLOOR = 0.03
+LOSS_SPREAD_FLOORS = dict({k: LOSS_SPREAD_FLOOR for k in LOSS_WEIGHTS},
+                          fix_step_m=PACE_SPREAD_FLOOR)
 # an unfinished seed: more than a finished run off by a factor of 100 on every statistic
-UNFINISHED_LOSS = (sum(LOSS_WEIGHTS.values()) * math.log(100.0) ** 2
-                   / (2.0 * LOSS_SPREAD_FLOOR ** 2))
+UNFINISHED_LOSS = sum(w * math.log(100.0) ** 2 / (2.0 * LOSS_SPREAD_FLOORS[k] ** 2)
+                      for k, w in LOSS_WEIGHTS.items())
 
 
 def run_loss(twin_runs, field):
@@ -204,7 +211,7 @@ def run_loss(twin_runs, field):
     ``twin_runs``: the twin's scores of the run, one dict per seed (max_abs_error_m,
     rms_error_m, wavelength_m, finished); ``field``: the field run's. For each statistic,
     the log of the twin's values over seeds is taken as normal, mean m and standard
-    deviation s (:data:`LOSS_SPREAD_FLOOR` added in quadrature, so that a few seeds that
+    deviation s (:data:`LOSS_SPREAD_FLOORS` added in quadrature, so that a few seeds that
     agree by chance do not make a tiny band), and the field's log value x costs
     (x - m)^2 / (2 s^2) + log s. So the fit wants the field inside the twin's band and the
     band no wider than the runs need: a twin that is right on average but never varies,
@@ -226,6 +233,7 @@ def run_loss(twin_runs, field):
             return UNFINISHED_LOSS
         logs = np.log(np.asarray(vals, dtype=float))
         m = float(logs.mean())
-        s2 = (float(logs.var(ddof=1)) if len(logs) > 1 else 0.0) + LOSS_SPREAD_FLOOR ** 2
+        s2 = ((float(logs.var(ddof=1)) if len(logs) > 1 else 0.0)
+              + LOSS_SPREAD_FLOORS[key] ** 2)
         loss += w * ((math.log(x) - m) ** 2 / (2.0 * s2) + 0.5 * math.log(s2))
     return loss
