@@ -160,6 +160,7 @@ class PathTracker:
                                                    - pl.points[-1])) < 1e-6:
             st[-1] = pl.length_m
         self.stop_stations = np.array(sorted(set(st)), dtype=float)
+        self._stops = self.stop_stations.tolist()      # for leg_for's scalar bisection
         bounds = np.concatenate([[0.0], self.stop_stations, [pl.length_m]])
         s = pl.stations
         # each vertex's leg: from the last stop before it to the first stop at or after it
@@ -176,6 +177,10 @@ class PathTracker:
         span = self._seg_mid[ia] - self._seg_mid[ib]
         turn = np.angle(np.exp(1j * (self._seg_heading[ia] - self._seg_heading[ib])))
         self._curvature = np.where(span > 0.0, turn / np.maximum(span, 1e-9), 0.0)
+        # the same as floats, for the scalar look-ups of every cycle (module doc of
+        # curvature_at); _abs_k for max_abs_curvature's slices
+        self._k = self._curvature.tolist()
+        self._abs_k = np.abs(self._curvature).tolist()
 
     def station_of(self, x_m, y_m, from_m=None):
         """The station (m) of the path's vertex nearest to (``x_m``, ``y_m``) (m).
@@ -215,10 +220,10 @@ class PathTracker:
         else:
             s = self.station_of(*target_xy, from_m=from_m)
             self._target_station = (tuple(target_xy), s)
-        ahead = self.stop_stations[self.stop_stations >= s - 1e-6]
-        behind = self.stop_stations[self.stop_stations < s - 1e-6]
-        return (float(behind[-1]) if len(behind) else 0.0,
-                float(ahead[0]) if len(ahead) else self.length_m)
+        # the first stop at or after the target (within a micrometre) and the one before
+        i = bisect.bisect_left(self._stops, s - 1e-6)
+        return (self._stops[i - 1] if i > 0 else 0.0,
+                self._stops[i] if i < len(self._stops) else self.length_m)
 
     def horizon_for(self, target_xy):
         """The station (m) of the stop the robot heads for (the end of :meth:`leg_for`)."""
@@ -257,18 +262,28 @@ class PathTracker:
     def curvature_at(self, station_m):
         """Curvature (1/m, left positive) at arc length ``station_m`` (m).
 
-        Interpolated between the vertices."""
+        Interpolated between the vertices, as numpy.interp does it (slope times the
+        offset from the vertex before, plus its value: the same float operations, so the
+        same result to the bit, tested) but without its dispatch, which cost more than the
+        look-up; the tracker asks for it three times a cycle."""
+        st, k = self._st, self._k
         s = min(max(float(station_m), 0.0), self.polyline.length_m)
-        return float(np.interp(s, self.polyline.stations, self._curvature))
+        j = bisect.bisect_right(st, s) - 1
+        if j >= len(st) - 1:
+            return k[-1]
+        if j < 0:
+            return k[0]
+        if st[j] == s:
+            return k[j]
+        return (k[j + 1] - k[j]) / (st[j + 1] - st[j]) * (s - st[j]) + k[j]
 
     def max_abs_curvature(self, from_m, to_m):
         """The largest |curvature| (1/m) between two arc lengths (m), ends included."""
         lo, hi = sorted((float(from_m), float(to_m)))
         # the vertices in [lo, hi]: a slice of the ascending stations
-        inside = np.abs(self._curvature[bisect.bisect_left(self._st, lo):
-                                        bisect.bisect_right(self._st, hi)])
+        inside = self._abs_k[bisect.bisect_left(self._st, lo):bisect.bisect_right(self._st, hi)]
         ends = max(abs(self.curvature_at(lo)), abs(self.curvature_at(hi)))
-        return float(max(inside.max(initial=0.0), ends))
+        return float(max(max(inside, default=0.0), ends))
 
     def point_at_distance(self, x_m, y_m, from_station_m, distance_m, until_m=math.inf):
         """The first path point beyond a station at a distance from a point (x, y in m).
@@ -349,7 +364,7 @@ class PathTracker:
         ahead: a point past a corner lands on the corner). Returns a :class:`Projection`; unlike
         :meth:`preview` it leaves the tracker's station alone.
         """
-        if not all(math.isfinite(v) for v in (x_m, y_m, station_m)):
+        if not (math.isfinite(x_m) and math.isfinite(y_m) and math.isfinite(station_m)):
             raise ValueError(f'point and station must be finite, got {x_m}, {y_m}, '
                              f'{station_m}')
         seg, t, w, dist = self._nearest(np.array([x_m, y_m]),
@@ -378,7 +393,7 @@ class PathTracker:
 
         ``floor_m``, ``horizon_m``: the leg the robot is on (:meth:`leg_for`): the robot is
         projected onto it alone, and the preview's look-ups stay short of its end."""
-        if not all(math.isfinite(v) for v in (x_m, y_m, theta_rad)):
+        if not (math.isfinite(x_m) and math.isfinite(y_m) and math.isfinite(theta_rad)):
             raise ValueError(f'pose must be finite, got {x_m}, {y_m}, {theta_rad}')
         pl = self.polyline
         q = np.array([x_m, y_m])

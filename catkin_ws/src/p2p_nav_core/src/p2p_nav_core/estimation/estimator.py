@@ -248,21 +248,28 @@ class PoseEstimator:
         if now_s == last_t:                     # the clock did not advance: that cycle's
             heading = None                      # heading is in already
         t0 = min([t for t, _, _ in new] + [now_s])
-        # the last cycle at or before t0: the state to start from
-        times = [t for t, _ in self._snaps]
-        i = max(0, bisect.bisect_right(times, t0) - 1)
-        start_t, start_state = self._snaps[i]
-        replay_cycles = times[i + 1:]
-        self._snaps = self._snaps[:i + 1]
-        self.kalman.restore(start_state)
-        # events after start_t in time order; at one instant: the measurements fused there
-        # before (re-applied), then the new ones (judged by the gate), then the cycle's
-        # snapshot, which holds everything fused up to its time
-        events = [(m[0], 0, 'old', m) for m in self._meas if m[0] > start_t]
-        events += [(t, 1, kind, msg) for t, kind, msg in new]
-        events += [(t, 2, 'snap', None) for t in replay_cycles]
-        events.sort(key=lambda e: (e[0], e[1]))
-        self._meas = [m for m in self._meas if m[0] <= start_t]
+        if t0 >= last_t:
+            # nothing to fuse before the estimate (the common cycle: no replay). The filter
+            # holds the last snapshot's state, and no measurement lies after it.
+            start_t = last_t
+            events = sorted(((t, 1, kind, msg) for t, kind, msg in new),
+                            key=lambda e: (e[0], e[1]))
+        else:
+            # the last cycle at or before t0: the state to start from
+            times = [t for t, _ in self._snaps]
+            i = max(0, bisect.bisect_right(times, t0) - 1)
+            start_t, start_state = self._snaps[i]
+            replay_cycles = times[i + 1:]
+            self._snaps = self._snaps[:i + 1]
+            self.kalman.restore(start_state)
+            # events after start_t in time order; at one instant: the measurements fused
+            # there before (re-applied), then the new ones (judged by the gate), then the
+            # cycle's snapshot, which holds everything fused up to its time
+            events = [(m[0], 0, 'old', m) for m in self._meas if m[0] > start_t]
+            events += [(t, 1, kind, msg) for t, kind, msg in new]
+            events += [(t, 2, 'snap', None) for t in replay_cycles]
+            events.sort(key=lambda e: (e[0], e[1]))
+            self._meas = [m for m in self._meas if m[0] <= start_t]
         t = start_t
         result = StepResult()
         for te, _, kind, item in events:
@@ -314,6 +321,8 @@ class PoseEstimator:
 
     def _command_at(self, t_s):
         """The command in effect at ``t_s`` and when it ends (the next command's time)."""
+        if self._cmds and t_s >= self._cmds[-1][0]:
+            return self._cmds[-1][1], float('inf')     # the latest: the common case
         times = [t for t, _ in self._cmds]
         j = bisect.bisect_right(times, t_s) - 1
         u = self._cmds[j][1] if j >= 0 else (0.0, 0.0)

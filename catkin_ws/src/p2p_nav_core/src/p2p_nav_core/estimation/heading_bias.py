@@ -108,7 +108,7 @@ class HeadingBiasEstimator:
 
     def add_heading(self, t_s, yaw_rad):
         """A raw IMU heading (rad, ENU) at ROS time ``t_s``."""
-        if not all(math.isfinite(v) for v in (t_s, yaw_rad)):
+        if not (math.isfinite(t_s) and math.isfinite(yaw_rad)):
             return
         h = self._headings
         if h and t_s <= h[-1][0]:
@@ -177,7 +177,7 @@ class HeadingBiasEstimator:
         Returns the bias measurement (rad) it gave, or None when it closed no chord that
         counts. A fix with ``sigma_m`` above :data:`MAX_FIX_SIGMA_M` (not RTK fixed) also drops
         the fixes before it: no chord spans it."""
-        if not all(math.isfinite(v) for v in (t_s, x_m, y_m)):
+        if not (math.isfinite(t_s) and math.isfinite(x_m) and math.isfinite(y_m)):
             return None
         f = self._fixes
         if not sigma_m <= MAX_FIX_SIGMA_M:

@@ -71,10 +71,10 @@ class Heading:
 
 def quaternion_problem(w, x, y, z, max_norm_error=DEFAULT_MAX_QUATERNION_NORM_ERROR):
     """``None`` for a usable quaternion, else a short reason why it is not."""
-    q = (w, x, y, z)
-    if not all(math.isfinite(c) for c in q):
+    if not (math.isfinite(w) and math.isfinite(x) and math.isfinite(y)
+            and math.isfinite(z)):
         return f'quaternion is not finite (w={w}, x={x}, y={y}, z={z})'
-    if all(c == 0.0 for c in q):
+    if w == 0.0 and x == 0.0 and y == 0.0 and z == 0.0:
         return 'quaternion is all zero (no orientation)'
     norm = math.sqrt(w * w + x * x + y * y + z * z)
     if abs(norm - 1.0) > max_norm_error:

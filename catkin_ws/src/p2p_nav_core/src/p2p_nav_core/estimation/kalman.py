@@ -109,7 +109,11 @@ def _finite(v):
 
     Without numpy's dispatch, which costs more than the check for the 2 to 6 values of a
     measurement."""
-    return all(math.isfinite(e) for e in v.tolist())
+    isfinite = math.isfinite
+    for e in v.tolist():
+        if not isfinite(e):
+            return False
+    return True
 
 
 def _check_model(model):
