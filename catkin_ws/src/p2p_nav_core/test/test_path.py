@@ -53,6 +53,26 @@ def test_curvature_of_an_arc_is_one_over_the_radius():
     assert cw.curvature_at(3.0) == pytest.approx(-0.5, rel=0.01)
 
 
+def test_curvature_look_ups_are_numpy_interp_to_the_bit():
+    # curvature_at interpolates as numpy.interp does, without its dispatch: the same
+    # floats at vertices, between them, at both ends and beyond them (clamped); the
+    # largest |curvature| of a span is the slice's and the two ends' largest
+    pts = np.vstack([arc(2.0), arc(2.0)[1:, ::-1] * [1.0, -1.0] + [0.0, 4.0]])
+    t = PathTracker(pts)
+    stations = np.concatenate([t.polyline.stations, np.random.default_rng(3).uniform(
+        -1.0, t.length_m + 1.0, 2000), [0.0, t.length_m]])
+    for s in stations:
+        want = float(np.interp(min(max(s, 0.0), t.length_m), t.polyline.stations,
+                               t._curvature))
+        assert t.curvature_at(s) == want
+    for lo, hi in ((0.0, t.length_m), (1.0, 1.3), (3.3, 3.31), (5.0, 2.0)):
+        a, b = sorted((lo, hi))
+        inside = t._curvature[(t.polyline.stations >= a) & (t.polyline.stations <= b)]
+        want = max(np.abs(inside).max(initial=0.0), abs(t.curvature_at(a)),
+                   abs(t.curvature_at(b)))
+        assert t.max_abs_curvature(lo, hi) == want
+
+
 def test_a_corner_is_its_angle_over_the_chord():
     pts = np.vstack([line(5.0), line(5.0)[1:, ::-1] + [5.0, 0.0]])   # east, then north
     t = PathTracker(pts, curvature_chord_m=0.5)
