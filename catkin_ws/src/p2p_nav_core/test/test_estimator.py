@@ -342,3 +342,21 @@ def test_antenna_offset_at_initialisation():
     assert (x, y) == pytest.approx((5.0, 4.7))          # heading north: 0.3 m behind the fix
     with pytest.raises(ValueError, match='antenna'):
         PoseEstimator('cv', antenna=(math.nan, 0.0))
+
+
+def test_a_cycle_that_raised_part_way_leaves_no_trace_in_the_next():
+    # the cycle at 0.55 predicts, then its heading (a NaN variance) is refused: the filter
+    # is left at 0.55 with no snapshot there. The next cycle starts again from the last
+    # snapshot (0.5), as if the failed one had never run.
+    est, ref = driving(), driving()
+    cycles(est, 0.0, 0.5)
+    cycles(ref, 0.0, 0.5)
+    with pytest.raises(ValueError):
+        est.step(0.55, None, False, None, Heading(0.0, math.nan, 0.0, 1e-6))
+    est.step(0.6, None, False, None, HEADING)
+    ref.step(0.6, None, False, None, HEADING)
+    assert np.array_equal(est.x, ref.x) and np.array_equal(est.P, ref.P)
+    # ... and the cycle after it, without a replay, continues from there
+    est.step(0.65, None, False, None, HEADING)
+    ref.step(0.65, None, False, None, HEADING)
+    assert np.array_equal(est.x, ref.x) and np.array_equal(est.P, ref.P)

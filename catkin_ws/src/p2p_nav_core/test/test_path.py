@@ -1,5 +1,6 @@
 """PathTracker / PathPreview: where the robot is on the path, worked out by hand."""
 import math
+import platform
 
 import numpy as np
 import pytest
@@ -56,7 +57,11 @@ def test_curvature_of_an_arc_is_one_over_the_radius():
 def test_curvature_look_ups_are_numpy_interp_to_the_bit():
     # curvature_at interpolates as numpy.interp does, without its dispatch: the same
     # floats at vertices, between them, at both ends and beyond them (clamped); the
-    # largest |curvature| of a span is the slice's and the two ends' largest
+    # largest |curvature| of a span is the slice's and the two ends' largest. To the bit
+    # on x86-64; elsewhere numpy's C may fuse the multiply-add, a last bit apart.
+    def exact(v):
+        return v if platform.machine() in ('x86_64', 'AMD64') else pytest.approx(v, rel=1e-15,
+                                                                                 abs=1e-300)
     pts = np.vstack([arc(2.0), arc(2.0)[1:, ::-1] * [1.0, -1.0] + [0.0, 4.0]])
     t = PathTracker(pts)
     stations = np.concatenate([t.polyline.stations, np.random.default_rng(3).uniform(
@@ -64,13 +69,14 @@ def test_curvature_look_ups_are_numpy_interp_to_the_bit():
     for s in stations:
         want = float(np.interp(min(max(s, 0.0), t.length_m), t.polyline.stations,
                                t._curvature))
-        assert t.curvature_at(s) == want
+        assert t.curvature_at(s) == exact(want)
+    assert math.isnan(t.curvature_at(math.nan))            # as from numpy.interp
     for lo, hi in ((0.0, t.length_m), (1.0, 1.3), (3.3, 3.31), (5.0, 2.0)):
         a, b = sorted((lo, hi))
         inside = t._curvature[(t.polyline.stations >= a) & (t.polyline.stations <= b)]
         want = max(np.abs(inside).max(initial=0.0), abs(t.curvature_at(a)),
                    abs(t.curvature_at(b)))
-        assert t.max_abs_curvature(lo, hi) == want
+        assert t.max_abs_curvature(lo, hi) == exact(want)
 
 
 def test_a_corner_is_its_angle_over_the_chord():

@@ -177,8 +177,8 @@ class PathTracker:
         span = self._seg_mid[ia] - self._seg_mid[ib]
         turn = np.angle(np.exp(1j * (self._seg_heading[ia] - self._seg_heading[ib])))
         self._curvature = np.where(span > 0.0, turn / np.maximum(span, 1e-9), 0.0)
-        # the same as floats, for the scalar look-ups of every cycle (module doc of
-        # curvature_at); _abs_k for max_abs_curvature's slices
+        # the same as floats, for the scalar look-ups of every cycle (curvature_at's
+        # docstring); _abs_k for max_abs_curvature's slices
         self._k = self._curvature.tolist()
         self._abs_k = np.abs(self._curvature).tolist()
 
@@ -264,15 +264,16 @@ class PathTracker:
 
         Interpolated between the vertices, as numpy.interp does it (slope times the
         offset from the vertex before, plus its value: the same float operations, so the
-        same result to the bit, tested) but without its dispatch, which cost more than the
-        look-up; the tracker asks for it three times a cycle."""
+        same result to the bit on x86-64, tested) but without its dispatch, which cost more
+        than the look-up; the tracker asks for it several times a cycle. NaN gives NaN, as
+        from numpy.interp."""
         st, k = self._st, self._k
         s = min(max(float(station_m), 0.0), self.polyline.length_m)
-        j = bisect.bisect_right(st, s) - 1
+        if s != s:
+            return s
+        j = bisect.bisect_right(st, s) - 1          # >= 0: s >= 0 = st[0]
         if j >= len(st) - 1:
             return k[-1]
-        if j < 0:
-            return k[0]
         if st[j] == s:
             return k[j]
         return (k[j + 1] - k[j]) / (st[j + 1] - st[j]) * (s - st[j]) + k[j]

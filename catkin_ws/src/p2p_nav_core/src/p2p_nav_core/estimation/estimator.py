@@ -178,6 +178,7 @@ class PoseEstimator:
         self._meas = []         # (t, seq, kind, z, r): fused measurements, ascending
         self._cmds = []         # (t, (v, omega)): the command in effect from t on
         self._seq = 0
+        self._clean = False     # whether the filter holds the last snapshot's state
 
     def set_command(self, t_s, command):
         """The command published at cycle time ``t_s``; it drives the robot from then on.
@@ -212,6 +213,7 @@ class PoseEstimator:
             self.gate.initialized_from_fix()
             self.last_accepted_s = fix.stamp_s
             self._snaps = [(now_s, self.kalman.state())]
+            self._clean = True
             return StepResult('init')
         new = []
         if fix_is_new:
@@ -248,9 +250,11 @@ class PoseEstimator:
         if now_s == last_t:                     # the clock did not advance: that cycle's
             heading = None                      # heading is in already
         t0 = min([t for t, _, _ in new] + [now_s])
-        if t0 >= last_t:
+        clean, self._clean = self._clean, False     # True again once this one finished
+        if t0 >= last_t and clean:
             # nothing to fuse before the estimate (the common cycle: no replay). The filter
-            # holds the last snapshot's state, and no measurement lies after it.
+            # holds the last snapshot's state (the last advance finished: one that raised
+            # may have left it past it), and no measurement lies after it.
             start_t = last_t
             events = sorted(((t, 1, kind, msg) for t, kind, msg in new),
                             key=lambda e: (e[0], e[1]))
@@ -302,6 +306,7 @@ class PoseEstimator:
         else:
             self._snaps.append((now_s, self.kalman.state()))
         self._forget(now_s)
+        self._clean = True
         return result
 
     def _fuse(self, t_s, kind, z, r):
