@@ -140,6 +140,20 @@ def test_twin_predict_json(tmp_path):
     assert out['rms_error_m']['median'] <= out['max_abs_error_m']['median']
 
 
+def test_loop_speed_reports_cpu_and_sim_time_of_both_sims():
+    p = _run(os.path.join(SCRIPTS, 'loop_speed'), '--seeds', '1', '--json')
+    assert p.returncode == 0, p.stderr
+    out = json.loads(p.stdout)
+    assert out['seeds'] == 1 and out['track'] == LINE
+    for sim in ('default', 'twin'):
+        r = out[sim]
+        assert 0.0 < r['best_s'] <= r['median_s']
+        assert 40.0 < r['sim_s'] < 50.0          # the field line: about 43-46 s to its end
+        assert r['x_real_time'] == pytest.approx(r['sim_s'] / r['best_s'])
+    p = _run(os.path.join(SCRIPTS, 'loop_speed'), '--seeds', '0')
+    assert p.returncode == 2 and '--seeds' in p.stderr
+
+
 def test_twin_predict_refuses_bad_input(tmp_path):
     bad = tmp_path / 'bad.log'
     bad.write_text('50.98,3.78\nnot a position\n')
