@@ -151,7 +151,9 @@ def test_loop_speed_reports_cpu_and_sim_time_of_both_sims():
         assert 40.0 < r['sim_s'] < 50.0          # the field line: about 43-46 s to its end
         assert r['x_real_time'] == pytest.approx(r['sim_s'] / r['best_s'])
     p = _run(os.path.join(SCRIPTS, 'loop_speed'), '--seeds', '0')
-    assert p.returncode == 2 and '--seeds' in p.stderr
+    assert p.returncode == 2 and 'must be >= 1' in p.stderr
+    p = _run(os.path.join(SCRIPTS, 'loop_speed'), '--track', '/nonexistent/track.csv')
+    assert p.returncode == 2 and 'no such file: /nonexistent/track.csv' in p.stderr
 
 
 def test_twin_predict_refuses_bad_input(tmp_path):

@@ -195,8 +195,8 @@ LOSS_WEIGHTS = {'rms_error_m': 1.0, 'max_abs_error_m': 0.5, 'wavelength_m': 0.25
 # units: 0.15 = 15 %)
 LOSS_SPREAD_FLOOR = 0.15
 # ... and to the pace: the twin's own spread of it over seeds is 2-3 %, the field's v_r 0.4
-# lines spread by 2 % (0.0408-0.0430 m per fix), so a 15 % floor would let the twin drive
-# 10 % too fast at no cost
+# lines' pace 0.0408-0.0430 m per fix (sd 2 %), so a 15 % floor let the twin drive 10 %
+# too fast for 0.05 a run
 PACE_SPREAD_FLOOR = 0.03
 LOSS_SPREAD_FLOORS = dict({k: LOSS_SPREAD_FLOOR for k in LOSS_WEIGHTS},
                           fix_step_m=PACE_SPREAD_FLOOR)
