@@ -251,13 +251,15 @@ class PoseEstimator:
             heading = None                      # heading is in already
         t0 = min([t for t, _, _ in new] + [now_s])
         clean, self._clean = self._clean, False     # True again once this one finished
+        # events in time order; at one instant: the measurements fused there before
+        # (re-applied), then the new ones (judged by the gate), then the cycle's snapshot,
+        # which holds everything fused up to its time
+        events = [(t, 1, kind, msg) for t, kind, msg in new]
         if t0 >= last_t and clean:
             # nothing to fuse before the estimate (the common cycle: no replay). The filter
             # holds the last snapshot's state (the last advance finished: one that raised
             # may have left it past it), and no measurement lies after it.
             start_t = last_t
-            events = sorted(((t, 1, kind, msg) for t, kind, msg in new),
-                            key=lambda e: (e[0], e[1]))
         else:
             # the last cycle at or before t0: the state to start from
             times = [t for t, _ in self._snaps]
@@ -266,14 +268,11 @@ class PoseEstimator:
             replay_cycles = times[i + 1:]
             self._snaps = self._snaps[:i + 1]
             self.kalman.restore(start_state)
-            # events after start_t in time order; at one instant: the measurements fused
-            # there before (re-applied), then the new ones (judged by the gate), then the
-            # cycle's snapshot, which holds everything fused up to its time
-            events = [(m[0], 0, 'old', m) for m in self._meas if m[0] > start_t]
-            events += [(t, 1, kind, msg) for t, kind, msg in new]
+            # ... after start_t: the measurements fused then and the cycles since
+            events += [(m[0], 0, 'old', m) for m in self._meas if m[0] > start_t]
             events += [(t, 2, 'snap', None) for t in replay_cycles]
-            events.sort(key=lambda e: (e[0], e[1]))
             self._meas = [m for m in self._meas if m[0] <= start_t]
+        events.sort(key=lambda e: (e[0], e[1]))
         t = start_t
         result = StepResult()
         for te, _, kind, item in events:
