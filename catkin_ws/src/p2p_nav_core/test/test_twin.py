@@ -6,7 +6,8 @@ import pytest
 
 from p2p_nav_core.sim.twin import (LOSS_SPREAD_FLOOR, LOSS_SPREAD_FLOORS, LOSS_WEIGHTS,
                                    PACE_SPREAD_FLOOR, UNFINISHED_LOSS,
-                                   TwinError, TwinParameter, band, error_wavelength_m,
+                                   TwinError, TwinParameter, authors_axes_offset_m, band,
+                                   error_wavelength_m,
                                    fix_step_m, latin_hypercube, run_loss, speed_offset_fit,
                                    start_from_fixes)
 
@@ -156,3 +157,36 @@ def test_speed_against_the_offset_is_a_straight_line():
     flat = speed_offset_fit(e, [0.04 * i for i in range(600)])
     assert flat[0] == pytest.approx(0.4) and abs(flat[1]) < 1e-9 and flat[2] == 0.0
     assert all(math.isnan(x) for x in speed_offset_fit(e[:15], s[:15]))
+
+
+def test_authors_axes_offset_against_a_hand_worked_root():
+    # k2 0.6, k3 0, v_r 0.4, d 0.5 m: atan(0.2) = 0.197396, 1 + 0.2^2 = 1.04, so the turn
+    # rate 0.16 sin(t) / 1.04 + 0.6 (t + 0.197396) is zero at t = -0.157244 (Newton from
+    # the linear -0.118438 / 0.753846 = -0.157112, one step), and e = 1.0 tan(0.157244)
+    assert authors_axes_offset_m(0.6, 0.0, 0.4, 0.5, 1.0) == pytest.approx(0.15855, abs=2e-5)
+    # the offset scales with the look-ahead distance (the same heading error)
+    assert authors_axes_offset_m(0.6, 0.0, 0.4, 0.5, 2.0) == pytest.approx(
+        2.0 * authors_axes_offset_m(0.6, 0.0, 0.4, 0.5, 1.0), rel=1e-9)
+
+
+def test_authors_axes_offset_small_angle_limit_and_gains():
+    # slow: t = -k2 v_r d / (k2 + k3 + v_r^2) = -0.5 * 0.005 / 0.6001, e = L tan(-t)
+    assert authors_axes_offset_m(0.5, 0.1, 0.01, 0.5, 1.0) == pytest.approx(
+        math.tan(0.0025 / 0.6001), rel=1e-4)
+    # without k2 there is no standing term, so no offset; k3 pulls it down
+    assert authors_axes_offset_m(0.0, 0.1, 0.4, 0.5, 1.0) == pytest.approx(0.0, abs=1e-12)
+    assert authors_axes_offset_m(0.6, 0.2, 0.3, 0.49, 1.0) < \
+        authors_axes_offset_m(0.6, 0.0, 0.3, 0.49, 1.0)
+    # with the standing term saturated (atan(2 * 1) > 1 rad) the root is still found
+    e = authors_axes_offset_m(1.0, 0.0, 2.0, 1.0, 1.0)
+    t = -math.atan(e)
+    assert 4.0 * math.sin(t) / 5.0 + min(1.0, t + math.atan(2.0)) == pytest.approx(0.0,
+                                                                                 abs=1e-9)
+
+
+@pytest.mark.parametrize('args', [(0.6, 0.0, 0.0, 0.5, 1.0), (-0.1, 0.0, 0.4, 0.5, 1.0),
+                                  (0.6, 0.0, 0.4, 0.5, 0.0), (0.6, math.nan, 0.4, 0.5, 1.0),
+                                  (0.6, 0.0, 0.4, '0.5', 1.0)])
+def test_authors_axes_offset_refuses_bad_arguments(args):
+    with pytest.raises(TwinError, match='authors_axes_offset_m'):
+        authors_axes_offset_m(*args)

@@ -25,12 +25,13 @@ import yaml
 
 from p2p_nav import loop_setup
 from p2p_nav_core.geo.geodesy import LocalFrame
+from p2p_nav_core.control.trajectory import DEFAULT_ARRLENGTH, DEFAULT_D_SWITCH_M
 from p2p_nav_core.geo.tracks import read_track
 from p2p_nav_core.runs.run import RunError, evaluate_run, load_log, make_run
 from p2p_nav_core.sim.closed_loop import run_loop
-from p2p_nav_core.sim.twin import (TwinError, TwinParameter, band, error_wavelength_m,
-                                   fix_step_m, latin_hypercube, run_loss,
-                                   start_from_fixes)
+from p2p_nav_core.sim.twin import (TwinError, TwinParameter, authors_axes_offset_m, band,
+                                   error_wavelength_m, fix_step_m, latin_hypercube,
+                                   run_loss, start_from_fixes)
 
 PACKAGE = loop_setup.PACKAGE
 FIELD_DIR = os.path.join(PACKAGE, 'data', 'field-data')
@@ -148,14 +149,15 @@ def score(track_latlon, latlon, name='twin'):
     """evaluate_run's statistics of positions against a track, the error wavelength, the pace.
 
     Returns {max_abs_error_m, rms_error_m, p95_abs_error_m, wavelength_m, fix_step_m (the
-    median step between moving fixes, the speed at the GPS rate)}, the errors and stations
-    (for plots)."""
+    median step between moving fixes, the speed at the GPS rate), mean_error_m (the mean
+    left offset; not one of :data:`STAT_KEYS`)}, the errors and stations (for plots)."""
     ev = evaluate_run(track_latlon, make_run(name, latlon))
     s = ev.stats
     return ({'max_abs_error_m': s.max_abs_error_m, 'rms_error_m': s.rms_error_m,
              'p95_abs_error_m': s.p95_abs_error_m,
              'wavelength_m': error_wavelength_m(ev.errors_m, ev.along_m),
-             'fix_step_m': fix_step_m(latlon)},
+             'fix_step_m': fix_step_m(latlon),
+             'mean_error_m': float(np.mean(ev.errors_m)) if len(ev.errors_m) else math.nan},
             ev.errors_m, ev.along_m)
 
 
@@ -171,6 +173,22 @@ def field_scores(run):
     """:func:`score` of a field run's log."""
     track = np.asarray(read_track(run.track_file), dtype=float)
     return score(track, _log_latlon(run.log_file), run.name)
+
+
+def software_offset_m(run):
+    """The left offset at which the authors' software alone holds an ideal robot on ``run``.
+
+    :func:`p2p_nav_core.sim.twin.authors_axes_offset_m` with the run's gains, the target
+    d_switch less half the track's mean point spacing ahead and the look-ahead point
+    arrlength - 1 spacings beyond it: the part of its mean offset that is not the robot."""
+    track = np.asarray(read_track(run.track_file), dtype=float)
+    xy = LocalFrame(track[0, 0], track[0, 1]).points_to_local(track)
+    spacing = float(np.mean(np.hypot(*np.diff(xy, axis=0).T)))
+    ahead = float(run.point.get('d_switch', DEFAULT_D_SWITCH_M)) - spacing / 2
+    n = int(run.point.get('arrlength', DEFAULT_ARRLENGTH))
+    g = run.gains
+    return authors_axes_offset_m(float(g['k2']), float(g['k3']), float(g['vr']), ahead,
+                                 ahead + (n - 1) * spacing)
 
 
 def log_start(log_file, frame):
@@ -231,7 +249,8 @@ def predict_once(track_file, start_log, twin, seed, gains=None, point=None, cont
     xy, start, settings, plant, gps, imu, track = _prepare(
         track_file, start_log, json.dumps(over, sort_keys=True))
     result = run_loop(xy, start, settings, plant, gps, imu, seed=seed)
-    unscored = ({'finished': False, **{k: float('nan') for k in STAT_KEYS}},
+    unscored = ({'finished': False, 'mean_error_m': math.nan,
+                 **{k: float('nan') for k in STAT_KEYS}},
                 np.empty(0), np.empty(0), result)
     if len(result.fixes) == 0:
         return unscored

@@ -176,6 +176,46 @@ def speed_offset_fit(errors_m, along_m, rate_hz=10.0, half_window=5, min_speed_m
     return float(a), float(b), r
 
 
+def authors_axes_offset_m(k2, k3, vr, ahead_m, lookahead_m):
+    """The left offset at which eq. 5 in the authors' axes holds an ideal robot on a line.
+
+    ``k2`` (rad/s) and ``k3`` (1/s): the SMC's gains, ``vr`` its reference speed (m/s);
+    ``ahead_m``: the target's distance ahead (d_switch, less half a point spacing);
+    ``lookahead_m``: the look-ahead point's (the target plus arrlength - 1 spacings).
+
+    Their point_creator handed eq. 5 the target's distance ahead as y_e, so its turn rate
+    k3 theta_e + v_r^2 sin(theta_e) / (1 + (v_r y_e)^2) + k2 sat(theta_e + atan(v_r y_e))
+    has a standing term k2 atan(v_r d) and no lateral one. A robot that drives straight
+    and true settles where that rate is zero: at the heading error theta to the look-ahead
+    point that zeroes it, i.e. left of the line by e = L tan(-theta). It depends on the
+    gains and the speed, not on the robot: the part of a field run's mean offset that the
+    authors' software puts there (docs/twin.md)."""
+    values = (k2, k3, vr, ahead_m, lookahead_m)
+    if not all(isinstance(v, (int, float)) and math.isfinite(v) for v in values):
+        raise TwinError(f'authors_axes_offset_m: every argument must be a finite number, '
+                        f'got {values}')
+    if k2 < 0.0 or k3 < 0.0 or vr <= 0.0 or ahead_m < 0.0 or lookahead_m <= 0.0:
+        raise TwinError(f'authors_axes_offset_m: need k2, k3 >= 0, vr > 0, ahead_m >= 0 '
+                        f'and lookahead_m > 0, got {values}')
+    bias = math.atan(vr * ahead_m)
+    den = 1.0 + (vr * ahead_m) ** 2
+
+    def rate(theta):
+        return (k3 * theta + vr * vr * math.sin(theta) / den
+                + k2 * min(1.0, max(-1.0, theta + bias)))
+
+    # rate() rises with theta over [-pi/2, 0], from below zero to k2 sat(bias) >= 0: one
+    # root, found by bisection
+    lo, hi = -math.pi / 2, 0.0
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        if rate(mid) > 0.0:
+            hi = mid
+        else:
+            lo = mid
+    return lookahead_m * math.tan(-0.5 * (lo + hi))
+
+
 BAND_KEYS = ('median', 'p05', 'p95', 'min', 'max')
 
 
