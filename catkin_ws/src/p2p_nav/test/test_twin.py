@@ -16,7 +16,6 @@ import yaml
 from p2p_nav import twin as T
 from p2p_nav_core.geo.geodesy import LocalFrame
 from p2p_nav_core.runs.run import load_log
-from p2p_nav_core.sim.twin import authors_axes_offset_m
 from p2p_nav_testing.script_module import load_script
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -62,19 +61,18 @@ def test_the_start_pose_is_the_logs():
                                    {'k1': 0.2, 'k2': 0.2, 'k3': 0.05, 'vr': 0.3}])
 def test_the_twin_without_its_errors_sits_where_the_authors_axes_put_it(gains):
     # the calibrated twin with no heading error, no GPS noise and matched motors: what is
-    # left of its mean offset is the authors' software (authors_axes_offset_m), d_switch
-    # 0.5 m less half a point spacing ahead, the look-ahead point 29 spacings further
+    # left of its mean offset is the authors' software (software_offset_m)
     twin = dict(T.load_twin(), imu_heading_wander_rad=0.0, imu_heading_drift_rad_per_sqrt_s=0.0,
                 imu_heading_bias_rad=0.0, imu_heading_hard_iron_rad=0.0,
                 imu_gyro_noise_radps=0.0, gps_fix_noise_m=0.0, motor_gain_mismatch_frac=0.0)
     _, err, along, _ = T.predict_once(LINE, None, twin, 1, gains=gains)
-    track = LocalFrame(50.98, 3.78).points_to_local(np.loadtxt(LINE, delimiter=','))
-    spacing = float(np.mean(np.hypot(*np.diff(track, axis=0).T)))
-    ahead = 0.5 - spacing / 2
-    expected = authors_axes_offset_m(gains['k2'], gains['k3'], gains['vr'], ahead,
-                                     ahead + 29 * spacing)
+    run = T.FieldRun('line', LINE, LOG, gains, {'d_switch': 0.5, 'arrlength': 30})
+    expected = T.software_offset_m(run)
+    # (on line1.1's gains 0.157 m, on line1.7's 0.087 m)
+    assert 0.05 < expected < 0.2
     mid = (along > 6.0) & (along < 14.0)
     assert float(np.mean(err[mid])) == pytest.approx(expected, abs=0.01)
+
 
 def test_a_prediction_scores_the_twins_fixes_like_a_field_log():
     stats, err, along, result = T.predict_once(LINE, LOG, {}, 1, gains={'k1': 0.6, 'k2': 0.6,

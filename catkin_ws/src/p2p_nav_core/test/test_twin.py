@@ -177,16 +177,30 @@ def test_authors_axes_offset_small_angle_limit_and_gains():
     assert authors_axes_offset_m(0.0, 0.1, 0.4, 0.5, 1.0) == pytest.approx(0.0, abs=1e-12)
     assert authors_axes_offset_m(0.6, 0.2, 0.3, 0.49, 1.0) < \
         authors_axes_offset_m(0.6, 0.0, 0.3, 0.49, 1.0)
-    # with the standing term saturated (atan(2 * 1) > 1 rad) the root is still found
-    e = authors_axes_offset_m(1.0, 0.0, 2.0, 1.0, 1.0)
-    t = -math.atan(e)
-    assert 4.0 * math.sin(t) / 5.0 + min(1.0, t + math.atan(2.0)) == pytest.approx(0.0,
-                                                                                 abs=1e-9)
+    # the root in saturation: k2 0.1, v_r 5, d 1 (atan(5) = 1.373 rad), so 25 sin(t) / 26 +
+    # 0.1 = 0, t = -asin(0.104), t + 1.373 = 1.27 > 1, and e = tan(asin(0.104))
+    assert authors_axes_offset_m(0.1, 0.0, 5.0, 1.0, 1.0) == pytest.approx(
+        0.104 / math.sqrt(1.0 - 0.104 ** 2), rel=1e-9)
+
+
+def test_authors_axes_offset_on_a_curve():
+    # no standing term (d 0): on a right curve of 20 m (kappa -0.05 1/m) at v_r 0.3 eq. 5
+    # must turn at -0.015 rad/s: 0.09 sin(t) + 0.2 t = -0.015 at t = -0.051730 (fixed
+    # point from -0.015 / 0.29), and the look-ahead chord lies -0.025 rad off the tangent:
+    # e = tan(-0.025 + 0.051730) = 0.026736 m, outside the curve
+    assert authors_axes_offset_m(0.2, 0.0, 0.3, 0.0, 1.0, -0.05) == pytest.approx(
+        0.026736, abs=5e-6)
+    # a left curve mirrors it
+    assert authors_axes_offset_m(0.2, 0.0, 0.3, 0.0, 1.0, 0.05) == pytest.approx(
+        -0.026736, abs=5e-6)
+    # a turn the gains cannot command within 90 deg of heading error
+    with pytest.raises(TwinError, match='turn rate'):
+        authors_axes_offset_m(0.2, 0.0, 0.3, 0.5, 1.0, -5.0)
 
 
 @pytest.mark.parametrize('args', [(0.6, 0.0, 0.0, 0.5, 1.0), (-0.1, 0.0, 0.4, 0.5, 1.0),
                                   (0.6, 0.0, 0.4, 0.5, 0.0), (0.6, math.nan, 0.4, 0.5, 1.0),
-                                  (0.6, 0.0, 0.4, '0.5', 1.0)])
+                                  (0.6, 0.0, 0.4, '0.5', 1.0), (True, 0.0, 0.4, 0.5, 1.0)])
 def test_authors_axes_offset_refuses_bad_arguments(args):
     with pytest.raises(TwinError, match='authors_axes_offset_m'):
         authors_axes_offset_m(*args)

@@ -24,8 +24,8 @@ import numpy as np
 import yaml
 
 from p2p_nav import loop_setup
-from p2p_nav_core.geo.geodesy import LocalFrame
 from p2p_nav_core.control.trajectory import DEFAULT_ARRLENGTH, DEFAULT_D_SWITCH_M
+from p2p_nav_core.geo.geodesy import LocalFrame
 from p2p_nav_core.geo.tracks import read_track
 from p2p_nav_core.runs.run import RunError, evaluate_run, load_log, make_run
 from p2p_nav_core.sim.closed_loop import run_loop
@@ -178,17 +178,31 @@ def field_scores(run):
 def software_offset_m(run):
     """The left offset at which the authors' software alone holds an ideal robot on ``run``.
 
-    :func:`p2p_nav_core.sim.twin.authors_axes_offset_m` with the run's gains, the target
-    d_switch less half the track's mean point spacing ahead and the look-ahead point
-    arrlength - 1 spacings beyond it: the part of its mean offset that is not the robot."""
+    :func:`p2p_nav_core.sim.twin.authors_axes_offset_m` with the run's gains and track: the
+    target d_switch less half the track's mean point spacing ahead (the tracker drops each
+    point within d_switch, so the target lies a spacing or less beyond it; the distance
+    along the track an approximation to a few mm), the look-ahead point arrlength - 1
+    spacings beyond it, and the track's mean curvature (its turn from end to end over its
+    length; 0 for a line, a first-order figure for a track that bends both ways). The part
+    of the run's mean offset that is not the robot."""
     track = np.asarray(read_track(run.track_file), dtype=float)
-    xy = LocalFrame(track[0, 0], track[0, 1]).points_to_local(track)
-    spacing = float(np.mean(np.hypot(*np.diff(xy, axis=0).T)))
+    if len(track) < 3:
+        raise TwinError(f'{run.name}: {run.track_file} has {len(track)} points (3 needed)')
+    xy = LocalFrame.from_points(track).points_to_local(track)
+    step = np.diff(xy, axis=0)
+    lengths = np.hypot(step[:, 0], step[:, 1])
+    spacing = float(np.mean(lengths))
+    heading = np.arctan2(step[:, 1], step[:, 0])
+    turn = float(np.sum(np.angle(np.exp(1j * np.diff(heading)))))
     ahead = float(run.point.get('d_switch', DEFAULT_D_SWITCH_M)) - spacing / 2
     n = int(run.point.get('arrlength', DEFAULT_ARRLENGTH))
     g = run.gains
-    return authors_axes_offset_m(float(g['k2']), float(g['k3']), float(g['vr']), ahead,
-                                 ahead + (n - 1) * spacing)
+    try:
+        return authors_axes_offset_m(float(g['k2']), float(g['k3']), float(g['vr']),
+                                     max(ahead, 0.0), max(ahead, 0.0) + (n - 1) * spacing,
+                                     turn / float(np.sum(lengths)))
+    except TwinError as e:
+        raise TwinError(f'{run.name}: {e}') from None
 
 
 def log_start(log_file, frame):

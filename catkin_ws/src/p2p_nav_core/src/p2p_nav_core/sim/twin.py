@@ -15,6 +15,7 @@ run the closed loop of :mod:`p2p_nav_core.sim.closed_loop` through p2p_nav's
 """
 from dataclasses import dataclass
 import math
+import numbers
 
 import numpy as np
 
@@ -176,22 +177,25 @@ def speed_offset_fit(errors_m, along_m, rate_hz=10.0, half_window=5, min_speed_m
     return float(a), float(b), r
 
 
-def authors_axes_offset_m(k2, k3, vr, ahead_m, lookahead_m):
-    """The left offset at which eq. 5 in the authors' axes holds an ideal robot on a line.
+def authors_axes_offset_m(k2, k3, vr, ahead_m, lookahead_m, curvature_1pm=0.0):
+    """The left offset at which eq. 5 in the authors' axes holds an ideal robot on a path.
 
     ``k2`` (rad/s) and ``k3`` (1/s): the SMC's gains, ``vr`` its reference speed (m/s);
-    ``ahead_m``: the target's distance ahead (d_switch, less half a point spacing);
-    ``lookahead_m``: the look-ahead point's (the target plus arrlength - 1 spacings).
+    ``ahead_m``: the target's distance ahead; ``lookahead_m``: the look-ahead point's
+    (the target plus arrlength - 1 spacings); ``curvature_1pm``: the path's (1/m, left
+    positive; 0 for a line).
 
     Their point_creator handed eq. 5 the target's distance ahead as y_e, so its turn rate
     k3 theta_e + v_r^2 sin(theta_e) / (1 + (v_r y_e)^2) + k2 sat(theta_e + atan(v_r y_e))
-    has a standing term k2 atan(v_r d) and no lateral one. A robot that drives straight
-    and true settles where that rate is zero: at the heading error theta to the look-ahead
-    point that zeroes it, i.e. left of the line by e = L tan(-theta). It depends on the
-    gains and the speed, not on the robot: the part of a field run's mean offset that the
+    has a standing term k2 atan(v_r d) and no lateral one. A robot that drives true, at
+    v_r, settles where that rate is the path's, v_r kappa: at a heading error theta to the
+    look-ahead point, whose chord lies kappa L / 2 off the tangent, so e = L tan(kappa L / 2
+    - theta) left of the path (to first order in kappa). It depends on the gains, the speed
+    and the path, not on the robot: the part of a field run's mean offset that the
     authors' software puts there (docs/twin.md)."""
-    values = (k2, k3, vr, ahead_m, lookahead_m)
-    if not all(isinstance(v, (int, float)) and math.isfinite(v) for v in values):
+    values = (k2, k3, vr, ahead_m, lookahead_m, curvature_1pm)
+    if not all(isinstance(v, numbers.Real) and not isinstance(v, bool) and math.isfinite(v)
+               for v in values):
         raise TwinError(f'authors_axes_offset_m: every argument must be a finite number, '
                         f'got {values}')
     if k2 < 0.0 or k3 < 0.0 or vr <= 0.0 or ahead_m < 0.0 or lookahead_m <= 0.0:
@@ -199,21 +203,26 @@ def authors_axes_offset_m(k2, k3, vr, ahead_m, lookahead_m):
                         f'and lookahead_m > 0, got {values}')
     bias = math.atan(vr * ahead_m)
     den = 1.0 + (vr * ahead_m) ** 2
+    target = vr * curvature_1pm
 
     def rate(theta):
         return (k3 * theta + vr * vr * math.sin(theta) / den
                 + k2 * min(1.0, max(-1.0, theta + bias)))
 
-    # rate() rises with theta over [-pi/2, 0], from below zero to k2 sat(bias) >= 0: one
-    # root, found by bisection
-    lo, hi = -math.pi / 2, 0.0
+    # rate() rises strictly with theta over [-pi/2, pi/2] (vr > 0): one root, if the
+    # path's turn rate lies within its range, found by bisection
+    lo, hi = -math.pi / 2, math.pi / 2
+    if not rate(lo) < target < rate(hi):
+        raise TwinError(f'authors_axes_offset_m: the path\'s turn rate {target:g} rad/s is '
+                        f'beyond what eq. 5 commands for a heading error within 90 deg '
+                        f'({rate(lo):g} to {rate(hi):g})')
     for _ in range(60):
         mid = 0.5 * (lo + hi)
-        if rate(mid) > 0.0:
+        if rate(mid) > target:
             hi = mid
         else:
             lo = mid
-    return lookahead_m * math.tan(-0.5 * (lo + hi))
+    return lookahead_m * math.tan(0.5 * curvature_1pm * lookahead_m - 0.5 * (lo + hi))
 
 
 BAND_KEYS = ('median', 'p05', 'p95', 'min', 'max')
