@@ -82,13 +82,14 @@ def test_a_prediction_scores_the_twins_fixes_like_a_field_log():
     assert 200 < len(err) < len(result.fixes)
     assert stats['rms_error_m'] == pytest.approx(float(np.sqrt(np.mean(err ** 2))))
     # the authors' software (their eq. 1 axes) holds even the default sim (config/sim.yaml)
-    # to the left of the line: eq. 5's omega is zero for theta_e = -k2 atan(v_r d) /
-    # (k2 + k3 + v_r^2 / (1 + (v_r d)^2)) with d = y_e, the target d_switch 0.5 m ahead:
-    # -0.157 rad, which on the line is -atan(e / L) with L ~1.04 m to the look-ahead
-    # point (0.5 m + 30 points of 1.8 cm): e = 0.165 m
+    # to the left of the line: eq. 5's omega is zero at a heading error of -0.156 rad to
+    # the look-ahead point, the target's standing k2 atan(v_r d) (d = y_e, the target about
+    # d_switch ahead) against k2 + k3 + v_r^2 / (1 + (v_r d)^2), which on the line is
+    # -atan(e / L) with L 1.007 m (the target and 29 points of 1.78 cm): e = 0.157 m
+    # (software_offset_m; the default sim's errors move it a little)
     mid = (along > 3.0) & (along < 14.0)
-    assert float(np.mean(err[mid])) == pytest.approx(0.165, abs=0.03)
-    # ... and the SMC's k1 sat(x_e) is then k1 e: v = 0.4 + 0.6 * 0.165 = 0.50 m/s,
+    assert float(np.mean(err[mid])) == pytest.approx(0.157, abs=0.03)
+    # ... and the SMC's k1 sat(x_e) is then k1 e: v = 0.4 + 0.6 * 0.16 = 0.50 m/s,
     # 4.8 cm per 10 Hz fix after sim.yaml's 3 % slip and motor gains
     assert stats['fix_step_m'] == pytest.approx(0.048, abs=0.004)
     # today's software holds the line within a few cm, at v_r + k1 d_switch (0.7 m/s)

@@ -185,14 +185,14 @@ def test_authors_axes_offset_small_angle_limit_and_gains():
 
 def test_authors_axes_offset_on_a_curve():
     # no standing term (d 0): on a right curve of 20 m (kappa -0.05 1/m) at v_r 0.3 eq. 5
-    # must turn at -0.015 rad/s: 0.09 sin(t) + 0.2 t = -0.015 at t = -0.051730 (fixed
+    # must turn at -0.015 rad/s: 0.09 sin(t) + 0.2 t = -0.015 at t = -0.051731 (fixed
     # point from -0.015 / 0.29), and the look-ahead chord lies -0.025 rad off the tangent:
-    # e = tan(-0.025 + 0.051730) = 0.026736 m, outside the curve
+    # e = tan(-0.025 + 0.051731) = 0.026738 m, outside the curve
     assert authors_axes_offset_m(0.2, 0.0, 0.3, 0.0, 1.0, -0.05) == pytest.approx(
-        0.026736, abs=5e-6)
+        0.026738, abs=3e-6)
     # a left curve mirrors it
     assert authors_axes_offset_m(0.2, 0.0, 0.3, 0.0, 1.0, 0.05) == pytest.approx(
-        -0.026736, abs=5e-6)
+        -0.026738, abs=3e-6)
     # a turn the gains cannot command within 90 deg of heading error
     with pytest.raises(TwinError, match='turn rate'):
         authors_axes_offset_m(0.2, 0.0, 0.3, 0.5, 1.0, -5.0)

@@ -179,18 +179,23 @@ def software_offset_m(run):
     """The left offset at which the authors' software alone holds an ideal robot on ``run``.
 
     :func:`p2p_nav_core.sim.twin.authors_axes_offset_m` with the run's gains and track: the
-    target d_switch less half the track's mean point spacing ahead (the tracker drops each
-    point within d_switch, so the target lies a spacing or less beyond it; the distance
-    along the track an approximation to a few mm), the look-ahead point arrlength - 1
-    spacings beyond it, and the track's mean curvature (its turn from end to end over its
-    length; 0 for a line, a first-order figure for a track that bends both ways). The part
-    of the run's mean offset that is not the robot."""
+    target d_switch less half the track's mean point spacing ahead, the look-ahead point
+    arrlength - 1 spacings beyond it, and the track's mean curvature (its turn from end to
+    end over its length; 0 for a line, a first-order figure for a track that bends both
+    ways). The distance ahead is an approximation: the tracker keeps the target between
+    d_switch and a spacing more from the robot, D = d_switch + half a spacing on average,
+    and the robot's offset e shortens its distance ahead to sqrt(D^2 - e^2); together a few
+    mm of e on the authors' runs (the noise-free twin sits within 1 cm of it, test_twin).
+    The part of the run's mean offset that is not the robot."""
     track = np.asarray(read_track(run.track_file), dtype=float)
     if len(track) < 3:
         raise TwinError(f'{run.name}: {run.track_file} has {len(track)} points (3 needed)')
     xy = LocalFrame.from_points(track).points_to_local(track)
     step = np.diff(xy, axis=0)
     lengths = np.hypot(step[:, 0], step[:, 1])
+    step, lengths = step[lengths > 0.0], lengths[lengths > 0.0]     # repeated points
+    if len(lengths) < 2:
+        raise TwinError(f'{run.name}: {run.track_file} has fewer than 3 distinct points')
     spacing = float(np.mean(lengths))
     heading = np.arctan2(step[:, 1], step[:, 0])
     turn = float(np.sum(np.angle(np.exp(1j * np.diff(heading)))))

@@ -190,9 +190,11 @@ def authors_axes_offset_m(k2, k3, vr, ahead_m, lookahead_m, curvature_1pm=0.0):
     has a standing term k2 atan(v_r d) and no lateral one. A robot that drives true, at
     v_r, settles where that rate is the path's, v_r kappa: at a heading error theta to the
     look-ahead point, whose chord lies kappa L / 2 off the tangent, so e = L tan(kappa L / 2
-    - theta) left of the path (to first order in kappa). It depends on the gains, the speed
-    and the path, not on the robot: the part of a field run's mean offset that the
-    authors' software puts there (docs/twin.md)."""
+    - theta) left of the path (to first order in kappa). The path's turn rate is taken at
+    v_r: eq. 5's own speed, v_r cos(theta) + k1 e, is up to a fifth more on the authors'
+    runs, which moves e by under 2 mm. It depends on the gains, the speed and the path, not
+    on the robot: the part of a field run's mean offset that the authors' software puts
+    there (docs/twin.md)."""
     values = (k2, k3, vr, ahead_m, lookahead_m, curvature_1pm)
     if not all(isinstance(v, numbers.Real) and not isinstance(v, bool) and math.isfinite(v)
                for v in values):
