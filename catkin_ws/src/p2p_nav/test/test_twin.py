@@ -290,6 +290,13 @@ def test_the_authors_pose_reaches_the_loop():
     assert 'authors_pose' not in T.AUTHORS_SOFTWARE['odometry_source']
 
 
+def test_the_authors_omega_reaches_the_loop():
+    from p2p_nav import loop_setup
+    assert loop_setup.setup(LINE, 1, None)[2].authors_omega is False     # robot.yaml
+    assert loop_setup.setup(LINE, 1, T.AUTHORS_SOFTWARE)[2].authors_omega is True
+    assert T.AUTHORS_SOFTWARE['odometry_source']['authors_omega'] is True
+
+
 def test_a_run_from_its_log_is_abandoned_at_three_times_the_log():
     # line1.1's log: its fixes at 10 Hz; the loop gives up at 3 times that (at least 60 s)
     n = len(load_log(LOG).latlon)

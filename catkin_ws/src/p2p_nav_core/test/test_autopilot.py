@@ -41,12 +41,13 @@ class RecordingLog:
         self.lines.append(('throttled ' + kind, text))
 
 
-def pilot(log=None, authors_axes=False, authors_pose=False):
+def pilot(log=None, authors_axes=False, authors_pose=False, authors_omega=False):
     gate = FixGate(18.42, 1.0, 3)
     est = PoseEstimator('cv', [1e-4, 0.25, 1e-4, 0.25, 1.0, 1.0], gate, 0.05)
     return Autopilot(est, gate, make_controller('smc'), PivotTurn(), FixTypePolicy(),
                      period_s=0.05, fix_timeout_s=0.5, log=log or RecordingLog(),
-                     authors_axes=authors_axes, authors_pose=authors_pose)
+                     authors_axes=authors_axes, authors_pose=authors_pose,
+                     authors_omega=authors_omega)
 
 
 def gps_fix(t_s, x_m=0.0, y_m=0.0, status=2, cov=RTK, receipt_s=None):
@@ -145,6 +146,21 @@ def test_the_authors_pose_is_the_last_fix_on_their_grid_and_the_imu_yaw(grid):
         assert (x, y) == pytest.approx((0.1, 0.2), abs=0.03)  # the estimate
     # the target is rebuilt from the pose asked with
     assert p.target == pytest.approx((x + math.cos(theta), y + math.sin(theta)), abs=1e-9)
+
+
+@pytest.mark.parametrize('authors_omega', [False, True])
+def test_the_authors_omega_reaches_only_the_controller(authors_omega):
+    # Their imu_driver answered omega with the gyro's y axis, a level robot's pitch rate:
+    # the controller sees 0 instead of the gyro's 0.3 rad/s, the filter still fuses 0.3
+    p = pilot(authors_omega=authors_omega)
+    seen = []
+    compute = p.controller.compute
+    p.controller.compute = lambda inp: seen.append(inp.omega) or compute(inp)
+    for k in range(8):
+        p.cycle(0.05 * k, FRAME, gps_fix(0.1 * (k // 2)), k % 2 == 0, None,
+                heading(omega=0.3), lambda *_: SimpleNamespace(x_e=1.0, y_e=0.0, theta_e=0.0))
+    assert seen and seen == [0.0 if authors_omega else 0.3] * len(seen)
+    assert p.estimator.x[5] > 0.2                       # the yaw rate, in the filter
 
 
 def test_the_authors_grid_follows_a_new_map_frame():

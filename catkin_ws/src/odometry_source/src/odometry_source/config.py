@@ -71,6 +71,9 @@ class OdometryConfig:
     # point asked with the authors' pose: the last fix on their single-precision UTM grid
     # (p2p_nav_core.geo.geodesy.Float32Utm: 0.5 m of northing on their field), the IMU yaw
     authors_pose: bool = False
+    # eq. 5's measured turn rate as the authors' imu_driver gave it: the gyro's y axis, a
+    # level robot's pitch rate, 0 (the filter and the turn in place keep the yaw rate)
+    authors_omega: bool = False
     # turning in place (p2p_nav_core.control.pivot): above this |theta_e| (rad, 0 = never),
     # down to this one, at this rate (rad/s), raised up to the last one when it stalls
     pivot_enter_rad: float = DEFAULT_ENTER_RAD
@@ -160,6 +163,7 @@ def read_config(params):
         antenna_y_m=params.number('antenna_y_m', 0.0, lo=-5.0, hi=5.0),
         authors_axes=params.boolean('authors_axes', False),
         authors_pose=params.boolean('authors_pose', False),
+        authors_omega=params.boolean('authors_omega', False),
         heading_bias_time_constant_s=params.number(
             'heading_bias_time_constant_s', DEFAULT_TIME_CONSTANT_S, nonnegative=True),
         heading_bias_max_rad=params.number('heading_bias_max_rad', DEFAULT_MAX_BIAS_RAD,

@@ -187,7 +187,8 @@ class OdometrySourceNode:
             end_speed_mps=cfg.end_speed_mps, max_lateral_accel_mps2=cfg.max_lateral_accel_mps2,
             max_turn_rate_radps=cfg.max_turn_rate_radps,
             curvature_preview_s=cfg.curvature_preview_s, log=RospyLog(), lock=self._lock,
-            authors_axes=cfg.authors_axes, authors_pose=cfg.authors_pose)
+            authors_axes=cfg.authors_axes, authors_pose=cfg.authors_pose,
+            authors_omega=cfg.authors_omega)
         self._fix = None            # (msg, receipt time)
         self._fix_new = False
         self._vel = None
@@ -224,6 +225,10 @@ class OdometrySourceNode:
             rospy.logwarn('odometry_source: ~authors_pose is on: point is asked with the last '
                           'fix on the authors\' single-precision UTM grid (0.5 m of northing), '
                           'not the estimate (reproducing their runs, never for driving)')
+        if cfg.authors_omega:
+            rospy.logwarn('odometry_source: ~authors_omega is on: the controller sees a turn '
+                          'rate of 0, as the authors\' imu_driver answered the gyro\'s pitch '
+                          'rate (reproducing their runs, never for driving)')
         if cfg.fault_injection:
             rospy.Subscriber('~inject_fault', String, self._on_inject, queue_size=1)
             rospy.logwarn('odometry_source: ~fault_injection is on: a message on %s makes '

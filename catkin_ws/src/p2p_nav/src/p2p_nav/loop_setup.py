@@ -86,6 +86,7 @@ def setup(track_file, seed=1, overrides=None, robot_yaml=ROBOT_YAML, sim_yaml=SI
         corner_simplify_m=pc_cfg.corner_simplify_m,
         max_advance_per_call=pc_cfg.max_advance_per_call, start_at=pc_cfg.start_at,
         authors_axes=pc_cfg.authors_axes, authors_pose=od_cfg.authors_pose,
+        authors_omega=od_cfg.authors_omega,
         kalman_model=od_cfg.kalman_model,
         process_noise=tuple(od_cfg.process_noise), gate_chi2=od_cfg.gate_chi2,
         max_rejected_s=od_cfg.max_rejected_s, consistent_fixes=od_cfg.consistent_fixes,

@@ -56,10 +56,16 @@ TWIN_YAML = os.path.join(PACKAGE, 'config', 'twin_field.yaml')
 #   of 0.0625 m east and 0.5 m north, with the IMU's yaw (odometry_source authors_pose,
 #   p2p_nav_core.geo.geodesy.Float32Utm). Not set here: the fit with it predicted the
 #   held-out runs worse (4 of 10 against 5, docs/twin.md "Tried, and not kept").
+# * their imu_driver.cpp answered Angle's omega with the gyro's y axis
+#   (angular_velocity.y): on their level robot a pitch rate, about 0, so eq. 5's speed
+#   term y_e omega, with y_e their distance ahead, never acted (odometry_source
+#   authors_omega). With the yaw rate there, the twin's speed rose and fell with the
+#   bends' turn rate (by y_e v kappa), and both curves missed in-sample (docs/twin.md,
+#   stop 26);
 # Everything else of config/robot.yaml is the paper's algorithm or acts only at the ends
 # of the track, which the evaluation trims.
 AUTHORS_SOFTWARE = {'odometry_source': {'heading_bias_time_constant_s': 0.0,
-                                        'authors_axes': True},
+                                        'authors_axes': True, 'authors_omega': True},
                     'point_creator': {'authors_axes': True}}
 
 # A run started from its log starts where the log does, with the robot on its way: the

@@ -128,7 +128,7 @@ class Autopilot:
                  max_lateral_accel_mps2=DEFAULT_MAX_LATERAL_ACCEL_MPS2,
                  max_turn_rate_radps=DEFAULT_MAX_TURN_RATE_RADPS,
                  curvature_preview_s=DEFAULT_CURVATURE_PREVIEW_S, log=None, lock=None,
-                 authors_axes=False, authors_pose=False):
+                 authors_axes=False, authors_pose=False, authors_omega=False):
         self.estimator, self.gate, self.controller = estimator, gate, controller
         # point's errors are in the authors' axes (p2p_nav_core.control.trajectory
         # .authors_axes: x_e to the right, y_e ahead): point_creator's ~authors_axes
@@ -143,6 +143,12 @@ class Autopilot:
         # They had no gate either: a fix the gate rejects is still the pose asked with,
         # while the stop rules keep following the gated estimate.
         self.authors_pose = bool(authors_pose)
+        # the controller's measured turn rate is the authors' one: their imu_driver.cpp
+        # answered Angle's omega with the gyro's y axis (angular_velocity.y), a pitch rate,
+        # 0 on a level robot, so eq. 5's speed term y_e omega was never there on their
+        # field (their odometry_source used omega nowhere else). Only the controller's
+        # input: the filter and the turn in place keep the yaw rate.
+        self.authors_omega = bool(authors_omega)
         self._float32 = (None, None)    # (frame, its Float32Utm)
         self.pivot, self.fix_policy, self.heading_bias = pivot, fix_policy, heading_bias
         self.period_s, self.fix_timeout_s = float(period_s), float(fix_timeout_s)
@@ -325,7 +331,8 @@ class Autopilot:
             dt = controller_dt(now_s, self._last_control_s, self.period_s)
             started = time.perf_counter()
             out = self.controller.compute(ControlInput(
-                x_e=err.x_e, y_e=err.y_e, theta_e=err.theta_e, omega=ang.omega,
+                x_e=err.x_e, y_e=err.y_e, theta_e=err.theta_e,
+                omega=0.0 if self.authors_omega else ang.omega,
                 v=math.hypot(state[1], state[3]), dt=dt, path=preview))
             self.compute_s = time.perf_counter() - started
             self._last_control_s = now_s

@@ -99,6 +99,7 @@ class LoopSettings:
     start_at: str = 'first'                 # first | nearest (at the first call)
     authors_axes: bool = False              # eq. 1 in the authors' axes
     authors_pose: bool = False              # odometry_source: point asked as they did
+    authors_omega: bool = False             # odometry_source: eq. 5's omega their gyro y
     kalman_model: str = DEFAULT_MODEL       # odometry_source
     process_noise: tuple = DEFAULT_PROCESS_NOISE
     gate_chi2: float = DEFAULT_GATE_CHI2
@@ -218,7 +219,7 @@ def run_loop(track_xy, start, settings=None, plant_params=None, gps_params=None,
         max_lateral_accel_mps2=cfg.max_lateral_accel_mps2,
         max_turn_rate_radps=cfg.max_turn_rate_radps,
         curvature_preview_s=cfg.curvature_preview_s, authors_axes=cfg.authors_axes,
-        authors_pose=cfg.authors_pose)
+        authors_pose=cfg.authors_pose, authors_omega=cfg.authors_omega)
     # point_creator's stop_points (every corner and the last point, facing into it) and
     # the path odometry_source builds from reference_path split at them
     pilot.stops = _stop_points(tracker)
