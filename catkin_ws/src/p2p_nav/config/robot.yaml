@@ -27,7 +27,7 @@ reach_rs_driver:
 
 imu_driver:
   yaw_offset_rad: 0.0        # added to the IMU yaw to get the ENU heading [rad]
-  omega_axis: z              # IMU axis whose angular velocity is the turn rate, x|y|z [-]; the authors' robot: y
+  omega_axis: z              # IMU axis whose angular velocity is the turn rate, x|y|z [-]; the authors' imu_driver took y, on their level robot a pitch rate (odometry_source authors_omega)
   default_std_dev_ang_rad: 0.01745       # heading std dev when the covariance is unknown [rad] (1 deg)
   default_std_dev_omega_radps: 0.0698    # turn-rate std dev when unknown [rad/s] (4 deg/s)
   timeout_s: 0.2             # Angle fails when no valid imu message came this long [s]
@@ -88,7 +88,7 @@ odometry_source:
   antenna_y_m: 0.0           # GNSS antenna left of the turning centre, in base_link [m]
   authors_axes: false        # point's x_e, y_e are in the authors' axes: must be point_creator's authors_axes (robot.launch's authors_axes arg sets both) [-]
   authors_pose: false        # true = ask point with the authors' pose: the last fix (not the estimate) rounded to the single-precision UTM grid their Eigen::MatrixXf filter held (0.0625 m east, 0.5 m north on their field; p2p_nav_core/geo/geodesy.py Float32Utm) and the heading as corrected (the IMU's yaw when heading_bias_time_constant_s is 0); an option for reproducing their runs (tried in the twin, not kept: docs/twin.md), never for driving [-]
-  authors_omega: false       # true = the controller's measured turn rate is 0, as the authors' imu_driver.cpp answered Angle's omega with the gyro's y axis (a level robot's pitch rate): eq. 5's y_e omega speed term gone; the filter and the turn in place keep the yaw rate; an option for reproducing their runs (the twin sets it, docs/twin.md) [-]
+  authors_omega: false       # true = the controller's measured turn rate (every controller's) is 0, as the authors' imu_driver.cpp answered Angle's omega with the gyro's y axis (a level robot's pitch rate, about 0): eq. 5's y_e omega speed term gone; the filter and the turn in place keep the yaw rate; an option for reproducing their runs (the twin sets it, docs/twin.md) [-]
   # Turning in place (p2p_nav_core/control/pivot.py): v = 0, the wheels in opposite
   # directions (drive_controller allow_pivot), at a start far off the line and at the
   # track's corners (point_creator corner_angle_rad).

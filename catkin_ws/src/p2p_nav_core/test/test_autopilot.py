@@ -156,10 +156,15 @@ def test_the_authors_omega_reaches_only_the_controller(authors_omega):
     seen = []
     compute = p.controller.compute
     p.controller.compute = lambda inp: seen.append(inp.omega) or compute(inp)
+    pivot_saw = []
+    update = p.pivot.update
+    p.pivot.update = lambda theta_e, now_s, omega: pivot_saw.append(omega) or \
+        update(theta_e, now_s, omega)
     for k in range(8):
         p.cycle(0.05 * k, FRAME, gps_fix(0.1 * (k // 2)), k % 2 == 0, None,
                 heading(omega=0.3), lambda *_: SimpleNamespace(x_e=1.0, y_e=0.0, theta_e=0.0))
     assert seen and seen == [0.0 if authors_omega else 0.3] * len(seen)
+    assert pivot_saw and set(pivot_saw) == {0.3}         # the turn in place: the gyro
     assert p.estimator.x[5] > 0.2                       # the yaw rate, in the filter
 
 

@@ -71,8 +71,9 @@ class OdometryConfig:
     # point asked with the authors' pose: the last fix on their single-precision UTM grid
     # (p2p_nav_core.geo.geodesy.Float32Utm: 0.5 m of northing on their field), the IMU yaw
     authors_pose: bool = False
-    # eq. 5's measured turn rate as the authors' imu_driver gave it: the gyro's y axis, a
-    # level robot's pitch rate, 0 (the filter and the turn in place keep the yaw rate)
+    # the controller's measured turn rate (ControlInput.omega) as the authors' imu_driver
+    # gave it: the gyro's y axis, a level robot's pitch rate, about 0, taken as 0 (the
+    # filter and the turn in place keep the yaw rate)
     authors_omega: bool = False
     # turning in place (p2p_nav_core.control.pivot): above this |theta_e| (rad, 0 = never),
     # down to this one, at this rate (rad/s), raised up to the last one when it stalls

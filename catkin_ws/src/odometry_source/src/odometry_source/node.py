@@ -228,7 +228,7 @@ class OdometrySourceNode:
         if cfg.authors_omega:
             rospy.logwarn('odometry_source: ~authors_omega is on: the controller sees a turn '
                           'rate of 0, as the authors\' imu_driver answered the gyro\'s pitch '
-                          'rate (reproducing their runs, never for driving)')
+                          'rate, about 0 (reproducing their runs, never for driving)')
         if cfg.fault_injection:
             rospy.Subscriber('~inject_fault', String, self._on_inject, queue_size=1)
             rospy.logwarn('odometry_source: ~fault_injection is on: a message on %s makes '

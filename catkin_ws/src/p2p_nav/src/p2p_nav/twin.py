@@ -61,7 +61,7 @@ TWIN_YAML = os.path.join(PACKAGE, 'config', 'twin_field.yaml')
 #   term y_e omega, with y_e their distance ahead, never acted (odometry_source
 #   authors_omega). With the yaw rate there, the twin's speed rose and fell with the
 #   bends' turn rate (by y_e v kappa), and both curves missed in-sample (docs/twin.md,
-#   stop 26);
+#   "Stop 26").
 # Everything else of config/robot.yaml is the paper's algorithm or acts only at the ends
 # of the track, which the evaluation trims.
 AUTHORS_SOFTWARE = {'odometry_source': {'heading_bias_time_constant_s': 0.0,

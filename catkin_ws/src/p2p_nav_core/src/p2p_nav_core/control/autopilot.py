@@ -143,11 +143,12 @@ class Autopilot:
         # They had no gate either: a fix the gate rejects is still the pose asked with,
         # while the stop rules keep following the gated estimate.
         self.authors_pose = bool(authors_pose)
-        # the controller's measured turn rate is the authors' one: their imu_driver.cpp
-        # answered Angle's omega with the gyro's y axis (angular_velocity.y), a pitch rate,
-        # 0 on a level robot, so eq. 5's speed term y_e omega was never there on their
-        # field (their odometry_source used omega nowhere else). Only the controller's
-        # input: the filter and the turn in place keep the yaw rate.
+        # the controller's measured turn rate (ControlInput.omega, for every controller)
+        # is the authors' one: their imu_driver.cpp answered Angle's omega with the gyro's
+        # y axis (angular_velocity.y), a pitch rate, about 0 on a level robot and taken as
+        # 0, so eq. 5's speed term y_e omega was never there on their field (their
+        # odometry_source used omega nowhere else). Only the controller's input: the
+        # filter and the turn in place keep the yaw rate.
         self.authors_omega = bool(authors_omega)
         self._float32 = (None, None)    # (frame, its Float32Utm)
         self.pivot, self.fix_policy, self.heading_bias = pivot, fix_policy, heading_bias

@@ -99,7 +99,7 @@ class LoopSettings:
     start_at: str = 'first'                 # first | nearest (at the first call)
     authors_axes: bool = False              # eq. 1 in the authors' axes
     authors_pose: bool = False              # odometry_source: point asked as they did
-    authors_omega: bool = False             # odometry_source: eq. 5's omega their gyro y
+    authors_omega: bool = False             # odometry_source: controller's omega about 0
     kalman_model: str = DEFAULT_MODEL       # odometry_source
     process_noise: tuple = DEFAULT_PROCESS_NOISE
     gate_chi2: float = DEFAULT_GATE_CHI2
