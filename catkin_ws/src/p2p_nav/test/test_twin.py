@@ -293,8 +293,10 @@ def test_the_authors_pose_reaches_the_loop():
 def test_the_authors_omega_reaches_the_loop():
     from p2p_nav import loop_setup
     assert loop_setup.setup(LINE, 1, None)[2].authors_omega is False     # robot.yaml
-    assert loop_setup.setup(LINE, 1, T.AUTHORS_SOFTWARE)[2].authors_omega is True
-    assert T.AUTHORS_SOFTWARE['odometry_source']['authors_omega'] is True
+    over = {'odometry_source': {'authors_omega': True}}
+    assert loop_setup.setup(LINE, 1, over)[2].authors_omega is True
+    # the fit with it found a worse twin: kept as an option, not in the twin
+    assert 'authors_omega' not in T.AUTHORS_SOFTWARE['odometry_source']
 
 
 def test_a_run_from_its_log_is_abandoned_at_three_times_the_log():
