@@ -88,7 +88,7 @@ odometry_source:
   antenna_y_m: 0.0           # GNSS antenna left of the turning centre, in base_link [m]
   authors_axes: false        # point's x_e, y_e are in the authors' axes: must be point_creator's authors_axes (robot.launch's authors_axes arg sets both) [-]
   authors_pose: false        # true = ask point with the authors' pose: the last fix (not the estimate) rounded to the single-precision UTM grid their Eigen::MatrixXf filter held (0.0625 m east, 0.5 m north on their field; p2p_nav_core/geo/geodesy.py Float32Utm) and the heading as corrected (the IMU's yaw when heading_bias_time_constant_s is 0); an option for reproducing their runs (tried in the twin, not kept: docs/twin.md), never for driving [-]
-  authors_omega: false       # true = the controller's measured turn rate (every controller's) is 0, as the authors' imu_driver.cpp answered Angle's omega with the gyro's y axis (a level robot's pitch rate, about 0): eq. 5's y_e omega speed term gone; the filter and the turn in place keep the yaw rate; an option for reproducing their runs (tried in the twin, docs/twin.md stop 26) [-]
+  authors_omega: false       # true = the controller's measured turn rate (every controller's) is 0, as the authors' imu_driver.cpp answered Angle's omega with the gyro's y axis (a level robot's pitch rate, about 0): eq. 5's y_e omega speed term gone; the filter and the turn in place keep the yaw rate; an option for reproducing their runs (tried in the twin, not kept: docs/twin.md stop 26) [-]
   # Turning in place (p2p_nav_core/control/pivot.py): v = 0, the wheels in opposite
   # directions (drive_controller allow_pivot), at a start far off the line and at the
   # track's corners (point_creator corner_angle_rad).
