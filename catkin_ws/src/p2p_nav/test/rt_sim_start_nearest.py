@@ -24,7 +24,7 @@ import rostest
 from geometry_msgs.msg import PointStamped
 
 from p2p_nav_core.geo.polyline import Polyline
-from p2p_nav_testing.sim_check import SimRecorder, param
+from p2p_nav_testing.sim_check import SimRecorder, param, wait_connected
 
 PKG = 'p2p_nav'
 
@@ -37,7 +37,10 @@ class SimStartNearest(unittest.TestCase):
         rospy.init_node('sim_start_nearest_check')
         cls.lock = threading.Lock()
         cls.targets = []        # (t, x, y) of target_point, in the order received
-        rospy.Subscriber('target_point', PointStamped, cls._on_target, queue_size=100)
+        sub = rospy.Subscriber('target_point', PointStamped, cls._on_target, queue_size=100)
+        # before SimRecorder: the clock starts once it is connected, and the first target
+        # is what test_2 checks
+        cls.target_connected = wait_connected([sub])
         cls.rec = SimRecorder()
         cls.ended = cls.rec.wait_summary(float(param('wall_timeout_s')))
 
@@ -66,6 +69,8 @@ class SimStartNearest(unittest.TestCase):
 
     def test_2_starts_mid_track_and_never_goes_back(self):
         self.assertTrue(self.ended)
+        self.assertTrue(self.target_connected, 'target_point never connected: the first '
+                        'targets may be lost')
         self.assertIsNotNone(self.rec.path_xy, 'no reference_path received')
         t, s, _ = self.stations(self.rec.complete_t)
         start = float(param('expected_start_station_m'))

@@ -21,6 +21,24 @@ from p2p_nav_core.runs.evaluation import cross_track_errors, error_stats
 CHUNK = 400
 
 
+def wait_connected(subscribers, wall_timeout_s=20.0):
+    """Wait (wall time) until each of ``subscribers`` (rospy.Subscriber) has a publisher
+    connected; True when all have.
+
+    Call it before SimRecorder(): fake_robot holds the clock until the checker is
+    connected to ``ground_truth``, but a checker's other subscriptions connect on their own,
+    possibly later. A subscription still connecting when the clock starts misses the first
+    messages (CI, stop 26: the first target_point of sim_start_nearest was lost, and the
+    first one received lay 1 m ahead). Connected first, nothing is lost.
+    """
+    deadline = time.monotonic() + wall_timeout_s
+    while time.monotonic() < deadline and not rospy.is_shutdown():
+        if all(s.get_num_connections() > 0 for s in subscribers):
+            return True
+        time.sleep(0.05)
+    return all(s.get_num_connections() > 0 for s in subscribers)
+
+
 class SimRecorder:
     def __init__(self):
         self._lock = threading.Lock()
