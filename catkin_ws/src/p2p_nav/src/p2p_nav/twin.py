@@ -59,9 +59,10 @@ TWIN_YAML = os.path.join(PACKAGE, 'config', 'twin_field.yaml')
 # * their imu_driver.cpp answered Angle's omega with the gyro's y axis
 #   (angular_velocity.y): on their level robot a pitch rate, about 0, so eq. 5's speed
 #   term y_e omega, with y_e their distance ahead, never acted (odometry_source
-#   authors_omega). Not set here: on the fitted twin (TWIN_YAML) it makes both curves
-#   pass in-sample, but the fit run again with it found a worse twin (1 of 10 held out,
-#   docs/twin.md "Stop 26"), so the twin is the one fitted without it.
+#   authors_omega). Not set here: on the fitted twin (TWIN_YAML) the curves then stall
+#   in the dead band, and with a dead band that lets them finish they miss as before; the
+#   fit run again with it found a worse twin (1 of 10 held out; docs/twin.md "Stop 26",
+#   "Stop 27"), so the twin is the one fitted without it.
 # Everything else of config/robot.yaml is the paper's algorithm or acts only at the ends
 # of the track, which the evaluation trims.
 AUTHORS_SOFTWARE = {'odometry_source': {'heading_bias_time_constant_s': 0.0,
