@@ -5,7 +5,9 @@ own track, and no robot's topics, services or frames leak into another's namespa
 Params (<param> in the .test): n (robots), wall_timeout_s (limit to wait for the fleet
 summary, wall s), max_error_m, max_rms_m (each robot's cross-track error against its own
 track), spacing_m (the distance between the parallel tracks), max_spacing_error_m (how far
-the robots' first ground-truth positions may be from k * spacing_m apart).
+the robots' first ground-truth positions may be from k * spacing_m apart, across robot 1's
+track: the clock does not wait for this checker, so a robot may have moved along its
+track before its first sample came, but not across it).
 
 While the robots drive, the checker takes the master's system state once every robot's
 ground_truth has come, and checks that every topic a node of /robotK publishes, every
@@ -24,7 +26,7 @@ import rosgraph
 import rospy
 import rostest
 import yaml
-from nav_msgs.msg import Odometry
+from nav_msgs.msg import Odometry, Path
 from std_msgs.msg import String
 from tf2_msgs.msg import TFMessage
 
@@ -69,11 +71,14 @@ class SimFleet(unittest.TestCase):
         cls.first_xy = {}
         cls.frames = set()
         cls.fleet = None
+        cls.track_dir = None        # robot 1's track: unit vector, first point to last
         cls.subs = [rospy.Subscriber(f'/{name}/ground_truth', Odometry, cls._on_truth,
                                      callback_args=name, queue_size=5)
                     for name in cls.names]
         cls.subs.append(rospy.Subscriber('/tf', TFMessage, cls._on_tf, queue_size=50))
         cls.subs.append(rospy.Subscriber('/fleet_summary', String, cls._on_fleet,
+                                         queue_size=1))
+        cls.subs.append(rospy.Subscriber('/robot1/reference_path', Path, cls._on_path,
                                          queue_size=1))
         timeout = float(param('wall_timeout_s'))
         deadline = time.monotonic() + timeout
@@ -94,6 +99,16 @@ class SimFleet(unittest.TestCase):
         p = msg.pose.pose.position
         with cls.lock:
             cls.first_xy.setdefault(name, (p.x, p.y))
+
+    @classmethod
+    def _on_path(cls, msg):
+        if len(msg.poses) < 2:
+            return
+        a, b = msg.poses[0].pose.position, msg.poses[-1].pose.position
+        n = math.hypot(b.x - a.x, b.y - a.y)
+        if n > 0.0:
+            with cls.lock:
+                cls.track_dir = ((b.x - a.x) / n, (b.y - a.y) / n)
 
     @classmethod
     def _on_tf(cls, msg):
@@ -127,11 +142,15 @@ class SimFleet(unittest.TestCase):
         tol = float(param('max_spacing_error_m'))
         with self.lock:
             xy = dict(self.first_xy)
+            ux, uy = self.track_dir or (None, None)
         self.assertEqual(sorted(xy), sorted(self.names), 'not every robot sent ground_truth')
+        self.assertIsNotNone(ux, 'no /robot1/reference_path received')
         x1, y1 = xy['robot1']
         for k, name in enumerate(self.names[1:], start=1):
-            d = math.hypot(xy[name][0] - x1, xy[name][1] - y1)
-            print(f'MEASURED {name} starts {d:.3f} m from robot1', flush=True)
+            dx, dy = xy[name][0] - x1, xy[name][1] - y1
+            d = abs(ux * dy - uy * dx)          # across robot 1's track
+            print(f'MEASURED {name} starts {d:.3f} m across the track from robot1 '
+                  f'({ux * dx + uy * dy:+.3f} m along it)', flush=True)
             self.assertAlmostEqual(d, k * spacing, delta=tol, msg=name)
 
     def test_3_no_topic_leaks_into_another_namespace(self):

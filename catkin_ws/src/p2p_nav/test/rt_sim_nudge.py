@@ -49,10 +49,10 @@ class SimNudge(unittest.TestCase):
         cls.lock = threading.Lock()
         cls.targets = []        # (receipt t, x, y), in the order received
         cls.paths = []          # every reference_path, as (N, 2)
-        subs = [rospy.Subscriber('target_point', PointStamped, cls._on_target,
-                                 queue_size=200, tcp_nodelay=True),
-                rospy.Subscriber('reference_path', Path, cls._on_path, queue_size=5)]
-        cls.connected = wait_connected(subs)      # before the clock starts
+        sub = rospy.Subscriber('target_point', PointStamped, cls._on_target, queue_size=200,
+                               tcp_nodelay=True)
+        rospy.Subscriber('reference_path', Path, cls._on_path, queue_size=5)    # latched
+        cls.connected = wait_connected([sub])      # before the clock starts
         cls.rec = SimRecorder()
         cls.offset = float(param('offset_m'))
         wall = float(param('wall_timeout_s'))
@@ -94,7 +94,7 @@ class SimNudge(unittest.TestCase):
         self.line = Polyline(self.paths[0])
 
     def test_1_finishes(self):
-        self.assertTrue(self.connected, 'target_point / reference_path never connected')
+        self.assertTrue(self.connected, 'target_point never connected')
         self.assertTrue(self.ended, 'sim_monitor published no summary: the run did not end')
         s = self.rec.summary
         self.assertTrue(s['finished'], f'track not finished: {s}')

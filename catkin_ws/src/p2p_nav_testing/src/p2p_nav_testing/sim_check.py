@@ -21,15 +21,20 @@ from p2p_nav_core.runs.evaluation import cross_track_errors, error_stats
 CHUNK = 400
 
 
-def wait_connected(subscribers, wall_timeout_s=20.0):
-    """Wait (wall time) until each of ``subscribers`` (rospy.Subscriber) has a publisher
-    connected; True when all have.
+def wait_connected(subscribers, wall_timeout_s=10.0):
+    """Wait (wall time) until each of ``subscribers`` (rospy.Subscriber) has a connection
+    to a publisher; True when all have.
 
     Call it before SimRecorder(): fake_robot holds the clock until the checker is
-    connected to ``ground_truth``, but a checker's other subscriptions connect on their own,
-    possibly later. A subscription still connecting when the clock starts misses the first
-    messages (CI, stop 26: the first target_point of sim_start_nearest was lost, and the
-    first one received lay 1 m ahead). Connected first, nothing is lost.
+    connected to ``ground_truth`` (at most its ~wait_for_subscribers_s, 10 s), but a
+    checker's other subscriptions connect on their own, possibly later. A subscription
+    still connecting when the clock starts misses the first messages (CI, stop 26: the
+    first target_point of sim_start_nearest was lost, and the first one received lay 1 m
+    ahead). rospy counts a connection when it starts it, before its handshake ends; but
+    SimRecorder registers its subscriptions after this, the clock starts only once its
+    ground_truth one is connected, and the first message needs fixes and a point call
+    after that: far longer than a handshake on one machine.
+    Latched topics need no wait.
     """
     deadline = time.monotonic() + wall_timeout_s
     while time.monotonic() < deadline and not rospy.is_shutdown():
