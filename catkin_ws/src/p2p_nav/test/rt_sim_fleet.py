@@ -5,9 +5,7 @@ own track, and no robot's topics, services or frames leak into another's namespa
 Params (<param> in the .test): n (robots), wall_timeout_s (limit to wait for the fleet
 summary, wall s), max_error_m, max_rms_m (each robot's cross-track error against its own
 track), spacing_m (the distance between the parallel tracks), max_spacing_error_m (how far
-the robots' first ground-truth positions may be from k * spacing_m apart, across robot 1's
-track: the clock does not wait for this checker, so a robot may have moved along its
-track before its first sample came, but not across it).
+the robots' first ground-truth positions may be from k * spacing_m apart).
 
 While the robots drive, the checker takes the master's system state once every robot's
 ground_truth has come, and checks that every topic a node of /robotK publishes, every
@@ -26,11 +24,11 @@ import rosgraph
 import rospy
 import rostest
 import yaml
-from nav_msgs.msg import Odometry, Path
+from nav_msgs.msg import Odometry
 from std_msgs.msg import String
 from tf2_msgs.msg import TFMessage
 
-from p2p_nav_testing.sim_check import param
+from p2p_nav_testing.sim_check import param, wait_connected
 
 PKG = 'p2p_nav'
 GLOBAL = ('/rosout', '/rosout_agg', '/clock', '/tf', '/tf_static', '/diagnostics')
@@ -71,15 +69,19 @@ class SimFleet(unittest.TestCase):
         cls.first_xy = {}
         cls.frames = set()
         cls.fleet = None
-        cls.track_dir = None        # robot 1's track: unit vector, first point to last
         cls.subs = [rospy.Subscriber(f'/{name}/ground_truth', Odometry, cls._on_truth,
                                      callback_args=name, queue_size=5)
-                    for name in cls.names]
+                    for name in cls.names[1:]]
         cls.subs.append(rospy.Subscriber('/tf', TFMessage, cls._on_tf, queue_size=50))
         cls.subs.append(rospy.Subscriber('/fleet_summary', String, cls._on_fleet,
                                          queue_size=1))
-        cls.subs.append(rospy.Subscriber('/robot1/reference_path', Path, cls._on_path,
-                                         queue_size=1))
+        # robot1's ground_truth last: the clock starts once this checker is connected to
+        # it (sim_fleet.test's wait_for_subscribers), so the others are connected first
+        # and every robot's first sample is its start at rest
+        # (30 s: a fleet's start is long, fleet.launch holds the clock 10 + 3 n s)
+        cls.connected = wait_connected(cls.subs[:cls.n - 1], 30.0)
+        cls.subs.append(rospy.Subscriber('/robot1/ground_truth', Odometry, cls._on_truth,
+                                         callback_args='robot1', queue_size=5))
         timeout = float(param('wall_timeout_s'))
         deadline = time.monotonic() + timeout
         cls.state = None
@@ -99,16 +101,6 @@ class SimFleet(unittest.TestCase):
         p = msg.pose.pose.position
         with cls.lock:
             cls.first_xy.setdefault(name, (p.x, p.y))
-
-    @classmethod
-    def _on_path(cls, msg):
-        if len(msg.poses) < 2:
-            return
-        a, b = msg.poses[0].pose.position, msg.poses[-1].pose.position
-        n = math.hypot(b.x - a.x, b.y - a.y)
-        if n > 0.0:
-            with cls.lock:
-                cls.track_dir = ((b.x - a.x) / n, (b.y - a.y) / n)
 
     @classmethod
     def _on_tf(cls, msg):
@@ -138,19 +130,16 @@ class SimFleet(unittest.TestCase):
         self.assertGreater(s['real_time_factor'], 0.0)
 
     def test_2_parallel_tracks(self):
+        self.assertTrue(self.connected, 'the other robots\' ground_truth never connected')
         spacing = float(param('spacing_m'))
         tol = float(param('max_spacing_error_m'))
         with self.lock:
             xy = dict(self.first_xy)
-            ux, uy = self.track_dir or (None, None)
         self.assertEqual(sorted(xy), sorted(self.names), 'not every robot sent ground_truth')
-        self.assertIsNotNone(ux, 'no /robot1/reference_path received')
         x1, y1 = xy['robot1']
         for k, name in enumerate(self.names[1:], start=1):
-            dx, dy = xy[name][0] - x1, xy[name][1] - y1
-            d = abs(ux * dy - uy * dx)          # across robot 1's track
-            print(f'MEASURED {name} starts {d:.3f} m across the track from robot1 '
-                  f'({ux * dx + uy * dy:+.3f} m along it)', flush=True)
+            d = math.hypot(xy[name][0] - x1, xy[name][1] - y1)
+            print(f'MEASURED {name} starts {d:.3f} m from robot1', flush=True)
             self.assertAlmostEqual(d, k * spacing, delta=tol, msg=name)
 
     def test_3_no_topic_leaks_into_another_namespace(self):

@@ -40,7 +40,7 @@ class SimStartNearest(unittest.TestCase):
         sub = rospy.Subscriber('target_point', PointStamped, cls._on_target, queue_size=100)
         # before SimRecorder: the clock starts once it is connected, and the first target
         # is what test_2 checks
-        cls.target_connected = wait_connected([sub])
+        cls.connected = wait_connected([sub])
         cls.rec = SimRecorder()
         cls.ended = cls.rec.wait_summary(float(param('wall_timeout_s')))
 
@@ -69,7 +69,7 @@ class SimStartNearest(unittest.TestCase):
 
     def test_2_starts_mid_track_and_never_goes_back(self):
         self.assertTrue(self.ended)
-        self.assertTrue(self.target_connected, 'target_point never connected: the first '
+        self.assertTrue(self.connected, 'target_point never connected: the first '
                         'targets may be lost')
         self.assertIsNotNone(self.rec.path_xy, 'no reference_path received')
         t, s, _ = self.stations(self.rec.complete_t)

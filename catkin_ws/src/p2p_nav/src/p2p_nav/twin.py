@@ -60,7 +60,7 @@ TWIN_YAML = os.path.join(PACKAGE, 'config', 'twin_field.yaml')
 #   (angular_velocity.y): on their level robot a pitch rate, about 0, so eq. 5's speed
 #   term y_e omega, with y_e their distance ahead, never acted (odometry_source
 #   authors_omega). Not set here: on the fitted twin (TWIN_YAML) the curves then stall
-#   in the dead band, and with a dead band that lets them finish they miss as before; the
+#   in its motors' dead band on some seeds, and with a smaller one they miss as before; the
 #   fit run again with it found a worse twin (1 of 10 held out; docs/twin.md "Stop 26",
 #   "Stop 27"), so the twin is the one fitted without it.
 # Everything else of config/robot.yaml is the paper's algorithm or acts only at the ends

@@ -21,27 +21,28 @@ from p2p_nav_core.runs.evaluation import cross_track_errors, error_stats
 CHUNK = 400
 
 
-def wait_connected(subscribers, wall_timeout_s=10.0):
-    """Wait (wall time) until each of ``subscribers`` (rospy.Subscriber) has a connection
-    to a publisher; True when all have.
+def wait_connected(subscribers, wall_timeout_s=20.0):
+    """Wait until every one of ``subscribers`` has a publisher connection; True if in time.
 
-    Call it before SimRecorder(): fake_robot holds the clock until the checker is
-    connected to ``ground_truth`` (at most its ~wait_for_subscribers_s, 10 s), but a
-    checker's other subscriptions connect on their own, possibly later. A subscription
-    still connecting when the clock starts misses the first messages (CI, stop 26: the
-    first target_point of sim_start_nearest was lost, and the first one received lay 1 m
-    ahead). rospy counts a connection when it starts it, before its handshake ends; but
-    SimRecorder registers its subscriptions after this, the clock starts only once its
-    ground_truth one is connected, and the first message needs fixes and a point call
-    after that: far longer than a handshake on one machine.
-    Latched topics need no wait.
+    For a checker's subscriptions whose first messages count (sim_start_nearest's first
+    target_point): call it before subscribing what releases the sim clock. fake_robot
+    holds the clock until the checkers of the .test's ``wait_for_subscribers`` are
+    connected to ``ground_truth`` (SimRecorder subscribes it), but every other
+    subscription connects on its own; one still connecting when the clock starts misses
+    the first messages (as CI once did: the first target received lay 1 m ahead). rospy
+    counts a connection as it starts it, before the handshake ends; the first message
+    comes after fixes and a point call, far longer. fake_robot holds the clock for 10 s
+    at most (~wait_for_subscribers_s); a node that takes longer to come up (the
+    publisher here) delays the checker's ground_truth beyond that, harmless while the
+    robot cannot move without that node. Latched topics need no wait.
     """
     deadline = time.monotonic() + wall_timeout_s
-    while time.monotonic() < deadline and not rospy.is_shutdown():
+    while True:
         if all(s.get_num_connections() > 0 for s in subscribers):
             return True
+        if time.monotonic() >= deadline or rospy.is_shutdown():
+            return False
         time.sleep(0.05)
-    return all(s.get_num_connections() > 0 for s in subscribers)
 
 
 class SimRecorder:
@@ -53,15 +54,17 @@ class SimRecorder:
         self.complete_t = None
         self.path_xy = None
         self.summary = None
-        # tcp_nodelay: receipt times are what is checked
-        rospy.Subscriber('ground_truth', Odometry, self._on_truth, queue_size=200,
-                         tcp_nodelay=True)
+        # tcp_nodelay: receipt times are what is checked. ground_truth last: once it is
+        # connected, fake_robot may start the clock (wait_for_subscribers), so the other
+        # subscriptions get a head start
         rospy.Subscriber('cmd_vel', Twist, self._on_cmd, queue_size=200, tcp_nodelay=True)
         rospy.Subscriber('track_complete', Bool, self._on_complete, queue_size=5,
                          tcp_nodelay=True)
         rospy.Subscriber('sim_gps_event', Header, self._on_event, queue_size=20)
         rospy.Subscriber('reference_path', Path, self._on_path, queue_size=1)
         rospy.Subscriber('sim_summary', String, self._on_summary, queue_size=1)
+        rospy.Subscriber('ground_truth', Odometry, self._on_truth, queue_size=200,
+                         tcp_nodelay=True)
 
     # -- callbacks --------------------------------------------------------------------
     def _on_truth(self, m):
