@@ -69,9 +69,10 @@ class SimFleet(unittest.TestCase):
         cls.first_xy = {}
         cls.frames = set()
         cls.fleet = None
-        cls.subs = [rospy.Subscriber(f'/{name}/ground_truth', Odometry, cls._on_truth,
-                                     callback_args=name, queue_size=5)
-                    for name in cls.names[1:]]
+        others = [rospy.Subscriber(f'/{name}/ground_truth', Odometry, cls._on_truth,
+                                   callback_args=name, queue_size=5)
+                  for name in cls.names[1:]]
+        cls.subs = list(others)
         cls.subs.append(rospy.Subscriber('/tf', TFMessage, cls._on_tf, queue_size=50))
         cls.subs.append(rospy.Subscriber('/fleet_summary', String, cls._on_fleet,
                                          queue_size=1))
@@ -79,7 +80,7 @@ class SimFleet(unittest.TestCase):
         # it (sim_fleet.test's wait_for_subscribers), so the others are connected first
         # and every robot's first sample is its start at rest
         # (30 s: a fleet's start is long, fleet.launch holds the clock 10 + 3 n s)
-        cls.connected = wait_connected(cls.subs[:cls.n - 1], 30.0)
+        cls.connected = wait_connected(others, 30.0)
         cls.subs.append(rospy.Subscriber('/robot1/ground_truth', Odometry, cls._on_truth,
                                          callback_args='robot1', queue_size=5))
         timeout = float(param('wall_timeout_s'))

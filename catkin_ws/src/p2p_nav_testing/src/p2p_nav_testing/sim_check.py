@@ -36,13 +36,19 @@ def wait_connected(subscribers, wall_timeout_s=20.0):
     publisher here) delays the checker's ground_truth beyond that, harmless while the
     robot cannot move without that node. Latched topics need no wait.
     """
+    return wait_until(lambda: all(s.get_num_connections() > 0 for s in subscribers),
+                      wall_timeout_s)
+
+
+def wait_until(predicate, wall_timeout_s, poll_s=0.05):
+    """Poll ``predicate()`` (wall time) until it is true or ``wall_timeout_s`` has passed, or
+    ROS shuts down; its last value, checked once more at the end."""
     deadline = time.monotonic() + wall_timeout_s
-    while True:
-        if all(s.get_num_connections() > 0 for s in subscribers):
+    while time.monotonic() < deadline and not rospy.is_shutdown():
+        if predicate():
             return True
-        if time.monotonic() >= deadline or rospy.is_shutdown():
-            return False
-        time.sleep(0.05)
+        time.sleep(poll_s)
+    return bool(predicate())
 
 
 class SimRecorder:
@@ -98,14 +104,11 @@ class SimRecorder:
 
     # -- waiting (wall-clock bounds: these are generous limits, not timing asserts) ------
     def wait_for(self, predicate, wall_timeout_s):
-        deadline = time.monotonic() + wall_timeout_s
-        while time.monotonic() < deadline and not rospy.is_shutdown():
+        """:func:`wait_until` of ``predicate`` under the recorder's lock."""
+        def locked():
             with self._lock:
-                if predicate():
-                    return True
-            time.sleep(0.05)
-        with self._lock:
-            return bool(predicate())
+                return predicate()
+        return wait_until(locked, wall_timeout_s)
 
     def wait_summary(self, wall_timeout_s):
         return self.wait_for(lambda: self.summary is not None, wall_timeout_s)
