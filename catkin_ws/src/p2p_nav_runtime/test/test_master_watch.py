@@ -16,7 +16,8 @@ from xmlrpc.server import SimpleXMLRPCServer
 
 import pytest
 
-from p2p_nav_runtime.master_watch import EXIT_CODE_MASTER_LOST, MasterWatch, from_params, watch_node
+from p2p_nav_runtime.master_watch import (EXIT_CODE_MASTER_LOST, MasterWatch, from_params,
+                                          master_answers, watch_node)
 from p2p_nav_runtime.params import ParamError, Params
 
 PERIOD_S = 0.1
@@ -381,3 +382,10 @@ class _Ros:
 
     def signal_shutdown(self, reason):
         raise AssertionError(f'unexpected shutdown {reason}')
+
+
+def test_master_answers_while_it_runs_and_not_once_it_is_gone():
+    m = FakeMaster()
+    assert master_answers(m.uri, '/test_node') is True
+    m.stop()
+    assert master_answers(m.uri, '/test_node') is False

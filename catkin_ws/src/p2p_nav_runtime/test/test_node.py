@@ -9,7 +9,7 @@ import pytest
 from p2p_nav_runtime import node as runner
 from p2p_nav_core.blas import limit_blas_threads
 from p2p_nav_runtime.node import (EXIT_BAD_PARAMETER, EXIT_HARDWARE, EXIT_INTERNAL_ERROR,
-                                  EXIT_OK, Runtime, load_class, main)
+                                  EXIT_MASTER_LOST, EXIT_OK, Runtime, load_class, main)
 from p2p_nav_runtime.params import ParamError
 
 
@@ -195,6 +195,33 @@ def test_start_up_errors_exit_with_their_documented_code(cls, code, text):
     assert len(fatal) == 1 and text in fatal[0], fatal
     assert ('spin',) not in ros.events              # nothing ran
     assert ros.hooks == []
+
+
+class MasterGone:
+    """A node whose start asks the master, which is gone (rospy.set_param's error)."""
+
+    def __init__(self, runtime):
+        raise ConnectionResetError(104, 'Connection reset by peer')
+
+
+def test_a_master_lost_at_start_is_logged_as_a_loss_and_exits_3():
+    ros = FakeRos()
+    assert run(MasterGone, ros) == EXIT_MASTER_LOST     # nothing listens on port 1
+    errors = ros.texts('error')
+    assert len(errors) == 1, errors
+    assert errors[0].startswith('/test_node: ROS master at http://127.0.0.1:1/ lost at start')
+    assert 'ConnectionResetError' in errors[0]
+    assert ros.texts('fatal') == []
+    assert ('spin',) not in ros.events and ros.hooks == []
+
+
+def test_an_os_error_at_start_with_the_master_up_is_a_bug(monkeypatch):
+    monkeypatch.setattr(runner, 'master_answers', lambda uri, caller_id: True)
+    ros = FakeRos()
+    assert run(MasterGone, ros) == EXIT_INTERNAL_ERROR
+    fatal = ros.texts('fatal')
+    assert len(fatal) == 1 and 'unexpected error at start: ConnectionResetError' in fatal[0]
+    assert ros.texts('error') == []
 
 
 class Looping:

@@ -164,6 +164,21 @@ class MasterWatch:
         self.on_lost(reason)
 
 
+def master_answers(master_uri, caller_id, timeout_s=DEFAULT_PERIOD_S):
+    """Whether the master at ``master_uri`` answers one getPid within ``timeout_s``.
+
+    For a node whose start failed on a call to the master (main(): the master killed
+    while the node was still constructing), so that it reports the loss, not a bug."""
+    watch = MasterWatch(master_uri, caller_id, lambda _reason: None, timeout_s=timeout_s)
+    try:
+        watch.ping()
+    except PING_ERRORS:
+        return False
+    finally:
+        watch._transport.close()
+    return True
+
+
 def lost_after_param(params, period_s=DEFAULT_PERIOD_S):
     """``~master_lost_after_s`` (s; default 1.0, 0 = no watch), read with ``params``
     (:class:`p2p_nav_runtime.params.Params`); ParamError for a value that is neither 0 nor

@@ -16,7 +16,10 @@ Every node's script is two lines that name the node and its class::
    timers); a bad parameter or input file (:class:`~p2p_nav_runtime.params.ParamError`, or
    an exception type the class lists in ``BAD_INPUT``) is logged as fatal and the process
    exits with :data:`EXIT_BAD_PARAMETER`; missing hardware (``HARDWARE_ERRORS``) with
-   :data:`EXIT_HARDWARE`; anything else with :data:`EXIT_INTERNAL_ERROR`;
+   :data:`EXIT_HARDWARE`; a call to the master that failed because it is gone (an
+   OSError, and the master does not answer now: killed while the node was starting) is
+   logged as the master watch logs a loss and exits with :data:`EXIT_MASTER_LOST`;
+   anything else with :data:`EXIT_INTERNAL_ERROR`;
 3. starts the master watch (:mod:`p2p_nav_runtime.master_watch`, exit
    :data:`EXIT_MASTER_LOST`);
 4. spins: ``node.run()`` when the class has one (fake_robot is the clock; keyboard_steering
@@ -53,7 +56,7 @@ import traceback
 
 from p2p_nav_core.blas import limit_blas_threads
 from p2p_nav_runtime.master_watch import (EXIT_CODE_MASTER_LOST, _hard_exit, lost_after_param,
-                                          watch_node)
+                                          master_answers, watch_node)
 from p2p_nav_runtime.params import ParamError, Params
 
 EXIT_OK = 0
@@ -236,6 +239,23 @@ def usage(node_class):
     return (module.__doc__ or '').strip() + '\n\nROS arguments: _param:=value, topic:=remapped.'
 
 
+def _master_lost_at_start(ros, master_uri, exc, exit):
+    """The master went while the node was constructing (a call to it failed, and it does
+    not answer now): log it as the master watch does, exit :data:`EXIT_MASTER_LOST`.
+
+    Not a bug, so not exit 1 with a traceback: roslaunch respawns the node either way, but
+    the log says why. The process ends within :data:`HARD_EXIT_AFTER_S` (only with
+    sys.exit, not a test's ``exit``): rospy's exit hooks would unregister from the lost
+    master, without a timeout."""
+    if exit is sys.exit:
+        timer = threading.Timer(HARD_EXIT_AFTER_S, _hard_exit, (EXIT_MASTER_LOST,))
+        timer.daemon = True
+        timer.start()
+    ros.logerr(f'{ros.get_name()}: ROS master at {master_uri} lost at start '
+               f'({type(exc).__name__}: {exc}); shutting down')
+    return exit(EXIT_MASTER_LOST)
+
+
 def main(name, node_class, ros=None, master_uri=None, exit=sys.exit, argv=None):
     """Run a node to its end and exit with its code (see the module docstring).
 
@@ -252,6 +272,9 @@ def main(name, node_class, ros=None, master_uri=None, exit=sys.exit, argv=None):
     if ros is None:
         import rospy as ros  # noqa: N813 -- the duck-typed ``ros`` of this module
     ros.init_node(name)
+    if master_uri is None:
+        import rosgraph
+        master_uri = rosgraph.get_master_uri()
     runtime = Runtime(name, ros)
     bad_input, hardware = (ParamError,), ()     # until the class says more
     try:
@@ -267,6 +290,8 @@ def main(name, node_class, ros=None, master_uri=None, exit=sys.exit, argv=None):
         ros.logfatal(f'{name}: hardware unavailable: {exc}')
         return exit(EXIT_HARDWARE)
     except Exception as exc:  # noqa: BLE001 -- a bug at start: say so, exit 1
+        if isinstance(exc, OSError) and not master_answers(master_uri, ros.get_name()):
+            return _master_lost_at_start(ros, master_uri, exc, exit)
         text = ''.join(traceback.format_exception(type(exc), exc, exc.__traceback__))
         ros.logfatal(f'{name}: unexpected error at start: {type(exc).__name__}: {exc}\n{text}')
         return exit(EXIT_INTERNAL_ERROR)
@@ -286,9 +311,6 @@ def main(name, node_class, ros=None, master_uri=None, exit=sys.exit, argv=None):
 
     ros.on_shutdown(on_shutdown)
     quick = QuickExit(ros).install() if exit is sys.exit and hasattr(ros, 'core') else None
-    if master_uri is None:
-        import rosgraph
-        master_uri = rosgraph.get_master_uri()
     watch_node(ros, master_uri)
     spin = getattr(node, 'run', None)
     if spin is not None:
