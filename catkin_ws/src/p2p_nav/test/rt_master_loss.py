@@ -52,6 +52,10 @@ NODES = [
     ('odometry_source', 'odometry_source', 'odometry_source',
      ['cmd_vel:=odometry_cmd_vel']),
 ]
+# a service each node registers at the end of its constructor: until it is there the node
+# is still starting (odometry_source's reconfigure server: on a loaded machine it came
+# after the robot was driven, and the master was killed inside the constructor)
+STARTED_SERVICES = {'odometry_source': '/odometry_source/set_parameters'}
 RESULTS = []                       # (trial, kind, node, noticed_s, exit_s, rc) for the summary
 # the watch's error line: "[ERROR] [<wall time>]: /<node>: ROS master at <uri> lost: ..."
 LOST_LINE = re.compile(r'\[ERROR\] \[(\d+\.\d+)\]: /\w+: ROS master at \S+ (lost|was restarted)')
@@ -148,10 +152,13 @@ class Trial:
         self.listener = LineReader(listener.stdout)
 
     def registered(self, names):
+        """Whether every node of ``names`` is registered and done starting."""
         master = rosgraph.Master('/rt_master_loss', master_uri=self.uri)
         for n in names:
             try:
                 master.lookupNode('/' + n)
+                if n in STARTED_SERVICES:
+                    master.lookupService(STARTED_SERVICES[n])
             except (rosgraph.MasterError, OSError):
                 return False
         return True

@@ -1,5 +1,6 @@
 """The node runner and its guarded timer, driven with a fake ``ros`` (no master needed)."""
 import os
+import re
 import signal
 import sys
 import textwrap
@@ -210,13 +211,15 @@ def test_a_master_lost_at_start_is_logged_as_a_loss_and_exits_3():
     errors = ros.texts('error')
     assert len(errors) == 1, errors
     assert errors[0].startswith('/test_node: ROS master at http://127.0.0.1:1/ lost at start')
+    # the form rt_master_loss.py's LOST_LINE looks for in every node's log
+    assert re.match(r'/\w+: ROS master at \S+ (lost|was restarted)', errors[0])
     assert 'ConnectionResetError' in errors[0]
     assert ros.texts('fatal') == []
     assert ('spin',) not in ros.events and ros.hooks == []
 
 
 def test_an_os_error_at_start_with_the_master_up_is_a_bug(monkeypatch):
-    monkeypatch.setattr(runner, 'master_answers', lambda uri, caller_id: True)
+    monkeypatch.setattr(runner, 'master_answers', lambda *_args: True)
     ros = FakeRos()
     assert run(MasterGone, ros) == EXIT_INTERNAL_ERROR
     fatal = ros.texts('fatal')

@@ -16,9 +16,10 @@ Every node's script is two lines that name the node and its class::
    timers); a bad parameter or input file (:class:`~p2p_nav_runtime.params.ParamError`, or
    an exception type the class lists in ``BAD_INPUT``) is logged as fatal and the process
    exits with :data:`EXIT_BAD_PARAMETER`; missing hardware (``HARDWARE_ERRORS``) with
-   :data:`EXIT_HARDWARE`; a call to the master that failed because it is gone (an
-   OSError, and the master does not answer now: killed while the node was starting) is
-   logged as the master watch logs a loss and exits with :data:`EXIT_MASTER_LOST`;
+   :data:`EXIT_HARDWARE`; a call to the master that failed because it is gone
+   (:data:`MASTER_CALL_ERRORS`, and the master does not answer now: killed while the node
+   was starting) is logged as the master watch logs a loss and exits with
+   :data:`EXIT_MASTER_LOST`;
    anything else with :data:`EXIT_INTERNAL_ERROR`;
 3. starts the master watch (:mod:`p2p_nav_runtime.master_watch`, exit
    :data:`EXIT_MASTER_LOST`);
@@ -46,6 +47,7 @@ The node protocol, all optional but ``__init__``: ``__init__(self, runtime)``,
 ``ros`` is the rospy module, duck-typed, so the unit tests drive the runner with a fake.
 """
 import atexit
+import http.client
 import importlib
 import logging
 import os
@@ -68,6 +70,11 @@ EXIT_HARDWARE = 4
 #: After a failure, the process ends this long later even if the shutdown hangs (s, wall).
 HARD_EXIT_AFTER_S = 2.0
 
+# What a call to a master that went away raises (refused, reset, cut off mid-answer), and
+# how long main() waits for the master's answer before it calls a start that failed on one
+# a master loss (s; the watch's default lost_after_s: a slow master is not a lost one)
+MASTER_CALL_ERRORS = (OSError, http.client.HTTPException)
+MASTER_ANSWER_S = 1.0
 EXIT_GRACE_S = 2.0   # the process ends this long after the node ended, whatever thread holds it
 
 
@@ -244,13 +251,11 @@ def _master_lost_at_start(ros, master_uri, exc, exit):
     not answer now): log it as the master watch does, exit :data:`EXIT_MASTER_LOST`.
 
     Not a bug, so not exit 1 with a traceback: roslaunch respawns the node either way, but
-    the log says why. The process ends within :data:`HARD_EXIT_AFTER_S` (only with
-    sys.exit, not a test's ``exit``): rospy's exit hooks would unregister from the lost
-    master, without a timeout."""
+    the log says why. The process ends within :data:`EXIT_GRACE_S` (:func:`exit_soon`;
+    only with sys.exit, not a test's ``exit``): rospy's exit hooks would unregister from
+    the lost master, without a timeout."""
     if exit is sys.exit:
-        timer = threading.Timer(HARD_EXIT_AFTER_S, _hard_exit, (EXIT_MASTER_LOST,))
-        timer.daemon = True
-        timer.start()
+        exit_soon(EXIT_MASTER_LOST)
     ros.logerr(f'{ros.get_name()}: ROS master at {master_uri} lost at start '
                f'({type(exc).__name__}: {exc}); shutting down')
     return exit(EXIT_MASTER_LOST)
@@ -290,7 +295,8 @@ def main(name, node_class, ros=None, master_uri=None, exit=sys.exit, argv=None):
         ros.logfatal(f'{name}: hardware unavailable: {exc}')
         return exit(EXIT_HARDWARE)
     except Exception as exc:  # noqa: BLE001 -- a bug at start: say so, exit 1
-        if isinstance(exc, OSError) and not master_answers(master_uri, ros.get_name()):
+        if (isinstance(exc, MASTER_CALL_ERRORS)
+                and not master_answers(master_uri, ros.get_name(), MASTER_ANSWER_S)):
             return _master_lost_at_start(ros, master_uri, exc, exit)
         text = ''.join(traceback.format_exception(type(exc), exc, exc.__traceback__))
         ros.logfatal(f'{name}: unexpected error at start: {type(exc).__name__}: {exc}\n{text}')
