@@ -18,6 +18,7 @@ class WatchdogErrorTest(unittest.TestCase):
         runtime = Runtime('rt_motor_driver_watchdog_error', rospy)
         node = MotorDriverNode(runtime)          # reads ~dry_run true from the .test
         runtime.bind(node)
+        runtime.start()                          # its timers, as the node runner does
         writes = []
         report = node.driver._on_output
 

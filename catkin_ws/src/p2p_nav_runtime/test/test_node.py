@@ -17,6 +17,10 @@ from p2p_nav_runtime.params import ParamError
 class FakeTimer:
     def __init__(self, duration, callback, oneshot=False):
         self.period_s, self.callback, self.oneshot = duration, callback, oneshot
+        self.stopped = False
+
+    def shutdown(self):
+        self.stopped = True
 
 
 class FakeRos:
@@ -143,6 +147,52 @@ def test_an_exception_in_a_timer_writes_the_safe_output_logs_and_exits_1(monkeyp
     assert ros.shutdown_reason.startswith('internal error in ')
     # the hard exit is armed with the same code, in case the shutdown hangs
     assert started and started[0][2] == (EXIT_INTERNAL_ERROR,)
+
+
+class EagerRos(FakeRos):
+    """A rospy whose timers fire as soon as they exist: a timer thread that fires while the
+    node's constructor is still running (a reconfigure server after the timer takes a few
+    master calls; under load, longer than a period)."""
+
+    def Timer(self, duration, callback, oneshot=False, reset=False):  # noqa: N802 -- rospy's
+        t = super().Timer(duration, callback, oneshot, reset)
+        callback(None)
+        return t
+
+
+def test_timers_start_once_the_node_is_ready_so_a_first_cycle_failure_writes_the_zero(
+        monkeypatch):
+    started = []        # the hard exit the failure arms (a real one would end pytest)
+    monkeypatch.setattr(runner.threading, 'Timer', lambda *a: type(
+        'T', (), {'daemon': True, 'start': lambda self: started.append(a)})())
+    ros = EagerRos({'~fail_with': 'bug in the first cycle'})
+    made = []
+
+    def factory(runtime):
+        made.append(Driving(runtime))
+        assert ros.timers == [], 'a timer started inside the constructor'
+        return made[0]
+
+    assert run(factory, ros) == EXIT_INTERNAL_ERROR
+    # the failing first cycle wrote the zero, and the shutdown hook zero and close
+    assert made[0].outputs[:4] == ['driving', 'zero', 'zero', 'closed']
+    assert len(ros.texts('fatal')) == 1 and 'bug in the first cycle' in ros.texts('fatal')[0]
+    assert started and started[0][2] == (EXIT_INTERNAL_ERROR,)
+
+
+def test_a_timer_shut_down_before_the_start_never_starts_and_later_ones_start_at_once():
+    ros = FakeRos()
+    rt = Runtime('n', ros)
+    cancelled = rt.timer(0.1, lambda _e: None)
+    kept = rt.timer(0.2, lambda _e: None)
+    cancelled.shutdown()
+    assert ros.timers == []
+    rt.start()
+    assert [t.period_s for t in ros.timers] == [0.2]
+    rt.timer(0.3, lambda _e: None)                  # after the start: at once
+    assert [t.period_s for t in ros.timers] == [0.2, 0.3]
+    kept.shutdown()
+    assert ros.timers[0].stopped
 
 
 class BadParameter:

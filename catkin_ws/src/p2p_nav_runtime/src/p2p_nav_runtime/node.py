@@ -21,8 +21,11 @@ Every node's script is two lines that name the node and its class::
    was starting) is logged as the master watch logs a loss and exits with
    :data:`EXIT_MASTER_LOST`;
    anything else with :data:`EXIT_INTERNAL_ERROR`;
-3. starts the master watch (:mod:`p2p_nav_runtime.master_watch`, exit
-   :data:`EXIT_MASTER_LOST`);
+3. registers the shutdown hooks, starts the master watch
+   (:mod:`p2p_nav_runtime.master_watch`, exit :data:`EXIT_MASTER_LOST`), and only then
+   starts the timers the constructor made (:meth:`Runtime.start`): a cycle that fails
+   while the constructor still ran (a dynamic_reconfigure server takes a few master calls)
+   found no node to write the safe output with, and the process ended silent;
 4. spins: ``node.run()`` when the class has one (fake_robot is the clock; keyboard_steering
    reads the terminal), else ``rospy.spin()``;
 5. on shutdown, calls ``node.safe_output()`` (zero motion) and then ``node.close()``; once
@@ -154,9 +157,38 @@ class QuickExit:
         _hard_exit(code)
 
 
+class GuardedTimer:
+    """A timer of :meth:`Runtime.timer`: its ``rospy.Timer`` is made by :meth:`start`.
+
+    ``make`` returns the rospy timer. :meth:`shutdown` before the start means it never
+    starts; after it, it shuts the rospy timer down (what nodes call in ``close``)."""
+
+    def __init__(self, make):
+        self._make = make
+        self._timer = None
+        self._stopped = False
+        self._lock = threading.Lock()
+
+    def start(self):
+        with self._lock:
+            if not self._stopped and self._timer is None:
+                self._timer = self._make()
+
+    def shutdown(self):
+        with self._lock:
+            self._stopped = True
+            timer = self._timer
+        if timer is not None:
+            timer.shutdown()
+
+
 class Runtime:
     """What a node gets from the runner: its name, parameters, guarded timers, the failure
-    path. ``ros`` is rospy (or a test's fake)."""
+    path. ``ros`` is rospy (or a test's fake).
+
+    Timers made before :meth:`start` wait for it; the runner calls it once the node is
+    constructed and bound and the shutdown hooks are in (so the first failing cycle writes
+    the node's safe output and the shutdown runs its hooks); later ones start at once."""
 
     def __init__(self, name, ros):
         self.name = name
@@ -167,6 +199,7 @@ class Runtime:
         self._node = None
         self._lock = threading.Lock()
         self._on_failure = []
+        self._pending = []              # timers made before start(); None once started
 
     def bind(self, node):
         """The node whose ``safe_output`` a failure writes (the runner calls this)."""
@@ -189,13 +222,27 @@ class Runtime:
         return guarded
 
     def timer(self, period_s, callback, oneshot=False):
-        """A ``rospy.Timer`` (ROS time) whose callback is guarded.
+        """A :class:`GuardedTimer` over a ``rospy.Timer`` (ROS time) whose callback is
+        guarded; it starts with :meth:`start` (at once after it).
 
         ``reset=True``: when ROS time moves backwards (a restarted sim clock, a bag played in
         a loop) the timer starts over instead of raising out of its thread, which would end
         it as silently as an exception in the callback."""
-        return self.ros.Timer(self.ros.Duration(period_s), self.guard(callback),
-                              oneshot=oneshot, reset=True)
+        timer = GuardedTimer(lambda: self.ros.Timer(
+            self.ros.Duration(period_s), self.guard(callback), oneshot=oneshot, reset=True))
+        with self._lock:
+            if self._pending is not None:
+                self._pending.append(timer)
+                return timer
+        timer.start()
+        return timer
+
+    def start(self):
+        """Start the timers made so far (the runner calls it when the node is ready)."""
+        with self._lock:
+            pending, self._pending = self._pending or [], None
+        for timer in pending:
+            timer.start()
 
     def fail(self, exc, where):
         """An unexpected exception: safe output now, fatal log with the traceback, exit
@@ -318,6 +365,7 @@ def main(name, node_class, ros=None, master_uri=None, exit=sys.exit, argv=None):
     ros.on_shutdown(on_shutdown)
     quick = QuickExit(ros).install() if exit is sys.exit and hasattr(ros, 'core') else None
     watch_node(ros, master_uri)
+    runtime.start()
     spin = getattr(node, 'run', None)
     if spin is not None:
         runtime.guard(spin, f'{name}.run')()
