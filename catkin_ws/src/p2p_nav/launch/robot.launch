@@ -22,7 +22,7 @@
   respawn (default true): reach_rs_driver, imu_driver, odometry_source, drive_controller,
   motor_driver, measure_gps_pos and ntrip_client are restarted 1 s (respawn_delay) after they exit. Every
   node exits on its own (exit code 3) when it loses the ROS master: ~master_lost_after_s,
-  1.0 s without an answer (docs/interfaces.md); it commands zero first. point_creator is
+  1.0 s without an answer (2.0 s for one that has the request: docs/interfaces.md); it commands zero first. point_creator is
   NOT respawned: it does not keep its progress along the track, so a new one would aim at
   the first waypoint again and turn the robot back. It is required instead: when it exits
   (a missing or bad waypoint file, a bad parameter) the launch ends, its FATAL message

@@ -15,14 +15,16 @@ steering_topic message the listener saw is [0, 0] (TCPROS connections outlive th
 so the zero gets through) and the last motor_driver/output (latched, MotorOutput) is
 safe=true with both DACs 0.
 
-The frozen trials run twice: as a bare rosrun would (bound frozen_max_exit_s: a node's
-hook may hang in a rospy log call, which asks the master for a parameter, until
-master_watch's exit deadline) and with /rosout_disable_topics_generation set as
-robot.launch sets it (bound max_exit_s).
+The frozen trials (a frozen master has the request and never answers: the watch waits twice
+as long for it as for a killed one, since a slow master looks the same) run twice: as a
+bare rosrun would (bound frozen_max_exit_s: a node's hook may hang in a rospy log call,
+which asks the master for a parameter, until master_watch's exit deadline) and with
+/rosout_disable_topics_generation set as robot.launch sets it (bound
+frozen_param_max_exit_s).
 
 Params (master_loss.test): trials, max_exit_s (worst of the trials), frozen_trials,
-frozen_max_exit_s, speed_mps, moving_steering (hand calculation, in the .test),
-moving_tolerance, startup_timeout_s.
+frozen_max_exit_s, frozen_param_max_exit_s, speed_mps, moving_steering (hand calculation,
+in the .test), moving_tolerance, startup_timeout_s.
 """
 import os
 import re
@@ -182,6 +184,7 @@ class MasterLossTest(unittest.TestCase):
         cls.max_exit_s = float(rospy.get_param('~max_exit_s'))
         cls.frozen_trials = int(rospy.get_param('~frozen_trials'))
         cls.frozen_max_exit_s = float(rospy.get_param('~frozen_max_exit_s'))
+        cls.frozen_param_max_exit_s = float(rospy.get_param('~frozen_param_max_exit_s'))
         cls.speed_mps = float(rospy.get_param('~speed_mps'))
         cls.moving = [int(v) for v in rospy.get_param('~moving_steering')]
         cls.moving_tol = int(rospy.get_param('~moving_tolerance'))
@@ -283,7 +286,7 @@ class MasterLossTest(unittest.TestCase):
         """As robot.launch sets it: with /rosout_disable_topics_generation set, rospy's
         logging does not ask the (frozen) master, so no node hook hangs in a log call."""
         self._check('frozen_rosout_param_set', signal.SIGSTOP, self.frozen_trials,
-                    self.max_exit_s, {'/rosout_disable_topics_generation': False})
+                    self.frozen_param_max_exit_s, {'/rosout_disable_topics_generation': False})
 
 
 if __name__ == '__main__':

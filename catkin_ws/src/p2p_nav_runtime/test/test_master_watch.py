@@ -2,7 +2,8 @@
 
 A SimpleXMLRPCServer with getPid stands in for the master (rosmaster answers
 getPid(caller_id) with [1, msg, pid]). Timings use short periods to keep the tests quick;
-the bounds are lost_after_s + period_s (+ timeout_s for a hanging server) + MARGIN_S,
+the bounds are lost_after_s + period_s (+ timeout_s) + MARGIN_S for a master that is gone,
+slow_after_s instead of lost_after_s for one that has the request and does not answer,
 MARGIN_S being generous for a loaded 2-core machine.
 """
 import os
@@ -12,7 +13,7 @@ import sys
 import textwrap
 import threading
 import time
-from xmlrpc.server import SimpleXMLRPCServer
+from xmlrpc.server import SimpleXMLRPCRequestHandler, SimpleXMLRPCServer
 
 import pytest
 
@@ -25,23 +26,33 @@ LOST_AFTER_S = 0.5
 MARGIN_S = 0.5
 
 
+class KeepAliveHandler(SimpleXMLRPCRequestHandler):
+    protocol_version = 'HTTP/1.1'           # as rosmaster's: it offers kept-alive connections
+
+
 class FakeMaster:
     """An XML-RPC server on 127.0.0.1 (port 0) answering getPid; can stop or hang."""
 
     def __init__(self, pid=4242):
         self.pid = pid
         self.calls = 0
+        self.connections = 0
         self.delay_s = 0.0                  # answer this late (a loaded machine)
         self.last_answer_t = None           # monotonic time of the last answer
         self.release = threading.Event()
         self.hang = False
-        self.server = SimpleXMLRPCServer(('127.0.0.1', 0), logRequests=False,
-                                         allow_none=True)
+        self.server = SimpleXMLRPCServer(('127.0.0.1', 0), KeepAliveHandler,
+                                         logRequests=False, allow_none=True)
+        self.server.verify_request = self._count_connection
         self.server.register_function(self.get_pid, 'getPid')
         self.uri = f'http://127.0.0.1:{self.server.server_address[1]}/'
         self.thread = threading.Thread(target=self.server.serve_forever, args=(0.05,),
                                        daemon=True)
         self.thread.start()
+
+    def _count_connection(self, _request, _client_address):
+        self.connections += 1
+        return True
 
     def get_pid(self, caller_id):
         assert caller_id == '/test_node'
@@ -108,6 +119,27 @@ def test_slow_master_is_not_lost(master):
     assert master.calls >= 4
 
 
+def test_every_ping_is_a_fresh_connection(master):
+    # so that a request written is one the master's host accepted (module docstring)
+    watch = _watch(master.uri, Recorder()).start()
+    time.sleep(10 * PERIOD_S)
+    assert watch.stop()
+    assert master.calls >= 3 and master.connections == master.calls
+
+
+def test_master_slower_than_lost_after_but_answering_is_not_lost(master):
+    # rosmaster on a loaded machine once took more than 1 s (lost_after_s) to answer: it
+    # has the request, so the watch waits up to slow_after_s (default 2 x lost_after_s;
+    # 3 x here, for a margin on a loaded machine) for it
+    master.delay_s = 1.5 * LOST_AFTER_S
+    rec = Recorder()
+    watch = _watch(master.uri, rec, slow_after_s=3 * LOST_AFTER_S).start()
+    time.sleep(4 * LOST_AFTER_S)
+    assert watch.stop(timeout_s=2.0)
+    assert rec.calls == []
+    assert master.calls >= 2
+
+
 def test_stopped_master_is_reported_once_in_time():
     m = FakeMaster()
     rec = Recorder()
@@ -134,10 +166,12 @@ def test_hanging_master_is_reported(master):
     time.sleep(3 * PERIOD_S)
     master.hang = True
     t_hang = time.monotonic()
-    bound_s = LOST_AFTER_S + PERIOD_S + watch.timeout_s + MARGIN_S
+    bound_s = watch.slow_after_s + PERIOD_S + watch.timeout_s + MARGIN_S
     assert rec.called.wait(bound_s)
     assert rec.calls[0][0] - t_hang <= bound_s
-    assert 'timed out' in rec.calls[0][1]
+    # it had the request: a slow master gets slow_after_s from its last answer, not less
+    assert rec.calls[0][0] - master.last_answer_t >= watch.slow_after_s
+    assert 'timed out (the request was sent: no answer)' in rec.calls[0][1]
     time.sleep(LOST_AFTER_S)
     assert len(rec.calls) == 1
 
@@ -191,7 +225,8 @@ def test_server_that_is_not_a_working_master_is_reported(reply, words):
         rec = Recorder()
         t0 = time.monotonic()
         watch = _watch(server.uri, rec).start()
-        bound_s = LOST_AFTER_S + PERIOD_S + watch.timeout_s + MARGIN_S
+        limit_s = watch.slow_after_s if reply is None else watch.lost_after_s
+        bound_s = limit_s + PERIOD_S + watch.timeout_s + MARGIN_S
         assert rec.called.wait(bound_s)
         assert rec.calls[0][0] - t0 <= bound_s
         assert words in rec.calls[0][1]
@@ -245,6 +280,8 @@ def test_stop_before_loss_prevents_the_call():
     (dict(lost_after_s=0), 'lost_after_s'),
     (dict(period_s=0.5, lost_after_s=0.4), 'lost_after_s must be >= period_s'),
     (dict(timeout_s=0), 'timeout_s'),
+    (dict(slow_after_s=0), 'slow_after_s'),
+    (dict(lost_after_s=1.0, slow_after_s=0.5), 'slow_after_s must be >= lost_after_s'),
     (dict(master_uri='localhost:11311'), 'master_uri'),
     (dict(master_uri='https://localhost:11311/'), 'master_uri'),
     (dict(master_uri=None), 'master_uri'),
@@ -262,6 +299,7 @@ def test_invalid_arguments_name_the_argument(kw, name):
 def test_default_timing():
     watch = MasterWatch('http://localhost:11311/', '/n', print)
     assert (watch.period_s, watch.lost_after_s, watch.timeout_s) == (0.25, 1.0, 0.25)
+    assert watch.slow_after_s == 2.0
     assert not watch.running
 
 

@@ -3,14 +3,26 @@
 rospy does not notice a dead master by itself: existing TCPROS connections keep working, so
 a node goes on driving with a graph that can no longer change. :class:`MasterWatch` pings the
 master's XML-RPC API (``getPid(caller_id)``) every ``period_s`` of wall time from a daemon
-thread and calls ``on_lost(reason)`` once when no ping succeeded for ``lost_after_s``. It
-also calls it when the master answers with another PID than at first: a restarted master
-has forgotten every registration, so the node is as cut off as with no master.
+thread and calls ``on_lost(reason)`` once when no ping succeeded for ``lost_after_s``, or,
+while the master has the request and has not answered yet, for ``slow_after_s``
+(``SLOW_FACTOR`` times as long). It also calls it when the master answers with another PID
+than at first: a restarted master has forgotten every registration, so the node is as cut
+off as with no master.
 
-ROS-free: only ``xmlrpc.client``, ``threading`` and ``time.monotonic`` (wall clock: /clock
-may stop with the master). Each call has its own socket timeout (a custom transport; the
-process-wide ``socket.setdefaulttimeout`` is left alone). A node starts one in main(),
-after constructing its node object, with :func:`watch_node`::
+Every ping opens a fresh connection, so "the master has the request" means its host
+accepted a new TCP connection on the master's port and the request was written to it. A
+killed master refuses the connection, an unreachable one (a remote master, the Wi-Fi gone)
+does not connect: both are lost after ``lost_after_s``. A master that took the request is
+there but maybe slow: on a loaded 2-core machine (two sim graphs at once) rosmaster once
+took more than 1 s to answer a getPid, and two nodes exited on a "lost" master that was
+there; a frozen master (SIGSTOP) looks the same and is noticed after ``slow_after_s``. (On a
+kept-alive connection, as rosmaster offers, a request to an unreachable host is written
+into the socket's buffer as well, and the two could not be told apart.)
+
+ROS-free: only ``xmlrpc.client``, ``socket``, ``threading`` and ``time.monotonic`` (wall
+clock: /clock may stop with the master). Each call has its own socket timeouts (a custom
+transport; the process-wide ``socket.setdefaulttimeout`` is left alone). A node starts one
+in main(), after constructing its node object, with :func:`watch_node`::
 
     watch_node(rospy, rosgraph.get_master_uri())
 
@@ -19,6 +31,7 @@ exits with code 3 (:data:`EXIT_CODE_MASTER_LOST`), so that roslaunch can respawn
 """
 import http.client
 import os
+import socket
 import sys
 import threading
 import time
@@ -30,6 +43,7 @@ from p2p_nav_runtime.params import ParamError, Params
 
 DEFAULT_PERIOD_S = 0.25
 DEFAULT_LOST_AFTER_S = 1.0
+SLOW_FACTOR = 2.0           # slow_after_s = SLOW_FACTOR * lost_after_s (the request is in)
 PARAM_NAME = 'master_lost_after_s'
 HARD_EXIT_AFTER_S = 1.0     # the process ends this long after the loss, whatever hangs
 EXIT_CODE_MASTER_LOST = 3   # exit code of a node that lost its master
@@ -42,17 +56,32 @@ PING_ERRORS = (OSError, http.client.HTTPException, xmlrpc.client.Error,
 
 
 class _TimeoutTransport(xmlrpc.client.Transport):
-    """HTTP transport whose connections time out after ``timeout_s`` (connect and read)."""
+    """HTTP transport with a connect deadline and an answer deadline (``time.monotonic``),
+    each timeout at least ``floor_s``; ``sent`` says whether the last request reached the
+    server (connected and written), i.e. whether it was its answer that did not come."""
 
-    def __init__(self, timeout_s):
+    def __init__(self, floor_s):
         super().__init__()
-        self.timeout_s = timeout_s
+        self.floor_s = floor_s
+        self.connect_by = self.answer_by = 0.0
+        self.sent = False
+
+    def _left_s(self, deadline):
+        return max(self.floor_s, deadline - time.monotonic())
 
     def make_connection(self, host):
         conn = super().make_connection(host)
-        conn.timeout = self.timeout_s       # used when the socket is (re)connected
+        conn.timeout = self._left_s(self.connect_by)    # used when the socket connects
+        if conn.sock is not None:                       # reused (MasterWatch never does)
+            conn.sock.settimeout(conn.timeout)
+        return conn
+
+    def send_request(self, host, handler, request_body, debug):
+        self.sent = False           # also for the transport's own retry on a new socket
+        conn = super().send_request(host, handler, request_body, debug)
+        self.sent = True            # connected, and the request is written
         if conn.sock is not None:
-            conn.sock.settimeout(self.timeout_s)
+            conn.sock.settimeout(self._left_s(self.answer_by))
         return conn
 
 
@@ -66,21 +95,27 @@ def _positive_finite(name, value):
 class MasterWatch:
     """Pings ``master_uri`` every ``period_s``; ``on_lost(reason)`` once when it is gone.
 
-    A ping waits for its answer until ``lost_after_s`` after the last answer (at least
-    ``timeout_s``, default ``period_s``): a master that is only slow, on a loaded machine,
-    is not lost as long as it answers within ``lost_after_s``, and one that accepts the
-    connection and never answers is noticed about as late as one that refuses it, within
-    ``lost_after_s + period_s`` (+ ``timeout_s``) of its last answer.
-    ``on_lost`` runs in the watch thread, which ends after it.
+    A ping connects within ``lost_after_s`` of the last answer and waits for its answer
+    until ``slow_after_s`` after it (each at least ``timeout_s``, default ``period_s``): a
+    master that refuses or cannot be reached is noticed within ``lost_after_s + period_s``
+    (+ ``timeout_s``) of its last answer; one that is only slow is not lost as long as it
+    answers within ``slow_after_s`` (default ``SLOW_FACTOR * lost_after_s``), and one that
+    takes the request and never answers is noticed within ``slow_after_s + period_s``
+    (+ ``timeout_s``). ``on_lost`` runs in the watch thread, which ends after it.
     """
 
     def __init__(self, master_uri, caller_id, on_lost, period_s=DEFAULT_PERIOD_S,
-                 lost_after_s=DEFAULT_LOST_AFTER_S, timeout_s=None):
+                 lost_after_s=DEFAULT_LOST_AFTER_S, timeout_s=None, slow_after_s=None):
         self.period_s = _positive_finite('period_s', period_s)
         self.lost_after_s = _positive_finite('lost_after_s', lost_after_s)
         if self.lost_after_s < self.period_s:
             raise ValueError(f'lost_after_s must be >= period_s ({self.period_s:g}), '
                              f'got {lost_after_s!r}')
+        self.slow_after_s = (SLOW_FACTOR * self.lost_after_s if slow_after_s is None
+                             else _positive_finite('slow_after_s', slow_after_s))
+        if self.slow_after_s < self.lost_after_s:
+            raise ValueError(f'slow_after_s must be >= lost_after_s ({self.lost_after_s:g}), '
+                             f'got {slow_after_s!r}')
         self.timeout_s = (self.period_s if timeout_s is None
                           else _positive_finite('timeout_s', timeout_s))
         if not callable(on_lost):
@@ -115,15 +150,26 @@ class MasterWatch:
     def running(self):
         return self._thread.is_alive()
 
-    def ping(self, timeout_s=None):
-        """One getPid call (waiting ``timeout_s``, default the watch's ``timeout_s``): the
-        master's PID, or raises one of :data:`PING_ERRORS`."""
-        self._transport.timeout_s = self.timeout_s if timeout_s is None else timeout_s
+    @property
+    def request_sent(self):
+        """Whether the last ping's request reached the master (connected and written)."""
+        return self._transport.sent
+
+    def ping(self, timeout_s=None, answer_timeout_s=None):
+        """One getPid call on a fresh connection, connected within ``timeout_s`` (default
+        the watch's ``timeout_s``) and answered within ``answer_timeout_s`` (default the
+        same), both from now: the master's PID, or raises one of :data:`PING_ERRORS` (after
+        a timeout, :attr:`request_sent` says whether the master had the request)."""
+        t = self._transport
+        connect_s = self.timeout_s if timeout_s is None else timeout_s
+        now = time.monotonic()
+        t.connect_by = now + connect_s
+        t.answer_by = now + (connect_s if answer_timeout_s is None else answer_timeout_s)
+        t.sent = False
         try:
             answer = self._proxy.getPid(self.caller_id)
-        except PING_ERRORS:
-            self._transport.close()     # a half-used connection must not be reused
-            raise
+        finally:
+            t.close()               # never a kept-alive connection (module docstring)
         if not (isinstance(answer, (list, tuple)) and len(answer) == 3 and answer[0] == 1
                 and isinstance(answer[2], int)):
             raise ValueError(f'unexpected getPid answer {answer!r}')
@@ -135,11 +181,18 @@ class MasterWatch:
         try:
             while not self._stop.is_set():
                 started = time.monotonic()
+                limit_s = self.lost_after_s
                 try:
-                    pid = self.ping(max(self.timeout_s,
-                                        last_ok + self.lost_after_s - started))
+                    pid = self.ping(
+                        max(self.timeout_s, last_ok + self.lost_after_s - started),
+                        max(self.timeout_s, last_ok + self.slow_after_s - started))
                 except PING_ERRORS as exc:
                     last_error = f'{type(exc).__name__}: {exc}'
+                    # it had the request: slow or frozen; the answer's deadline was
+                    # slow_after_s after the last answer (or timeout_s, if later)
+                    if isinstance(exc, socket.timeout) and self.request_sent:
+                        limit_s = self.slow_after_s
+                        last_error += ' (the request was sent: no answer)'
                 else:
                     if self.master_pid is None:
                         self.master_pid = pid
@@ -149,7 +202,7 @@ class MasterWatch:
                         return
                     last_ok = time.monotonic()      # the answer: alive until then
                 now = time.monotonic()
-                if now - last_ok >= self.lost_after_s:
+                if now - last_ok >= limit_s:
                     self._lost(f'ROS master at {self.master_uri} lost: no answer for '
                                f'{now - last_ok:.2f} s (last error: {last_error})')
                     return
@@ -164,18 +217,17 @@ class MasterWatch:
         self.on_lost(reason)
 
 
-def master_answers(master_uri, caller_id, timeout_s=DEFAULT_PERIOD_S):
-    """Whether the master at ``master_uri`` answers one getPid within ``timeout_s``.
+def master_answers(master_uri, caller_id, timeout_s=DEFAULT_LOST_AFTER_S):
+    """Whether the master at ``master_uri`` answers one getPid: connected within
+    ``timeout_s``, answered within ``SLOW_FACTOR * timeout_s`` (the watch's rule).
 
     For a node whose start failed on a call to the master (main(): the master killed
     while the node was still constructing), so that it reports the loss, not a bug."""
     watch = MasterWatch(master_uri, caller_id, lambda _reason: None, timeout_s=timeout_s)
     try:
-        watch.ping()
+        watch.ping(timeout_s, SLOW_FACTOR * timeout_s)
     except PING_ERRORS:
         return False
-    finally:
-        watch._transport.close()
     return True
 
 

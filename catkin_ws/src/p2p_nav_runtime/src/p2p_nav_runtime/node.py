@@ -74,8 +74,9 @@ EXIT_HARDWARE = 4
 HARD_EXIT_AFTER_S = 2.0
 
 # What a call to a master that went away raises (refused, reset, cut off mid-answer), and
-# how long main() waits for the master's answer before it calls a start that failed on one
-# a master loss (s; the watch's default lost_after_s: a slow master is not a lost one)
+# how long main() gives the master to connect (twice that to answer: master_answers) before
+# it calls a start that failed on one a master loss (s; the watch's default lost_after_s:
+# a slow master is not a lost one)
 MASTER_CALL_ERRORS = (OSError, http.client.HTTPException)
 MASTER_ANSWER_S = 1.0
 EXIT_GRACE_S = 2.0   # the process ends this long after the node ended, whatever thread holds it
