@@ -90,6 +90,8 @@ if [ "$TIER" != unit ]; then
     else
       printf '  FAIL %-45s %4ss  (log: %s)\n' "$pkg/$file" "$(( $(date +%s) - start ))" "$log"
       sed -n '/SUMMARY/,$p' "$log" | head -40
+      # each failed test and the first line of its message (the assertion's own words)
+      grep -aE -A1 '\]\[(FAILURE|ERROR)\]' "$log" | cut -c1-600 | head -20 || true
       grep -E 'FAIL|ERROR|Error|Traceback|assert' "$log" | head -30 || true
       failed_total=$((failed_total + 1)); fail=1
     fi
