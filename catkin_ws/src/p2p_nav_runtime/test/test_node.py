@@ -4,9 +4,11 @@ import re
 import signal
 import sys
 import textwrap
+import time
 
 import pytest
 
+from p2p_nav_runtime import master_watch
 from p2p_nav_runtime import node as runner
 from p2p_nav_core.blas import limit_blas_threads
 from p2p_nav_runtime.node import (EXIT_BAD_PARAMETER, EXIT_HARDWARE, EXIT_INTERNAL_ERROR,
@@ -266,6 +268,34 @@ def test_a_master_lost_at_start_is_logged_as_a_loss_and_exits_3():
     assert 'ConnectionResetError' in errors[0]
     assert ros.texts('fatal') == []
     assert ('spin',) not in ros.events and ros.hooks == []
+
+
+class HangsOnTheMaster:
+    """A constructor in a master call that never returns until rospy is shut down (rospy's
+    calls have no timeout), and then fails as rospy's do."""
+
+    def __init__(self, runtime):
+        deadline = time.monotonic() + 10.0
+        while not runtime.ros.is_shutdown() and time.monotonic() < deadline:
+            time.sleep(0.01)
+        raise RuntimeError('publish() to a closed topic')
+
+
+def test_the_watch_runs_during_the_constructor_and_ends_a_start_hung_on_a_lost_master(
+        monkeypatch):
+    hard_exits = []     # the watch's deadline exit (a real one would end pytest)
+    monkeypatch.setattr(master_watch, '_hard_exit', hard_exits.append)
+    ros = FakeRos({'~master_lost_after_s': 0.25})      # nothing listens on port 1
+    t0 = time.monotonic()
+    assert run(HangsOnTheMaster, ros) == EXIT_MASTER_LOST
+    assert time.monotonic() - t0 < 5.0                 # lost after 0.25 s, not the 10 s
+    assert 'lost: no answer for' in ros.shutdown_reason
+    errors = ros.texts('error')
+    assert any('lost at start' in e and 'RuntimeError' in e for e in errors), errors
+    assert ros.texts('fatal') == []                    # not reported as a bug
+    assert ('spin',) not in ros.events and ros.hooks == []
+    time.sleep(master_watch.HARD_EXIT_AFTER_S + 0.5)
+    assert hard_exits == [EXIT_MASTER_LOST]            # armed should the start hang on
 
 
 def test_an_os_error_at_start_with_the_master_up_is_a_bug(monkeypatch):

@@ -21,10 +21,11 @@ into the socket's buffer as well, and the two could not be told apart.)
 
 ROS-free: only ``xmlrpc.client``, ``socket``, ``threading`` and ``time.monotonic`` (wall
 clock: /clock may stop with the master). Each call has its own socket timeouts (a custom
-transport; the process-wide ``socket.setdefaulttimeout`` is left alone). A node starts one
-in main(), after constructing its node object, with :func:`watch_node`::
+transport; the process-wide ``socket.setdefaulttimeout`` is left alone). The node runner
+(:func:`p2p_nav_runtime.node.main`) starts one before it constructs the node object, and
+registers its shutdown hook after the node's, with :func:`start_watch`::
 
-    watch_node(rospy, rosgraph.get_master_uri())
+    watch, hook = start_watch(rospy, rosgraph.get_master_uri())
 
 When the master is lost, the node's rospy.on_shutdown hooks command zero and the process
 exits with code 3 (:data:`EXIT_CODE_MASTER_LOST`), so that roslaunch can respawn it.
@@ -261,15 +262,17 @@ def _hard_exit(code):
     os._exit(code)
 
 
-def watch_node(ros, master_uri, period_s=DEFAULT_PERIOD_S, exit_after_s=HARD_EXIT_AFTER_S,
-               flush_s=FLUSH_S):
-    """Start the watch of a ROS node; call it in main() after constructing the node object.
+def start_watch(ros, master_uri, period_s=DEFAULT_PERIOD_S, exit_after_s=HARD_EXIT_AFTER_S,
+                flush_s=FLUSH_S):
+    """Start the watch of a ROS node: ``(watch, hook)``, or ``(None, None)`` when it is off.
 
     ``ros`` is the rospy module (duck-typed: this module does not import it; it uses
-    get_name, get_param, logerr, signal_shutdown and on_shutdown); ``master_uri`` is
+    get_name, get_param, logerr and signal_shutdown); ``master_uri`` is
     ``rosgraph.get_master_uri()``. The parameter is ``~master_lost_after_s`` (see
-    :func:`from_params`; 0: no watch, returns None). A shutdown hook is registered here,
-    so it runs after the node's own hooks (registered in its constructor).
+    :func:`from_params`; 0: no watch). Start it before constructing the node: the node's
+    calls to the master have no timeout, and a master lost while they hang ends the process
+    ``exit_after_s`` after the loss was noticed. Register ``hook`` with ``ros.on_shutdown``
+    after the node's own hooks, so that it runs after them.
 
     When the master is lost, ``signal_shutdown(reason)`` runs the node's hooks (they
     command zero), then this module's hook: it waits ``flush_s`` of wall time (a rospy
@@ -307,13 +310,14 @@ def watch_node(ros, master_uri, period_s=DEFAULT_PERIOD_S, exit_after_s=HARD_EXI
 
     params = Params(lambda name, default: ros.get_param('~' + name, default))
     watch = from_params(params, master_uri, caller_id, on_lost, period_s=period_s)
-    if watch is not None:
-        def after_node_hooks():
-            watch.stop(timeout_s=0.0)
-            time.sleep(flush_s)
-            if watch.lost_reason is not None:
-                log_done.wait(flush_s)
-                _hard_exit(EXIT_CODE_MASTER_LOST)
+    if watch is None:
+        return None, None
 
-        ros.on_shutdown(after_node_hooks)
-    return watch
+    def after_node_hooks():
+        watch.stop(timeout_s=0.0)
+        time.sleep(flush_s)
+        if watch.lost_reason is not None:
+            log_done.wait(flush_s)
+            _hard_exit(EXIT_CODE_MASTER_LOST)
+
+    return watch, after_node_hooks

@@ -12,20 +12,21 @@ Every node's script is two lines that name the node and its class::
    of importing it: OpenBLAS reads ``OPENBLAS_NUM_THREADS`` once, when numpy loads, and
    otherwise starts a worker per core that spins in ``sched_yield`` between the filter's
    small matrix operations (one node burnt a whole core of the two here);
-2. ``init_node``; constructs the class with a :class:`Runtime` (its parameters, guarded
-   timers); a bad parameter or input file (:class:`~p2p_nav_runtime.params.ParamError`, or
-   an exception type the class lists in ``BAD_INPUT``) is logged as fatal and the process
+2. ``init_node``; starts the master watch (:mod:`p2p_nav_runtime.master_watch`, exit
+   :data:`EXIT_MASTER_LOST`: before the constructor, whose master calls have no timeout);
+   constructs the class with a :class:`Runtime` (its parameters, guarded timers); a bad
+   parameter or input file (:class:`~p2p_nav_runtime.params.ParamError`, or an exception
+   type the class lists in ``BAD_INPUT``) is logged as fatal and the process
    exits with :data:`EXIT_BAD_PARAMETER`; missing hardware (``HARDWARE_ERRORS``) with
    :data:`EXIT_HARDWARE`; a call to the master that failed because it is gone
    (:data:`MASTER_CALL_ERRORS`, and the master does not answer now: killed while the node
-   was starting) is logged as the master watch logs a loss and exits with
-   :data:`EXIT_MASTER_LOST`;
+   was starting), or any failure after the watch noticed the loss, is logged as the master
+   watch logs a loss and exits with :data:`EXIT_MASTER_LOST`;
    anything else with :data:`EXIT_INTERNAL_ERROR`;
-3. registers the shutdown hooks, starts the master watch
-   (:mod:`p2p_nav_runtime.master_watch`, exit :data:`EXIT_MASTER_LOST`), and only then
-   starts the timers the constructor made (:meth:`Runtime.start`): a cycle that fails
-   while the constructor still ran (a dynamic_reconfigure server takes a few master calls)
-   found no node to write the safe output with, and the process ended silent;
+3. registers the shutdown hooks (the node's, then the watch's), and only then starts the
+   timers the constructor made (:meth:`Runtime.start`): a cycle that fails while the
+   constructor still ran (a dynamic_reconfigure server takes a few master calls) found no
+   node to write the safe output with, and the process ended silent;
 4. spins: ``node.run()`` when the class has one (fake_robot is the clock; keyboard_steering
    reads the terminal), else ``rospy.spin()``;
 5. on shutdown, calls ``node.safe_output()`` (zero motion) and then ``node.close()``; once
@@ -60,8 +61,8 @@ import threading
 import traceback
 
 from p2p_nav_core.blas import limit_blas_threads
-from p2p_nav_runtime.master_watch import (EXIT_CODE_MASTER_LOST, _hard_exit, lost_after_param,
-                                          master_answers, watch_node)
+from p2p_nav_runtime.master_watch import (EXIT_CODE_MASTER_LOST, _hard_exit, master_answers,
+                                          start_watch)
 from p2p_nav_runtime.params import ParamError, Params
 
 EXIT_OK = 0
@@ -330,12 +331,20 @@ def main(name, node_class, ros=None, master_uri=None, exit=sys.exit, argv=None):
         master_uri = rosgraph.get_master_uri()
     runtime = Runtime(name, ros)
     bad_input, hardware = (ParamError,), ()     # until the class says more
+    watch = None
     try:
         cls = load_class(node_class) if isinstance(node_class, str) else node_class
         bad_input = (ParamError,) + tuple(getattr(cls, 'BAD_INPUT', ()))
         hardware = tuple(getattr(cls, 'HARDWARE_ERRORS', ()))
-        lost_after_param(runtime.params)        # the master watch's own, checked first
-        node = cls(runtime)
+        # before the constructor: its calls to the master have no timeout, and one that
+        # hangs on a lost master is ended by the watch (exit 3, master_watch.start_watch)
+        watch, watch_hook = start_watch(ros, master_uri)
+        try:
+            node = cls(runtime)
+        except BaseException:
+            if watch is not None:
+                watch.stop(timeout_s=0.0)       # the node does not run
+            raise
     except bad_input as exc:
         ros.logfatal(f'{name}: {exc}')
         return exit(EXIT_BAD_PARAMETER)
@@ -343,7 +352,8 @@ def main(name, node_class, ros=None, master_uri=None, exit=sys.exit, argv=None):
         ros.logfatal(f'{name}: hardware unavailable: {exc}')
         return exit(EXIT_HARDWARE)
     except Exception as exc:  # noqa: BLE001 -- a bug at start: say so, exit 1
-        if (isinstance(exc, MASTER_CALL_ERRORS)
+        if (watch is not None and watch.lost_reason is not None) or (
+                isinstance(exc, MASTER_CALL_ERRORS)
                 and not master_answers(master_uri, ros.get_name(), MASTER_ANSWER_S)):
             return _master_lost_at_start(ros, master_uri, exc, exit)
         text = ''.join(traceback.format_exception(type(exc), exc, exc.__traceback__))
@@ -364,8 +374,9 @@ def main(name, node_class, ros=None, master_uri=None, exit=sys.exit, argv=None):
                 ros.logerr(f'{name}: close failed: {type(exc).__name__}: {exc}')
 
     ros.on_shutdown(on_shutdown)
+    if watch_hook is not None:
+        ros.on_shutdown(watch_hook)             # after the node's: its zero goes out first
     quick = QuickExit(ros).install() if exit is sys.exit and hasattr(ros, 'core') else None
-    watch_node(ros, master_uri)
     runtime.start()
     spin = getattr(node, 'run', None)
     if spin is not None:
