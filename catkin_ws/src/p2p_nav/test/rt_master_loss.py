@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""rostest (issue 7): the ROS master is lost -> the nodes command zero and exit within 2 s.
+"""rostest (issue 7): the ROS master is lost -> the nodes command zero and exit within 2 s
+(a killed master; a frozen one has its own bounds, below).
 
 Each trial starts its OWN master (`rosmaster --core -p <free port>`, ROS_MASTER_URI in the
 children's environment; rostest's master only serves this script's parameters) and, as

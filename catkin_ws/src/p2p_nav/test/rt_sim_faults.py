@@ -54,8 +54,8 @@ class SimFaults(unittest.TestCase):
             r = self.results.get(fault)
             self.assertIsNotNone(r, f'{fault}: not in the results')
             n = int(self.trials_of.get(fault, self.trials))
-            # one line (test.sh prints a failure's first line): the fault and the reasons
-            self.assertFalse(r['failures'], f"{fault}: failed trials: {r['failures']}")
+            if r['failures']:       # one line, the fault first (test.sh prints the first)
+                self.fail(f"{fault}: failed trials: {r['failures']}")
             self.assertEqual(r['trials'], n, f'{fault}: trials run')
             self.assertEqual(r['crashes'], 0, f'{fault}: crashes')
             self.assertEqual(r['fixes_lost'], 0, f'{fault}: GPS fixes lost outside the fault')

@@ -247,7 +247,16 @@ def test_start_up_errors_exit_with_their_documented_code(cls, code, text):
     fatal = ros.texts('fatal')
     assert len(fatal) == 1 and text in fatal[0], fatal
     assert ('spin',) not in ros.events              # nothing ran
-    assert ros.hooks == []
+    assert_hooks_do_nothing(ros)
+
+
+def assert_hooks_do_nothing(ros):
+    """The runner's shutdown hook, in before the constructor, has no node to stop after a
+    failed start (and the watch, stopped, no exit to make)."""
+    assert len(ros.hooks) == 1
+    before = list(ros.events)
+    ros.hooks[0]()
+    assert ros.events == before
 
 
 class MasterGone:
@@ -267,7 +276,8 @@ def test_a_master_lost_at_start_is_logged_as_a_loss_and_exits_3():
     assert re.match(r'/\w+: ROS master at \S+ (lost|was restarted)', errors[0])
     assert 'ConnectionResetError' in errors[0]
     assert ros.texts('fatal') == []
-    assert ('spin',) not in ros.events and ros.hooks == []
+    assert ('spin',) not in ros.events
+    assert_hooks_do_nothing(ros)
 
 
 class HangsOnTheMaster:
@@ -293,9 +303,13 @@ def test_the_watch_runs_during_the_constructor_and_ends_a_start_hung_on_a_lost_m
     errors = ros.texts('error')
     assert any('lost at start' in e and 'RuntimeError' in e for e in errors), errors
     assert ros.texts('fatal') == []                    # not reported as a bug
-    assert ('spin',) not in ros.events and ros.hooks == []
-    time.sleep(master_watch.HARD_EXIT_AFTER_S + 0.5)
-    assert hard_exits == [EXIT_MASTER_LOST]            # armed should the start hang on
+    assert ('spin',) not in ros.events
+    # the runner's hook, in before the watch started, ran the watch's: the exit with 3
+    # (patched here); and the watch's deadline exit is armed should a hook hang
+    deadline = time.monotonic() + 3.0 + master_watch.HARD_EXIT_AFTER_S
+    while len(hard_exits) < 2 and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert hard_exits == [EXIT_MASTER_LOST, EXIT_MASTER_LOST]
 
 
 def test_an_os_error_at_start_with_the_master_up_is_a_bug(monkeypatch):

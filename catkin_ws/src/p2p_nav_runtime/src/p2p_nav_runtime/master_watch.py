@@ -71,10 +71,8 @@ class _TimeoutTransport(xmlrpc.client.Transport):
         return max(self.floor_s, deadline - time.monotonic())
 
     def make_connection(self, host):
-        conn = super().make_connection(host)
+        conn = super().make_connection(host)    # a new one: MasterWatch.ping closes each
         conn.timeout = self._left_s(self.connect_by)    # used when the socket connects
-        if conn.sock is not None:                       # reused (MasterWatch never does)
-            conn.sock.settimeout(conn.timeout)
         return conn
 
     def send_request(self, host, handler, request_body, debug):

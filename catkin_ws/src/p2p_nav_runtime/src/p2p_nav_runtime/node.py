@@ -12,24 +12,27 @@ Every node's script is two lines that name the node and its class::
    of importing it: OpenBLAS reads ``OPENBLAS_NUM_THREADS`` once, when numpy loads, and
    otherwise starts a worker per core that spins in ``sched_yield`` between the filter's
    small matrix operations (one node burnt a whole core of the two here);
-2. ``init_node``; starts the master watch (:mod:`p2p_nav_runtime.master_watch`, exit
-   :data:`EXIT_MASTER_LOST`: before the constructor, whose master calls have no timeout);
-   constructs the class with a :class:`Runtime` (its parameters, guarded timers); a bad
-   parameter or input file (:class:`~p2p_nav_runtime.params.ParamError`, or an exception
-   type the class lists in ``BAD_INPUT``) is logged as fatal and the process
-   exits with :data:`EXIT_BAD_PARAMETER`; missing hardware (``HARDWARE_ERRORS``) with
+2. ``init_node``; registers its one shutdown hook (step 5); starts the master watch
+   (:mod:`p2p_nav_runtime.master_watch`, exit :data:`EXIT_MASTER_LOST`: before the
+   constructor, whose master calls have no timeout); constructs the class with a
+   :class:`Runtime` (its parameters, guarded timers). A failure to start, once the watch
+   noticed a lost master, is that loss (below); else a bad parameter or input file
+   (:class:`~p2p_nav_runtime.params.ParamError`, or an exception type the class lists in
+   ``BAD_INPUT``) is logged as fatal and the process exits with
+   :data:`EXIT_BAD_PARAMETER`; missing hardware (``HARDWARE_ERRORS``) with
    :data:`EXIT_HARDWARE`; a call to the master that failed because it is gone
    (:data:`MASTER_CALL_ERRORS`, and the master does not answer now: killed while the node
-   was starting), or any failure after the watch noticed the loss, is logged as the master
-   watch logs a loss and exits with :data:`EXIT_MASTER_LOST`;
+   was starting) is logged as the master watch logs a loss and exits with
+   :data:`EXIT_MASTER_LOST`;
    anything else with :data:`EXIT_INTERNAL_ERROR`;
-3. registers the shutdown hooks (the node's, then the watch's), and only then starts the
+3. binds the node (its safe output is the failure path's), and only then starts the
    timers the constructor made (:meth:`Runtime.start`): a cycle that fails while the
    constructor still ran (a dynamic_reconfigure server takes a few master calls) found no
    node to write the safe output with, and the process ended silent;
 4. spins: ``node.run()`` when the class has one (fake_robot is the clock; keyboard_steering
    reads the terminal), else ``rospy.spin()``;
-5. on shutdown, calls ``node.safe_output()`` (zero motion) and then ``node.close()``; once
+5. on shutdown, calls ``node.safe_output()`` (zero motion), ``node.close()`` and then the
+   master watch's hook (a lost master: the zero leaves, exit 3); once
    the node has ended and rospy's own shutdown hooks have run (unregistered from the master,
    connections closed), the process exits at once, without waiting for rospy's threads
    (:class:`QuickExit`), and within :data:`EXIT_GRACE_S` whatever thread still holds it;
@@ -330,8 +333,24 @@ def main(name, node_class, ros=None, master_uri=None, exit=sys.exit, argv=None):
         import rosgraph
         master_uri = rosgraph.get_master_uri()
     runtime = Runtime(name, ros)
+    node = watch = watch_hook = None
+
+    def on_shutdown():
+        """The runner's one shutdown hook, in before the watch starts (rospy drops a hook
+        added while its shutdown runs): the node's safe output and close, once it is
+        bound, then the master watch's (its zero goes out first)."""
+        runtime.write_safe_output()
+        close = getattr(node, 'close', None)
+        if close is not None:
+            try:
+                close()
+            except Exception as exc:  # noqa: BLE001 -- the other hooks must still run
+                ros.logerr(f'{name}: close failed: {type(exc).__name__}: {exc}')
+        if watch_hook is not None:
+            watch_hook()
+
+    ros.on_shutdown(on_shutdown)
     bad_input, hardware = (ParamError,), ()     # until the class says more
-    watch = None
     try:
         cls = load_class(node_class) if isinstance(node_class, str) else node_class
         bad_input = (ParamError,) + tuple(getattr(cls, 'BAD_INPUT', ()))
@@ -345,17 +364,18 @@ def main(name, node_class, ros=None, master_uri=None, exit=sys.exit, argv=None):
             if watch is not None:
                 watch.stop(timeout_s=0.0)       # the node does not run
             raise
-    except bad_input as exc:
-        ros.logfatal(f'{name}: {exc}')
-        return exit(EXIT_BAD_PARAMETER)
-    except hardware as exc:
-        ros.logfatal(f'{name}: hardware unavailable: {exc}')
-        return exit(EXIT_HARDWARE)
-    except Exception as exc:  # noqa: BLE001 -- a bug at start: say so, exit 1
+    except Exception as exc:  # noqa: BLE001 -- sorted: lost master, input, hardware, bug
+        answer_s = watch.lost_after_s if watch is not None else MASTER_ANSWER_S
         if (watch is not None and watch.lost_reason is not None) or (
                 isinstance(exc, MASTER_CALL_ERRORS)
-                and not master_answers(master_uri, ros.get_name(), MASTER_ANSWER_S)):
+                and not master_answers(master_uri, ros.get_name(), answer_s)):
             return _master_lost_at_start(ros, master_uri, exc, exit)
+        if isinstance(exc, bad_input):
+            ros.logfatal(f'{name}: {exc}')
+            return exit(EXIT_BAD_PARAMETER)
+        if isinstance(exc, hardware):
+            ros.logfatal(f'{name}: hardware unavailable: {exc}')
+            return exit(EXIT_HARDWARE)
         text = ''.join(traceback.format_exception(type(exc), exc, exc.__traceback__))
         ros.logfatal(f'{name}: unexpected error at start: {type(exc).__name__}: {exc}\n{text}')
         return exit(EXIT_INTERNAL_ERROR)
@@ -363,19 +383,6 @@ def main(name, node_class, ros=None, master_uri=None, exit=sys.exit, argv=None):
     hard_exit = threading.Timer(HARD_EXIT_AFTER_S, _hard_exit, (EXIT_INTERNAL_ERROR,))
     hard_exit.daemon = True
     runtime.on_failure(hard_exit.start)
-
-    def on_shutdown():
-        runtime.write_safe_output()
-        close = getattr(node, 'close', None)
-        if close is not None:
-            try:
-                close()
-            except Exception as exc:  # noqa: BLE001 -- the other hooks must still run
-                ros.logerr(f'{name}: close failed: {type(exc).__name__}: {exc}')
-
-    ros.on_shutdown(on_shutdown)
-    if watch_hook is not None:
-        ros.on_shutdown(watch_hook)             # after the node's: its zero goes out first
     quick = QuickExit(ros).install() if exit is sys.exit and hasattr(ros, 'core') else None
     runtime.start()
     spin = getattr(node, 'run', None)
@@ -387,8 +394,14 @@ def main(name, node_class, ros=None, master_uri=None, exit=sys.exit, argv=None):
         quick.spin()
     else:
         ros.spin()
+
+    def exit_code():
+        """The node's code; a lost master's, should the watch's own exit not have come."""
+        lost = watch is not None and watch.lost_reason is not None
+        return EXIT_MASTER_LOST if lost else runtime.exit_code
+
     if quick is not None:           # a real rospy process, not a test's runner
-        quick.exit(lambda: runtime.exit_code)
+        quick.exit(exit_code)
     if exit is sys.exit:
-        exit_soon(runtime.exit_code)
-    return exit(runtime.exit_code)
+        exit_soon(exit_code())
+    return exit(exit_code())
