@@ -128,10 +128,18 @@ def test_normal_run_ends_with_the_safe_output_then_close():
     assert ros.texts('fatal') == []
 
 
-def test_an_exception_in_a_timer_writes_the_safe_output_logs_and_exits_1(monkeypatch):
+@pytest.fixture
+def armed(monkeypatch):
+    """The runner's hard-exit timers, recorded when started instead of run (a real one
+    would end pytest): each start's (interval, function, args)."""
     started = []
     monkeypatch.setattr(runner.threading, 'Timer', lambda *a: type(
         'T', (), {'daemon': True, 'start': lambda self: started.append(a)})())
+    return started
+
+
+def test_an_exception_in_a_timer_writes_the_safe_output_logs_and_exits_1(armed):
+    started = armed
     ros = FakeRos({'~fail_with': 'injected bug'})
     made = []
 
@@ -163,10 +171,8 @@ class EagerRos(FakeRos):
 
 
 def test_timers_start_once_the_node_is_ready_so_a_first_cycle_failure_writes_the_zero(
-        monkeypatch):
-    started = []        # the hard exit the failure arms (a real one would end pytest)
-    monkeypatch.setattr(runner.threading, 'Timer', lambda *a: type(
-        'T', (), {'daemon': True, 'start': lambda self: started.append(a)})())
+        armed):
+    started = armed     # the hard exit the failure arms
     ros = EagerRos({'~fail_with': 'bug in the first cycle'})
     made = []
 
