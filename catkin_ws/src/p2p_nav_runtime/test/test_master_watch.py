@@ -18,7 +18,7 @@ from xmlrpc.server import SimpleXMLRPCRequestHandler, SimpleXMLRPCServer
 import pytest
 
 from p2p_nav_runtime.master_watch import (EXIT_CODE_MASTER_LOST, MasterWatch, from_params,
-                                          master_answers, start_watch)
+                                          master_answers, node_watch)
 from p2p_nav_runtime.params import ParamError, Params
 
 PERIOD_S = 0.1
@@ -329,14 +329,14 @@ def test_from_params_refuses_bad_values(value, words):
         from_params(_params(master_lost_after_s=value), 'http://localhost:11311/', '/n', print)
 
 
-# start_watch in a child process (it ends the process with os._exit). Its ``ros`` is a small
+# node_watch in a child process (it ends the process with os._exit). Its ``ros`` is a small
 # namespace that runs the shutdown hooks like rospy and then, like rospy's unregistering
 # from a master that accepts connections and never answers, hangs; so does its logerr
 # after printing, as rospy's does (it asks that master for a parameter). With argument
 # ``hang_hook`` the node's own hook hangs too, after commanding zero.
 CHILD = textwrap.dedent('''
     import sys, threading, time, types
-    from p2p_nav_runtime.master_watch import start_watch
+    from p2p_nav_runtime.master_watch import node_watch
     def say(line):                        # one write per line: threads print
         sys.stdout.write(line + '\\n')
         sys.stdout.flush()
@@ -358,8 +358,9 @@ CHILD = textwrap.dedent('''
         on_shutdown=hooks.append,
         get_param=lambda name, default: {'~master_lost_after_s': 0.5}.get(name, default))
     ros.on_shutdown(node_hook)
-    watch, hook = start_watch(ros, sys.argv[1], period_s=0.1, exit_after_s=0.6, flush_s=0.1)
+    watch, hook = node_watch(ros, sys.argv[1], period_s=0.1, exit_after_s=0.6, flush_s=0.1)
     ros.on_shutdown(hook)
+    watch.start()
     say(f'watching {watch.lost_after_s} {time.monotonic()}')
     time.sleep(30)
 ''')
@@ -373,7 +374,7 @@ CHILD = textwrap.dedent('''
     # the node's hook hangs: the exit deadline, 0.6 s after the loss was noticed
     ('hang_hook', 1.0 + 0.6, 1.0 + 0.1 + 0.1 + 0.6),
 ])
-def test_start_watch_ends_the_process_after_the_hooks(mode, low_s, high_s):
+def test_node_watch_ends_the_process_after_the_hooks(mode, low_s, high_s):
     server = RawServer()                    # accepts, never answers
     try:
         proc = subprocess.run([sys.executable, '-c', CHILD, server.uri, mode or '-'],
@@ -392,12 +393,14 @@ def test_start_watch_ends_the_process_after_the_hooks(mode, low_s, high_s):
     assert low_s - 0.05 <= run_s <= high_s + MARGIN_S
 
 
-def test_start_watch_disabled_and_stopped_by_another_shutdown(master):
+def test_node_watch_disabled_and_stopped_by_another_shutdown(master):
     values = {'~master_lost_after_s': 0.0}
     ros = _Ros(values)
-    assert start_watch(ros, master.uri) == (None, None)
+    assert node_watch(ros, master.uri) == (None, None)
     values['~master_lost_after_s'] = 1.0
-    watch, hook = start_watch(ros, master.uri)
+    watch, hook = node_watch(ros, master.uri)
+    assert not watch.running                # the caller starts it, once it has the hook
+    watch.start()
     assert watch.running
     hook()                                  # rospy shutting down for another reason
     time.sleep(0.3)

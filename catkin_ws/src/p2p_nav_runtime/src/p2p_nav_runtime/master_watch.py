@@ -22,10 +22,12 @@ into the socket's buffer as well, and the two could not be told apart.)
 ROS-free: only ``xmlrpc.client``, ``socket``, ``threading`` and ``time.monotonic`` (wall
 clock: /clock may stop with the master). Each call has its own socket timeouts (a custom
 transport; the process-wide ``socket.setdefaulttimeout`` is left alone). The node runner
-(:func:`p2p_nav_runtime.node.main`) starts one before it constructs the node object, and
-registers its shutdown hook after the node's, with :func:`start_watch`::
+(:func:`p2p_nav_runtime.node.main`) makes one with :func:`node_watch` and starts it before
+it constructs the node object; its own shutdown hook, registered before, calls the watch's
+after the node's safe output::
 
-    watch, hook = start_watch(rospy, rosgraph.get_master_uri())
+    watch, hook = node_watch(rospy, rosgraph.get_master_uri())
+    watch.start()                       # once hook is where the runner's hook finds it
 
 When the master is lost, the node's rospy.on_shutdown hooks command zero and the process
 exits with code 3 (:data:`EXIT_CODE_MASTER_LOST`), so that roslaunch can respawn it.
@@ -241,14 +243,16 @@ def lost_after_param(params, period_s=DEFAULT_PERIOD_S):
     return lost_after_s
 
 
-def from_params(params, master_uri, caller_id, on_lost, period_s=DEFAULT_PERIOD_S):
-    """A started :class:`MasterWatch` from the node parameter ``~master_lost_after_s``
-    (:func:`lost_after_param`; 0 disables: returns None)."""
+def from_params(params, master_uri, caller_id, on_lost, period_s=DEFAULT_PERIOD_S,
+                start=True):
+    """A :class:`MasterWatch` (started, unless ``start`` is False) from the node parameter
+    ``~master_lost_after_s`` (:func:`lost_after_param`; 0 disables: returns None)."""
     lost_after_s = lost_after_param(params, period_s)
     if lost_after_s == 0:
         return None
-    return MasterWatch(master_uri, caller_id, on_lost, period_s=period_s,
-                       lost_after_s=lost_after_s).start()
+    watch = MasterWatch(master_uri, caller_id, on_lost, period_s=period_s,
+                        lost_after_s=lost_after_s)
+    return watch.start() if start else watch
 
 
 def _hard_exit(code):
@@ -260,17 +264,19 @@ def _hard_exit(code):
     os._exit(code)
 
 
-def start_watch(ros, master_uri, period_s=DEFAULT_PERIOD_S, exit_after_s=HARD_EXIT_AFTER_S,
-                flush_s=FLUSH_S):
-    """Start the watch of a ROS node: ``(watch, hook)``, or ``(None, None)`` when it is off.
+def node_watch(ros, master_uri, period_s=DEFAULT_PERIOD_S, exit_after_s=HARD_EXIT_AFTER_S,
+               flush_s=FLUSH_S):
+    """The watch of a ROS node, not started yet: ``(watch, hook)``, or ``(None, None)`` when
+    it is off. Store both, then ``watch.start()``: a loss noticed at once finds the hook.
 
     ``ros`` is the rospy module (duck-typed: this module does not import it; it uses
     get_name, get_param, logerr and signal_shutdown); ``master_uri`` is
     ``rosgraph.get_master_uri()``. The parameter is ``~master_lost_after_s`` (see
     :func:`from_params`; 0: no watch). Start it before constructing the node: the node's
     calls to the master have no timeout, and a master lost while they hang ends the process
-    ``exit_after_s`` after the loss was noticed. Register ``hook`` with ``ros.on_shutdown``
-    after the node's own hooks, so that it runs after them.
+    ``exit_after_s`` after the loss was noticed. Call ``hook`` on shutdown after the node's
+    safe output (the runner's one hook does, registered before the watch starts: rospy
+    drops a hook added while its shutdown runs).
 
     When the master is lost, ``signal_shutdown(reason)`` runs the node's hooks (they
     command zero), then this module's hook: it waits ``flush_s`` of wall time (a rospy
@@ -307,7 +313,8 @@ def start_watch(ros, master_uri, period_s=DEFAULT_PERIOD_S, exit_after_s=HARD_EX
         ros.signal_shutdown(reason)
 
     params = Params(lambda name, default: ros.get_param('~' + name, default))
-    watch = from_params(params, master_uri, caller_id, on_lost, period_s=period_s)
+    watch = from_params(params, master_uri, caller_id, on_lost, period_s=period_s,
+                        start=False)
     if watch is None:
         return None, None
 

@@ -65,7 +65,7 @@ import traceback
 
 from p2p_nav_core.blas import limit_blas_threads
 from p2p_nav_runtime.master_watch import (EXIT_CODE_MASTER_LOST, _hard_exit, master_answers,
-                                          start_watch)
+                                          node_watch)
 from p2p_nav_runtime.params import ParamError, Params
 
 EXIT_OK = 0
@@ -79,8 +79,8 @@ HARD_EXIT_AFTER_S = 2.0
 
 # What a call to a master that went away raises (refused, reset, cut off mid-answer), and
 # how long main() gives the master to connect (twice that to answer: master_answers) before
-# it calls a start that failed on one a master loss (s; the watch's default lost_after_s:
-# a slow master is not a lost one)
+# it calls a start that failed on one a master loss, when the node has no watch (with one:
+# its lost_after_s) (s; the watch's default: a slow master is not a lost one)
 MASTER_CALL_ERRORS = (OSError, http.client.HTTPException)
 MASTER_ANSWER_S = 1.0
 EXIT_GRACE_S = 2.0   # the process ends this long after the node ended, whatever thread holds it
@@ -356,8 +356,10 @@ def main(name, node_class, ros=None, master_uri=None, exit=sys.exit, argv=None):
         bad_input = (ParamError,) + tuple(getattr(cls, 'BAD_INPUT', ()))
         hardware = tuple(getattr(cls, 'HARDWARE_ERRORS', ()))
         # before the constructor: its calls to the master have no timeout, and one that
-        # hangs on a lost master is ended by the watch (exit 3, master_watch.start_watch)
-        watch, watch_hook = start_watch(ros, master_uri)
+        # hangs on a lost master is ended by the watch (exit 3, master_watch.node_watch)
+        watch, watch_hook = node_watch(ros, master_uri)
+        if watch is not None:
+            watch.start()                       # both stored: on_shutdown finds the hook
         try:
             node = cls(runtime)
         except BaseException:
