@@ -349,6 +349,9 @@ def main(name, node_class, ros=None, master_uri=None, exit=sys.exit, argv=None):
         if watch_hook is not None:
             watch_hook()
 
+    def master_lost():
+        return watch is not None and watch.lost_reason is not None
+
     ros.on_shutdown(on_shutdown)
     bad_input, hardware = (ParamError,), ()     # until the class says more
     try:
@@ -368,7 +371,7 @@ def main(name, node_class, ros=None, master_uri=None, exit=sys.exit, argv=None):
             raise
     except Exception as exc:  # noqa: BLE001 -- sorted: lost master, input, hardware, bug
         answer_s = watch.lost_after_s if watch is not None else MASTER_ANSWER_S
-        if (watch is not None and watch.lost_reason is not None) or (
+        if master_lost() or (
                 isinstance(exc, MASTER_CALL_ERRORS)
                 and not master_answers(master_uri, ros.get_name(), answer_s)):
             return _master_lost_at_start(ros, master_uri, exc, exit)
@@ -399,8 +402,7 @@ def main(name, node_class, ros=None, master_uri=None, exit=sys.exit, argv=None):
 
     def exit_code():
         """The node's code; a lost master's, should the watch's own exit not have come."""
-        lost = watch is not None and watch.lost_reason is not None
-        return EXIT_MASTER_LOST if lost else runtime.exit_code
+        return EXIT_MASTER_LOST if master_lost() else runtime.exit_code
 
     if quick is not None:           # a real rospy process, not a test's runner
         quick.exit(exit_code)
