@@ -117,6 +117,23 @@ def test_local_frame_round_trip_and_arrays():
     assert np.allclose(lat2, lat, atol=1e-10) and np.allclose(lon2, lon, atol=1e-10)
 
 
+def test_a_point_converts_as_an_array_of_points_does_to_the_bit():
+    # a pair of floats takes pyproj's itransform, an array its transform: the same numbers
+    rng = np.random.default_rng(3)
+    for lat0, lon0 in ((50.98, 3.78), (-33.9, 151.2), (0.0, 179.5), (78.2, 15.6)):
+        f = LocalFrame(lat0, lon0)
+        x = rng.normal(0.0, 300.0, 50)
+        y = rng.normal(0.0, 300.0, 50)
+        lat, lon = f.to_geodetic(x, y)
+        xb, yb = f.to_local(lat, lon)
+        for i in range(50):
+            assert f.to_geodetic(float(x[i]), float(y[i])) == (lat[i], lon[i])
+            assert f.to_local(float(lat[i]), float(lon[i])) == (xb[i], yb[i])
+            assert type(f.to_local(float(lat[i]), float(lon[i]))[0]) is float
+    with pytest.raises(GeodesyError):
+        f.to_local(math.nan, 3.0)
+
+
 def test_local_distances_agree_with_utm_over_a_field():
     # Over 100 m the local frame and UTM (scale 0.9996 and ~0.6 deg grid convergence here)
     # must agree on distances after removing the UTM scale: within 1 cm.

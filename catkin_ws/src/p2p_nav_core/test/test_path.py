@@ -194,3 +194,46 @@ def test_an_empty_leg_searches_the_whole_path_not_the_window():
     assert tr.leg_for((0.0, 0.0)) == (0.0, 0.0)
     p = tr.preview(7.5, 0.1, 0.0, 0.0, 0.0)
     assert p.station_m == pytest.approx(7.5)
+
+
+def _scanned_station(tracker, x, y, from_m=None):
+    """station_of as a scan over every vertex (the tail from from_m first), its old code."""
+    pl = tracker.polyline
+    if from_m is not None:
+        i0 = int(np.searchsorted(pl.stations, from_m - 1e-9, side='left'))
+        if i0 < len(pl.stations):
+            pts = pl.points[i0:]
+            d2 = (pts[:, 0] - x) ** 2 + (pts[:, 1] - y) ** 2
+            k = int(np.argmin(d2))
+            if d2[k] <= 1e-4:
+                return float(pl.stations[i0 + k])
+    d2 = (pl.points[:, 0] - x) ** 2 + (pl.points[:, 1] - y) ** 2
+    return float(pl.stations[int(np.argmin(d2))])
+
+
+def test_the_station_of_a_point_is_the_scans_to_the_bit():
+    # station_of finds a vertex within 1 cm in a grid of 2 cm cells: the same answer as a
+    # scan of every vertex, on a closed track (its end on its start), a U-turn whose legs
+    # lie 1.5 cm apart, points on, near and between vertices and across cell borders
+    rng = np.random.default_rng(7)
+    square = np.array([[0.0, 0.0], [4.0, 0.0], [4.0, 3.0], [0.0, 3.0], [0.0, 0.0]])
+    closed = np.concatenate([np.linspace(square[i], square[i + 1], 201)[:-1]
+                             for i in range(4)] + [square[-1:]])
+    u_turn = np.concatenate([line(2.0, 0.018), line(2.0, 0.018, y_m=0.015)[::-1]])
+    for path in (closed, u_turn, arc(1.3)):
+        t = PathTracker(path)
+        pts = t.polyline.points
+        for _ in range(400):
+            i = int(rng.integers(len(pts)))
+            x, y = pts[i] + rng.normal(0.0, rng.choice([1e-7, 3e-3, 8e-3, 0.03]), 2)
+            from_m = rng.choice([None, 0.0, float(t.polyline.stations[i]) - 0.3,
+                                 t.length_m + 1.0])
+            assert t.station_of(x, y, from_m=from_m) == _scanned_station(t, x, y, from_m)
+        for x, y in ((1e-9, -1e-9), (0.0, 0.0), (0.01, 0.0), (0.02, 0.0), (50.0, 50.0)):
+            assert t.station_of(x, y) == _scanned_station(t, x, y)
+    # a closed track's shared start and end: the pass ahead of from_m
+    t = PathTracker(closed)
+    assert t.station_of(0.0, 0.0) == 0.0
+    assert t.station_of(0.0, 0.0, from_m=10.0) == pytest.approx(t.length_m)
+    # a point that is no number finds no vertex in the grid: the scan's answer
+    assert t.station_of(math.nan, 0.0) == _scanned_station(t, math.nan, 0.0)

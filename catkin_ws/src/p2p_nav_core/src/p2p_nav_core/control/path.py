@@ -32,6 +32,11 @@ DEFAULT_CURVATURE_CHORD_M = 0.5
 #: a windowed projection farther than this from the robot (m) means the robot left the
 #: window (a jump of the estimate, a teleop drive): search the whole path again
 RELOCK_DISTANCE_M = 1.0
+#: a point this near a vertex (m) is that vertex's (station_of); squared, as compared
+VERTEX_MATCH_M2 = 1e-4
+#: the cell of station_of's vertex grid (m): more than VERTEX_MATCH_M's 1 cm, so a vertex
+#: that near a point lies in the point's cell or one of its eight neighbours
+_VERTEX_CELL_M = 0.02
 
 
 class Projection(NamedTuple):
@@ -133,6 +138,16 @@ class PathTracker:
         self._st = pl.stations.tolist()
         self._seg_heading = np.arctan2(pl._d[:, 1], pl._d[:, 0])
         self._seg_mid = pl.stations[:-1] + 0.5 * pl._len
+        # _nearest's segment arrays, each contiguous (a column of an (N, 2) array is not,
+        # and numpy's arithmetic on it is slower), and the squared lengths
+        self._ax, self._ay = pl.points[:-1, 0].copy(), pl.points[:-1, 1].copy()
+        self._dx, self._dy = pl._d[:, 0].copy(), pl._d[:, 1].copy()
+        self._len2 = pl._len ** 2
+        # station_of's grid: (cell x, cell y) -> the vertices in it, ascending
+        self._px, self._py = pl.points[:, 0].tolist(), pl.points[:, 1].tolist()
+        self._cells = {}
+        for i, (x, y) in enumerate(zip(self._px, self._py)):
+            self._cells.setdefault(self._cell(x, y), []).append(i)
         self.set_stops(stops_xy)
         self.reset()
 
@@ -182,23 +197,49 @@ class PathTracker:
         self._k = self._curvature.tolist()
         self._abs_k = np.abs(self._curvature).tolist()
 
+    @staticmethod
+    def _cell(x_m, y_m):
+        return math.floor(x_m / _VERTEX_CELL_M), math.floor(y_m / _VERTEX_CELL_M)
+
+    def _matching_vertex(self, x_m, y_m, first):
+        """The vertex at or after index ``first`` nearest to (``x_m``, ``y_m``) (m), if it
+        is within 1 cm of it (``VERTEX_MATCH_M2``); else None.
+
+        Searched in the grid cells around the point, not along the whole path: the vertex
+        of least squared distance (the first of equal ones), computed with the same float
+        operations as the scan over every vertex, so it is the scan's answer whenever that
+        answer is within 1 cm."""
+        if not (math.isfinite(x_m) and math.isfinite(y_m)):
+            return None
+        cx, cy = self._cell(x_m, y_m)
+        px, py, cells = self._px, self._py, self._cells
+        best, best_d2 = None, math.inf
+        for i in sorted(i for gx in (cx - 1, cx, cx + 1) for gy in (cy - 1, cy, cy + 1)
+                        for i in cells.get((gx, gy), ()) if i >= first):
+            dx, dy = px[i] - x_m, py[i] - y_m
+            d2 = dx * dx + dy * dy
+            if d2 < best_d2:
+                best, best_d2 = i, d2
+        return best if best_d2 <= VERTEX_MATCH_M2 else None
+
     def station_of(self, x_m, y_m, from_m=None):
         """The station (m) of the path's vertex nearest to (``x_m``, ``y_m``) (m).
 
         A point of the path (a stop, point_creator's target) gets its own station. With
         ``from_m`` (m) the vertices at or after it are searched first, and the whole path
         only when none of them is within 1 cm: where the path passes a point twice (a
-        closed track's start and end), the pass ahead is the one meant."""
+        closed track's start and end), the pass ahead is the one meant.
+
+        A vertex within 1 cm is found in a grid of the vertices (every cycle asks for the
+        target's, a vertex); only a point that is not that near one scans the path."""
         pl = self.polyline
+        first = 0
         if from_m is not None:
             # the vertices at or after from_m: a tail of the ascending stations
-            i0 = bisect.bisect_left(self._st, from_m - 1e-9)
-            if i0 < len(pl.stations):
-                pts = pl.points[i0:]
-                d2 = (pts[:, 0] - x_m) ** 2 + (pts[:, 1] - y_m) ** 2
-                k = int(np.argmin(d2))
-                if d2[k] <= 1e-4:
-                    return float(pl.stations[i0 + k])
+            first = bisect.bisect_left(self._st, from_m - 1e-9)
+        i = self._matching_vertex(float(x_m), float(y_m), first)
+        if i is not None:
+            return float(pl.stations[i])
         d2 = (pl.points[:, 0] - x_m) ** 2 + (pl.points[:, 1] - y_m) ** 2
         return float(pl.stations[int(np.argmin(d2))])
 
@@ -346,15 +387,15 @@ class PathTracker:
         """The nearest of the segments ``segs`` = (first, end) to the point ``q``.
 
         Returns (segment, its parameter, the offset from its start, the distance)."""
-        pl = self.polyline
         lo, hi = segs
-        a, d, ln = pl.points[lo:hi], pl._d[lo:hi], pl._len[lo:hi]
-        w = q - a
-        t = np.minimum(np.maximum((w[:, 0] * d[:, 0] + w[:, 1] * d[:, 1]) / ln ** 2, 0.0), 1.0)
-        cx, cy = a[:, 0] + t * d[:, 0], a[:, 1] + t * d[:, 1]
-        d2 = (q[0] - cx) ** 2 + (q[1] - cy) ** 2
+        ax, ay, dx, dy = self._ax[lo:hi], self._ay[lo:hi], self._dx[lo:hi], self._dy[lo:hi]
+        qx, qy = q[0], q[1]
+        wx, wy = qx - ax, qy - ay
+        t = np.minimum(np.maximum((wx * dx + wy * dy) / self._len2[lo:hi], 0.0), 1.0)
+        ex, ey = qx - (ax + t * dx), qy - (ay + t * dy)
+        d2 = ex * ex + ey * ey
         k = int(np.argmin(d2))
-        return lo + k, float(t[k]), w[k], math.sqrt(float(d2[k]))
+        return lo + k, float(t[k]), (wx[k], wy[k]), math.sqrt(float(d2[k]))
 
     def project_near(self, x_m, y_m, station_m, horizon_m=math.inf, floor_m=-math.inf):
         """A map point (m) projected onto the stretch around ``station_m`` (m).
@@ -368,7 +409,7 @@ class PathTracker:
         if not (math.isfinite(x_m) and math.isfinite(y_m) and math.isfinite(station_m)):
             raise ValueError(f'point and station must be finite, got {x_m}, {y_m}, '
                              f'{station_m}')
-        seg, t, w, dist = self._nearest(np.array([x_m, y_m]),
+        seg, t, w, dist = self._nearest((float(x_m), float(y_m)),
                                         self._window(station_m, horizon_m, floor_m))
         d = self.polyline._d[seg]
         cross = d[0] * w[1] - d[1] * w[0]
@@ -397,7 +438,7 @@ class PathTracker:
         if not (math.isfinite(x_m) and math.isfinite(y_m) and math.isfinite(theta_rad)):
             raise ValueError(f'pose must be finite, got {x_m}, {y_m}, {theta_rad}')
         pl = self.polyline
-        q = np.array([x_m, y_m])
+        q = (float(x_m), float(y_m))
         horizon = min(float(horizon_m), pl.length_m)
         # the robot's whole leg: searched at the start, and when the window lost it
         everything = self._leg(horizon, floor_m)
