@@ -1,4 +1,5 @@
 """PathTracker / PathPreview: where the robot is on the path, worked out by hand."""
+import bisect
 import math
 import platform
 
@@ -200,7 +201,7 @@ def _scanned_station(tracker, x, y, from_m=None):
     """station_of as a scan over every vertex (the tail from from_m first), its old code."""
     pl = tracker.polyline
     if from_m is not None:
-        i0 = int(np.searchsorted(pl.stations, from_m - 1e-9, side='left'))
+        i0 = bisect.bisect_left(pl.stations.tolist(), from_m - 1e-9)
         if i0 < len(pl.stations):
             pts = pl.points[i0:]
             d2 = (pts[:, 0] - x) ** 2 + (pts[:, 1] - y) ** 2
@@ -235,5 +236,13 @@ def test_the_station_of_a_point_is_the_scans_to_the_bit():
     t = PathTracker(closed)
     assert t.station_of(0.0, 0.0) == 0.0
     assert t.station_of(0.0, 0.0, from_m=10.0) == pytest.approx(t.length_m)
-    # a point that is no number finds no vertex in the grid: the scan's answer
-    assert t.station_of(math.nan, 0.0) == _scanned_station(t, math.nan, 0.0)
+    # a point that is no number, or too far for the grid, finds no vertex in it: the
+    # scan's answer (NaN from_m too)
+    with np.errstate(over='ignore', invalid='ignore'):     # the scans' squares of 1e307
+        for x, y, from_m in ((math.nan, 0.0, None), (math.inf, 0.0, 1.0),
+                             (0.0, 0.0, math.nan), (1e307, -1e307, None)):
+            assert t.station_of(x, y, from_m) == _scanned_station(t, x, y, from_m)
+        # a vertex that far stays out of the grid; a point at it is found by the scan
+        far = PathTracker(np.array([[0.0, 0.0], [1.0, 0.0], [1e307, 0.0]]))
+        assert far.station_of(1e307, 0.0) == far.length_m
+        assert far.station_of(1.0, 0.0) == 1.0

@@ -32,11 +32,14 @@ DEFAULT_CURVATURE_CHORD_M = 0.5
 #: a windowed projection farther than this from the robot (m) means the robot left the
 #: window (a jump of the estimate, a teleop drive): search the whole path again
 RELOCK_DISTANCE_M = 1.0
-#: a point this near a vertex (m) is that vertex's (station_of); squared, as compared
+#: a point within 1 cm of a vertex is that vertex's (station_of): the squared distance (m^2)
 VERTEX_MATCH_M2 = 1e-4
-#: the cell of station_of's vertex grid (m): more than VERTEX_MATCH_M's 1 cm, so a vertex
-#: that near a point lies in the point's cell or one of its eight neighbours
+#: the cell of station_of's vertex grid (m): more than the 1 cm of VERTEX_MATCH_M2, so a
+#: vertex that near a point lies in the point's cell or one of its eight neighbours
 _VERTEX_CELL_M = 0.02
+#: coordinates beyond this (m) stay out of the grid (x / cell would overflow near 1e308);
+#: such a vertex is never within 1 cm of a point inside it
+_VERTEX_GRID_MAX_M = 1e300
 
 
 class Projection(NamedTuple):
@@ -147,7 +150,8 @@ class PathTracker:
         self._px, self._py = pl.points[:, 0].tolist(), pl.points[:, 1].tolist()
         self._cells = {}
         for i, (x, y) in enumerate(zip(self._px, self._py)):
-            self._cells.setdefault(self._cell(x, y), []).append(i)
+            if abs(x) < _VERTEX_GRID_MAX_M and abs(y) < _VERTEX_GRID_MAX_M:
+                self._cells.setdefault(self._cell(x, y), []).append(i)
         self.set_stops(stops_xy)
         self.reset()
 
@@ -199,18 +203,18 @@ class PathTracker:
 
     @staticmethod
     def _cell(x_m, y_m):
+        """The (column, row) of station_of's grid cell that holds the point (m)."""
         return math.floor(x_m / _VERTEX_CELL_M), math.floor(y_m / _VERTEX_CELL_M)
 
     def _matching_vertex(self, x_m, y_m, first):
-        """The vertex at or after index ``first`` nearest to (``x_m``, ``y_m``) (m), if it
-        is within 1 cm of it (``VERTEX_MATCH_M2``); else None.
+        """The vertex within 1 cm of a point (m), at or after index ``first``, or None.
 
         Searched in the grid cells around the point, not along the whole path: the vertex
         of least squared distance (the first of equal ones), computed with the same float
         operations as the scan over every vertex, so it is the scan's answer whenever that
-        answer is within 1 cm."""
-        if not (math.isfinite(x_m) and math.isfinite(y_m)):
-            return None
+        answer is within 1 cm (``VERTEX_MATCH_M2``)."""
+        if not (abs(x_m) < _VERTEX_GRID_MAX_M and abs(y_m) < _VERTEX_GRID_MAX_M):
+            return None                 # NaN, inf or beyond the grid: the scan decides
         cx, cy = self._cell(x_m, y_m)
         px, py, cells = self._px, self._py, self._cells
         best, best_d2 = None, math.inf

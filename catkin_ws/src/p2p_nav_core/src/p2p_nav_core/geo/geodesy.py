@@ -183,12 +183,11 @@ class LocalFrame:
         """(lat, lon) degrees -> (x east, y north) metres; scalars or arrays.
 
         A pair of floats (a fix) goes through pyproj's itransform, which gives the same
-        result to the bit as transform in a third of its time (transform's argument
-        handling costs more than the projection of one point)."""
+        result to the bit as transform, faster: transform's argument handling costs more
+        than the projection of one point."""
         check_latlon(lat, lon)
-        if isinstance(lat, float) and isinstance(lon, float):
-            for x, y in self._fwd.itransform(((lon, lat),)):
-                return x, y
+        if isinstance(lat, float) and isinstance(lon, float):   # numpy's float64 too
+            return next(iter(self._fwd.itransform(((lon, lat),))))
         x, y = self._fwd.transform(lon, lat)
         if np.ndim(x) == 0:
             return float(x), float(y)
@@ -199,8 +198,8 @@ class LocalFrame:
 
         A pair of floats through itransform, as in :meth:`to_local`."""
         if isinstance(x, float) and isinstance(y, float):
-            for lon, lat in self._inv.itransform(((x, y),)):
-                return lat, lon
+            lon, lat = next(iter(self._inv.itransform(((x, y),))))
+            return lat, lon
         lon, lat = self._inv.transform(x, y)
         if np.ndim(lat) == 0:
             return float(lat), float(lon)
