@@ -133,6 +133,27 @@ def test_loop_settings_defaults_equal_robot_yaml():
     assert not differ, f'LoopSettings defaults differ from robot.yaml (code, yaml): {differ}'
 
 
+
+def test_the_loops_config_files_are_read_again_when_they_change(tmp_path):
+    # loop_setup parses robot.yaml and sim.yaml once per process, and again when one
+    # changes; what it hands out is a copy, so a caller's change stays its own
+    from p2p_nav import loop_setup
+    track = REPO / 'catkin_ws' / 'src' / 'p2p_nav' / 'test' / 'tracks' / 'line_6m.csv'
+    robot = tmp_path / 'robot.yaml'
+    robot.write_text(pathlib.Path(loop_setup.ROBOT_YAML).read_text())
+    _, _, first, *_ = loop_setup.setup(str(track), robot_yaml=str(robot))
+    data = loop_setup._load(str(robot))
+    data['odometry_source']['gate_chi2'] = -1.0              # the caller's own copy
+    assert loop_setup._load(str(robot))['odometry_source'] != data['odometry_source']
+    config = yaml.safe_load(robot.read_text())
+    config['odometry_source']['gate_chi2'] = 2.0 * first.gate_chi2 + 1.0
+    robot.write_text(yaml.safe_dump(config))
+    _, _, second, *_ = loop_setup.setup(str(track), robot_yaml=str(robot))
+    assert second.gate_chi2 == 2.0 * first.gate_chi2 + 1.0
+    robot.write_text('[not, a, mapping]\n')
+    with pytest.raises(ValueError, match='robot.yaml: expected a mapping'):
+        loop_setup.setup(str(track), robot_yaml=str(robot))
+
 # sim.launch: what the real nodes get without any argument (roslaunch's own loader, no
 # master). The sim may only change what a simulated robot really changes.
 SIM_OVERRIDES = {

@@ -7,6 +7,8 @@ So the loop runs on the very parameters the graph runs on, and an edit of robot.
 both. Overrides are per node, by parameter name, as ``<param>`` tags in a launch file give
 them (``{'odometry_source': {'controller': 'pid'}}``).
 """
+import copy
+import functools
 import os
 
 import yaml
@@ -35,6 +37,18 @@ def _getter(section):
 
 
 def _load(path):
+    """A YAML file of {node: {param: value}}, as a fresh copy the caller may change.
+
+    Parsed once per process while the file stays as it is (its modification time and
+    size): the fit and a prediction set up hundreds of runs from the same two files, and
+    parsing them took half of a run's setup."""
+    st = os.stat(path)
+    return copy.deepcopy(_parsed(path, st.st_mtime_ns, st.st_size))
+
+
+@functools.lru_cache(maxsize=16)
+def _parsed(path, mtime_ns, size):
+    """The parsed YAML of ``path`` at that modification time (ns) and size (bytes)."""
     with open(path) as f:
         data = yaml.safe_load(f) or {}
     if not isinstance(data, dict):

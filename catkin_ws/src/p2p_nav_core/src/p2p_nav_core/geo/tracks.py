@@ -52,7 +52,8 @@ def check_points(latlon, what='line'):
         raise TrackError(f'{what}: expected a list of (lat, lon) points, got shape {pts.shape}')
     if len(pts) < 2:
         raise TrackError(f'{what}: {len(pts)} point(s); a line needs at least two')
-    for i, (lat, lon) in enumerate(pts):
+    # as floats: check_latlon's check of a pair of floats, without numpy, is the fast one
+    for i, (lat, lon) in enumerate(pts.tolist()):
         try:
             check_latlon(lat, lon, f'{what}: point {i + 1} ({lat}, {lon})')
         except GeodesyError as e:
