@@ -246,3 +246,23 @@ def test_kf_steps_match_filterpy(seed):
     got = kf_update(mine[0], mine[1], z, r, h)
     np.testing.assert_allclose(got[0], ref[0], rtol=1e-9, atol=1e-9)
     np.testing.assert_allclose(got[1], ref[1], rtol=1e-9, atol=1e-9)
+
+
+def test_an_update_of_some_components_is_the_general_updates_to_the_bit():
+    # PoseKalman's heading and velocity updates select state components: by indexing,
+    # the same numbers as the product with the selector H, on random filters
+    from p2p_nav_core.estimation.kalman import _kf_update_rows, _rows, _selector, kf_update
+    rng = np.random.default_rng(11)
+    assert _rows((4, 5)) == slice(4, 6, 1) and _rows((1, 3)) == slice(1, 4, 2)
+    assert _rows((4,)) == slice(4, 5, 1) and _rows((0, 2, 3)) is None
+    for idx in ((4, 5), (1, 3), (4,), (0, 1, 2)):
+        for _ in range(200):
+            a = rng.normal(size=(6, 6))
+            p = a @ a.T * rng.uniform(1e-6, 1.0) + np.eye(6) * 1e-9
+            x = rng.normal(size=6)
+            z = rng.normal(size=len(idx))
+            r = np.diag(rng.uniform(1e-6, 1.0, len(idx)))
+            want_x, want_p = kf_update(x, p, z, r, _selector(idx))
+            got_x, got_p = _kf_update_rows(x, p, z, r, _rows(idx))
+            assert got_x.tobytes() == want_x.tobytes()
+            assert got_p.tobytes() == want_p.tobytes()

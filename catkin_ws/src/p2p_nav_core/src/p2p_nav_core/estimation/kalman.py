@@ -180,6 +180,38 @@ def kf_update(x, p, z, r, h):
     return x + k @ (z - h @ x), i_kh @ p @ i_kh.T + k @ r @ k.T
 
 
+def _kf_update_rows(x, p, z, r, rows):
+    """:func:`kf_update` for H the selector of the state components ``rows`` (a slice).
+
+    The same numbers to the bit: P H', H P H', H x and K H are taken by indexing instead of
+    multiplied out (each product with a row of zeros and one 1 adds only exact zeros), and
+    P H' is copied into the contiguous array the product would have made, so that what is
+    computed from it takes the same path."""
+    pht = p[:, rows].copy()
+    s = pht[rows] + r
+    if len(s) == 2:                     # as in kf_update
+        a, b, c, d = s[0, 0], s[0, 1], s[1, 0], s[1, 1]
+        det = a * d - b * c
+        if det == 0.0:
+            raise np.linalg.LinAlgError('singular innovation covariance')
+        k = pht @ (np.array([[d, -b], [-c, a]]) / det)
+    else:
+        k = np.linalg.solve(s, pht.T).T
+    kh = np.zeros((len(x), len(x)))
+    kh[:, rows] = k
+    i_kh = _eye(len(x)) - kh
+    return x + k @ (z - x[rows]), i_kh @ p @ i_kh.T + k @ r @ k.T
+
+
+@functools.lru_cache(maxsize=16)
+def _rows(idx):
+    """The slice of the state components ``idx`` (a tuple in steps of one size), or None."""
+    step = idx[1] - idx[0] if len(idx) > 1 else 1
+    if step < 1 or list(idx) != list(range(idx[0], idx[-1] + 1, step)):
+        return None
+    return slice(idx[0], idx[-1] + 1, step)
+
+
 @functools.lru_cache(maxsize=64)
 def _diag(variances):
     """The diagonal matrix of a tuple of variances, read-only and shared.
@@ -325,13 +357,16 @@ class PoseKalman:
         if not _finite(z):
             raise ValueError(f'{what}: measurement must be finite')
         r = _as_cov(cov, len(idx), what)
-        h = _selector(idx)
         for row, i in enumerate(idx):
             if i == ITH:
                 # Wrapped heading residual: move z next to the estimate so that
                 # z - H x = wrap(z - theta) inside the update.
                 z[row] = kf.x[ITH] + wrap_angle(z[row] - kf.x[ITH])
-        kf.x, kf.P = kf_update(kf.x, kf.P, z, r, h)
+        rows = _rows(idx)
+        if rows is not None:
+            kf.x, kf.P = _kf_update_rows(kf.x, kf.P, z, r, rows)
+        else:
+            kf.x, kf.P = kf_update(kf.x, kf.P, z, r, _selector(idx))
         kf.x[ITH] = wrap_angle(kf.x[ITH])
 
     def update_position(self, x, y, cov, antenna=(0.0, 0.0)):
