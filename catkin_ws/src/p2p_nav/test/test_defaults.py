@@ -133,10 +133,10 @@ def test_loop_settings_defaults_equal_robot_yaml():
     assert not differ, f'LoopSettings defaults differ from robot.yaml (code, yaml): {differ}'
 
 
-
 def test_the_loops_config_files_are_read_again_when_they_change(tmp_path):
-    # loop_setup parses robot.yaml and sim.yaml once per process, and again when one
-    # changes; what it hands out is a copy, so a caller's change stays its own
+    # loop_setup parses robot.yaml and sim.yaml once per text they have had, and again when
+    # one changes, even to a text of the same size; what it hands out is a copy, so a
+    # caller's change stays its own
     from p2p_nav import loop_setup
     track = REPO / 'catkin_ws' / 'src' / 'p2p_nav' / 'test' / 'tracks' / 'line_6m.csv'
     robot = tmp_path / 'robot.yaml'
@@ -150,9 +150,16 @@ def test_the_loops_config_files_are_read_again_when_they_change(tmp_path):
     robot.write_text(yaml.safe_dump(config))
     _, _, second, *_ = loop_setup.setup(str(track), robot_yaml=str(robot))
     assert second.gate_chi2 == 2.0 * first.gate_chi2 + 1.0
+    text = robot.read_text()
+    old = repr(second.gate_chi2)                       # 37.84 -> 10.00, as long
+    same_size = text.replace(f'gate_chi2: {old}', 'gate_chi2: 10.' + '0' * (len(old) - 3))
+    assert len(same_size) == len(text) and same_size != text
+    robot.write_text(same_size)
+    assert loop_setup.setup(str(track), robot_yaml=str(robot))[2].gate_chi2 == 10.0
     robot.write_text('[not, a, mapping]\n')
     with pytest.raises(ValueError, match='robot.yaml: expected a mapping'):
         loop_setup.setup(str(track), robot_yaml=str(robot))
+
 
 # sim.launch: what the real nodes get without any argument (roslaunch's own loader, no
 # master). The sim may only change what a simulated robot really changes.

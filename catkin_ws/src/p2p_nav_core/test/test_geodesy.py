@@ -1,5 +1,6 @@
 """WGS84 <-> UTM and the local map frame."""
 import math
+import struct
 
 import numpy as np
 import pytest
@@ -126,10 +127,18 @@ def test_a_point_converts_as_an_array_of_points_does_to_the_bit():
         y = rng.normal(0.0, 300.0, 50)
         lat, lon = f.to_geodetic(x, y)
         xb, yb = f.to_local(lat, lon)
+        def bits(pair):
+            return struct.pack('<2d', *pair)
+
         for i in range(50):
-            assert f.to_geodetic(float(x[i]), float(y[i])) == (lat[i], lon[i])
-            assert f.to_local(float(lat[i]), float(lon[i])) == (xb[i], yb[i])
-            assert type(f.to_local(float(lat[i]), float(lon[i]))[0]) is float
+            for a, b in ((float(x[i]), float(y[i])), (x[i], y[i])):   # float, numpy float64
+                got = f.to_geodetic(a, b)
+                assert bits(got) == bits((lat[i], lon[i]))
+                assert type(got[0]) is float and type(got[1]) is float
+            for a, b in ((float(lat[i]), float(lon[i])), (lat[i], lon[i])):
+                got = f.to_local(a, b)
+                assert bits(got) == bits((xb[i], yb[i]))
+                assert type(got[0]) is float and type(got[1]) is float
     with pytest.raises(GeodesyError):
         f.to_local(math.nan, 3.0)
 

@@ -266,3 +266,30 @@ def test_an_update_of_some_components_is_the_general_updates_to_the_bit():
             got_x, got_p = _kf_update_rows(x, p, z, r, _rows(idx))
             assert got_x.tobytes() == want_x.tobytes()
             assert got_p.tobytes() == want_p.tobytes()
+
+
+def test_the_filters_updates_by_index_are_its_general_updates_to_the_bit(monkeypatch):
+    # the real case: a cv-model PoseKalman from a diagonal P0 (its zero rows and columns),
+    # predicted and updated by fixes, velocities and headings; the same run with the
+    # selector product (_rows finds no slice) gives the same numbers to the bit
+    from p2p_nav_core.estimation import kalman
+
+    def run():
+        rng = np.random.default_rng(5)
+        k = PoseKalman()
+        k.initialize([1.0, 0.0, 2.0, 0.0, 0.3, 0.0], [0.01, 0.0, 0.01, 0.0, 0.001, 0.0])
+        out = []
+        for i in range(300):
+            k.predict(0.05, (0.4, 0.02 * math.sin(i / 10.0)))
+            if i % 2 == 0:
+                k.update_position(*rng.normal([0.02 * i, 0.01 * i], 0.02), [4e-4, 4e-4])
+                k.update_velocity(*rng.normal([0.37, 0.15], 0.05), [2.5e-3, 2.5e-3])
+            k.update_heading(0.3 + rng.normal(0.0, 0.01), 1e-4,
+                             rng.normal(0.0, 0.01) if i % 3 else None,
+                             1e-4 if i % 3 else None)
+            out.append(np.concatenate([k.x, k.P.ravel()]).tobytes())
+        return out
+
+    fast = run()
+    monkeypatch.setattr(kalman, '_rows', lambda idx: None)
+    assert run() == fast

@@ -37,20 +37,21 @@ def _getter(section):
 
 
 def _load(path):
-    """A YAML file of {node: {param: value}}, as a fresh copy the caller may change.
+    """The mapping a YAML file holds, as a fresh copy the caller may change.
 
-    Parsed once per process while the file stays as it is (its modification time and
-    size): the fit and a prediction set up hundreds of runs from the same two files, and
-    parsing them took half of a run's setup."""
-    st = os.stat(path)
-    return copy.deepcopy(_parsed(path, st.st_mtime_ns, st.st_size))
+    robot.yaml holds {node: {param: value}}, sim.yaml fake_robot's parameters. Parsed once
+    per process for each text the file has had: the fit and a prediction set up hundreds
+    of runs from the same two files, and parsing them took half of a run's setup. Keyed by
+    the text itself, read every time (a few kB), so an edit is never missed."""
+    with open(path) as f:
+        text = f.read()
+    return copy.deepcopy(_parsed(path, text))
 
 
 @functools.lru_cache(maxsize=16)
-def _parsed(path, mtime_ns, size):
-    """The parsed YAML of ``path`` at that modification time (ns) and size (bytes)."""
-    with open(path) as f:
-        data = yaml.safe_load(f) or {}
+def _parsed(path, text):
+    """The YAML ``text`` of the file ``path`` (named in the error), parsed."""
+    data = yaml.safe_load(text) or {}
     if not isinstance(data, dict):
         raise ValueError(f'{path}: expected a mapping of node names')
     return data
@@ -62,7 +63,7 @@ def setup(track_file, seed=1, overrides=None, robot_yaml=ROBOT_YAML, sim_yaml=SI
     A bad parameter raises the nodes' ParamError naming it."""
     over = overrides or {}
     robot = _load(robot_yaml)
-    sim = dict(_load(sim_yaml))
+    sim = _load(sim_yaml)
     sim.update({'track_file': track_file, 'seed': seed}, **over.get('fake_robot', {}))
     sim_cfg = read_sim_config(_getter(sim))
     pc = {**robot.get('point_creator', {}), 'waypoint_file': track_file,

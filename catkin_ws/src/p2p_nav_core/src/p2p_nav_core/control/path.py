@@ -218,8 +218,8 @@ class PathTracker:
         cx, cy = self._cell(x_m, y_m)
         px, py, cells = self._px, self._py, self._cells
         best, best_d2 = None, math.inf
-        for i in sorted(i for gx in (cx - 1, cx, cx + 1) for gy in (cy - 1, cy, cy + 1)
-                        for i in cells.get((gx, gy), ()) if i >= first):
+        for i in sorted(j for gx in (cx - 1, cx, cx + 1) for gy in (cy - 1, cy, cy + 1)
+                        for j in cells.get((gx, gy), ()) if j >= first):
             dx, dy = px[i] - x_m, py[i] - y_m
             d2 = dx * dx + dy * dy
             if d2 < best_d2:
@@ -388,9 +388,10 @@ class PathTracker:
         return (lo2, hi2) if lo2 < hi2 else (lo, hi)
 
     def _nearest(self, q, segs):
-        """The nearest of the segments ``segs`` = (first, end) to the point ``q``.
+        """The nearest of the segments ``segs`` = (first, end) to the point ``q`` (x, y m).
 
-        Returns (segment, its parameter, the offset from its start, the distance)."""
+        Returns (segment, its parameter, the point's offset (x, y m) from the segment's
+        start, the distance m)."""
         lo, hi = segs
         ax, ay, dx, dy = self._ax[lo:hi], self._ay[lo:hi], self._dx[lo:hi], self._dy[lo:hi]
         qx, qy = q[0], q[1]

@@ -205,7 +205,10 @@ def _kf_update_rows(x, p, z, r, rows):
 
 @functools.lru_cache(maxsize=16)
 def _rows(idx):
-    """The slice of the state components ``idx`` (a tuple in steps of one size), or None."""
+    """The slice of the state components ``idx``, or None unless they are an ascending
+    arithmetic progression of indices >= 0 (a tuple)."""
+    if not idx or idx[0] < 0:
+        return None
     step = idx[1] - idx[0] if len(idx) > 1 else 1
     if step < 1 or list(idx) != list(range(idx[0], idx[-1] + 1, step)):
         return None
