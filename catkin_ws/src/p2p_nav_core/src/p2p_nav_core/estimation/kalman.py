@@ -166,18 +166,24 @@ def kf_update(x, p, z, r, h):
     rounding (filterpy.kalman.update's choice too). S^-1 is applied by a solve, not an
     inverse: S is symmetric, so P H' S^-1 = (S^-1 H P)'."""
     pht = p @ h.T
-    s = h @ pht + r
-    if len(s) == 2:                     # a fix or a velocity: the 2x2 inverse written out
-        # (numpy's solve costs more than the rest of the update for this size)
+    k = _gain(pht, h @ pht + r)
+    i_kh = _eye(len(x)) - k @ h
+    return x + k @ (z - h @ x), i_kh @ p @ i_kh.T + k @ r @ k.T
+
+
+def _gain(pht, s):
+    """The Kalman gain K = P H' S^-1 of ``pht`` = P H' and the innovation covariance S.
+
+    For a fix or a velocity (2x2) the inverse is written out (numpy's solve costs more than
+    the rest of the update for this size); otherwise a solve: S is symmetric, so
+    P H' S^-1 = (S^-1 H P)'."""
+    if len(s) == 2:
         a, b, c, d = s[0, 0], s[0, 1], s[1, 0], s[1, 1]
         det = a * d - b * c
         if det == 0.0:                  # singular: numpy's inverse refuses it too
             raise np.linalg.LinAlgError('singular innovation covariance')
-        k = pht @ (np.array([[d, -b], [-c, a]]) / det)
-    else:
-        k = np.linalg.solve(s, pht.T).T
-    i_kh = _eye(len(x)) - k @ h
-    return x + k @ (z - h @ x), i_kh @ p @ i_kh.T + k @ r @ k.T
+        return pht @ (np.array([[d, -b], [-c, a]]) / det)
+    return np.linalg.solve(s, pht.T).T
 
 
 def _kf_update_rows(x, p, z, r, rows):
@@ -188,15 +194,7 @@ def _kf_update_rows(x, p, z, r, rows):
     P H' is copied into the contiguous array the product would have made, so that what is
     computed from it takes the same path."""
     pht = p[:, rows].copy()
-    s = pht[rows] + r
-    if len(s) == 2:                     # as in kf_update
-        a, b, c, d = s[0, 0], s[0, 1], s[1, 0], s[1, 1]
-        det = a * d - b * c
-        if det == 0.0:
-            raise np.linalg.LinAlgError('singular innovation covariance')
-        k = pht @ (np.array([[d, -b], [-c, a]]) / det)
-    else:
-        k = np.linalg.solve(s, pht.T).T
+    k = _gain(pht, pht[rows] + r)
     kh = np.zeros((len(x), len(x)))
     kh[:, rows] = k
     i_kh = _eye(len(x)) - kh
