@@ -54,3 +54,37 @@ def test_broadcast_suspend_resume_same_port():
     assert not server.listening
     server.resume()                                     # closed for good
     assert not server.listening
+
+
+def test_live_clients_drops_a_client_that_closed_without_a_send():
+    """The start gate asks live_clients(): a driver that closed its end (its read timeout)
+    is gone at once, not at the next failed send; a client that sent data (corrections)
+    is alive, and its data stays unread."""
+    server = NmeaServer('127.0.0.1', 0)
+    try:
+        a, b = _client(server.port), _client(server.port)
+        _wait_clients(server, 2)
+        assert server.live_clients() == 2
+        b.sendall(b'\xd3\x00\x00')                      # an RTCM-ish frame to the receiver
+        a.close()
+        deadline = time.monotonic() + 2.0
+        while server.live_clients() != 1 and time.monotonic() < deadline:
+            time.sleep(0.01)
+        assert server.live_clients() == 1
+        assert server.n_clients == 1 and server.dropped == 1
+        assert server.broadcast(b'$GNTXT*00\r\n') == 1
+        assert b.recv(100) == b'$GNTXT*00\r\n'
+        b.close()
+    finally:
+        server.close()
+    assert server.live_clients() == 0
+
+
+def test_the_keep_alive_line_is_ignored_by_the_driver():
+    """fake_robot's keep-alive before the first step (node._keep_gps_link) is a valid
+    sentence that reach_rs_driver's parser ignores: not rejected (a warning), not a fix."""
+    from p2p_nav_core.nmea.parse import Ignored, parse_sentence
+    from fake_robot.node import KEEPALIVE_LINE
+    line = KEEPALIVE_LINE.decode('ascii')
+    assert line.startswith('$GNTXT,') and line.endswith('\r\n')
+    assert isinstance(parse_sentence(line.strip()), Ignored)

@@ -1,5 +1,6 @@
 """A TCP server that streams NMEA sentences to every connected client, like a Reach
 receiver's "TCP server" position output. ROS-free."""
+import select
 import socket
 import threading
 
@@ -82,6 +83,30 @@ class NmeaServer:
         with self._lock:
             return len(self._clients)
 
+    def live_clients(self):
+        """How many clients are connected, after dropping those that closed their end.
+
+        :attr:`n_clients` only learns that a client has gone when a send to it fails; this
+        looks: a socket that is readable and reads end-of-file (peeking, without taking
+        data a client may have sent, e.g. corrections) or fails has gone."""
+        with self._lock:
+            clients = list(self._clients)
+        gone = []
+        try:
+            readable = select.select(clients, [], [], 0.0)[0] if clients else []
+        except (OSError, ValueError):          # a socket closed meanwhile (fd -1)
+            return self.n_clients
+        for c in readable:
+            try:
+                if c.recv(1, socket.MSG_PEEK | socket.MSG_DONTWAIT) == b'':
+                    gone.append(c)
+            except BlockingIOError:
+                pass
+            except OSError:
+                gone.append(c)
+        self._drop(gone)
+        return len(clients) - len(gone)
+
     def broadcast(self, data):
         """Send ``data`` (bytes) to every client; returns how many got it."""
         with self._lock:
@@ -93,18 +118,23 @@ class NmeaServer:
                 sent += 1
             except OSError:
                 gone.append(c)
-        if gone:
-            with self._lock:
-                for c in gone:
-                    if c in self._clients:
-                        self._clients.remove(c)
-                        self.dropped += 1
-            for c in gone:
-                try:
-                    c.close()
-                except OSError:
-                    pass
+        self._drop(gone)
         return sent
+
+    def _drop(self, gone):
+        """Forget and close the client sockets ``gone``."""
+        if not gone:
+            return
+        with self._lock:
+            for c in gone:
+                if c in self._clients:
+                    self._clients.remove(c)
+                    self.dropped += 1
+        for c in gone:
+            try:
+                c.close()
+            except OSError:
+                pass
 
     def close(self):
         self._closed.set()
