@@ -33,6 +33,11 @@ def test_defaults():
     w = cfg(wait_for_subscribers=[' sim_monitor', 'record_run'], wait_for_subscribers_s=2)
     assert w.wait_for_subscribers == ('sim_monitor', 'record_run')
     assert w.wait_for_subscribers_s == 2.0
+    assert c.wait_for_advertised == () and c.wait_for_gps_client is False
+    g = cfg(wait_for_advertised=['fix ', 'odometry_source/parameter_updates'],
+            wait_for_gps_client=True)
+    assert g.wait_for_advertised == ('fix', 'odometry_source/parameter_updates')
+    assert g.wait_for_gps_client is True and cfg(wait_for_advertised='').wait_for_advertised == ()
     assert c.start_station_m == 0.0 and cfg(start_station_m=8).start_station_m == 8.0
     assert c.clock_period_s == 0.05                  # the clock ticks every 5th step
     assert cfg(clock_period_s=0.01).clock_period_s == 0.01
@@ -84,6 +89,9 @@ def test_params_reach_the_models():
     ({'wait_for_subscribers': 'record_run'}, '~wait_for_subscribers'),
     ({'wait_for_subscribers': ['sim_monitor', '']}, '~wait_for_subscribers'),
     ({'wait_for_subscribers_s': 0}, '~wait_for_subscribers_s'),
+    ({'wait_for_advertised': 'fix'}, '~wait_for_advertised must be a list of topic or service'),
+    ({'wait_for_advertised': ['fix', ' ']}, '~wait_for_advertised'),
+    ({'wait_for_gps_client': 'yes'}, '~wait_for_gps_client'),
     ({'gps_send_gst': 'yes'}, '~gps_send_gst'),
     ({'clock_period_s': 0.0}, '~clock_period_s'),
     ({'clock_period_s': 0.025}, '~clock_period_s'),     # 2.5 steps of 0.01 s

@@ -191,4 +191,14 @@ publish_clock: true
 # wait_for_subscribers_s (s, WALL time) fake_robot warns and starts anyway. sim.launch sets
 # the list (sim_monitor, plus record_run_rosbag with record:=true, record with bag:=...).
 wait_for_subscribers: []    # node names, relative to the robot namespace ([])
+# ... and until every topic or service named here is advertised (the nodes that start the
+# motion are up: sim.launch names what each node it starts advertises at the end of its
+# start-up) and, when wait_for_gps_client is true, a GPS driver is connected to the NMEA port
+# (which gets a $GNTXT keep-alive line every 0.3 s meanwhile, or the driver's read timeout
+# would drop the link). Otherwise the sim time that passes before the first motion is the
+# nodes' start-up in wall time times speedup: at speedup 2-3 a run started 0.5-2 s later
+# against the seeded noise than at speedup 1, i.e. was another run (test/sim_speedup.test).
+# sim.launch sets both for the graph it starts (its arguments of the same names).
+wait_for_advertised: []     # topic and service names, relative to the robot namespace ([])
+wait_for_gps_client: false  # (false)
 wait_for_subscribers_s: 10.0

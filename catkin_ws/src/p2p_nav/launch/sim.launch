@@ -64,6 +64,10 @@
   <arg name="wait_for_subscribers"
        default="$(eval '[' + ', '.join((['sim_monitor'] if arg('autopilot') else []) + (['record_run_rosbag'] if arg('record') else []) + (['record'] if arg('bag') not in ('', 'none') else [])) + ']')"
        doc="fake_robot holds the clock at the start until these nodes are connected to ground_truth (sim_monitor and this launch file's recorders; add yours)"/>
+  <arg name="wait_for_advertised"
+       default="$(eval '[fix, Angle, drive_controller/parameter_updates' + (', point, odometry_source/parameter_updates' if arg('autopilot') else '') + ']')"
+       doc="... and until these topics and services are advertised: what each node this file starts advertises at the end of its start-up (reach_rs_driver fix, imu_driver Angle, point_creator point, the others' dynamic_reconfigure parameter_updates), so that the first motion does not move with their start-up in wall time (config/sim.yaml)"/>
+  <arg name="wait_for_gps_client" default="true" doc="... and until a GPS driver is connected to fake_robot's NMEA port"/>
   <arg name="ns" default="/" doc="robot namespace"/>
   <arg name="timeout_s" default="600" doc="sim_monitor ends the run after this much sim time [s]"/>
   <arg name="stuck_timeout_s" default="30" doc="... or after this long without progress [s]"/>
@@ -115,6 +119,8 @@
       <rosparam param="gps_events" subst_value="true">$(arg gps_events)</rosparam>
       <rosparam param="imu_events" subst_value="true">$(arg imu_events)</rosparam>
       <rosparam param="wait_for_subscribers" subst_value="true">$(arg wait_for_subscribers)</rosparam>
+      <rosparam param="wait_for_advertised" subst_value="true">$(arg wait_for_advertised)</rosparam>
+      <param name="wait_for_gps_client" type="bool" value="$(arg wait_for_gps_client)"/>
       <param unless="$(arg pace_on_graph)" name="sync_max_lag_s" type="double" value="0.0"/>
       <param if="$(eval arg('clock_period_s') not in ('', 'yaml'))" name="clock_period_s" type="double" value="$(arg clock_period_s)"/>
       <param name="publish_clock" type="bool" value="$(arg publish_clock)"/>

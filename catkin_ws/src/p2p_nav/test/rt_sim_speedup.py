@@ -5,8 +5,8 @@ The checker starts both runs itself (p2p_nav_testing.sim_runs), one after the ot
 compares the two summaries that sim_monitor writes.
 
 Params: track (file), seed, speedup_fast (5), run_wall_timeout_s (per run), tol_max_error_m,
-tol_rms_m, tol_time_s (sim s), max_error_m (both runs), plus extra_args (more sim.launch
-arguments, space-separated).
+tol_rms_m, tol_time_s (sim s), tol_start_s (first motion, sim s), max_error_m (both
+runs), plus extra_args (more sim.launch arguments, space-separated).
 """
 import shutil
 import sys
@@ -64,12 +64,18 @@ class SimSpeedup(unittest.TestCase):
         print(f'MEASURED speedup 1: max {ca["max_abs_error_m"]:.4f} m RMS '
               f'{ca["rms_error_m"]:.4f} m time {a["time_s"]} s; speedup {self.fast}: max '
               f'{cb["max_abs_error_m"]:.4f} m RMS {cb["rms_error_m"]:.4f} m time '
-              f'{b["time_s"]} s', flush=True)
+              f'{b["time_s"]} s; first motion {a["scored_from_s"]} / {b["scored_from_s"]}',
+              flush=True)
         self.assertAlmostEqual(ca['max_abs_error_m'], cb['max_abs_error_m'],
                                delta=float(self.p('tol_max_error_m')))
         self.assertAlmostEqual(ca['rms_error_m'], cb['rms_error_m'],
                                delta=float(self.p('tol_rms_m')))
         self.assertAlmostEqual(a['time_s'], b['time_s'], delta=float(self.p('tol_time_s')))
+        # the first motion's sim time (both clocks start at sim.yaml's start_time_unix_s):
+        # the start gate (fake_robot ~wait_for_advertised) keeps it from growing with the
+        # speedup
+        self.assertAlmostEqual(a['scored_from_s'], b['scored_from_s'],
+                               delta=float(self.p('tol_start_s')))
         self.assertAlmostEqual(a['distance_driven_m'], b['distance_driven_m'], delta=0.1)
 
 

@@ -72,6 +72,8 @@ NODE_DEFAULTS = {
     'sync_max_lag_s': 0.12,
     'wait_for_subscribers': [],
     'wait_for_subscribers_s': 10.0,
+    'wait_for_advertised': [],   # topics/services that must be up before the clock starts
+    'wait_for_gps_client': False,  # true: ... and a live client on the NMEA port
     'sync_max_wait_s': 1.0,
     'publish_clock': True,       # false: follow /clock (a fleet's other robots; sim time only)
 }
@@ -79,6 +81,18 @@ NODE_DEFAULTS = {
 
 ConfigError = ParamError
 """An invalid parameter; ``str()`` names it (``~name``). The same class as every node's."""
+
+
+def _names(p, name, dflt, what):
+    """The list parameter ``~name`` of non-empty names (``what``: node, topic or service),
+    stripped; unset, None or '' is the empty list."""
+    names = p.raw(name, dflt[name])
+    if names is None or names == '':
+        names = []
+    if not isinstance(names, (list, tuple)) or not all(isinstance(n, str) and n.strip()
+                                                       for n in names):
+        raise ConfigError(f'~{name} must be a list of {what} names, got {names!r}')
+    return tuple(n.strip() for n in names)
 
 
 def _build(cls, mapping, params, extra=None):
@@ -135,6 +149,8 @@ class SimConfig:
     gps_send_gst: bool = False
     wait_for_subscribers: tuple = ()
     wait_for_subscribers_s: float = 10.0
+    wait_for_advertised: tuple = ()
+    wait_for_gps_client: bool = False
     clock_period_s: float = 0.05
     publish_clock: bool = True
 
@@ -251,13 +267,9 @@ def read_config(get):
                           f'got {d["sync_max_lag_s"]}')
     d['sync_max_wait_s'] = p.number('sync_max_wait_s', dflt['sync_max_wait_s'], positive=True)
     d['imu_events'] = parse_imu_events(p.raw('imu_events', []))
-    nodes = p.raw('wait_for_subscribers', dflt['wait_for_subscribers'])
-    if nodes is None or nodes == '':
-        nodes = []
-    if not isinstance(nodes, (list, tuple)) or not all(isinstance(n, str) and n.strip()
-                                                       for n in nodes):
-        raise ConfigError(f'~wait_for_subscribers must be a list of node names, got {nodes!r}')
-    d['wait_for_subscribers'] = tuple(n.strip() for n in nodes)
+    d['wait_for_subscribers'] = _names(p, 'wait_for_subscribers', dflt, 'node')
+    d['wait_for_advertised'] = _names(p, 'wait_for_advertised', dflt, 'topic or service')
+    d['wait_for_gps_client'] = p.boolean('wait_for_gps_client', dflt['wait_for_gps_client'])
     d['wait_for_subscribers_s'] = p.number('wait_for_subscribers_s',
                                            dflt['wait_for_subscribers_s'], positive=True)
     d['publish_clock'] = p.boolean('publish_clock', dflt['publish_clock'])

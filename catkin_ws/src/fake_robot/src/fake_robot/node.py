@@ -41,10 +41,13 @@ by wall time, and the callbacks only store the latest command.
 
 Pacing on the graph (``~sync_topics``, ``~sync_max_lag_s``, ``~sync_max_wait_s``): sim time
 waits while a node whose output fake_robot sees lags behind it; see ``_wait_for_graph``.
-Start (``~wait_for_subscribers``, ``~wait_for_subscribers_s``): the clock stays at the start
-until the named nodes (sim_monitor, a recorder) are connected to ``ground_truth``; a node
-of another namespace (``/robot2/sim_monitor``) counts once the master lists it as a
-subscriber of that namespace's ``ground_truth``, which has a publisher.
+Start (``~wait_for_subscribers``, ``~wait_for_advertised``, ``~wait_for_gps_client``,
+``~wait_for_subscribers_s``): the clock stays at the start until the named nodes
+(sim_monitor, a recorder) are connected to ``ground_truth``, the named topics and services
+are advertised (sim.launch names what each node it starts advertises at the end of its
+start-up) and, when asked, the GPS driver is connected; a node of another
+namespace (``/robot2/sim_monitor``) counts once the master lists it as a subscriber of that
+namespace's ``ground_truth``, which has a publisher.
 
 A fleet (launch/fleet.launch, issue 16): the ROS sim clock is one for the whole graph, so
 only one fake_robot may publish ``/clock``. With ``~publish_clock: false`` (and
@@ -97,6 +100,10 @@ from fake_robot.config import parse_fault, read_config, unread_params
 from fake_robot.nmea_server import NmeaServer
 
 NS_PER_S = 1000000000
+START_POLL_S = 0.05          # wall time between two looks at the graph while it starts
+KEEPALIVE_S = 0.3            # wall time between two keep-alive lines before the first step
+# a receiver's text message (fields of at most 24 characters, or the driver rejects it)
+KEEPALIVE_LINE = with_checksum('GNTXT,01,01,02,sim waiting to start').encode('ascii')
 GRAVITY_MPS2 = 9.80665
 # Razor-like fixed covariances for what the plant does not model (roll, pitch, accel).
 ROLL_PITCH_VAR_RAD2 = 0.0025
@@ -176,6 +183,7 @@ class FakeRobot:
             raise ParamError(f'~gps_port: cannot listen on {cfg.gps_host}:{cfg.gps_port} '
                               f'({e.strerror or e}); is another fake_robot running?') from None
         rospy.set_param('~gps_port_bound', self.server.port)
+        self._keepalive_wall_s = -math.inf      # the last keep-alive line (_keep_gps_link)
 
         if not self.use_sim_time and not cfg.publish_clock:
             rospy.logwarn('fake_robot: ~publish_clock false needs /use_sim_time; ignored')
@@ -485,30 +493,58 @@ class FakeRobot:
         self.pub_truth.publish(m)
 
     def _wait_for_subscribers(self):
-        """Hold the clock at the start until every node of ~wait_for_subscribers (a recorder,
-        sim_monitor) is connected to ground_truth, so that none misses the first motion;
-        after ~wait_for_subscribers_s (wall time) warn and start anyway."""
+        """Hold the clock at the start until the graph is there: every node of
+        ~wait_for_subscribers (a recorder, sim_monitor) connected to ground_truth, so that
+        none misses the first motion; every topic or service of ~wait_for_advertised
+        advertised (the nodes that start the motion are up); with ~wait_for_gps_client, a
+        live client on the NMEA port. Then the run's start in sim time does not depend on
+        how long, in wall time, the nodes took to start (times ~speedup). Meanwhile the NMEA
+        link gets a keep-alive line (_keep_gps_link). After ~wait_for_subscribers_s (wall
+        time) warn and start anyway."""
         wanted = {rospy.resolve_name(n) for n in self.cfg.wait_for_subscribers}
-        if not wanted:
+        names = {rospy.resolve_name(t) for t in self.cfg.wait_for_advertised}
+        if not wanted and not names and not self.cfg.wait_for_gps_client:
             return
         own_ns = rospy.get_namespace()
         elsewhere = {n for n in wanted if rosgraph.names.namespace(n) != own_ns}
+        pending = set(names)
         deadline = time.monotonic() + self.cfg.wait_for_subscribers_s
         while not rospy.is_shutdown():
+            self._keep_gps_link()
             connected = {row[1] for row in self.pub_truth.impl.get_stats_info()}
             if elsewhere - connected:
                 connected |= subscribed_elsewhere(elsewhere - connected)
-            missing = sorted(wanted - connected)
+            if pending:
+                pending -= advertised(pending)
+            missing = [f'{n} on ground_truth' for n in sorted(wanted - connected)]
+            missing += [f'{t} advertised' for t in sorted(pending)]
+            if self.cfg.wait_for_gps_client and not self.server.live_clients():
+                missing.append(f'a client on NMEA port {self.server.port}')
             if not missing:
-                rospy.loginfo('fake_robot: %s connected to ground_truth; starting',
-                              ', '.join(sorted(wanted)))
+                rospy.loginfo('fake_robot: starting; %s', '; '.join(
+                    ([', '.join(sorted(wanted)) + ' connected to ground_truth'] if wanted
+                     else []) + ([', '.join(sorted(names)) + ' advertised'] if names else [])
+                    + (['a client on the NMEA port'] if self.cfg.wait_for_gps_client else [])))
                 return
             if time.monotonic() > deadline:
-                rospy.logwarn('fake_robot: %s not connected to ground_truth after %g s '
-                              '(~wait_for_subscribers_s); starting without them',
-                              ', '.join(missing), self.cfg.wait_for_subscribers_s)
+                rospy.logwarn('fake_robot: still no %s after %g s (~wait_for_subscribers_s); '
+                              'starting without them', '; '.join(missing),
+                              self.cfg.wait_for_subscribers_s)
                 return
-            time.sleep(0.01)
+            time.sleep(START_POLL_S)
+
+    def _keep_gps_link(self):
+        """Before the first step, send the NMEA clients a $GNTXT line every KEEPALIVE_S.
+
+        While the clock is held nothing else goes on the wire, and reach_rs_driver drops a
+        link silent for its ~read_timeout_s (1 s of wall time) and re-opens it after a
+        back-off: the first fixes would then come that back-off times ~speedup later in sim
+        time. A receiver sends TXT lines too (the driver counts them as ignored). A client
+        that has gone is found and dropped by the send."""
+        now = time.monotonic()
+        if self.k == 0 and now - self._keepalive_wall_s >= KEEPALIVE_S:
+            self._keepalive_wall_s = now
+            self.server.broadcast(KEEPALIVE_LINE)
 
     def _is_tick(self, k):
         """Whether step ``k`` publishes /clock (when this node owns it)."""
@@ -574,6 +610,8 @@ class FakeRobot:
             self._clock_event.clear()
             with self._lock:
                 clock_ns = self._clock_ns
+            if clock_ns is None or clock_ns <= self.t0_ns:
+                self._keep_gps_link()          # the owner holds the clock at the start
             if clock_ns is None:
                 continue
             due_k = (clock_ns - self.t0_ns) // self.step_ns
@@ -608,6 +646,18 @@ def subscribed_elsewhere(names):
         if pubs.get(topic) and n in subs.get(topic, ()):
             found.add(n)
     return found
+
+
+def advertised(names, master=None):
+    """Those of the resolved ``names`` that the master lists as a topic with a publisher or
+    as a service; the empty set when the master cannot be asked. ``master``: a
+    rosgraph.Master (tests), else one for this node."""
+    try:
+        pubs, _, services = (master or rosgraph.Master(rospy.get_name())).getSystemState()
+    except (OSError, rosgraph.MasterException) as e:
+        rospy.logwarn_throttle(5.0, 'fake_robot: cannot ask the master: %s', e)
+        return set()
+    return {n for n, nodes in list(pubs) + list(services) if n in names and nodes}
 
 
 class Heartbeat:
