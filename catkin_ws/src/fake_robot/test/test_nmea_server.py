@@ -5,7 +5,8 @@ import time
 
 import pytest
 
-from fake_robot.nmea_server import NmeaServer
+from fake_robot.nmea_server import KEEPALIVE_LINE, NmeaServer
+from p2p_nav_core.nmea.parse import Ignored, parse_sentence
 
 
 def _client(port):
@@ -57,9 +58,10 @@ def test_broadcast_suspend_resume_same_port():
 
 
 def test_live_clients_drops_a_client_that_closed_without_a_send():
-    """The start gate asks live_clients(): a driver that closed its end (its read timeout)
-    is gone at once, not at the next failed send; a client that sent data (corrections)
-    is alive, and its data stays unread."""
+    """live_clients() drops a client that closed its end at once, not at a failed send.
+
+    The start gate asks it: a driver that closed the link (its read timeout) must not count.
+    A client that sent data (corrections) is alive, and its data stays unread."""
     server = NmeaServer('127.0.0.1', 0)
     try:
         a, b = _client(server.port), _client(server.port)
@@ -81,10 +83,10 @@ def test_live_clients_drops_a_client_that_closed_without_a_send():
 
 
 def test_the_keep_alive_line_is_ignored_by_the_driver():
-    """fake_robot's keep-alive before the first step (node._keep_gps_link) is a valid
-    sentence that reach_rs_driver's parser ignores: not rejected (a warning), not a fix."""
-    from p2p_nav_core.nmea.parse import Ignored, parse_sentence
-    from fake_robot.node import KEEPALIVE_LINE
+    """The keep-alive line is a sentence that reach_rs_driver's parser ignores.
+
+    fake_robot sends it until the first step (node._keep_gps_link): not rejected (that
+    would be a warning), not a fix."""
     line = KEEPALIVE_LINE.decode('ascii')
     assert line.startswith('$GNTXT,') and line.endswith('\r\n')
     assert isinstance(parse_sentence(line.strip()), Ignored)

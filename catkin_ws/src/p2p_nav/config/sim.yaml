@@ -192,10 +192,11 @@ publish_clock: true
 # the list (sim_monitor, plus record_run_rosbag with record:=true, record with bag:=...).
 wait_for_subscribers: []    # node names, relative to the robot namespace ([])
 # ... and until every topic or service named here is advertised (the nodes that start the
-# motion are up: sim.launch names what each node it starts advertises at the end of its
+# motion are up: sim.launch names one name of each node it starts, advertised late in its
 # start-up) and, when wait_for_gps_client is true, a GPS driver is connected to the NMEA port
-# (which gets a $GNTXT keep-alive line every 0.3 s meanwhile, or the driver's read timeout
-# would drop the link). Otherwise the sim time that passes before the first motion is the
+# (which gets a $GNTXT keep-alive line every 0.3 s until the first step, or the driver's read
+# timeout would drop the link). Then fake_robot advertises sim_ready (latched; a fleet's
+# clock owner waits for the other robots' ones). Otherwise the sim time that passes before the first motion is the
 # nodes' start-up in wall time times speedup: at speedup 2-3 a run started 0.5-2 s later
 # against the seeded noise than at speedup 1, i.e. was another run (test/sim_speedup.test).
 # sim.launch sets both for the graph it starts (its arguments of the same names).

@@ -4,10 +4,10 @@
   not this). Each level starts robot k with launch/sim.launch in the namespace robotk and,
   while k > 1, includes itself with k - 1: roslaunch has no loop, and its eval has no
   range(), so the levels also carry down the names the clock owner (robot 1, the deepest
-  level) must wait for at the start (every sim_monitor, and what every robot's nodes
-  advertise at the end of their start-up: sim.launch's wait_for_advertised) and pace on:
-  every robot's steering_topic and fix (a robot whose graph lags sends them late) and ground_truth (the
-  follower fake_robot's own pace, 50 Hz: without it a follower that lagged 0.2 s of sim
+  level) must wait for at the start (every sim_monitor, and every other fake_robot's
+  sim_ready: its own start gate passed) and pace on: every robot's steering_topic and fix
+  (a robot whose graph lags sends them late) and ground_truth (the follower fake_robot's
+  own pace, 50 Hz: without it a follower that lagged 0.2 s of sim
   time behind the clock made its imu_driver call the IMU stale, measured at 3 robots,
   speedup 3); the clock waits for the latest of them.
 -->
@@ -22,7 +22,7 @@
   <arg name="master_lost_after_s" default="10.0" doc="every node's ~master_lost_after_s [s]"/>
   <arg name="more_wait" default="" doc="', /robotj/sim_monitor' for every robot j above k (and a test's nodes)"/>
   <arg name="more_sync" default="" doc="', /robotj/steering_topic, /robotj/fix, /robotj/ground_truth' for every robot j above k"/>
-  <arg name="more_adv" default="" doc="', /robotj/fix, /robotj/Angle, ...' (sim.launch's wait_for_advertised) for every robot j above k"/>
+  <arg name="more_adv" default="" doc="', /robotj/sim_ready' for every robot j above k"/>
 
   <arg name="name" value="robot$(arg k)"/>
   <arg name="owner" value="$(eval k == 1)"/>
@@ -41,8 +41,10 @@
     <!-- the clock owner: its own sync topics (config/sim.yaml) and every other robot's -->
     <arg if="$(arg owner)" name="sync_topics" value="[steering_topic, cmd_vel, fix$(arg more_sync)]"/>
     <arg if="$(arg owner)" name="wait_for_subscribers" value="[sim_monitor$(arg more_wait)]"/>
+    <!-- the clock owner: its own graph (sim.launch's default) and every other robot's
+         fake_robot ready (its own start gate passed: its graph up, its GPS link live) -->
     <arg if="$(arg owner)" name="wait_for_advertised"
-         value="[fix, Angle, point, drive_controller/parameter_updates, odometry_source/parameter_updates$(arg more_adv)]"/>
+         value="[fix, Angle, point, drive_controller/set_parameters, odometry_source/set_parameters$(arg more_adv)]"/>
   </include>
 
   <!-- The master watch of every node (p2p_nav_runtime.master_watch, default 1 s): while a
@@ -69,6 +71,6 @@
     <arg name="robot_summary_dir" value="$(arg robot_summary_dir)"/>
     <arg name="more_wait" value="$(arg more_wait), /$(arg name)/sim_monitor"/>
     <arg name="more_sync" value="$(arg more_sync), /$(arg name)/steering_topic, /$(arg name)/fix, /$(arg name)/ground_truth"/>
-    <arg name="more_adv" value="$(arg more_adv), /$(arg name)/fix, /$(arg name)/Angle, /$(arg name)/point, /$(arg name)/drive_controller/parameter_updates, /$(arg name)/odometry_source/parameter_updates"/>
+    <arg name="more_adv" value="$(arg more_adv), /$(arg name)/sim_ready"/>
   </include>
 </launch>

@@ -65,8 +65,8 @@
        default="$(eval '[' + ', '.join((['sim_monitor'] if arg('autopilot') else []) + (['record_run_rosbag'] if arg('record') else []) + (['record'] if arg('bag') not in ('', 'none') else [])) + ']')"
        doc="fake_robot holds the clock at the start until these nodes are connected to ground_truth (sim_monitor and this launch file's recorders; add yours)"/>
   <arg name="wait_for_advertised"
-       default="$(eval '[fix, Angle, drive_controller/parameter_updates' + (', point, odometry_source/parameter_updates' if arg('autopilot') else '') + ']')"
-       doc="... and until these topics and services are advertised: what each node this file starts advertises at the end of its start-up (reach_rs_driver fix, imu_driver Angle, point_creator point, the others' dynamic_reconfigure parameter_updates), so that the first motion does not move with their start-up in wall time (config/sim.yaml)"/>
+       default="$(eval '[fix, Angle, drive_controller/set_parameters' + (', point, odometry_source/set_parameters' if arg('autopilot') else '') + ']')"
+       doc="... and until these topics and services are advertised, one of each node this file starts, advertised late in its start-up (imu_driver's Angle, point_creator's point, the dynamic_reconfigure set_parameters service of odometry_source and drive_controller, which their server advertises last; reach_rs_driver's fix, advertised first, with wait_for_gps_client), so that the first motion does not move with their start-up in wall time (fake_robot ~wait_for_advertised, config/sim.yaml)"/>
   <arg name="wait_for_gps_client" default="true" doc="... and until a GPS driver is connected to fake_robot's NMEA port"/>
   <arg name="ns" default="/" doc="robot namespace"/>
   <arg name="timeout_s" default="600" doc="sim_monitor ends the run after this much sim time [s]"/>

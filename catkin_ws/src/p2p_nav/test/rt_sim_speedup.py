@@ -64,8 +64,8 @@ class SimSpeedup(unittest.TestCase):
         print(f'MEASURED speedup 1: max {ca["max_abs_error_m"]:.4f} m RMS '
               f'{ca["rms_error_m"]:.4f} m time {a["time_s"]} s; speedup {self.fast}: max '
               f'{cb["max_abs_error_m"]:.4f} m RMS {cb["rms_error_m"]:.4f} m time '
-              f'{b["time_s"]} s; first motion {a["scored_from_s"]} / {b["scored_from_s"]}',
-              flush=True)
+              f'{b["time_s"]} s; first motion {b["scored_from_s"] - a["scored_from_s"]:+.2f} s '
+              f'later', flush=True)
         self.assertAlmostEqual(ca['max_abs_error_m'], cb['max_abs_error_m'],
                                delta=float(self.p('tol_max_error_m')))
         self.assertAlmostEqual(ca['rms_error_m'], cb['rms_error_m'],

@@ -1,15 +1,18 @@
-"""sim.launch's start gate (fake_robot ~wait_for_advertised) names only what the graph it
-starts advertises: a name nobody advertises would hold the clock at the start for
-~wait_for_subscribers_s (10 s of wall time) and then start without the gate. Loaded by
-roslaunch's own loader, no master (as test_defaults)."""
+"""The start gate of sim.launch (fake_robot ~wait_for_advertised) names what its graph has.
+
+A name that no node of the launch advertises would hold the clock at the start for
+~wait_for_subscribers_s (10 s of wall time) and then start without the gate. The launch
+files are read by roslaunch's own loader, with no master (as in test_defaults)."""
 import pathlib
 
 import pytest
 
 LAUNCH = pathlib.Path(__file__).resolve().parents[1] / 'launch'
 
-# Who advertises what the gate waits for, at the end of its start-up.
-ADVERTISED_BY = {'fix': 'reach_rs_driver', 'Angle': 'imu_driver', 'point': 'point_creator'}
+# Who advertises what the gate waits for (besides <node>/set_parameters: that node's
+# dynamic_reconfigure server).
+ADVERTISED_BY = {'fix': 'reach_rs_driver', 'Angle': 'imu_driver', 'point': 'point_creator',
+                 'sim_ready': 'fake_robot'}
 
 
 def load(launch, argv=()):
@@ -24,16 +27,18 @@ def load(launch, argv=()):
 
 
 def advertiser(name):
-    """The node that advertises the resolved topic/service ``name``: ns/X for
-    ns/X/parameter_updates (its dynamic_reconfigure server), else ADVERTISED_BY."""
+    """The node that advertises the resolved topic or service ``name``.
+
+    ns/X for ns/X/set_parameters (X's dynamic_reconfigure server), else from ADVERTISED_BY."""
     head, _, last = name.rpartition('/')
-    if last == 'parameter_updates':
+    if last == 'set_parameters':
         return head
+    assert last in ADVERTISED_BY, f'the start gate waits for {name}: who advertises it?'
     return f'{head}/{ADVERTISED_BY[last]}'
 
 
 def gate(nodes, params):
-    """(fake_robot's full name, [resolved wait_for_advertised names]) for each fake_robot."""
+    """Each fake_robot's (full name, resolved wait_for_advertised, wait_for_gps_client)."""
     out = []
     for node in sorted(n for n in nodes if n.endswith('/fake_robot')):
         ns = node[:-len('/fake_robot')]
@@ -51,7 +56,10 @@ def gate(nodes, params):
     ('teach.launch', ['sim:=true']),
     ('fleet.launch', ['n:=3']),
 ])
-def test_every_name_the_start_waits_for_has_a_node_that_advertises_it(launch, argv):
+def test_every_name_the_start_waits_for_has_a_node_that_advertises_it(launch, argv,
+                                                                      tmp_path):
+    if launch == 'fleet.launch':                # where its fleet_tracks writes the tracks
+        argv = argv + [f'track_dir:={tmp_path}']
     nodes, params = load(launch, argv)
     gates = gate(nodes, params)
     assert gates, f'{launch} {argv}: no fake_robot'
@@ -62,15 +70,17 @@ def test_every_name_the_start_waits_for_has_a_node_that_advertises_it(launch, ar
             assert advertiser(name) in nodes, (
                 f'{launch} {argv}: {fake_robot} waits for {name}, which no node of the '
                 f'launch advertises ({advertiser(name)} is not started)')
-    if launch == 'fleet.launch':                # the clock owner waits for every robot
+    if launch == 'fleet.launch':       # the clock owner waits for every other robot's gate
         owner = dict((f, n) for f, n, _ in gates)['/robot1/fake_robot']
-        for k in (1, 2, 3):
-            assert f'/robot{k}/odometry_source/parameter_updates' in owner, owner
+        assert '/robot1/odometry_source/set_parameters' in owner, owner
+        for k in (2, 3):
+            assert f'/robot{k}/sim_ready' in owner, owner
 
 
 def test_the_gate_covers_the_motion_chain():
-    """With the autopilot, the nodes whose output starts the motion are all waited for;
-    without it, there is no point_creator or odometry_source to wait for."""
+    """The gate waits for every node whose output starts the motion.
+
+    Without the autopilot there is no point_creator or odometry_source to wait for."""
     _, names, _ = gate(*load('sim.launch'))[0]
     assert {advertiser(n) for n in names} == {
         '/reach_rs_driver', '/imu_driver', '/point_creator', '/odometry_source',
@@ -80,8 +90,8 @@ def test_the_gate_covers_the_motion_chain():
                                                '/drive_controller'}
 
 
-# What in each node's start-up advertises the name (its source), and what must come after
-# it there: nothing the first motion needs.
+# The line of each node's source that advertises the name the gate waits for (a rename
+# there must be made in sim.launch too).
 SOURCES = LAUNCH.parents[1]
 
 
@@ -91,7 +101,9 @@ SOURCES = LAUNCH.parents[1]
     ('point_creator', "Service('point'"),
     ('odometry_source', 'StrictServer('),
     ('drive_controller', 'StrictServer('),
+    ('fake_robot', "Publisher('sim_ready'"),
 ])
 def test_the_nodes_advertise_those_names(node, advertises):
+    """Each name the gate waits for is still advertised by its node's source."""
     text = (SOURCES / node / 'src' / node / 'node.py').read_text()
     assert advertises in text, f'{node}/node.py no longer has {advertises}'

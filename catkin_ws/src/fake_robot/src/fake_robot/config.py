@@ -84,8 +84,10 @@ ConfigError = ParamError
 
 
 def _names(p, name, dflt, what):
-    """The list parameter ``~name`` of non-empty names (``what``: node, topic or service),
-    stripped; unset, None or '' is the empty list."""
+    """The list parameter ``~name``: non-empty names, stripped.
+
+    Unset, None or '' is the empty list; ``what`` (node, topic or service) names the kind
+    in the error."""
     names = p.raw(name, dflt[name])
     if names is None or names == '':
         names = []

@@ -4,6 +4,12 @@ import select
 import socket
 import threading
 
+from p2p_nav_core.nmea.write import with_checksum
+
+# What fake_robot sends while the clock is held at the start (a receiver's text message;
+# reach_rs_driver ignores it; fields of at most 24 characters, or the driver rejects it).
+KEEPALIVE_LINE = with_checksum('GNTXT,01,01,02,sim waiting to start').encode('ascii')
+
 
 class NmeaServer:
     """Listens on ``host:port`` (port 0 = any free port, see :attr:`port`); every
@@ -15,6 +21,7 @@ class NmeaServer:
         self.send_timeout_s = send_timeout_s
         self._clients = []
         self._lock = threading.Lock()
+        self._send_lock = threading.Lock()     # one broadcast at a time: whole sentences
         self._closed = threading.Event()
         self.accepted = 0
         self.dropped = 0
@@ -84,11 +91,12 @@ class NmeaServer:
             return len(self._clients)
 
     def live_clients(self):
-        """How many clients are connected, after dropping those that closed their end.
+        """The number of connected clients, after dropping those that closed their end.
 
         :attr:`n_clients` only learns that a client has gone when a send to it fails; this
         looks: a socket that is readable and reads end-of-file (peeking, without taking
-        data a client may have sent, e.g. corrections) or fails has gone."""
+        data a client may have sent, e.g. corrections) or fails has gone. A client that
+        sent data and then closed reads as alive until the next send fails."""
         with self._lock:
             clients = list(self._clients)
         gone = []
@@ -100,7 +108,7 @@ class NmeaServer:
             try:
                 if c.recv(1, socket.MSG_PEEK | socket.MSG_DONTWAIT) == b'':
                     gone.append(c)
-            except BlockingIOError:
+            except (BlockingIOError, socket.timeout):     # readable, yet no data: alive
                 pass
             except OSError:
                 gone.append(c)
@@ -109,16 +117,17 @@ class NmeaServer:
 
     def broadcast(self, data):
         """Send ``data`` (bytes) to every client; returns how many got it."""
-        with self._lock:
-            clients = list(self._clients)
-        sent, gone = 0, []
-        for c in clients:
-            try:
-                c.sendall(data)
-                sent += 1
-            except OSError:
-                gone.append(c)
-        self._drop(gone)
+        with self._send_lock:
+            with self._lock:
+                clients = list(self._clients)
+            sent, gone = 0, []
+            for c in clients:
+                try:
+                    c.sendall(data)
+                    sent += 1
+                except OSError:
+                    gone.append(c)
+            self._drop(gone)
         return sent
 
     def _drop(self, gone):

@@ -44,8 +44,9 @@ waits while a node whose output fake_robot sees lags behind it; see ``_wait_for_
 Start (``~wait_for_subscribers``, ``~wait_for_advertised``, ``~wait_for_gps_client``,
 ``~wait_for_subscribers_s``): the clock stays at the start until the named nodes
 (sim_monitor, a recorder) are connected to ``ground_truth``, the named topics and services
-are advertised (sim.launch names what each node it starts advertises at the end of its
-start-up) and, when asked, the GPS driver is connected; a node of another
+are advertised (sim.launch names one of each node it starts, advertised late in its
+start-up) and, when asked, the GPS driver is connected, then advertises ``sim_ready``
+(std_msgs/Header, latched); a node of another
 namespace (``/robot2/sim_monitor``) counts once the master lists it as a subscriber of that
 namespace's ``ground_truth``, which has a publisher.
 
@@ -97,13 +98,11 @@ from p2p_nav_runtime.master_watch import PARAM_NAME as MASTER_WATCH_PARAM
 from p2p_nav_runtime.params import ParamError
 
 from fake_robot.config import parse_fault, read_config, unread_params
-from fake_robot.nmea_server import NmeaServer
+from fake_robot.nmea_server import KEEPALIVE_LINE, NmeaServer
 
 NS_PER_S = 1000000000
-START_POLL_S = 0.05          # wall time between two looks at the graph while it starts
+START_POLL_S = 0.1           # wall time between two looks at the graph while it starts
 KEEPALIVE_S = 0.3            # wall time between two keep-alive lines before the first step
-# a receiver's text message (fields of at most 24 characters, or the driver rejects it)
-KEEPALIVE_LINE = with_checksum('GNTXT,01,01,02,sim waiting to start').encode('ascii')
 GRAVITY_MPS2 = 9.80665
 # Razor-like fixed covariances for what the plant does not model (roll, pitch, accel).
 ROLL_PITCH_VAR_RAD2 = 0.0025
@@ -183,7 +182,6 @@ class FakeRobot:
             raise ParamError(f'~gps_port: cannot listen on {cfg.gps_host}:{cfg.gps_port} '
                               f'({e.strerror or e}); is another fake_robot running?') from None
         rospy.set_param('~gps_port_bound', self.server.port)
-        self._keepalive_wall_s = -math.inf      # the last keep-alive line (_keep_gps_link)
 
         if not self.use_sim_time and not cfg.publish_clock:
             rospy.logwarn('fake_robot: ~publish_clock false needs /use_sim_time; ignored')
@@ -493,38 +491,45 @@ class FakeRobot:
         self.pub_truth.publish(m)
 
     def _wait_for_subscribers(self):
-        """Hold the clock at the start until the graph is there: every node of
-        ~wait_for_subscribers (a recorder, sim_monitor) connected to ground_truth, so that
-        none misses the first motion; every topic or service of ~wait_for_advertised
-        advertised (the nodes that start the motion are up); with ~wait_for_gps_client, a
-        live client on the NMEA port. Then the run's start in sim time does not depend on
-        how long, in wall time, the nodes took to start (times ~speedup). Meanwhile the NMEA
-        link gets a keep-alive line (_keep_gps_link). After ~wait_for_subscribers_s (wall
-        time) warn and start anyway."""
+        """Hold the clock at the start until the graph is up.
+
+        That is: every node of ~wait_for_subscribers (a recorder, sim_monitor) connected to
+        ground_truth, so that none misses the first motion; every topic or service of
+        ~wait_for_advertised advertised (the nodes that start the motion are up); with
+        ~wait_for_gps_client, a live client on the NMEA port. Then the run's start in sim
+        time does not depend on how long, in wall time, the nodes took to start (times
+        ~speedup). After ~wait_for_subscribers_s (wall time) warn and start anyway. Then
+        advertise ``sim_ready`` (latched), which a fleet's clock owner waits for."""
         wanted = {rospy.resolve_name(n) for n in self.cfg.wait_for_subscribers}
         names = {rospy.resolve_name(t) for t in self.cfg.wait_for_advertised}
-        if not wanted and not names and not self.cfg.wait_for_gps_client:
-            return
+        if wanted or names or self.cfg.wait_for_gps_client:
+            self._hold_start(wanted, names)
+        self.pub_ready = rospy.Publisher('sim_ready', Header, queue_size=1, latch=True)
+        self.pub_ready.publish(Header(stamp=self._stamp()))
+
+    def _hold_start(self, wanted, names):
+        """Wait as _wait_for_subscribers says, asking the master at most every START_POLL_S."""
         own_ns = rospy.get_namespace()
         elsewhere = {n for n in wanted if rosgraph.names.namespace(n) != own_ns}
         pending = set(names)
         deadline = time.monotonic() + self.cfg.wait_for_subscribers_s
         while not rospy.is_shutdown():
-            self._keep_gps_link()
             connected = {row[1] for row in self.pub_truth.impl.get_stats_info()}
-            if elsewhere - connected:
-                connected |= subscribed_elsewhere(elsewhere - connected)
-            if pending:
-                pending -= advertised(pending)
+            if (elsewhere - connected) or pending:
+                state = system_state()
+                connected |= subscribed_elsewhere(elsewhere - connected, state)
+                pending -= advertised(pending, state)
             missing = [f'{n} on ground_truth' for n in sorted(wanted - connected)]
             missing += [f'{t} advertised' for t in sorted(pending)]
             if self.cfg.wait_for_gps_client and not self.server.live_clients():
                 missing.append(f'a client on NMEA port {self.server.port}')
             if not missing:
-                rospy.loginfo('fake_robot: starting; %s', '; '.join(
-                    ([', '.join(sorted(wanted)) + ' connected to ground_truth'] if wanted
-                     else []) + ([', '.join(sorted(names)) + ' advertised'] if names else [])
-                    + (['a client on the NMEA port'] if self.cfg.wait_for_gps_client else [])))
+                seen = ([', '.join(sorted(wanted)) + ' connected to ground_truth'] if wanted
+                        else []) + ([', '.join(sorted(names)) + ' advertised'] if names else [])
+                if self.cfg.wait_for_gps_client:
+                    seen.append('a client on the NMEA port')
+                rospy.loginfo('fake_robot: %s; %s', 'ready (the clock owner starts the clock)'
+                              if self.follower else 'starting', '; '.join(seen))
                 return
             if time.monotonic() > deadline:
                 rospy.logwarn('fake_robot: still no %s after %g s (~wait_for_subscribers_s); '
@@ -534,17 +539,18 @@ class FakeRobot:
             time.sleep(START_POLL_S)
 
     def _keep_gps_link(self):
-        """Before the first step, send the NMEA clients a $GNTXT line every KEEPALIVE_S.
+        """Send the NMEA clients a $GNTXT line every KEEPALIVE_S until the first step.
 
-        While the clock is held nothing else goes on the wire, and reach_rs_driver drops a
-        link silent for its ~read_timeout_s (1 s of wall time) and re-opens it after a
-        back-off: the first fixes would then come that back-off times ~speedup later in sim
-        time. A receiver sends TXT lines too (the driver counts them as ignored). A client
-        that has gone is found and dropped by the send."""
-        now = time.monotonic()
-        if self.k == 0 and now - self._keepalive_wall_s >= KEEPALIVE_S:
-            self._keepalive_wall_s = now
+        While the clock is held (the start gate; a fleet's owner holding it for the other
+        robots) nothing else goes on the wire, and reach_rs_driver drops a link silent for
+        its ~read_timeout_s (1 s of wall time) and re-opens it after a back-off: the first
+        fixes would then come that back-off times ~speedup later in sim time. A thread of
+        its own, so that a slow master call of the gate does not delay it. A receiver sends
+        TXT lines too (the driver counts them as ignored); a client that has gone is found
+        and dropped by the send."""
+        while self.k == 0 and not rospy.is_shutdown():
             self.server.broadcast(KEEPALIVE_LINE)
+            time.sleep(KEEPALIVE_S)
 
     def _is_tick(self, k):
         """Whether step ``k`` publishes /clock (when this node owns it)."""
@@ -565,6 +571,11 @@ class FakeRobot:
         subscriber threads failed at speedup 20 (two steps are 1 ms of wall time there).
         On wall time the plant catches up for up to 0.25 s, as a real robot keeps moving
         while a node stalls."""
+        cfg = self.cfg
+        if self.follower or cfg.wait_for_subscribers or cfg.wait_for_advertised or \
+                cfg.wait_for_gps_client:                # the clock may be held a while
+            threading.Thread(target=self._keep_gps_link, name='nmea_keepalive',
+                             daemon=True).start()
         self._wait_for_subscribers()
         if self.follower:
             self._follow()
@@ -610,8 +621,6 @@ class FakeRobot:
             self._clock_event.clear()
             with self._lock:
                 clock_ns = self._clock_ns
-            if clock_ns is None or clock_ns <= self.t0_ns:
-                self._keep_gps_link()          # the owner holds the clock at the start
             if clock_ns is None:
                 continue
             due_k = (clock_ns - self.t0_ns) // self.step_ns
@@ -630,16 +639,23 @@ class FakeRobot:
             self.server.close()
 
 
-def subscribed_elsewhere(names):
-    """Those of the node names ``names`` that the master lists as subscribers of
-    ``ground_truth`` in their own namespace, when it also has a publisher (another robot's
-    sim_monitor in a fleet); the empty set when the master cannot be asked."""
+def system_state():
+    """The master's getSystemState() (publishers, subscribers, services), or None (warned)."""
     try:
-        pubs, subs, _ = rosgraph.Master(rospy.get_name()).getSystemState()
+        return rosgraph.Master(rospy.get_name()).getSystemState()
     except (OSError, rosgraph.MasterException) as e:
         rospy.logwarn_throttle(5.0, 'fake_robot: cannot ask the master: %s', e)
+        return None
+
+
+def subscribed_elsewhere(names, state):
+    """Those of the node names ``names`` that ``state`` (system_state()) lists as subscribers.
+
+    A node counts when it subscribes to ``ground_truth`` in its own namespace and that topic
+    has a publisher (another robot's sim_monitor in a fleet); none when ``state`` is None."""
+    if not names or state is None:
         return set()
-    pubs, subs = dict(pubs), dict(subs)
+    pubs, subs = dict(state[0]), dict(state[1])
     found = set()
     for n in names:
         topic = rosgraph.names.namespace(n) + 'ground_truth'
@@ -648,15 +664,14 @@ def subscribed_elsewhere(names):
     return found
 
 
-def advertised(names, master=None):
-    """Those of the resolved ``names`` that the master lists as a topic with a publisher or
-    as a service; the empty set when the master cannot be asked. ``master``: a
-    rosgraph.Master (tests), else one for this node."""
-    try:
-        pubs, _, services = (master or rosgraph.Master(rospy.get_name())).getSystemState()
-    except (OSError, rosgraph.MasterException) as e:
-        rospy.logwarn_throttle(5.0, 'fake_robot: cannot ask the master: %s', e)
+def advertised(names, state):
+    """Those of the resolved ``names`` that ``state`` lists as a topic or a service.
+
+    A topic counts when it has a publisher; ``state`` is system_state()'s (publishers,
+    subscribers, services), or None: then none."""
+    if not names or state is None:
         return set()
+    pubs, _, services = state
     return {n for n, nodes in list(pubs) + list(services) if n in names and nodes}
 
 
