@@ -196,9 +196,10 @@ wait_for_subscribers: []    # node names, relative to the robot namespace ([])
 # start-up) and, when wait_for_gps_client is true, a GPS driver is connected to the NMEA port
 # (which gets a $GNTXT keep-alive line every 0.3 s until the first step, or the driver's read
 # timeout would drop the link). Then fake_robot advertises sim_ready (latched; a fleet's
-# clock owner waits for the other robots' ones). Otherwise the sim time that passes before the first motion is the
-# nodes' start-up in wall time times speedup: at speedup 2-3 a run started 0.5-2 s later
-# against the seeded noise than at speedup 1, i.e. was another run (test/sim_speedup.test).
+# clock owner waits for the other robots' ones). Otherwise the sim time that passes before
+# the first motion is the nodes' start-up in wall time times speedup: at speedup 2-3 a run
+# started 0.5-2 s later against the seeded noise than at speedup 1, i.e. was another run
+# (test/sim_speedup.test).
 # sim.launch sets both for the graph it starts (its arguments of the same names).
 wait_for_advertised: []     # topic and service names, relative to the robot namespace ([])
 wait_for_gps_client: false  # (false)
