@@ -75,13 +75,12 @@
     <arg name="gps_port_base" value="$(arg gps_port_base)"/>
     <arg name="robot_summary_dir" value="$(arg robot_summary_dir)"/>
     <arg name="master_lost_after_s" value="$(arg master_lost_after_s)"/>
+    <!-- every fake_robot's start gate: the start grows with n (7 Python processes a robot
+         on 2 cores), and the clock should not start before the last robot's graph is up
+         (after this long it starts anyway, warning) -->
+    <arg name="start_wait_s" value="$(eval 10.0 + 3.0 * n)"/>
     <arg name="more_wait" value="$(eval ''.join(', ' + w.strip() for w in arg('wait_for_subscribers').split(',') if w.strip()))"/>
   </include>
-
-  <!-- after the include, so that it overrides config/sim.yaml's 10 s: the start grows
-       with n (7 Python processes a robot on 2 cores), and the clock should not start
-       before the last robot's monitor is up (after this long it starts anyway, warning) -->
-  <param name="/robot1/fake_robot/wait_for_subscribers_s" type="double" value="$(eval 10.0 + 3.0 * n)"/>
 
   <node pkg="fake_robot" type="fleet_monitor" name="fleet_monitor" output="screen" required="true">
     <param name="n" type="int" value="$(arg n)"/>

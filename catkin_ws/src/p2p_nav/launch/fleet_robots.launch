@@ -20,6 +20,7 @@
   <arg name="gps_port_base" default="21000" doc="robot k's NMEA port is gps_port_base + k"/>
   <arg name="robot_summary_dir" default="none" doc="each sim_monitor writes robotk.yaml here; none: nowhere"/>
   <arg name="master_lost_after_s" default="10.0" doc="every node's ~master_lost_after_s [s]"/>
+  <arg name="start_wait_s" default="10.0" doc="every fake_robot's ~wait_for_subscribers_s: how long its start gate waits [s, wall time]"/>
   <arg name="more_wait" default="" doc="', /robotj/sim_monitor' for every robot j above k (and a test's nodes)"/>
   <arg name="more_sync" default="" doc="', /robotj/steering_topic, /robotj/fix, /robotj/ground_truth' for every robot j above k"/>
   <arg name="more_adv" default="" doc="', /robotj/sim_ready' for every robot j above k"/>
@@ -52,6 +53,9 @@
        than 1.3 s, and the watch ended the run -->
   <group ns="$(arg name)">
     <param name="fake_robot/master_lost_after_s" type="double" value="$(arg master_lost_after_s)"/>
+    <!-- after the include, so that it overrides config/sim.yaml's 10 s: no robot gives up
+         its gate before the owner does -->
+    <param name="fake_robot/wait_for_subscribers_s" type="double" value="$(arg start_wait_s)"/>
     <param name="reach_rs_driver/master_lost_after_s" type="double" value="$(arg master_lost_after_s)"/>
     <param name="imu_driver/master_lost_after_s" type="double" value="$(arg master_lost_after_s)"/>
     <param name="point_creator/master_lost_after_s" type="double" value="$(arg master_lost_after_s)"/>
@@ -62,6 +66,7 @@
 
   <include if="$(eval k > 1)" file="$(find p2p_nav)/launch/fleet_robots.launch">
     <arg name="master_lost_after_s" value="$(arg master_lost_after_s)"/>
+    <arg name="start_wait_s" value="$(arg start_wait_s)"/>
     <arg name="k" value="$(eval k - 1)"/>
     <arg name="track_dir" value="$(arg track_dir)"/>
     <arg name="seed" value="$(arg seed)"/>

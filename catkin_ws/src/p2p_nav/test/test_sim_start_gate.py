@@ -75,6 +75,8 @@ def test_every_name_the_start_waits_for_has_a_node_that_advertises_it(launch, ar
         assert '/robot1/odometry_source/set_parameters' in owner, owner
         for k in (2, 3):
             assert f'/robot{k}/sim_ready' in owner, owner
+        for k in (1, 2, 3):     # no robot gives up its gate before the owner: 10 + 3 n s
+            assert params[f'/robot{k}/fake_robot/wait_for_subscribers_s'] == 19.0
 
 
 def test_the_gate_covers_the_motion_chain():

@@ -499,16 +499,22 @@ class FakeRobot:
         ~wait_for_gps_client, a live client on the NMEA port. Then the run's start in sim
         time does not depend on how long, in wall time, the nodes took to start (times
         ~speedup). After ~wait_for_subscribers_s (wall time) warn and start anyway. Then
-        advertise ``sim_ready`` (latched), which a fleet's clock owner waits for."""
+        advertise ``sim_ready`` (latched), which a fleet's clock owner waits for: only when
+        the gate passed, so that a follower that gave up leaves the owner's own deadline in
+        charge."""
         wanted = {rospy.resolve_name(n) for n in self.cfg.wait_for_subscribers}
         names = {rospy.resolve_name(t) for t in self.cfg.wait_for_advertised}
-        if wanted or names or self.cfg.wait_for_gps_client:
-            self._hold_start(wanted, names)
+        if (wanted or names or self.cfg.wait_for_gps_client) and \
+                not self._hold_start(wanted, names):
+            return
         self.pub_ready = rospy.Publisher('sim_ready', Header, queue_size=1, latch=True)
         self.pub_ready.publish(Header(stamp=self._stamp()))
 
     def _hold_start(self, wanted, names):
-        """Wait as _wait_for_subscribers says, asking the master at most every START_POLL_S."""
+        """Wait as _wait_for_subscribers says; True when all came, False when it gave up.
+
+        The master is asked at most every START_POLL_S, and only while something is missing
+        that only it can tell."""
         own_ns = rospy.get_namespace()
         elsewhere = {n for n in wanted if rosgraph.names.namespace(n) != own_ns}
         pending = set(names)
@@ -530,13 +536,15 @@ class FakeRobot:
                     seen.append('a client on the NMEA port')
                 rospy.loginfo('fake_robot: %s; %s', 'ready (the clock owner starts the clock)'
                               if self.follower else 'starting', '; '.join(seen))
-                return
+                return True
             if time.monotonic() > deadline:
                 rospy.logwarn('fake_robot: still no %s after %g s (~wait_for_subscribers_s); '
-                              'starting without them', '; '.join(missing),
-                              self.cfg.wait_for_subscribers_s)
-                return
+                              '%s without them', '; '.join(missing),
+                              self.cfg.wait_for_subscribers_s,
+                              'following the clock' if self.follower else 'starting')
+                return False
             time.sleep(START_POLL_S)
+        return False
 
     def _keep_gps_link(self):
         """Send the NMEA clients a $GNTXT line every KEEPALIVE_S until the first step.
