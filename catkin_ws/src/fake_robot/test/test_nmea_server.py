@@ -5,7 +5,7 @@ import time
 
 import pytest
 
-from fake_robot.nmea_server import KEEPALIVE_LINE, NmeaServer
+from fake_robot.nmea_server import KEEPALIVE_LINE, NmeaServer, keepalive_due
 from p2p_nav_core.nmea.parse import Ignored, parse_sentence
 
 
@@ -85,8 +85,44 @@ def test_live_clients_drops_a_client_that_closed_without_a_send():
 def test_the_keep_alive_line_is_ignored_by_the_driver():
     """The keep-alive line is a sentence that reach_rs_driver's parser ignores.
 
-    fake_robot sends it until the first step (node._keep_gps_link): not rejected (that
+    fake_robot sends it when the link is idle (node._keep_gps_link): not rejected (that
     would be a warning), not a fix."""
     line = KEEPALIVE_LINE.decode('ascii')
     assert line.startswith('$GNTXT,') and line.endswith('\r\n')
     assert isinstance(parse_sentence(line.strip()), Ignored)
+
+
+def test_keep_alive_only_on_an_idle_link_that_is_meant_to_talk():
+    """Due after period_s of silence, never in the outage and disconnect faults.
+
+    Those faults are silence on purpose (the driver must notice them); every other state,
+    and None before the first epoch, sends sentences, so a silent link there is a held
+    clock."""
+    for status in (None, 'fix', 'float', 'no_fix', 'empty', 'jump'):
+        assert keepalive_due(0.3, status, 0.3)
+        assert keepalive_due(5.0, status, 0.3)
+        assert not keepalive_due(0.29, status, 0.3)
+    for status in ('outage', 'disconnect'):
+        assert not keepalive_due(5.0, status, 0.3)
+
+
+def test_idle_time_restarts_at_every_broadcast():
+    """idle_s counts wall time from the last broadcast, with or without clients."""
+    server = NmeaServer('127.0.0.1', 0)
+    try:
+        time.sleep(0.15)
+        assert server.idle_s() >= 0.15
+        server.broadcast(KEEPALIVE_LINE)             # no client: still a send of the sim's
+        assert server.idle_s() < 0.1
+        c = _client(server.port)
+        _wait_clients(server, 1)
+        time.sleep(0.12)
+        assert server.idle_s() >= 0.12
+        assert server.broadcast(KEEPALIVE_LINE) == 1
+        assert server.idle_s() < 0.1
+        assert c.recv(256) == KEEPALIVE_LINE
+        c.close()
+        assert not server.closed
+    finally:
+        server.close()
+    assert server.closed

@@ -194,8 +194,8 @@ wait_for_subscribers: []    # node names, relative to the robot namespace ([])
 # ... and until every topic or service named here is advertised (the nodes that start the
 # motion are up: sim.launch names one name of each node it starts, advertised late in its
 # start-up) and, when wait_for_gps_client is true, a GPS driver is connected to the NMEA port
-# (which gets a $GNTXT keep-alive line every 0.3 s until the first step, or the driver's read
-# timeout would drop the link). Then fake_robot advertises sim_ready (latched; a fleet's
+# (which gets a $GNTXT keep-alive line after 0.3 s of wall time without a sentence, here
+# and whenever the clock is held, or the driver's read timeout would drop the link). Then fake_robot advertises sim_ready (latched; a fleet's
 # clock owner waits for the other robots' ones). Otherwise the sim time that passes before
 # the first motion is the nodes' start-up in wall time times speedup: at speedup 2-3 a run
 # started 0.5-2 s later against the seeded noise than at speedup 1, i.e. was another run

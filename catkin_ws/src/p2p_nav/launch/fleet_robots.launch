@@ -44,8 +44,7 @@
     <arg if="$(arg owner)" name="wait_for_subscribers" value="[sim_monitor$(arg more_wait)]"/>
     <!-- the clock owner: its own graph (sim.launch's default) and every other robot's
          fake_robot ready (its own start gate passed: its graph up, its GPS link live) -->
-    <arg if="$(arg owner)" name="wait_for_advertised"
-         value="[fix, Angle, point, drive_controller/set_parameters, odometry_source/set_parameters$(arg more_adv)]"/>
+    <arg if="$(arg owner)" name="more_advertised" value="$(arg more_adv)"/>
   </include>
 
   <!-- The master watch of every node (p2p_nav_runtime.master_watch, default 1 s): while a

@@ -3,12 +3,30 @@ receiver's "TCP server" position output. ROS-free."""
 import select
 import socket
 import threading
+import time
 
 from p2p_nav_core.nmea.write import with_checksum
 
-# What fake_robot sends while the clock is held at the start (a receiver's text message;
-# reach_rs_driver ignores it; fields of at most 24 characters, or the driver rejects it).
-KEEPALIVE_LINE = with_checksum('GNTXT,01,01,02,sim waiting to start').encode('ascii')
+# What fake_robot sends while the link is idle and the GPS is meant to talk (a receiver's
+# text message; reach_rs_driver ignores it; fields of at most 24 characters, or the driver
+# rejects it).
+KEEPALIVE_LINE = with_checksum('GNTXT,01,01,02,sim clock held').encode('ascii')
+# GPS states in which nothing is on the wire on purpose (the faults the driver must notice).
+SILENT_GPS_STATUSES = ('outage', 'disconnect')
+
+
+def keepalive_due(idle_s, gps_status, period_s):
+    """Whether a keep-alive line is due: the link idle for ``period_s`` of wall time.
+
+    A receiver talks at its rate of wall time; the sim's GPS talks at its rate of sim time,
+    which stands still while fake_robot holds its clock (the start gate, a fleet's owner
+    waiting for its robots, pacing on a lagging graph, up to ~sync_max_wait_s) and runs
+    slower than wall time below speedup 1. reach_rs_driver drops a link silent for its
+    ~read_timeout_s (1 s) and re-opens it after a back-off, so the sim would fake a link
+    fault the robot never had. Never during a GPS outage or disconnect (``gps_status`` in
+    SILENT_GPS_STATUSES): that silence is the fault under test. ``gps_status`` None (before
+    the first epoch) is not silent."""
+    return idle_s >= period_s and gps_status not in SILENT_GPS_STATUSES
 
 
 class NmeaServer:
@@ -22,6 +40,7 @@ class NmeaServer:
         self._clients = []
         self._lock = threading.Lock()
         self._send_lock = threading.Lock()     # one broadcast at a time: whole sentences
+        self._last_send_s = time.monotonic()   # wall time of the last broadcast
         self._closed = threading.Event()
         self.accepted = 0
         self.dropped = 0
@@ -118,6 +137,7 @@ class NmeaServer:
     def broadcast(self, data):
         """Send ``data`` (bytes) to every client; returns how many got it."""
         with self._send_lock:
+            self._last_send_s = time.monotonic()
             with self._lock:
                 clients = list(self._clients)
             sent, gone = 0, []
@@ -129,6 +149,10 @@ class NmeaServer:
                     gone.append(c)
             self._drop(gone)
         return sent
+
+    def idle_s(self):
+        """Wall time since the last :meth:`broadcast` (or since the server was made)."""
+        return time.monotonic() - self._last_send_s
 
     def _drop(self, gone):
         """Forget and close the client sockets ``gone``."""
@@ -144,6 +168,11 @@ class NmeaServer:
                 c.close()
             except OSError:
                 pass
+
+    @property
+    def closed(self):
+        """Whether :meth:`close` was called."""
+        return self._closed.is_set()
 
     def close(self):
         self._closed.set()

@@ -98,11 +98,11 @@ from p2p_nav_runtime.master_watch import PARAM_NAME as MASTER_WATCH_PARAM
 from p2p_nav_runtime.params import ParamError
 
 from fake_robot.config import parse_fault, read_config, unread_params
-from fake_robot.nmea_server import KEEPALIVE_LINE, NmeaServer
+from fake_robot.nmea_server import KEEPALIVE_LINE, NmeaServer, keepalive_due
 
 NS_PER_S = 1000000000
 START_POLL_S = 0.1           # wall time between two looks at the graph while it starts
-KEEPALIVE_S = 0.3            # wall time between two keep-alive lines before the first step
+KEEPALIVE_S = 0.3            # wall time of NMEA silence after which a keep-alive line goes out
 GRAVITY_MPS2 = 9.80665
 # Razor-like fixed covariances for what the plant does not model (roll, pitch, accel).
 ROLL_PITCH_VAR_RAD2 = 0.0025
@@ -547,18 +547,22 @@ class FakeRobot:
         return False
 
     def _keep_gps_link(self):
-        """Send the NMEA clients a $GNTXT line every KEEPALIVE_S until the first step.
+        """Send the NMEA clients a $GNTXT line whenever the link has been idle KEEPALIVE_S.
 
-        While the clock is held (the start gate; a fleet's owner holding it for the other
-        robots) nothing else goes on the wire, and reach_rs_driver drops a link silent for
-        its ~read_timeout_s (1 s of wall time) and re-opens it after a back-off: the first
-        fixes would then come that back-off times ~speedup later in sim time. A thread of
-        its own, so that a slow master call of the gate does not delay it. A receiver sends
-        TXT lines too (the driver counts them as ignored); a client that has gone is found
-        and dropped by the send."""
-        while self.k == 0 and not rospy.is_shutdown():
-            self.server.broadcast(KEEPALIVE_LINE)
-            time.sleep(KEEPALIVE_S)
+        The whole run, not only at the start: the clock is held by the start gate, by a
+        fleet's owner waiting for its robots and by pacing on a lagging graph (up to
+        ~sync_max_wait_s, 1 s, as long as reach_rs_driver's ~read_timeout_s), and below
+        speedup 1 the 10 Hz of sim time are fewer of wall time; a dropped link would re-open
+        after a back-off, a GPS fault the robot never had (see nmea_server.keepalive_due,
+        which also keeps the outage and disconnect faults silent). A thread of its own, so
+        that neither a slow master call of the gate nor a held step delays it. A receiver
+        sends TXT lines too (the driver counts them as ignored); a client that has gone is
+        found and dropped by the send. At speedup 1 and above a running sim sends a
+        sentence every 0.1 s or less and this never fires."""
+        while not rospy.is_shutdown() and not self.server.closed:
+            if keepalive_due(self.server.idle_s(), self.gps_status, KEEPALIVE_S):
+                self.server.broadcast(KEEPALIVE_LINE)
+            time.sleep(KEEPALIVE_S / 3.0)
 
     def _is_tick(self, k):
         """Whether step ``k`` publishes /clock (when this node owns it)."""
@@ -579,11 +583,8 @@ class FakeRobot:
         subscriber threads failed at speedup 20 (two steps are 1 ms of wall time there).
         On wall time the plant catches up for up to 0.25 s, as a real robot keeps moving
         while a node stalls."""
-        cfg = self.cfg
-        if self.follower or cfg.wait_for_subscribers or cfg.wait_for_advertised or \
-                cfg.wait_for_gps_client:                # the clock may be held a while
-            threading.Thread(target=self._keep_gps_link, name='nmea_keepalive',
-                             daemon=True).start()
+        threading.Thread(target=self._keep_gps_link, name='nmea_keepalive',
+                         daemon=True).start()
         self._wait_for_subscribers()
         if self.follower:
             self._follow()

@@ -163,8 +163,8 @@ def kf_update(x, p, z, r, h):
 
     K = P H' S^-1 with S = H P H' + R, x + K (z - H x), and P in Joseph form,
     (I - K H) P (I - K H)' + K R K', which stays symmetric and positive semi-definite with
-    rounding (filterpy.kalman.update's choice too). S^-1 is applied by a solve, not an
-    inverse: S is symmetric, so P H' S^-1 = (S^-1 H P)'."""
+    rounding (filterpy.kalman.update's choice too). The gain is :func:`_gain`'s (how it
+    applies S^-1 is said there)."""
     pht = p @ h.T
     k = _gain(pht, h @ pht + r)
     i_kh = _eye(len(x)) - k @ h
