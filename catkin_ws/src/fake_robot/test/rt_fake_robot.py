@@ -20,7 +20,7 @@ from std_msgs.msg import Int16MultiArray
 
 from p2p_nav_core.geo.geodesy import LocalFrame
 from p2p_nav_core.geo.waypoints import load_waypoints
-from p2p_nav_core.nmea.parse import GgaFix, GroundVelocity, parse_sentence
+from p2p_nav_core.nmea.parse import GgaFix, GroundVelocity, Ignored, parse_sentence
 from p2p_nav_core.sim.plant import start_pose
 
 PKG = 'fake_robot'
@@ -116,6 +116,8 @@ class FakeRobotTest(unittest.TestCase):
                 ggas.append(r)
             elif isinstance(r, GroundVelocity):
                 vels.append(r)
+            elif isinstance(r, Ignored) and line.startswith('$GNTXT,'):
+                continue            # a text line: the keep-alive after a stall of 0.3 s
             else:
                 self.fail(f'unexpected sentence {line!r}: {r}')
         self.assertGreaterEqual(len(ggas), 4)

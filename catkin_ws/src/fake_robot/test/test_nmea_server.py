@@ -112,14 +112,16 @@ def test_idle_time_restarts_at_every_broadcast():
     try:
         time.sleep(0.15)
         assert server.idle_s() >= 0.15
+        t_before = time.monotonic()
         server.broadcast(KEEPALIVE_LINE)             # no client: still a send of the sim's
-        assert server.idle_s() < 0.1
+        assert server.idle_s() <= time.monotonic() - t_before
         c = _client(server.port)
         _wait_clients(server, 1)
         time.sleep(0.12)
         assert server.idle_s() >= 0.12
+        t_before = time.monotonic()
         assert server.broadcast(KEEPALIVE_LINE) == 1
-        assert server.idle_s() < 0.1
+        assert server.idle_s() <= time.monotonic() - t_before
         assert c.recv(256) == KEEPALIVE_LINE
         c.close()
         assert not server.closed

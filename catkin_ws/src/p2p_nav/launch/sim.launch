@@ -65,7 +65,7 @@
        default="$(eval '[' + ', '.join((['sim_monitor'] if arg('autopilot') else []) + (['record_run_rosbag'] if arg('record') else []) + (['record'] if arg('bag') not in ('', 'none') else [])) + ']')"
        doc="fake_robot holds the clock at the start until these nodes are connected to ground_truth (sim_monitor and this launch file's recorders; add yours)"/>
   <arg name="more_advertised" default=""
-       doc="appended to wait_for_advertised's default list, each name after a comma (', /robot2/sim_ready': a fleet's clock owner waits for that robot's start gate too)"/>
+       doc="appended to wait_for_advertised's default list, each name after a comma (', /robot2/sim_ready': a fleet's clock owner waits for that robot's start gate too); not used when wait_for_advertised is given"/>
   <arg name="wait_for_advertised"
        default="$(eval '[fix, Angle, drive_controller/set_parameters' + (', point, odometry_source/set_parameters' if arg('autopilot') else '') + arg('more_advertised') + ']')"
        doc="... and until these topics and services are advertised, one of each node this file starts, advertised late in its start-up (imu_driver's Angle, point_creator's point, the dynamic_reconfigure set_parameters service of odometry_source and drive_controller, which their server advertises last; reach_rs_driver's fix, advertised first, with wait_for_gps_client), so that the first motion does not move with their start-up in wall time (fake_robot ~wait_for_advertised, config/sim.yaml)"/>

@@ -10,7 +10,7 @@ from p2p_nav_core.nmea.write import with_checksum
 # What fake_robot sends while the link is idle and the GPS is meant to talk (a receiver's
 # text message; reach_rs_driver ignores it; fields of at most 24 characters, or the driver
 # rejects it).
-KEEPALIVE_LINE = with_checksum('GNTXT,01,01,02,sim clock held').encode('ascii')
+KEEPALIVE_LINE = with_checksum('GNTXT,01,01,02,sim keep-alive').encode('ascii')
 # GPS states in which nothing is on the wire on purpose (the faults the driver must notice).
 SILENT_GPS_STATUSES = ('outage', 'disconnect')
 
@@ -185,7 +185,8 @@ class NmeaServer:
         self._drop_all()
 
     def _drop_all(self):
-        with self._lock:
+        """Forget and close every client, between two broadcasts (never inside a send)."""
+        with self._send_lock, self._lock:
             clients, self._clients = self._clients, []
         for c in clients:
             try:

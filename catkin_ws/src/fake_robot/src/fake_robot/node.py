@@ -165,6 +165,7 @@ class FakeRobot:
         self.k = 0
         self.motion_t_s = None          # plant time of the first non-zero command
         self.gps_status = None
+        self._link_lock = threading.Lock()          # the GPS state against the keep-alive
         # Fault windows on the event clock: scheduled ones now, injected ones as they come.
         self.imu_faults = list(cfg.imu_events)
         self._windows = [[e, False, False] for e in cfg.gps.events + cfg.imu_events]
@@ -398,11 +399,12 @@ class FakeRobot:
             self.pub_event.publish(Header(stamp=stamp, frame_id=status))
             if self.gps_status is not None:
                 rospy.loginfo('fake_robot: GPS %s -> %s', self.gps_status, status)
-            if status == 'disconnect':
-                self.server.suspend()
-            elif self.gps_status == 'disconnect':
-                self._resume_server()
-            self.gps_status = status
+            with self._link_lock:                   # no keep-alive across the change
+                was, self.gps_status = self.gps_status, status
+                if status == 'disconnect':
+                    self.server.suspend()
+                elif was == 'disconnect':
+                    self._resume_server()
         if status == 'empty':                       # every field empty, valid checksums
             self.server.broadcast((with_checksum('GNGGA' + ',' * 14)
                                    + with_checksum('GNRMC' + ',' * 12)).encode('ascii'))
@@ -557,11 +559,14 @@ class FakeRobot:
         which also keeps the outage and disconnect faults silent). A thread of its own, so
         that neither a slow master call of the gate nor a held step delays it. A receiver
         sends TXT lines too (the driver counts them as ignored); a client that has gone is
-        found and dropped by the send. At speedup 1 and above a running sim sends a
-        sentence every 0.1 s or less and this never fires."""
+        found and dropped by the send. A sim that keeps pace at speedup 1 or above sends a
+        sentence every 0.1 s of wall time or less, so this fires only when it is held or
+        stalls. The check and the send hold ``_link_lock``, which a change of the GPS state
+        takes too: no line goes out once an outage or a disconnect has begun."""
         while not rospy.is_shutdown() and not self.server.closed:
-            if keepalive_due(self.server.idle_s(), self.gps_status, KEEPALIVE_S):
-                self.server.broadcast(KEEPALIVE_LINE)
+            with self._link_lock:
+                if keepalive_due(self.server.idle_s(), self.gps_status, KEEPALIVE_S):
+                    self.server.broadcast(KEEPALIVE_LINE)
             time.sleep(KEEPALIVE_S / 3.0)
 
     def _is_tick(self, k):
