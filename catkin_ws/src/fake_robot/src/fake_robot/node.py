@@ -164,8 +164,9 @@ class FakeRobot:
         self.clock_every = max(1, int(round(cfg.clock_period_s / cfg.plant.step_s)))
         self.k = 0
         self.motion_t_s = None          # plant time of the first non-zero command
-        self.gps_status = None
-        self._link_lock = threading.Lock()          # the GPS state against the keep-alive
+        self.gps_status = None                      # the GPS state at the last epoch
+        self._step_gps_status = None                # ... at the last plant step
+        self._link_lock = threading.Lock()          # that one against the keep-alive
         # Fault windows on the event clock: scheduled ones now, injected ones as they come.
         self.imu_faults = list(cfg.imu_events)
         self._windows = [[e, False, False] for e in cfg.gps.events + cfg.imu_events]
@@ -220,8 +221,9 @@ class FakeRobot:
                 if topic != self._input_topic:     # that one beats in its own callback
                     rospy.Subscriber(topic, rospy.AnyMsg, self._on_beat, callback_args=topic,
                                      queue_size=1)
-        # The server is closed when run() returns, not in a shutdown hook: rospy runs hooks
-        # from the signal handler, which may interrupt broadcast() holding its lock.
+        # The server is closed when run() returns, not in a shutdown hook: the hooks run in
+        # another thread (QuickExit's; rospy's signal handler without the node runner),
+        # which could close it in the middle of a step's broadcast.
         if self.pub_clock is not None:
             self.pub_clock.publish(Clock(clock=self._stamp()))
         rospy.loginfo('fake_robot: start (%.3f, %.3f) m, heading %.1f deg in map (datum %.8f, '
@@ -381,6 +383,10 @@ class FakeRobot:
             self.pub_clock.publish(Clock(clock=stamp))
         self._start_pending_faults(state.t_s)
         self._announce_windows(state.t_s, stamp)
+        gps_status = self.gps.status(self._event_clock(state.t_s))
+        if gps_status != self._step_gps_status:     # from the window's first step on
+            with self._link_lock:                   # not in the middle of a keep-alive
+                self._step_gps_status = gps_status
         if self.k % self.truth_every == 0:
             self._publish_truth(state, stamp)
         if self.k % self.imu_every == 0:
@@ -399,12 +405,11 @@ class FakeRobot:
             self.pub_event.publish(Header(stamp=stamp, frame_id=status))
             if self.gps_status is not None:
                 rospy.loginfo('fake_robot: GPS %s -> %s', self.gps_status, status)
-            with self._link_lock:                   # no keep-alive across the change
-                was, self.gps_status = self.gps_status, status
-                if status == 'disconnect':
-                    self.server.suspend()
-                elif was == 'disconnect':
-                    self._resume_server()
+            was, self.gps_status = self.gps_status, status
+            if status == 'disconnect':
+                self.server.suspend()
+            elif was == 'disconnect':
+                self._resume_server()
         if status == 'empty':                       # every field empty, valid checksums
             self.server.broadcast((with_checksum('GNGGA' + ',' * 14)
                                    + with_checksum('GNRMC' + ',' * 12)).encode('ascii'))
@@ -559,13 +564,15 @@ class FakeRobot:
         which also keeps the outage and disconnect faults silent). A thread of its own, so
         that neither a slow master call of the gate nor a held step delays it. A receiver
         sends TXT lines too (the driver counts them as ignored); a client that has gone is
-        found and dropped by the send. A sim that keeps pace at speedup 1 or above sends a
-        sentence every 0.1 s of wall time or less, so this fires only when it is held or
-        stalls. The check and the send hold ``_link_lock``, which a change of the GPS state
-        takes too: no line goes out once an outage or a disconnect has begun."""
+        found and dropped by the send. A sim that keeps pace sends ~gps_rate_hz x speedup
+        sentences a second of wall time (10 at speedup 1), so this fires only while it is
+        held or stalls, or below 1 / (KEEPALIVE_S ~gps_rate_hz) = 0.33 x at 10 Hz. The GPS
+        state it goes by is the last plant step's, set under ``_link_lock``, which the
+        check and the send hold: no line goes out from the step an outage or a disconnect
+        window begins, between GPS epochs too."""
         while not rospy.is_shutdown() and not self.server.closed:
             with self._link_lock:
-                if keepalive_due(self.server.idle_s(), self.gps_status, KEEPALIVE_S):
+                if keepalive_due(self.server.idle_s(), self._step_gps_status, KEEPALIVE_S):
                     self.server.broadcast(KEEPALIVE_LINE)
             time.sleep(KEEPALIVE_S / 3.0)
 
