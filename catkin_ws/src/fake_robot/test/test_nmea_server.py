@@ -96,8 +96,8 @@ def test_keep_alive_only_on_an_idle_link_that_is_meant_to_talk():
     """Due after period_s of silence, never in the outage and disconnect faults.
 
     Those faults are silence on purpose (the driver must notice them); every other state,
-    and None before the first epoch, sends sentences, so a silent link there is a held
-    clock."""
+    and None before the first plant step, sends sentences, so a silent link there is a
+    held clock."""
     for status in (None, 'fix', 'float', 'no_fix', 'empty', 'jump'):
         assert keepalive_due(0.3, status, 0.3)
         assert keepalive_due(5.0, status, 0.3)

@@ -194,14 +194,14 @@ wait_for_subscribers: []    # node names, relative to the robot namespace ([])
 # ... and until every topic or service named here is advertised (the nodes that start the
 # motion are up: sim.launch names one name of each node it starts, advertised late in its
 # start-up) and, when wait_for_gps_client is true, a GPS driver is connected to the NMEA
-# port (which gets a $GNTXT keep-alive line after 0.3 s of wall time without a sentence,
-# here, whenever the clock is held and below speedup 0.33, but never in a GPS outage or
-# disconnect fault; else the driver's read timeout would drop the link). Then fake_robot
-# advertises sim_ready (latched; a fleet's clock owner waits for the other robots' ones).
-# Otherwise the sim time that passes before the first motion is the nodes' start-up in wall
-# time times speedup: at speedup 2-3 a run started 0.5-2 s later against the seeded noise
-# than at speedup 1, i.e. was another run (test/sim_speedup.test). sim.launch sets both for
-# the graph it starts (its arguments of the same names).
+# port. (Whatever these are, the port gets a $GNTXT keep-alive line after 0.3 s of wall time
+# without a sentence, as when the clock is held or the sim runs below speedup 0.33, but
+# never in a GPS outage or disconnect fault; else the driver's read timeout would drop the
+# link.) Then fake_robot advertises sim_ready (latched; a fleet's clock owner waits for the
+# other robots' ones). Otherwise the sim time that passes before the first motion is the
+# nodes' start-up in wall time times speedup: at speedup 2-3 a run started 0.5-2 s later
+# against the seeded noise than at speedup 1, i.e. was another run (test/sim_speedup.test).
+# sim.launch sets both for the graph it starts (its arguments of the same names).
 wait_for_advertised: []     # topic and service names, relative to the robot namespace ([])
 wait_for_gps_client: false  # (false)
 wait_for_subscribers_s: 10.0

@@ -25,7 +25,7 @@ def keepalive_due(idle_s, gps_status, period_s):
     ~read_timeout_s (1 s) and re-opens it after a back-off, so the sim would fake a link
     fault the robot never had. Never during a GPS outage or disconnect (``gps_status`` in
     SILENT_GPS_STATUSES): that silence is the fault under test. ``gps_status`` None (before
-    the first epoch) is not silent."""
+    the first plant step) is not silent."""
     return idle_s >= period_s and gps_status not in SILENT_GPS_STATUSES
 
 

@@ -221,9 +221,9 @@ class FakeRobot:
                 if topic != self._input_topic:     # that one beats in its own callback
                     rospy.Subscriber(topic, rospy.AnyMsg, self._on_beat, callback_args=topic,
                                      queue_size=1)
-        # The server is closed when run() returns, not in a shutdown hook: the hooks run in
-        # another thread (QuickExit's; rospy's signal handler without the node runner),
-        # which could close it in the middle of a step's broadcast.
+        # The server is closed when run() returns, not in a shutdown hook: without the node
+        # runner's QuickExit, rospy's signal handler runs the hooks in the main thread,
+        # maybe inside a step's broadcast(), whose lock close() takes (a deadlock).
         if self.pub_clock is not None:
             self.pub_clock.publish(Clock(clock=self._stamp()))
         rospy.loginfo('fake_robot: start (%.3f, %.3f) m, heading %.1f deg in map (datum %.8f, '
@@ -565,8 +565,8 @@ class FakeRobot:
         that neither a slow master call of the gate nor a held step delays it. A receiver
         sends TXT lines too (the driver counts them as ignored); a client that has gone is
         found and dropped by the send. A sim that keeps pace sends ~gps_rate_hz x speedup
-        sentences a second of wall time (10 at speedup 1), so this fires only while it is
-        held or stalls, or below 1 / (KEEPALIVE_S ~gps_rate_hz) = 0.33 x at 10 Hz. The GPS
+        epochs of sentences a second of wall time (10 at speedup 1), so this fires only while
+        it is held or stalls, or below 1 / (KEEPALIVE_S ~gps_rate_hz) = 0.33 x at 10 Hz. The GPS
         state it goes by is the last plant step's, set under ``_link_lock``, which the
         check and the send hold: no line goes out from the step an outage or a disconnect
         window begins, between GPS epochs too."""
