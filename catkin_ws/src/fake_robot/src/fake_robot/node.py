@@ -400,7 +400,7 @@ class FakeRobot:
     def _send_gps(self, state, stamp):
         cfg = self.cfg
         t_run = self._event_clock(state.t_s)
-        status = self.gps.status(t_run)
+        status = self._step_gps_status              # this step's, set in step()
         if status != self.gps_status:
             self.pub_event.publish(Header(stamp=stamp, frame_id=status))
             if self.gps_status is not None:
