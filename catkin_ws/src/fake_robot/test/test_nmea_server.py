@@ -1,5 +1,7 @@
 """fake_robot's NMEA TCP server (ROS-free): broadcast, and suspend/resume as a receiver
 whose server dies and comes back on the same port (the sim's `disconnect` fault)."""
+import os
+import resource
 import socket
 import time
 
@@ -80,6 +82,41 @@ def test_live_clients_drops_a_client_that_closed_without_a_send():
     finally:
         server.close()
     assert server.live_clients() == 0
+
+
+def test_live_clients_sees_a_closed_client_above_fd_setsize():
+    """live_clients() works for descriptors above select's FD_SETSIZE (1024).
+
+    A process with many files open gets its client sockets numbered above 1024; select
+    refused those, and the count fell back to the clients known, closed ones included."""
+    soft, hard = resource.getrlimit(resource.RLIMIT_NOFILE)
+    want = 1200
+    if hard != resource.RLIM_INFINITY and hard < want:
+        pytest.skip(f'RLIMIT_NOFILE hard limit {hard} < {want}: no descriptor above 1024')
+    resource.setrlimit(resource.RLIMIT_NOFILE, (max(soft, want), hard))
+    fillers = []
+    server = None
+    try:
+        while len(fillers) < 1100:
+            fillers.append(os.open(os.devnull, os.O_RDONLY))
+        server = NmeaServer('127.0.0.1', 0)
+        a, b = _client(server.port), _client(server.port)
+        _wait_clients(server, 2)
+        assert min(c.fileno() for c in server._clients) > 1024
+        assert server.live_clients() == 2
+        a.close()
+        deadline = time.monotonic() + 2.0
+        while server.live_clients() != 1 and time.monotonic() < deadline:
+            time.sleep(0.01)
+        assert server.live_clients() == 1
+        assert server.n_clients == 1 and server.dropped == 1
+        b.close()
+    finally:
+        if server is not None:
+            server.close()
+        for fd in fillers:
+            os.close(fd)
+        resource.setrlimit(resource.RLIMIT_NOFILE, (soft, hard))
 
 
 def test_the_keep_alive_line_is_ignored_by_the_driver():

@@ -113,17 +113,26 @@ class NmeaServer:
         """The number of connected clients, after dropping those that closed their end.
 
         :attr:`n_clients` only learns that a client has gone when a send to it fails; this
-        looks: a socket that is readable and reads end-of-file (peeking, without taking
-        data a client may have sent, e.g. corrections) or fails has gone. A client that
-        sent data and then closed reads as alive until the next send fails."""
+        looks: a socket that polls readable or hung up and reads end-of-file (peeking,
+        without taking data a client may have sent, e.g. corrections) or fails has gone. A
+        client that sent data and then closed reads as alive until the next send fails.
+        ``poll``, not ``select``: select refuses descriptors above FD_SETSIZE (1024), which
+        a process with many files or sockets open hands out."""
         with self._lock:
             clients = list(self._clients)
-        gone = []
-        try:
-            readable = select.select(clients, [], [], 0.0)[0] if clients else []
-        except (OSError, ValueError):          # a socket closed meanwhile (fd -1)
-            return self.n_clients
-        for c in readable:
+        if not clients:
+            return 0
+        poller = select.poll()
+        by_fd = {}
+        for c in clients:
+            fd = c.fileno()
+            if fd < 0:                          # closed meanwhile (a suspend): counts as gone
+                continue
+            by_fd[fd] = c
+            poller.register(fd, select.POLLIN | select.POLLPRI)
+        gone = [c for c in clients if c.fileno() < 0]
+        for fd, _ in poller.poll(0):
+            c = by_fd[fd]
             try:
                 if c.recv(1, socket.MSG_PEEK | socket.MSG_DONTWAIT) == b'':
                     gone.append(c)
