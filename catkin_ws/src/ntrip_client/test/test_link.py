@@ -118,6 +118,27 @@ def test_bad_credentials_and_mount_point_are_named(rig):
     wait_for(lambda: len(events.texts('refused')) >= 2, 'a retry')    # it keeps trying
 
 
+def test_a_callback_that_raises_does_not_end_the_caster_thread(rig):
+    """An exception out of on_frames (a bug: the node's log call once raised on an empty
+    frame's missing number) ends that connection with the reason, not the thread: the link
+    connects again after the back-off and the frames flow."""
+    caster, receiver, link, output, frames, events = rig(2)
+    forward, calls = link.on_frames, []
+
+    def buggy(fs):
+        calls.append(len(fs))
+        if len(calls) == 1:
+            raise TypeError('%d format: a real number is required, not NoneType')
+        forward(fs)
+    link.on_frames = buggy
+    wait_for(lambda: len(frames) >= 5, '5 frames after the failed callback')
+    assert link.is_alive() and link.connections == 2
+    lost = [t for t in events.texts('lost') if 'internal error' in t]
+    assert len(lost) == 1, events.items
+    assert lost[0].startswith('ntrip://127.0.0.1:') and 'TypeError: %d format' in lost[0]
+    assert 'test_link.py:' in lost[0]            # where it was raised
+
+
 def test_silent_caster_is_reconnected(rig):
     # wait_for_gga and a link that sends none: the caster accepts and stays silent
     caster, _, link, _, frames, events = rig(1)

@@ -5,9 +5,9 @@ stream (:mod:`p2p_nav_core.ntrip.client`), frames the RTCM 3
 (:mod:`p2p_nav_core.ntrip.rtcm`) and hands every chunk's frames to ``on_frames``. It sends
 the latest GGA it is given (``gga_source()`` returns ``(sequence, sentence)`` or None) once
 after each connection and again whenever the sequence changes. Any failure (refused,
-closed, silent for ``read_timeout_s``, a refusal of the caster) closes the socket and it
-reconnects after the back-off (:class:`p2p_nav_core.backoff.Backoff`, reset once a
-connection delivered a valid frame).
+closed, silent for ``read_timeout_s``, a refusal of the caster, an exception out of a
+callback) closes the socket and it reconnects after the back-off
+(:class:`p2p_nav_core.backoff.Backoff`, reset once a connection delivered a valid frame).
 
 :class:`OutputLink` writes the frames to the receiver: a TCP client or a serial port. Its
 thread opens the port with back-off and writes what :meth:`OutputLink.write` queued; while
@@ -56,6 +56,20 @@ def _close(sock):
     except OSError:
         pass
     sock.close()
+
+
+def _where(error):
+    """``Type: message (file:line)`` of an unexpected exception, where it was raised.
+
+    A link thread reports it as the reason its connection ended and connects again after
+    the back-off, instead of dying with it: without the thread no corrections arrive again,
+    and nothing would say so."""
+    tb = error.__traceback__
+    while tb is not None and tb.tb_next is not None:
+        tb = tb.tb_next
+    at = (f' ({tb.tb_frame.f_code.co_filename.rsplit("/", 1)[-1]}:{tb.tb_lineno})'
+          if tb is not None else '')
+    return f'{type(error).__name__}: {error}{at}'
 
 
 class _Thread:
@@ -131,6 +145,8 @@ class CasterLink(_Thread):
                 reason, kind = str(e), 'refused'
             except OSError as e:
                 reason, kind = f'connection lost: {e}', 'lost'
+            except Exception as e:      # noqa: BLE001 -- a callback's bug must not end the thread
+                reason, kind = f'internal error: {_where(e)}', 'lost'
             finally:
                 _close(sock)
             if self._stop.is_set():
@@ -306,7 +322,10 @@ class OutputLink(_Thread):
             self.connections += 1
             self.connected = True
             self.on_event('connected', self.transport.describe())
-            reason = self._pump()
+            try:
+                reason = self._pump()
+            except Exception as e:      # noqa: BLE001 -- a callback's bug must not end the thread
+                reason = f'internal error: {_where(e)}'
             self.connected = False
             self.transport.close()
             self._drain()

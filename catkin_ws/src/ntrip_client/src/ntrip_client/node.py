@@ -123,7 +123,9 @@ class NtripClient:
             first = self._last_frame_s is None
             self._last_frame_s = now
         if first:
-            rospy.loginfo('ntrip_client: first RTCM frame (%d)', frames[0].number)
+            number = frames[0].number
+            rospy.loginfo('ntrip_client: first RTCM frame (%s)',
+                          'empty' if number is None else number)
         rospy.loginfo_throttle(STATS_PERIOD_S, f'ntrip_client: {self.stats_text()}')
 
     def _on_caster_event(self, kind, text):
