@@ -286,3 +286,35 @@ def test_a_stalled_turn_in_place_ramps_and_says_so():
     assert why == '' and v == 0.0 and 1.2 < omega <= 2.0
     warned = [text for level, text in p.log.lines if level == 'throttled pivot stalled']
     assert warned and 'raising its rate up to 2 rad/s' in warned[0]
+
+
+@pytest.mark.parametrize('resume_pivot', [True, False])
+def test_a_stop_while_the_target_leaves_a_corner_still_turns_in_place(resume_pivot):
+    """A corner of 50 deg (below pivot_enter_rad 57): the target's leaving it arms the turn
+    in place. A fault stop (the node's reset with resume_pivot) while the robot coasts past
+    the corner's end line, so that the target is on the next leg when it may move again,
+    keeps that corner: the turn is still made in place. After teleop (resume_pivot False)
+    the robot may be anywhere: no corner is kept, and the controller drives."""
+    corner, turn = (1.0, 0.0), math.radians(50.0)
+    end = (corner[0] + 2.0 * math.cos(turn), 2.0 * math.sin(turn))
+    p = pilot()
+    p.stops = [(corner[0], corner[1], 1.0, 0.0),
+               (end[0], end[1], math.cos(turn), math.sin(turn))]
+    target = [corner]
+
+    def point(x, y, theta):
+        c, s = math.cos(theta), math.sin(theta)
+        dx, dy = target[0][0] - x, target[0][1] - y
+        return SimpleNamespace(x_e=c * dx + s * dy, y_e=-s * dx + c * dy,
+                               theta_e=math.atan2(dy, dx) - theta)
+
+    t = _trusted(p, point)
+    assert p._last_corner == corner
+    p.reset(resume_pivot=resume_pivot)          # a cycle that commanded zero for a reason
+    target[0] = (corner[0] + 1.0 * math.cos(turn), 1.0 * math.sin(turn))   # the next leg
+    (v, omega), why = p.cycle(t, FRAME, gps_fix(0.4), True, None, heading(), point)
+    assert why == ''
+    if resume_pivot:
+        assert v == 0.0 and omega > 0.0         # in place, to the left
+    else:
+        assert v > 0.0                          # the controller takes the 50 deg

@@ -361,7 +361,11 @@ class Autopilot:
             self.pivot.interrupt()
         else:
             self.pivot.reset()
-        self._last_corner = None
+            # teleop may have driven elsewhere: no corner to turn at. After a fault the
+            # robot stands where it stopped, and the corner its target was at is kept: the
+            # target may leave it during the stop (the robot coasts past its end line),
+            # and the turn in place must still be armed then (PivotTurn.arm)
+            self._last_corner = None
         self.speed_cap = NO_CAP
 
     def controller_changed(self):
