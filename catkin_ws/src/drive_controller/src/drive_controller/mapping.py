@@ -32,7 +32,8 @@ def select_command(cmd, age_s, timeout_s, stopped, period_s, topic='cmd_vel'):
     the next tick, ``period_s`` later, so the command is stale when it WILL be older than
     ``timeout_s`` by then: ``age_s + period_s > timeout_s``. The output is thus zero at the
     last tick before the deadline, never after it (at most ``timeout_s`` after the last
-    command, not ``timeout_s + period_s``). ``topic`` names the source in the reasons.
+    command, not ``timeout_s + period_s``). A negative age (ROS time went back) is not
+    fresh either. ``topic`` names the source in the reasons.
     """
     if stopped:
         return None, 'stop_topic is true'
@@ -41,6 +42,10 @@ def select_command(cmd, age_s, timeout_s, stopped, period_s, topic='cmd_vel'):
     if not age_s + period_s <= timeout_s:       # also catches a NaN age
         return None, (f'{topic} would be older than {timeout_s:g} s before the next tick '
                       f'({period_s:g} s)')
+    if age_s < 0.0:
+        # received after now: ROS time went back (a sim restarted, a bag looped). Its
+        # sender may have died since; only a command received after the jump counts.
+        return None, (f'{topic} received {-age_s:.3g} s after now: ROS time went back')
     if not all(math.isfinite(c) for c in cmd):
         return None, f'non-finite {topic}'
     return cmd, ''

@@ -174,9 +174,10 @@ class DriveControllerNode:
         return reason, age
 
     def _on_timer(self, _event):
-        now = rospy.get_rostime()
         with self._lock:
-            reason, age = self._drive(now)
+            # the time under the lock: a command stored just before is never younger than
+            # now (a negative age means that ROS time went back, select_command)
+            reason, age = self._drive(rospy.get_rostime())
         if reason != self._last_reason and reason:
             rospy.loginfo('drive_controller: zero output: %s', reason)
             if TIMEOUT_REASON in reason:
