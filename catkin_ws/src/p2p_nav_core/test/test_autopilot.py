@@ -15,6 +15,7 @@ from p2p_nav_core.control.trajectory import PointTracker, TrackComplete
 from p2p_nav_core.estimation.estimator import PoseEstimator
 from p2p_nav_core.estimation.fix_gate import FixGate
 from p2p_nav_core.estimation.fix_policy import FixTypePolicy
+from p2p_nav_core.estimation.heading_bias import HeadingBiasEstimator
 from p2p_nav_core.geo.geodesy import Float32Utm, LocalFrame
 
 FRAME = LocalFrame(50.98, 3.78)
@@ -318,3 +319,31 @@ def test_a_stop_while_the_target_leaves_a_corner_still_turns_in_place(resume_piv
         assert v == 0.0 and omega > 0.0         # in place, to the left
     else:
         assert v > 0.0                          # the controller takes the 50 deg
+
+
+def test_a_gps_jump_the_filter_restarts_on_does_not_become_heading_bias():
+    """The heading bias learns from chords between fixes; a rejected fix ends them.
+
+    The robot drives east at 0.3 m/s, the IMU without bias. The GPS solution then jumps
+    25 cm north and stays there: the gate rejects two fixes, then the filter takes the
+    jump. A chord from a fix before the jump to one after it read the jump as a heading
+    error of up to 2.5 deg (and steered the robot off the line by it, decaying over the
+    estimator's 20 s); after the rejection the chords start again."""
+    gate = FixGate(18.42, 1.0, 3)
+    est = PoseEstimator('cv', [1e-4, 0.25, 1e-4, 0.25, 1.0, 1.0], gate, 0.05)
+    bias = HeadingBiasEstimator()
+    p = Autopilot(est, gate, make_controller('smc'), PivotTurn(), FixTypePolicy(),
+                  heading_bias=bias, period_s=0.05, fix_timeout_s=0.5, log=RecordingLog())
+    ahead = lambda *_: SimpleNamespace(x_e=1.0, y_e=0.0, theta_e=0.0)     # noqa: E731
+    reasons, worst_deg = [], 0.0
+    for k in range(800):                        # 40 s of 20 Hz cycles, fixes at 10 Hz
+        t = 0.05 * k
+        t_fix = 0.1 * (k // 2)
+        north = 0.25 if t_fix >= 20.0 else 0.0
+        cmd, why = p.cycle(t, FRAME, gps_fix(t_fix, 0.3 * t_fix, north), k % 2 == 0, None,
+                           heading(0.0, 0.0), ahead)
+        reasons.append(why)
+        if t >= 20.0:
+            worst_deg = max(worst_deg, abs(math.degrees(bias.bias_rad)))
+    assert gate.rejected_total >= 1 and set(reasons[-700:]) == {''}      # it drove on
+    assert bias.updates > 0 and worst_deg < 0.5

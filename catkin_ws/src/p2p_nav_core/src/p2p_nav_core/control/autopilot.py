@@ -195,7 +195,7 @@ class Autopilot:
         stamp_s = min(fix.stamp_s, fix.receipt_s)
         if stamp_s > now_s + self.period_s:
             if self.estimator.initialized:
-                self.estimator.reset()
+                self._reset_filter()
             return ZERO, (f'GPS fix stamped {stamp_s - now_s:.2f} s in the future: ROS time '
                           f'went back; filter reset, waiting for a new fix')
         # The command published now is held until the next cycle: stop when the fix will
@@ -207,7 +207,7 @@ class Autopilot:
             self.decision = self.fix_policy.update(now_s, 'none')
             self.policy_type = 'none'
             if self.estimator.initialized:
-                self.estimator.reset()
+                self._reset_filter()
                 problem += '; filter reset'
             return ZERO, problem
         converted = self._converted(frame, fix)
@@ -249,10 +249,12 @@ class Autopilot:
             self.log.info(f'odometry_source: filter initialised at x {pos[0]:.3f} y '
                           f'{pos[1]:.3f} theta {ang.angle:.3f}')
         elif result.verdict == 'reinit':
+            self._forget_chords()
             return ZERO, (f'GPS fixes inconsistent with the estimate for '
                           f'{self.gate.max_rejected_s:g} s (last d^2 {result.nis:.0f}); '
                           f'filter reset')
         elif result.verdict == 'reject':
+            self._forget_chords()
             self.log.warn_throttle(
                 'fix rejected', 2.0,
                 f'odometry_source: fix rejected: {math.sqrt(result.nis):.1f} sigma from the '
@@ -428,6 +430,8 @@ class Autopilot:
             return None
         result, failed = self._estimate(self.estimator.step, now_s, fix, fix_new, velocity,
                                         None)
+        if result is not None and result.verdict in ('reject', 'reinit'):
+            self._forget_chords()
         if result is not None and result.verdict == 'reinit':
             return 'GPS fixes inconsistent with the estimate; filter reset'
         return failed
@@ -439,8 +443,25 @@ class Autopilot:
         try:
             return fn(*args), None
         except (ValueError, np.linalg.LinAlgError) as e:
-            self.estimator.reset()
+            self._reset_filter()
             return None, f'estimation failed ({e}); filter reset'
+
+    def _reset_filter(self):
+        """Reset the filter, and with it the heading bias's fix history."""
+        self.estimator.reset()
+        self._forget_chords()
+
+    def _forget_chords(self):
+        """The gate rejected a fix, or the filter starts again: the heading bias forgets its
+        fixes and headings, keeping its estimate.
+
+        A chord from a fix before that moment to one after it would span what the gate saw:
+        a jump of the GPS solution, which the filter takes after a few rejections (a 25 cm
+        step across a line driven at 0.3 m/s read as 2.5 deg of bias, decaying over the
+        estimator's time constant; test_autopilot) or re-initialises on, or a gap without
+        fixes. What is lost is at most max_chord_s of chords."""
+        if self.heading_bias is not None:
+            self.heading_bias.reset_history()
 
     def _unbiased(self, now_s, yaw_rad):
         """The IMU heading less the bias estimated from the GPS course (heading_bias).
