@@ -39,6 +39,14 @@ def test_dac_fit_hand_worked():
     assert fit.to_dac(float('nan')) == (0, True)
 
 
+def test_a_zero_speed_is_dac_zero_whatever_the_offset():
+    # a fit with a positive offset (a motor that needs no counts to start, or a sign
+    # mistake in the config): 0 m/s held (not the stop latch) must not drive it at 10 counts
+    fit = DacFit(421.3, 10.0, 300)
+    assert fit.to_dac(0.0) == (0, True) and fit.to_dac(-0.0, allow_reverse=True) == (0, True)
+    assert fit.to_dac(0.01) == (14, True)          # 4.213 + 10 = 14.21: above 0, the fit
+
+
 def test_dac_inverse():
     fit = DacFit()
     assert fit.to_speed(0) == 0.0 and fit.to_speed(-5) == 0.0

@@ -100,9 +100,11 @@ class DacFit:
         """Wheel speed -> (dac_value 0..dac_max, forward: bool).
 
         As the authors did, speed <= 0 gives 0 unless ``allow_reverse``; then the magnitude
-        sets the value and ``forward`` the direction. Non-finite speed gives 0.
+        sets the value and ``forward`` the direction. Non-finite speed gives 0, and so does
+        a speed of exactly 0 whatever the offset (a positive one would drive the motor at
+        a held zero command).
         """
-        if not math.isfinite(speed_mps):
+        if not math.isfinite(speed_mps) or speed_mps == 0.0:
             return 0, True
         forward = speed_mps >= 0.0
         if not forward and not allow_reverse:
