@@ -88,6 +88,10 @@ def test_chunked_decoder_errors():
     assert not dec.done
     with pytest.raises(client.NtripError, match='chunk size'):
         client.ChunkedDecoder().feed(b'zz\r\n')
+    for size in (b'-1', b'0x3', b'1_0', b'+3', b''):       # int(., 16) takes all but the last
+        with pytest.raises(client.NtripError, match='chunk size'):
+            client.ChunkedDecoder().feed(size + b'\r\nABCDEFG\r\n')
+    assert client.ChunkedDecoder().feed(b'1F;ext=1\r\n' + b'x' * 31) == b'x' * 31
     with pytest.raises(client.NtripError, match='no CRLF'):
         client.ChunkedDecoder().feed(b'2\r\nabXY')
 

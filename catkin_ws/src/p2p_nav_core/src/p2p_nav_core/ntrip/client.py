@@ -37,6 +37,8 @@ from p2p_nav_core.nmea import write as nmea
 USER_AGENT = 'NTRIP p2p_nav/0.1'
 MAX_HEAD_BYTES = 8192     # a response head longer than this is not a caster's
 
+_HEX_DIGITS = b'0123456789abcdefABCDEF'
+
 
 class NtripError(Exception):
     """The caster refused the request, or its answer is not NTRIP."""
@@ -129,10 +131,11 @@ class ChunkedDecoder:
                     raise NtripError('chunked body: size line too long')
                 break
             line = bytes(buf[:end]).split(b';', 1)[0].strip()
-            try:
-                size = int(line, 16)
-            except ValueError:
-                raise NtripError(f'chunked body: bad chunk size {line[:16]!r}') from None
+            # hex digits only (RFC 9112's chunk-size): int() would also take '-1', '0x3'
+            # and '1_0'
+            if not line or line.strip(_HEX_DIGITS):
+                raise NtripError(f'chunked body: bad chunk size {line[:16]!r}')
+            size = int(line, 16)
             del buf[:end + 2]
             if size == 0:
                 self.done = True
