@@ -17,8 +17,10 @@ One :meth:`Autopilot.cycle`, in order (the node's docstring says why each stop):
   course; without it the fix and the velocity are still fused, at their stamps;
 * the estimator's step (fusion at the stamps, the fix gate), then ``on_estimate()``;
 * the checks that stop it: no consistent fix for ``fix_timeout_s``, not yet trusted,
-  ``stopped`` (stop_topic, teleop), the track complete, the fix-type policy (updated before
-  them, so that its hold runs while the robot is held);
+  ``stopped`` (stop_topic, teleop), the track complete, the fix-type policy (updated once
+  the filter is trusted, before the ``stopped`` and complete checks, so that its hold runs
+  while stop_topic or teleop hold the robot; after a filter restart it starts when the
+  filter is trusted again);
 * eq. 1's errors (``point(x, y, theta)``, point_creator's ``GetPoint``), the target they
   point at, the turn in place at a corner, the path preview of the robot's leg, the
   controller, and the speed caps (fix type, bend ahead, approach to a stop).
