@@ -19,7 +19,8 @@ reach_rs_driver:
   epe_quality4: 0.02         # ... quality 4, RTK fixed [m]
   epe_quality5: 4.0          # ... quality 5, RTK float [m]
   epe_quality9: 3.0          # ... quality 9, WAAS [m]; covariance = (HDOP * epe)^2
-  read_timeout_s: 1.0        # a link silent this long is re-opened [s]
+  read_timeout_s: 1.0        # a link silent this long is re-opened [s]; at least twice the
+                             # receiver's output period (a receiver set to 1 Hz needs 2.0)
   reconnect_max_backoff_s: 2.0   # longest wait between reconnection attempts [s]
   time_ref_source: gps       # source field of time_reference [-]
   stamp_source: receipt      # header.stamp of fix and vel: receipt (arrival) | gnss (the sentence's UTC time; needs a GNSS-synced clock) [-]
