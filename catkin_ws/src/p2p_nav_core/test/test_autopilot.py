@@ -347,3 +347,31 @@ def test_a_gps_jump_the_filter_restarts_on_does_not_become_heading_bias():
             worst_deg = max(worst_deg, abs(math.degrees(bias.bias_rad)))
     assert gate.rejected_total >= 1 and set(reasons[-700:]) == {''}      # it drove on
     assert bias.updates > 0 and worst_deg < 0.5
+
+
+def test_a_closed_track_does_not_start_at_the_end_speed():
+    """A closed track ends at its first point: a target there is the start while the robot
+    is on the path's first half, and the approach cap (the end stop's) stays off; near the
+    end the same point is the end again."""
+    side = [(1.0 + 0.05 * i, 0.0) for i in range(80)] + [(5.0, 0.05 * i) for i in range(80)]
+    side += [(5.0 - 0.05 * i, 4.0) for i in range(80)]
+    side += [(1.0, 4.0 - 0.05 * i) for i in range(81)]
+    corners = [(5.0, 0.0), (5.0, 4.0), (1.0, 4.0)]
+    p = pilot()
+    p.path = PathTracker(side, stops_xy=corners + [side[-1]])
+    p.stops = [(5.0, 0.0, 1.0, 0.0), (5.0, 4.0, 0.0, 1.0), (1.0, 4.0, -1.0, 0.0),
+               (1.0, 0.0, 0.0, -1.0)]
+    assert side[-1] == pytest.approx(side[0])
+
+    def to_start(x, y, theta):                  # the target: the track's first point
+        return SimpleNamespace(x_e=1.0 - x, y_e=-y, theta_e=-theta)
+
+    t = _trusted(p, to_start)
+    (v, _), why = p.cycle(t, FRAME, gps_fix(0.4), True, None, heading(), to_start)
+    assert why == '' and v > 0.3 and p.speed_cap[2] != 'end'
+    assert p._stop_ahead() is None
+    # on the last leg (station 15.5 of 16 m): the same point is the end stop
+    p.path.reset()
+    p.path.preview(1.0, 0.5, -math.pi / 2, floor_m=12.0)
+    assert p.path.station_m == pytest.approx(15.5)
+    assert p._stop_ahead() == (1.0, 0.0, 0.0, -1.0, True)

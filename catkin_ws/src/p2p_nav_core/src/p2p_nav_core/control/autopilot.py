@@ -495,8 +495,27 @@ class Autopilot:
             return None
         for i, (sx, sy, dx, dy) in enumerate(stops):
             if math.hypot(target[0] - sx, target[1] - sy) < 1e-3:
-                return sx, sy, dx, dy, i == len(stops) - 1
+                last = i == len(stops) - 1
+                if last and self._the_start_of_a_loop(sx, sy):
+                    continue
+                return sx, sy, dx, dy, last
         return None
+
+    def _the_start_of_a_loop(self, x_m, y_m):
+        """Whether the track's last point (m), the target, is the start of a closed track.
+
+        A closed track ends where it starts: a target at its first point matches the last
+        stop, and the approach cap would hold the robot at the end speed from the start.
+        It is the start while the robot is on the first half of the path (the target's
+        station searched ahead of the robot, as :meth:`PathTracker.leg_for` does)."""
+        path = self.path
+        if path is None:
+            return False
+        x0, y0 = path.polyline.points[0]
+        if math.hypot(x_m - x0, y_m - y0) >= 1e-3:
+            return False
+        from_m = None if path.station_m is None else path.station_m - path.behind_m
+        return path.station_of(x_m, y_m, from_m=from_m) < 0.5 * path.length_m
 
     def _cap(self, cmd):
         """The command under the speed caps: fix type, the curvature ahead, the approach.
