@@ -350,28 +350,36 @@ def test_a_gps_jump_the_filter_restarts_on_does_not_become_heading_bias():
 
 
 def test_a_closed_track_does_not_start_at_the_end_speed():
-    """A closed track ends at its first point: a target there is the start while the robot
-    is on the path's first half, and the approach cap (the end stop's) stays off; near the
-    end the same point is the end again."""
+    """A closed track ends at its first point: a target there is the start until the
+    target has once been elsewhere, and the approach cap (the end stop's) stays off; after
+    that the same point is the end, also after a stop (reset), until new stops come."""
     side = [(1.0 + 0.05 * i, 0.0) for i in range(80)] + [(5.0, 0.05 * i) for i in range(80)]
     side += [(5.0 - 0.05 * i, 4.0) for i in range(80)]
     side += [(1.0, 4.0 - 0.05 * i) for i in range(81)]
     corners = [(5.0, 0.0), (5.0, 4.0), (1.0, 4.0)]
+    stops = [(5.0, 0.0, 1.0, 0.0), (5.0, 4.0, 0.0, 1.0), (1.0, 4.0, -1.0, 0.0),
+             (1.0, 0.0, 0.0, -1.0)]
     p = pilot()
     p.path = PathTracker(side, stops_xy=corners + [side[-1]])
-    p.stops = [(5.0, 0.0, 1.0, 0.0), (5.0, 4.0, 0.0, 1.0), (1.0, 4.0, -1.0, 0.0),
-               (1.0, 0.0, 0.0, -1.0)]
+    p.stops = stops
     assert side[-1] == pytest.approx(side[0])
+    target = [(1.0, 0.0)]
 
-    def to_start(x, y, theta):                  # the target: the track's first point
-        return SimpleNamespace(x_e=1.0 - x, y_e=-y, theta_e=-theta)
+    def point(x, y, theta):
+        c, s = math.cos(theta), math.sin(theta)
+        dx, dy = target[0][0] - x, target[0][1] - y
+        return SimpleNamespace(x_e=c * dx + s * dy, y_e=-s * dx + c * dy,
+                               theta_e=math.atan2(dy, dx) - theta)
 
-    t = _trusted(p, to_start)
-    (v, _), why = p.cycle(t, FRAME, gps_fix(0.4), True, None, heading(), to_start)
-    assert why == '' and v > 0.3 and p.speed_cap[2] != 'end'
-    assert p._stop_ahead() is None
-    # on the last leg (station 15.5 of 16 m): the same point is the end stop
-    p.path.reset()
-    p.path.preview(1.0, 0.5, -math.pi / 2, floor_m=12.0)
-    assert p.path.station_m == pytest.approx(15.5)
+    t = _trusted(p, point)                      # the target: the track's first point
+    (v, _), why = p.cycle(t, FRAME, gps_fix(0.4), True, None, heading(), point)
+    assert why == '' and v > 0.3 and p.speed_cap[2] != 'end' and p._stop_ahead() is None
+    target[0] = (2.0, 0.0)                      # on along the track
+    p.cycle(t + 0.05, FRAME, gps_fix(0.4), False, None, heading(), point)
+    p.reset()                                   # a stop on the way: the lap goes on
+    target[0] = (1.0, 0.0)                      # the first point again: now the end
+    (v, _), why = p.cycle(t + 0.1, FRAME, gps_fix(0.5), True, None, heading(), point)
     assert p._stop_ahead() == (1.0, 0.0, 0.0, -1.0, True)
+    assert p.speed_cap[2] == 'end' and v <= p.speed_cap[0]
+    p.stops = list(stops)                       # a new track: its start again
+    assert p._stop_ahead() is None

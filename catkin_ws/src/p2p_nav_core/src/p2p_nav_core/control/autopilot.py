@@ -163,6 +163,7 @@ class Autopilot:
         self.lock = lock if lock is not None else threading.Lock()
         self.path = None            # PathTracker of reference_path, or None
         self.stops = None           # [(x, y, dir x, dir y)] of the stops, or None
+        # (and _left_start: the target was once off the track's first point, the setter)
         self.decision = None        # the fix-type policy's last Decision
         self.policy_type = None     # the fix type it acted on in the last cycle
         self.speed_cap = NO_CAP     # the last cycle's cap (m/s), why, what
@@ -294,6 +295,8 @@ class Autopilot:
         c, s = math.cos(theta), math.sin(theta)
         e = paper_axes(err) if self.authors_axes else err
         self.target = (x + c * e.x_e - s * e.y_e, y + s * e.x_e + c * e.y_e)
+        if not self._left_start and not self._at_first_point(*self.target):
+            self._left_start = True
         # the target just left a corner (point_creator's stop): turn in place down to the
         # exit threshold, also for a corner below pivot_enter_rad (PivotTurn.arm)
         stop = self._stop_ahead()
@@ -496,26 +499,34 @@ class Autopilot:
         for i, (sx, sy, dx, dy) in enumerate(stops):
             if math.hypot(target[0] - sx, target[1] - sy) < 1e-3:
                 last = i == len(stops) - 1
-                if last and self._the_start_of_a_loop(sx, sy):
-                    continue
+                if last and not self._left_start and self._at_first_point(sx, sy):
+                    continue        # a closed track's start, not yet its end
                 return sx, sy, dx, dy, last
         return None
 
-    def _the_start_of_a_loop(self, x_m, y_m):
-        """Whether the track's last point (m), the target, is the start of a closed track.
+    @property
+    def stops(self):
+        """point_creator's stops [(x, y, direction x, y)], or None; a new set starts the
+        lap afresh (a closed track's first point is its start again, :meth:`_stop_ahead`)."""
+        return self._stops
+
+    @stops.setter
+    def stops(self, stops):
+        self._stops = stops
+        self._left_start = False
+
+    def _at_first_point(self, x_m, y_m):
+        """Whether (m) is the path's first point (within 1 mm); False without a path.
 
         A closed track ends where it starts: a target at its first point matches the last
         stop, and the approach cap would hold the robot at the end speed from the start.
-        It is the start while the robot is on the first half of the path (the target's
-        station searched ahead of the robot, as :meth:`PathTracker.leg_for` does)."""
+        It is the start until the target has once been elsewhere; a stop (reset) does not
+        change that, a new set of stops does."""
         path = self.path
         if path is None:
             return False
         x0, y0 = path.polyline.points[0]
-        if math.hypot(x_m - x0, y_m - y0) >= 1e-3:
-            return False
-        from_m = None if path.station_m is None else path.station_m - path.behind_m
-        return path.station_of(x_m, y_m, from_m=from_m) < 0.5 * path.length_m
+        return math.hypot(x_m - x0, y_m - y0) < 1e-3
 
     def _cap(self, cmd):
         """The command under the speed caps: fix type, the curvature ahead, the approach.
