@@ -59,7 +59,7 @@ def test_select_command():
     assert 'older' in select_command((0.5, 0.1), 0.6, 0.5, False, P)[1]
     # received after now: ROS time went back (a restarted sim), its sender may be dead
     cmd, why = select_command((0.5, 0.1), -30.0, 0.5, False, P)
-    assert cmd is None and why == 'cmd_vel received 30 s after now: ROS time went back'
+    assert cmd is None and why == 'cmd_vel received after now: ROS time went back'
     assert select_command((0.5, 0.1), 0.0, 0.5, False, P) == ((0.5, 0.1), '')
 
 
