@@ -139,6 +139,20 @@ def test_a_callback_that_raises_does_not_end_the_caster_thread(rig):
     assert 'test_link.py:' in lost[0]            # where it was raised
 
 
+def test_a_callback_that_always_raises_backs_off(rig):
+    """A callback that raises on every chunk ends every connection: the waits between them
+    grow to the cap (0.5 s here) instead of starting short again at each connection, as
+    after a good one, which would hammer the caster."""
+    caster, receiver, link, output, frames, events = rig(2)
+
+    def broken(fs):
+        raise ValueError('always')
+    link.on_frames = broken
+    wait_for(lambda: sum('internal error' in t for t in events.texts('lost')) >= 3,
+             'three connections ended by the callback')
+    assert link.is_alive() and max(link.delays) == 0.5 and not frames
+
+
 def test_silent_caster_is_reconnected(rig):
     # wait_for_gga and a link that sends none: the caster accepts and stays silent
     caster, _, link, _, frames, events = rig(1)
