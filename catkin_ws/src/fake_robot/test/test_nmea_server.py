@@ -93,11 +93,12 @@ def test_live_clients_sees_a_closed_client_above_fd_setsize():
     want = 1200
     if hard != resource.RLIM_INFINITY and hard < want:
         pytest.skip(f'RLIMIT_NOFILE hard limit {hard} < {want}: no descriptor above 1024')
-    resource.setrlimit(resource.RLIMIT_NOFILE, (max(soft, want), hard))
+    if soft != resource.RLIM_INFINITY and soft < want:
+        resource.setrlimit(resource.RLIMIT_NOFILE, (want, hard))
     fillers = []
     server = None
     try:
-        while len(fillers) < 1100:
+        while not fillers or fillers[-1] < 1100:     # whatever this process has open
             fillers.append(os.open(os.devnull, os.O_RDONLY))
         server = NmeaServer('127.0.0.1', 0)
         a, b = _client(server.port), _client(server.port)

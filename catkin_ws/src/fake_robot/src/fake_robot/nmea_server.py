@@ -116,8 +116,8 @@ class NmeaServer:
         looks: a socket that polls readable or hung up and reads end-of-file (peeking,
         without taking data a client may have sent, e.g. corrections) or fails has gone. A
         client that sent data and then closed reads as alive until the next send fails.
-        ``poll``, not ``select``: select refuses descriptors above FD_SETSIZE (1024), which
-        a process with many files or sockets open hands out."""
+        ``poll``, not ``select``: select refuses descriptors of FD_SETSIZE (1024) and above,
+        which a process with many files or sockets open hands out."""
         with self._lock:
             clients = list(self._clients)
         if not clients:
@@ -133,6 +133,8 @@ class NmeaServer:
         gone = [c for c in clients if c.fileno() < 0]
         for fd, _ in poller.poll(0):
             c = by_fd[fd]
+            if c in gone:                       # closed since it was registered
+                continue
             try:
                 if c.recv(1, socket.MSG_PEEK | socket.MSG_DONTWAIT) == b'':
                     gone.append(c)
