@@ -312,6 +312,7 @@ def test_a_stop_while_the_target_leaves_a_corner_still_turns_in_place(resume_piv
     t = _trusted(p, point)
     assert p._last_corner == corner
     p.reset(resume_pivot=resume_pivot)          # a cycle that commanded zero for a reason
+    assert (p._last_corner == corner) == resume_pivot
     target[0] = (corner[0] + 1.0 * math.cos(turn), 1.0 * math.sin(turn))   # the next leg
     (v, omega), why = p.cycle(t, FRAME, gps_fix(0.4), True, None, heading(), point)
     assert why == ''
@@ -352,7 +353,7 @@ def test_a_gps_jump_the_filter_restarts_on_does_not_become_heading_bias():
 def test_a_closed_track_does_not_start_at_the_end_speed():
     """A closed track ends at its first point: a target there is the start until the
     target has once been elsewhere, and the approach cap (the end stop's) stays off; after
-    that the same point is the end, also after a stop (reset), until new stops come."""
+    that the same point is the end, also after a stop (reset) and new stops (a nudge)."""
     side = [(1.0 + 0.05 * i, 0.0) for i in range(80)] + [(5.0, 0.05 * i) for i in range(80)]
     side += [(5.0 - 0.05 * i, 4.0) for i in range(80)]
     side += [(1.0, 4.0 - 0.05 * i) for i in range(81)]
@@ -381,5 +382,5 @@ def test_a_closed_track_does_not_start_at_the_end_speed():
     (v, _), why = p.cycle(t + 0.1, FRAME, gps_fix(0.5), True, None, heading(), point)
     assert p._stop_ahead() == (1.0, 0.0, 0.0, -1.0, True)
     assert p.speed_cap[2] == 'end' and v <= p.speed_cap[0]
-    p.stops = list(stops)                       # a new track: its start again
-    assert p._stop_ahead() is None
+    p.stops = list(stops)                       # republished (a nudge): still the end
+    assert p._stop_ahead() == (1.0, 0.0, 0.0, -1.0, True)

@@ -163,7 +163,7 @@ class Autopilot:
         self.lock = lock if lock is not None else threading.Lock()
         self.path = None            # PathTracker of reference_path, or None
         self.stops = None           # [(x, y, dir x, dir y)] of the stops, or None
-        # (and _left_start: the target was once off the track's first point, the setter)
+        self._left_start = False    # the target was once off the track's first point
         self.decision = None        # the fix-type policy's last Decision
         self.policy_type = None     # the fix type it acted on in the last cycle
         self.speed_cap = NO_CAP     # the last cycle's cap (m/s), why, what
@@ -504,24 +504,15 @@ class Autopilot:
                 return sx, sy, dx, dy, last
         return None
 
-    @property
-    def stops(self):
-        """point_creator's stops [(x, y, direction x, y)], or None; a new set starts the
-        lap afresh (a closed track's first point is its start again, :meth:`_stop_ahead`)."""
-        return self._stops
-
-    @stops.setter
-    def stops(self, stops):
-        self._stops = stops
-        self._left_start = False
-
     def _at_first_point(self, x_m, y_m):
         """Whether (m) is the path's first point (within 1 mm); False without a path.
 
         A closed track ends where it starts: a target at its first point matches the last
         stop, and the approach cap would hold the robot at the end speed from the start.
         It is the start until the target has once been elsewhere; a stop (reset) does not
-        change that, a new set of stops does."""
+        change that, nor do new stops (point_creator republishes them when the track is
+        nudged sideways, which must not drop the end's cap on the last leg): a new track
+        without a new odometry_source starts capped, as before."""
         path = self.path
         if path is None:
             return False
