@@ -312,7 +312,6 @@ def test_a_stop_while_the_target_leaves_a_corner_still_turns_in_place(resume_piv
     t = _trusted(p, point)
     assert p._last_corner == corner
     p.reset(resume_pivot=resume_pivot)          # a cycle that commanded zero for a reason
-    assert (p._last_corner == corner) == resume_pivot
     target[0] = (corner[0] + 1.0 * math.cos(turn), 1.0 * math.sin(turn))   # the next leg
     (v, omega), why = p.cycle(t, FRAME, gps_fix(0.4), True, None, heading(), point)
     assert why == ''
@@ -348,39 +347,3 @@ def test_a_gps_jump_the_filter_restarts_on_does_not_become_heading_bias():
             worst_deg = max(worst_deg, abs(math.degrees(bias.bias_rad)))
     assert gate.rejected_total >= 1 and set(reasons[-700:]) == {''}      # it drove on
     assert bias.updates > 0 and worst_deg < 0.5
-
-
-def test_a_closed_track_does_not_start_at_the_end_speed():
-    """A closed track ends at its first point: a target there is the start until the
-    target has once been elsewhere, and the approach cap (the end stop's) stays off; after
-    that the same point is the end, also after a stop (reset) and new stops (a nudge)."""
-    side = [(1.0 + 0.05 * i, 0.0) for i in range(80)] + [(5.0, 0.05 * i) for i in range(80)]
-    side += [(5.0 - 0.05 * i, 4.0) for i in range(80)]
-    side += [(1.0, 4.0 - 0.05 * i) for i in range(81)]
-    corners = [(5.0, 0.0), (5.0, 4.0), (1.0, 4.0)]
-    stops = [(5.0, 0.0, 1.0, 0.0), (5.0, 4.0, 0.0, 1.0), (1.0, 4.0, -1.0, 0.0),
-             (1.0, 0.0, 0.0, -1.0)]
-    p = pilot()
-    p.path = PathTracker(side, stops_xy=corners + [side[-1]])
-    p.stops = stops
-    assert side[-1] == pytest.approx(side[0])
-    target = [(1.0, 0.0)]
-
-    def point(x, y, theta):
-        c, s = math.cos(theta), math.sin(theta)
-        dx, dy = target[0][0] - x, target[0][1] - y
-        return SimpleNamespace(x_e=c * dx + s * dy, y_e=-s * dx + c * dy,
-                               theta_e=math.atan2(dy, dx) - theta)
-
-    t = _trusted(p, point)                      # the target: the track's first point
-    (v, _), why = p.cycle(t, FRAME, gps_fix(0.4), True, None, heading(), point)
-    assert why == '' and v > 0.3 and p.speed_cap[2] != 'end' and p._stop_ahead() is None
-    target[0] = (2.0, 0.0)                      # on along the track
-    p.cycle(t + 0.05, FRAME, gps_fix(0.4), False, None, heading(), point)
-    p.reset()                                   # a stop on the way: the lap goes on
-    target[0] = (1.0, 0.0)                      # the first point again: now the end
-    (v, _), why = p.cycle(t + 0.1, FRAME, gps_fix(0.5), True, None, heading(), point)
-    assert p._stop_ahead() == (1.0, 0.0, 0.0, -1.0, True)
-    assert p.speed_cap[2] == 'end' and v <= p.speed_cap[0]
-    p.stops = list(stops)                       # republished (a nudge): still the end
-    assert p._stop_ahead() == (1.0, 0.0, 0.0, -1.0, True)

@@ -163,7 +163,6 @@ class Autopilot:
         self.lock = lock if lock is not None else threading.Lock()
         self.path = None            # PathTracker of reference_path, or None
         self.stops = None           # [(x, y, dir x, dir y)] of the stops, or None
-        self._left_start = False    # the target was once off the track's first point
         self.decision = None        # the fix-type policy's last Decision
         self.policy_type = None     # the fix type it acted on in the last cycle
         self.speed_cap = NO_CAP     # the last cycle's cap (m/s), why, what
@@ -295,8 +294,6 @@ class Autopilot:
         c, s = math.cos(theta), math.sin(theta)
         e = paper_axes(err) if self.authors_axes else err
         self.target = (x + c * e.x_e - s * e.y_e, y + s * e.x_e + c * e.y_e)
-        if not self._left_start and not self._at_first_point(*self.target):
-            self._left_start = True
         # the target just left a corner (point_creator's stop): turn in place down to the
         # exit threshold, also for a corner below pivot_enter_rad (PivotTurn.arm)
         stop = self._stop_ahead()
@@ -498,26 +495,8 @@ class Autopilot:
             return None
         for i, (sx, sy, dx, dy) in enumerate(stops):
             if math.hypot(target[0] - sx, target[1] - sy) < 1e-3:
-                last = i == len(stops) - 1
-                if last and not self._left_start and self._at_first_point(sx, sy):
-                    continue        # a closed track's start, not yet its end
-                return sx, sy, dx, dy, last
+                return sx, sy, dx, dy, i == len(stops) - 1
         return None
-
-    def _at_first_point(self, x_m, y_m):
-        """Whether (m) is the path's first point (within 1 mm); False without a path.
-
-        A closed track ends where it starts: a target at its first point matches the last
-        stop, and the approach cap would hold the robot at the end speed from the start.
-        It is the start until the target has once been elsewhere; a stop (reset) does not
-        change that, nor do new stops (point_creator republishes them when the track is
-        nudged sideways, which must not drop the end's cap on the last leg): a new track
-        without a new odometry_source starts capped, as before."""
-        path = self.path
-        if path is None:
-            return False
-        x0, y0 = path.polyline.points[0]
-        return math.hypot(x_m - x0, y_m - y0) < 1e-3
 
     def _cap(self, cmd):
         """The command under the speed caps: fix type, the curvature ahead, the approach.
