@@ -312,6 +312,7 @@ def test_a_stop_while_the_target_leaves_a_corner_still_turns_in_place(resume_piv
     t = _trusted(p, point)
     assert p._last_corner == corner
     p.reset(resume_pivot=resume_pivot)          # a cycle that commanded zero for a reason
+    assert (p._last_corner == corner) == resume_pivot
     target[0] = (corner[0] + 1.0 * math.cos(turn), 1.0 * math.sin(turn))   # the next leg
     (v, omega), why = p.cycle(t, FRAME, gps_fix(0.4), True, None, heading(), point)
     assert why == ''

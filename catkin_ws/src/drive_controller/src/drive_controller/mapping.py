@@ -45,7 +45,7 @@ def select_command(cmd, age_s, timeout_s, stopped, period_s, topic='cmd_vel'):
     if age_s < 0.0:
         # received after now: ROS time went back (a sim restarted, a bag looped). Its
         # sender may have died since; only a command received after the jump counts
-        # (the node forgets this one, or it would drive again once the clock passed it).
+        # (the node ages this one out, or it would drive again once the clock passed it).
         return None, f'{topic} received after now: ROS time went back'
     if not all(math.isfinite(c) for c in cmd):
         return None, f'non-finite {topic}'

@@ -161,12 +161,13 @@ class DriveControllerNode:
         cmd, reason = select_command(latest, age, self.cfg.cmd_timeout_s,
                                      self._stopped or self._closing, self.period_s, topic)
         if age < 0.0:
-            # ROS time went back past its receipt: forget it, so that it cannot drive again
-            # once the clock has caught up with its stamp (its sender may be dead)
+            # ROS time went back past its receipt: from now on as old as can be (a timeout,
+            # as diagnostics show it), so that it cannot drive again once the clock has
+            # caught up with its stamp (its sender may be dead)
             if topic == 'cmd_vel':
-                self._cmd = self._cmd_stamp = None
+                self._cmd_stamp = None
             else:
-                self._teleop = self._teleop_stamp = None
+                self._teleop_stamp = None
         if cmd is None:
             self._publish(ZERO)
         else:

@@ -5,8 +5,9 @@ stream (:mod:`p2p_nav_core.ntrip.client`), frames the RTCM 3
 (:mod:`p2p_nav_core.ntrip.rtcm`) and hands every chunk's frames to ``on_frames``. It sends
 the latest GGA it is given (``gga_source()`` returns ``(sequence, sentence)`` or None) once
 after each connection and again whenever the sequence changes. Any failure (refused,
-closed, silent for ``read_timeout_s``, a refusal of the caster, an exception out of
-``on_frames``) closes the socket and it reconnects after the back-off
+closed, silent for ``read_timeout_s``, a refusal of the caster, an exception out of a
+callback during the session: ``on_frames``, ``gga_source``, the 'connected' event) closes
+the socket and it reconnects after the back-off
 (:class:`p2p_nav_core.backoff.Backoff`, reset once a connection delivered a valid frame).
 
 :class:`OutputLink` writes the frames to the receiver: a TCP client or a serial port. Its
@@ -145,7 +146,7 @@ class CasterLink(_Thread):
                 reason, kind = str(e), 'refused'
             except OSError as e:
                 reason, kind = f'connection lost: {e}', 'lost'
-            except Exception as e:      # noqa: BLE001 -- on_frames' bug must not end the thread
+            except Exception as e:      # noqa: BLE001 -- a callback's bug must not end the thread
                 reason, kind = f'internal error: {_where(e)}', 'lost'
             finally:
                 _close(sock)
