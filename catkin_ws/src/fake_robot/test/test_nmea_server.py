@@ -24,6 +24,14 @@ def _wait_clients(server, n, timeout_s=2.0):
     assert server.n_clients == n
 
 
+def _wait_live(server, n, timeout_s=2.0):
+    """Until live_clients() is ``n`` (a closed client is seen once its FIN arrived)."""
+    deadline = time.monotonic() + timeout_s
+    while server.live_clients() != n and time.monotonic() < deadline:
+        time.sleep(0.01)
+    assert server.live_clients() == n
+
+
 def test_broadcast_suspend_resume_same_port():
     server = NmeaServer('127.0.0.1', 0)
     try:
@@ -71,10 +79,7 @@ def test_live_clients_drops_a_client_that_closed_without_a_send():
         assert server.live_clients() == 2
         b.sendall(b'\xd3\x00\x00')                      # an RTCM-ish frame to the receiver
         a.close()
-        deadline = time.monotonic() + 2.0
-        while server.live_clients() != 1 and time.monotonic() < deadline:
-            time.sleep(0.01)
-        assert server.live_clients() == 1
+        _wait_live(server, 1)
         assert server.n_clients == 1 and server.dropped == 1
         assert server.broadcast(b'$GNTXT*00\r\n') == 1
         assert b.recv(100) == b'$GNTXT*00\r\n'
@@ -106,10 +111,7 @@ def test_live_clients_sees_a_closed_client_above_fd_setsize():
         assert min(c.fileno() for c in server._clients) > 1024
         assert server.live_clients() == 2
         a.close()
-        deadline = time.monotonic() + 2.0
-        while server.live_clients() != 1 and time.monotonic() < deadline:
-            time.sleep(0.01)
-        assert server.live_clients() == 1
+        _wait_live(server, 1)
         assert server.n_clients == 1 and server.dropped == 1
         b.close()
     finally:
