@@ -1,5 +1,6 @@
 """fake_robot's NMEA TCP server (ROS-free): broadcast, and suspend/resume as a receiver
 whose server dies and comes back on the same port (the sim's `disconnect` fault)."""
+import gc
 import os
 import resource
 import socket
@@ -102,6 +103,8 @@ def test_live_clients_sees_a_closed_client_above_fd_setsize():
         resource.setrlimit(resource.RLIMIT_NOFILE, (want, hard))
     fillers = []
     server = None
+    gc.collect()            # no socket of an earlier test freed later, reusing a low fd
+    gc.disable()
     try:
         while not fillers or fillers[-1] < 1100:     # whatever this process has open
             fillers.append(os.open(os.devnull, os.O_RDONLY))
@@ -119,6 +122,7 @@ def test_live_clients_sees_a_closed_client_above_fd_setsize():
             server.close()
         for fd in fillers:
             os.close(fd)
+        gc.enable()
         resource.setrlimit(resource.RLIMIT_NOFILE, (soft, hard))
 
 

@@ -48,7 +48,8 @@ def rig(request):
     started = []
 
     def make(version, mount='MOUNT', user='rover', password='secret', wait_for_gga=True,
-             caster_kwargs=None):
+             caster_kwargs=None, wrap=None):
+        # wrap(forward): the link's on_frames instead of forward, set before the start
         caster = FakeCaster('MOUNT', 'rover', 'secret', rate_hz=10.0, wait_for_gga=wait_for_gga,
                             **(caster_kwargs or {})).start()
         receiver = FakeReceiver().start()
@@ -66,7 +67,7 @@ def rig(request):
             frames_out.extend(fs)
             for f in fs:
                 output.write(f.raw)
-        link.on_frames = forward
+        link.on_frames = forward if wrap is None else wrap(forward)
         output.start()
         wait_for(lambda: output.connected, 'the output connection')
         link.start()
@@ -122,15 +123,16 @@ def test_a_callback_that_raises_does_not_end_the_caster_thread(rig):
     """An exception out of on_frames (a bug: the node's log call once raised on an empty
     frame's missing number) ends that connection with the reason, not the thread: the link
     connects again after the back-off and the frames flow."""
-    caster, receiver, link, output, frames, events = rig(2)
-    forward, calls = link.on_frames, []
+    calls = []
 
-    def buggy(fs):
-        calls.append(len(fs))
-        if len(calls) == 1:
-            raise TypeError('%d format: a real number is required, not NoneType')
-        forward(fs)
-    link.on_frames = buggy
+    def buggy(forward):
+        def on_frames(fs):
+            calls.append(len(fs))
+            if len(calls) == 1:
+                raise TypeError('%d format: a real number is required, not NoneType')
+            forward(fs)
+        return on_frames
+    caster, receiver, link, output, frames, events = rig(2, wrap=buggy)
     wait_for(lambda: len(frames) >= 5, '5 frames after the failed callback')
     assert link.is_alive() and link.connections == 2
     lost = [t for t in events.texts('lost') if 'internal error' in t]
@@ -143,11 +145,11 @@ def test_a_callback_that_always_raises_backs_off(rig):
     """A callback that raises on every chunk ends every connection: the waits between them
     grow to the cap (0.5 s here) instead of starting short again at each connection, as
     after a good one, which would hammer the caster."""
-    caster, receiver, link, output, frames, events = rig(2)
-
-    def broken(fs):
-        raise ValueError('always')
-    link.on_frames = broken
+    def broken(_forward):
+        def on_frames(fs):
+            raise ValueError('always')
+        return on_frames
+    caster, receiver, link, output, frames, events = rig(2, wrap=broken)
     wait_for(lambda: sum('internal error' in t for t in events.texts('lost')) >= 3,
              'three connections ended by the callback')
     assert link.is_alive() and max(link.delays) == 0.5 and not frames

@@ -11,7 +11,9 @@ else cmd_vel, the autopilot's. The lock's change and a zero teleop command act a
 Safety: stop_topic true latches zero until false (published at once); a non-finite command
 gives zero at once; no cmd_vel gives zero at the last tick before the command is
 ~cmd_timeout_s old (stale when age + 1/~rate_hz > ~cmd_timeout_s, since a published value
-is held until the next tick); the shutdown's zero is latched for good.
+is held until the next tick); a command received after now (ROS time went back: a sim
+restarted, a bag looped) gives zero and counts as timed out until a new one comes; the
+shutdown's zero is latched for good.
 """
 import dataclasses
 import math

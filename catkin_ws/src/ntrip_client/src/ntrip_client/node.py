@@ -172,7 +172,7 @@ class NtripClient:
         stat.add('bytes received', c.bytes_received)
         stat.add('frames', c.framer.frames)
         for number, n in by_type:
-            stat.add(f'frames {number}', n)
+            stat.add(f'frames {"empty" if number is None else number}', n)
         stat.add('bad CRCs', c.framer.bad_crc)
         stat.add('skipped bytes', c.framer.skipped_bytes)
         stat.add('age of the last frame (s)', f'{age:.2f}')
