@@ -123,18 +123,16 @@ class NmeaServer:
         if not clients:
             return 0
         poller = select.poll()
-        by_fd = {}
+        by_fd, gone = {}, []
         for c in clients:
             fd = c.fileno()
-            if fd < 0:                          # closed meanwhile (a suspend): counts as gone
+            if fd < 0:                          # closed meanwhile (a suspend): gone
+                gone.append(c)
                 continue
             by_fd[fd] = c
             poller.register(fd, select.POLLIN | select.POLLPRI)
-        gone = [c for c in clients if c.fileno() < 0]
-        for fd, _ in poller.poll(0):
+        for fd, _ in poller.poll(0):            # one closed since: POLLNVAL, recv fails
             c = by_fd[fd]
-            if c in gone:                       # closed since it was registered
-                continue
             try:
                 if c.recv(1, socket.MSG_PEEK | socket.MSG_DONTWAIT) == b'':
                     gone.append(c)

@@ -21,12 +21,14 @@ Neither thread ever blocks a ROS callback: the node's callbacks only store, and 
 threads only call the two callbacks, which take a lock for a few counters. The timeouts
 are wall-clock I/O timeouts (socket and serial), whatever ``/clock`` does.
 """
+import os
 import queue
 import select
 import socket
 import struct
 import threading
 import time
+import traceback
 
 from p2p_nav_core.backoff import Backoff
 from p2p_nav_core.ntrip import rtcm
@@ -65,11 +67,8 @@ def _where(error):
     A link thread reports it as the reason its connection ended and connects again after
     the back-off, instead of dying with it: without the thread no corrections arrive again,
     and nothing would say so."""
-    tb = error.__traceback__
-    while tb is not None and tb.tb_next is not None:
-        tb = tb.tb_next
-    at = (f' ({tb.tb_frame.f_code.co_filename.rsplit("/", 1)[-1]}:{tb.tb_lineno})'
-          if tb is not None else '')
+    frames = traceback.extract_tb(error.__traceback__)
+    at = f' ({os.path.basename(frames[-1].filename)}:{frames[-1].lineno})' if frames else ''
     return f'{type(error).__name__}: {error}{at}'
 
 

@@ -251,12 +251,10 @@ class Autopilot:
             self.log.info(f'odometry_source: filter initialised at x {pos[0]:.3f} y '
                           f'{pos[1]:.3f} theta {ang.angle:.3f}')
         elif result.verdict == 'reinit':
-            self._forget_chords()
             return ZERO, (f'GPS fixes inconsistent with the estimate for '
                           f'{self.gate.max_rejected_s:g} s (last d^2 {result.nis:.0f}); '
                           f'filter reset')
         elif result.verdict == 'reject':
-            self._forget_chords()
             self.log.warn_throttle(
                 'fix rejected', 2.0,
                 f'odometry_source: fix rejected: {math.sqrt(result.nis):.1f} sigma from the '
@@ -432,8 +430,6 @@ class Autopilot:
             return None
         result, failed = self._estimate(self.estimator.step, now_s, fix, fix_new, velocity,
                                         None)
-        if result is not None and result.verdict in ('reject', 'reinit'):
-            self._forget_chords()
         if result is not None and result.verdict == 'reinit':
             return 'GPS fixes inconsistent with the estimate; filter reset'
         return failed
@@ -441,12 +437,16 @@ class Autopilot:
     def _estimate(self, fn, *args):
         """Run an estimator step: (its result, None), or (None, the reason) after a reset.
 
-        A numerical failure resets the filter."""
+        A numerical failure resets the filter; a fix the gate rejected, or a re-initialised
+        filter, ends the heading bias's chords (:meth:`_forget_chords`)."""
         try:
-            return fn(*args), None
+            result = fn(*args)
         except (ValueError, np.linalg.LinAlgError) as e:
             self._reset_filter()
             return None, f'estimation failed ({e}); filter reset'
+        if result.verdict in ('reject', 'reinit'):
+            self._forget_chords()
+        return result, None
 
     def _reset_filter(self):
         """Reset the filter, and with it the heading bias's fix history."""
