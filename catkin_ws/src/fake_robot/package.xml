@@ -23,4 +23,5 @@
   <exec_depend>python3-yaml</exec_depend>
   <test_depend>rostest</test_depend>
   <test_depend>python3-pytest</test_depend>
+  <test_depend>p2p_nav_testing</test_depend>
 </package>

@@ -1,8 +1,5 @@
 """fake_robot's NMEA TCP server (ROS-free): broadcast, and suspend/resume as a receiver
 whose server dies and comes back on the same port (the sim's `disconnect` fault)."""
-import gc
-import os
-import resource
 import socket
 import time
 
@@ -10,6 +7,7 @@ import pytest
 
 from fake_robot.nmea_server import KEEPALIVE_LINE, NmeaServer, keepalive_due
 from p2p_nav_core.nmea.parse import Ignored, parse_sentence
+from p2p_nav_testing.descriptors import FD_SETSIZE, above_fd_setsize
 
 
 def _client(port):
@@ -95,35 +93,21 @@ def test_live_clients_sees_a_closed_client_above_fd_setsize():
 
     A process with many files open gets its client sockets numbered above 1024; select
     refused those, and the count fell back to the clients known, closed ones included."""
-    soft, hard = resource.getrlimit(resource.RLIMIT_NOFILE)
-    want = 1200
-    if hard != resource.RLIM_INFINITY and hard < want:
-        pytest.skip(f'RLIMIT_NOFILE hard limit {hard} < {want}: no descriptor above 1024')
-    if soft != resource.RLIM_INFINITY and soft < want:
-        resource.setrlimit(resource.RLIMIT_NOFILE, (want, hard))
-    fillers = []
     server = None
-    gc.collect()            # no socket of an earlier test freed later, reusing a low fd
-    gc.disable()
-    try:
-        while not fillers or fillers[-1] < 1100:     # whatever this process has open
-            fillers.append(os.open(os.devnull, os.O_RDONLY))
-        server = NmeaServer('127.0.0.1', 0)
-        a, b = _client(server.port), _client(server.port)
-        _wait_clients(server, 2)
-        assert min(c.fileno() for c in server._clients) > 1024
-        assert server.live_clients() == 2
-        a.close()
-        _wait_live(server, 1)
-        assert server.n_clients == 1 and server.dropped == 1
-        b.close()
-    finally:
-        if server is not None:
-            server.close()
-        for fd in fillers:
-            os.close(fd)
-        gc.enable()
-        resource.setrlimit(resource.RLIMIT_NOFILE, (soft, hard))
+    with above_fd_setsize(skip=pytest.skip):
+        try:
+            server = NmeaServer('127.0.0.1', 0)
+            a, b = _client(server.port), _client(server.port)
+            _wait_clients(server, 2)
+            assert min(c.fileno() for c in server._clients) > FD_SETSIZE
+            assert server.live_clients() == 2
+            a.close()
+            _wait_live(server, 1)
+            assert server.n_clients == 1 and server.dropped == 1
+            b.close()
+        finally:
+            if server is not None:
+                server.close()
 
 
 def test_the_keep_alive_line_is_ignored_by_the_driver():

@@ -2,6 +2,7 @@
 
 Each waits with a bound (never an exact timing): at most WAIT_S for what must happen.
 """
+import socket
 import threading
 import time
 
@@ -9,6 +10,7 @@ import pytest
 
 from ntrip_client.link import CasterLink, OutputLink, SerialOutput, TcpOutput
 from p2p_nav_core.ntrip import client, rtcm
+from p2p_nav_testing.descriptors import FD_SETSIZE, above_fd_setsize
 from p2p_nav_testing.ntrip_fakes import FakeCaster, FakeReceiver
 
 WAIT_S = 10.0
@@ -155,6 +157,49 @@ def test_a_callback_that_always_raises_backs_off(rig):
     assert link.is_alive() and max(link.delays) == 0.5 and not frames
 
 
+def test_an_event_callback_that_raises_ends_neither_thread():
+    """on_event raising (a bug in the node's logging or diagnostics) on every event: the
+    output thread still connects and writes, and after the receiver closes it waits out
+    the back-off and connects again; the caster thread keeps trying with a growing
+    back-off. Each error is counted with its place. Before, the output thread died at its
+    first 'connected' event and the caster thread at its first failure."""
+    def broken(kind, text):
+        raise RuntimeError(f'no {kind}')
+    receiver = FakeReceiver().start()
+    output = OutputLink(TcpOutput('127.0.0.1', receiver.port, 2.0), broken,
+                        reconnect_max_backoff_s=0.5)
+    closed = socket.socket()            # a port nothing listens on: every attempt fails
+    closed.bind(('127.0.0.1', 0))
+    caster = CasterLink('127.0.0.1', closed.getsockname()[1],
+                        'MOUNT', 'rover', 'secret', 2, lambda fs: None, broken,
+                        connect_timeout_s=0.5, reconnect_max_backoff_s=0.5)
+    try:
+        output.start()
+        caster.start()
+        wait_for(lambda: output.connected, 'the output connection')
+        frame = rtcm.build_message(1005, 19)
+        for _ in range(20):
+            output.write(frame)
+            time.sleep(0.02)
+        wait_for(lambda: output.frames_written >= 5, 'frames written')
+        receiver.stop()
+        wait_for(lambda: not output.connected, 'the output to notice the close')
+        receiver.start()
+        wait_for(lambda: output.connections == 2 and output.connected, 'a second connection')
+        wait_for(lambda: len(caster.delays) >= 3, 'three caster attempts')
+        assert output.is_alive() and caster.is_alive()
+        assert output.event_errors >= 3     # connected, lost, connected
+        assert caster.event_errors >= 2 and 'no open_failed' in caster.event_error
+        assert output.event_error.startswith('RuntimeError: no ') and 'test_link.py:' in \
+            output.event_error
+        assert max(caster.delays) == 0.5
+    finally:
+        caster.stop()
+        output.stop()
+        receiver.stop()
+        closed.close()
+
+
 def test_silent_caster_is_reconnected(rig):
     # wait_for_gga and a link that sends none: the caster accepts and stays silent
     caster, _, link, _, frames, events = rig(1)
@@ -175,6 +220,37 @@ def test_receiver_restart_drops_then_writes_again(rig):
     receiver.start()
     wait_for(lambda: output.frames_written >= before + 5, 'frames written again')
     assert output.connections == 2
+
+
+def test_tcp_output_above_fd_setsize_writes_and_notices_the_close():
+    """A TCP output whose socket is numbered above 1024 writes, and notices a closed
+    receiver. select refused such a descriptor: every write ended the connection as an
+    internal error (ValueError), and no correction reached the receiver."""
+    receiver = output = None
+    with above_fd_setsize(skip=pytest.skip):
+        try:
+            receiver = FakeReceiver().start()
+            events = Events()
+            output = OutputLink(TcpOutput('127.0.0.1', receiver.port, 2.0), events,
+                                reconnect_max_backoff_s=0.5)
+            output.start()
+            wait_for(lambda: output.connected, 'the output connection')
+            assert output.transport._sock.fileno() > FD_SETSIZE
+            frame = rtcm.build_message(1005, 19)
+            deadline = time.monotonic() + WAIT_S
+            while output.frames_written < 5 and time.monotonic() < deadline:
+                output.write(frame)
+                time.sleep(0.05)
+            wait_for(lambda: output.frames_written >= 5, '5 frames written')
+            assert not events.texts('lost'), events.texts('lost')
+            wait_for(lambda: len(receiver.data()) >= 5 * len(frame), 'the bytes received')
+            receiver.stop()
+            wait_for(lambda: 'lost' in events.kinds(), 'the output to notice the close')
+            assert 'internal error' not in ' '.join(events.texts('lost'))
+        finally:
+            for thing in (output, receiver):
+                if thing is not None:
+                    thing.stop()
 
 
 def test_serial_output_writes_frames_to_a_pseudo_terminal():

@@ -6,8 +6,8 @@ stream (:mod:`p2p_nav_core.ntrip.client`), frames the RTCM 3
 the latest GGA it is given (``gga_source()`` returns ``(sequence, sentence)`` or None) once
 after each connection and again whenever the sequence changes. Any failure (refused,
 closed, silent for ``read_timeout_s``, a refusal of the caster, an exception out of a
-callback during the session: ``on_frames``, ``gga_source``, the 'connected' event) closes
-the socket and it reconnects after the back-off
+callback during the session: ``on_frames``, ``gga_source``) closes the socket and it
+reconnects after the back-off
 (:class:`p2p_nav_core.backoff.Backoff`, reset once a connection delivered a valid frame).
 
 :class:`OutputLink` writes the frames to the receiver: a TCP client or a serial port. Its
@@ -75,11 +75,14 @@ def _where(error):
 class _Thread:
     """Start/stop of a link thread that waits on an Event (so a stop is immediate)."""
 
-    def __init__(self, name, reconnect_max_backoff_s):
+    def __init__(self, name, on_event, reconnect_max_backoff_s):
         self.backoff = Backoff(min(INITIAL_BACKOFF_S, reconnect_max_backoff_s),
                                reconnect_max_backoff_s)
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name=name, daemon=True)
+        self.on_event = on_event
+        self.event_errors = 0       # exceptions out of on_event, the last in event_error
+        self.event_error = ''
 
     def start(self):
         """Start the thread."""
@@ -99,6 +102,17 @@ class _Thread:
     def _run(self):
         raise NotImplementedError
 
+    def _event(self, kind, text):
+        """``on_event(kind, text)``; an exception out of it is counted and kept
+        (``event_errors``, ``event_error``), not raised. An event is a report: a bug in
+        the reporting must not end the thread (no corrections again, and nothing would
+        say so) nor skip the back-off's wait."""
+        try:
+            self.on_event(kind, text)
+        except Exception as e:          # noqa: BLE001 -- see the docstring
+            self.event_errors += 1
+            self.event_error = _where(e)
+
 
 class CasterLink(_Thread):
     """The caster connection (see the module docstring).
@@ -111,11 +125,11 @@ class CasterLink(_Thread):
     def __init__(self, host, port, mountpoint, username, password, version, on_frames,
                  on_event, gga_source=None, connect_timeout_s=5.0, read_timeout_s=10.0,
                  reconnect_max_backoff_s=30.0):
-        super().__init__('ntrip_caster', reconnect_max_backoff_s)
+        super().__init__('ntrip_caster', on_event, reconnect_max_backoff_s)
         self.host, self.port = host, int(port)
         self.mountpoint, self.username = mountpoint, username
         self.request = build_request(host, port, mountpoint, username, password, version)
-        self.on_frames, self.on_event = on_frames, on_event
+        self.on_frames = on_frames
         self.gga_source = gga_source
         self.connect_timeout_s = float(connect_timeout_s)
         self.read_timeout_s = float(read_timeout_s)
@@ -157,7 +171,7 @@ class CasterLink(_Thread):
         delay = self.backoff.next()
         self.delays.append(delay)
         self.last_error = text
-        self.on_event(kind, f'{text}; retrying in {delay:.2f} s')
+        self._event(kind, f'{text}; retrying in {delay:.2f} s')
         self._stop.wait(delay)
 
     def _session(self, sock):
@@ -190,7 +204,7 @@ class CasterLink(_Thread):
             body = reader.feed(data)
             if not had_response and reader.response is not None:
                 self.connections += 1
-                self.on_event('connected', f'{self.describe()} ({reader.response.status_line})')
+                self._event('connected', f'{self.describe()} ({reader.response.status_line})')
             frames = self.framer.feed(body) if body else []
             if frames:
                 self.on_frames(frames)
@@ -226,9 +240,16 @@ class TcpOutput:
         self._sock.sendall(data)
 
     def poll(self):
-        """Read and discard what the receiver sent; raises OSError when it closed."""
+        """Read and discard what the receiver sent; raises OSError when it closed.
+
+        ``select.poll``, not ``select.select``: select refuses a descriptor of 1024 and
+        above (ValueError), which a node with many files open gets; every write would then
+        end the connection as an internal error, and no correction would reach the
+        receiver."""
         sock = self._sock
-        while select.select([sock], [], [], 0)[0]:
+        poller = select.poll()
+        poller.register(sock, select.POLLIN | select.POLLPRI)
+        while poller.poll(0):       # readable, hung up or failed: recv tells which
             if not sock.recv(READ_CHUNK_BYTES):
                 raise ConnectionResetError('closed by the receiver')
 
@@ -291,9 +312,8 @@ class OutputLink(_Thread):
     """
 
     def __init__(self, transport, on_event, reconnect_max_backoff_s=30.0):
-        super().__init__('ntrip_output', reconnect_max_backoff_s)
+        super().__init__('ntrip_output', on_event, reconnect_max_backoff_s)
         self.transport = transport
-        self.on_event = on_event
         self.connected = False
         self.connections = 0
         self.bytes_written = 0
@@ -321,7 +341,7 @@ class OutputLink(_Thread):
                 continue
             self.connections += 1
             self.connected = True
-            self.on_event('connected', self.transport.describe())
+            self._event('connected', self.transport.describe())
             try:
                 reason = self._pump()
             except Exception as e:      # noqa: BLE001 -- a bug in the pump must not end the thread
@@ -337,7 +357,7 @@ class OutputLink(_Thread):
     def _failed(self, kind, text):
         delay = self.backoff.next()
         self.last_error = text
-        self.on_event(kind, f'{text}; retrying in {delay:.2f} s')
+        self._event(kind, f'{text}; retrying in {delay:.2f} s')
         self._stop.wait(delay)
 
     def _drain(self):

@@ -178,6 +178,9 @@ class NtripClient:
         stat.add('age of the last frame (s)', f'{age:.2f}')
         stat.add('GGAs sent', c.ggas_sent)
         stat.add('last error', c.last_error)
+        stat.add('event callback errors', c.event_errors)
+        if c.event_errors:
+            stat.add('last event callback error', c.event_error)
         return stat
 
     def _diagnose_output(self, stat):
@@ -193,6 +196,9 @@ class NtripClient:
         stat.add('frames written', o.frames_written)
         stat.add('bytes written', o.bytes_written)
         stat.add('frames dropped', o.frames_dropped)
+        stat.add('event callback errors', o.event_errors)
+        if o.event_errors:
+            stat.add('last event callback error', o.event_error)
         return stat
 
     def stats_text(self):
