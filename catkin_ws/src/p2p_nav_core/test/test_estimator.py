@@ -360,3 +360,22 @@ def test_a_cycle_that_raised_part_way_leaves_no_trace_in_the_next():
     est.step(0.65, None, False, None, HEADING)
     ref.step(0.65, None, False, None, HEADING)
     assert np.array_equal(est.x, ref.x) and np.array_equal(est.P, ref.P)
+
+
+def test_a_replay_that_raised_part_way_keeps_the_history():
+    # a late fix (0.87) and the heading of every cycle are in the history; at 1.25 a
+    # velocity stamped 0.86 with a NaN variance starts a replay from the cycle of 0.85 and
+    # is refused there, before the fix and the headings are re-applied. The history is
+    # kept: the next cycle equals one whose failed cycle never ran. Before, the history was
+    # cut back to 0.85 and the next cycle predicted from there with nothing fused since.
+    est, ref = driving(), driving()
+    for e in (est, ref):
+        cycles(e, 0.0, 1.0)
+        e.step(1.05, Fix(0.87, 0.27, 0.01, TIGHT * 1e4), True, None, HEADING)
+        e.set_command(1.05, (0.3, 0.0))
+        cycles(e, 1.05, 1.2)
+    with pytest.raises(ValueError):
+        est.step(1.25, None, False, Velocity(0.86, 0.3, 0.0, math.nan), HEADING)
+    est.step(1.3, None, False, None, HEADING)
+    ref.step(1.3, None, False, None, HEADING)
+    assert np.array_equal(est.x, ref.x) and np.array_equal(est.P, ref.P)

@@ -255,6 +255,7 @@ class PoseEstimator:
         # (re-applied), then the new ones (judged by the gate), then the cycle's snapshot,
         # which holds everything fused up to its time
         events = [(t, 1, kind, msg) for t, kind, msg in new]
+        kept = None
         if t0 >= last_t and clean:
             # nothing to fuse before the estimate (the common cycle: no replay). The filter
             # holds the last snapshot's state (the last advance finished: one that raised
@@ -266,6 +267,7 @@ class PoseEstimator:
             i = max(0, bisect.bisect_right(times, t0) - 1)
             start_t, start_state = self._snaps[i]
             replay_cycles = times[i + 1:]
+            kept = (self._snaps, self._meas)    # rebound below, never changed in place
             self._snaps = self._snaps[:i + 1]
             self.kalman.restore(start_state)
             # ... after start_t: the measurements fused then and the cycles since
@@ -273,6 +275,18 @@ class PoseEstimator:
             events += [(t, 2, 'snap', None) for t in replay_cycles]
             self._meas = [m for m in self._meas if m[0] <= start_t]
         events.sort(key=lambda e: (e[0], e[1]))
+        try:
+            return self._run_events(events, start_t, now_s, heading)
+        except Exception:
+            if kept is not None:
+                # a replay that raised part way (a refused measurement) had cut the history
+                # back to its start: restored, so the next cycle replays it all again
+                # instead of predicting from there without the measurements since
+                self._snaps, self._meas = kept
+            raise
+
+    def _run_events(self, events, start_t, now_s, heading):
+        """The events of :meth:`_advance` from ``start_t``, then the heading at now."""
         t = start_t
         result = StepResult()
         for te, _, kind, item in events:
