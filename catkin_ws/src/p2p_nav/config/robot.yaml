@@ -27,7 +27,13 @@ reach_rs_driver:
   gst_max_age_s: 1.1         # a fix takes its covariance from the latest GST at most this much older (UTC) than its GGA and sent after a GGA of the same quality (the previous epoch's: GST follows GGA), else the HDOP mapping; 1.0 s at 1 Hz + rounding [s]
 
 imu_driver:
-  yaw_offset_rad: 0.0        # added to the IMU yaw to get the ENU heading [rad]
+  # added to the IMU yaw to get the ENU heading (0 facing east, counter-clockwise) [rad]:
+  # razor_imu_9dof (robot.launch's imu_source razor, its imu_yaw_calibration 0) publishes
+  # the compass, 0 facing magnetic north, hence +pi/2; less the magnetic declination
+  # (east positive: about +1.5 deg = 0.026 rad in Belgium) for a heading against true
+  # north; scripts/heading_check measures what is left from a run. An IMU that publishes
+  # ENU yaw (REP 145): 0. sim.launch sets 0 (fake_robot publishes ENU yaw).
+  yaw_offset_rad: 1.5707963267949
   omega_axis: z              # IMU axis whose angular velocity is the turn rate, x|y|z [-]; the authors' imu_driver took y, on their level robot a pitch rate (odometry_source authors_omega)
   default_std_dev_ang_rad: 0.01745       # heading std dev when the covariance is unknown [rad] (1 deg)
   default_std_dev_omega_radps: 0.0698    # turn-rate std dev when unknown [rad/s] (4 deg/s)

@@ -7,7 +7,8 @@ from dataclasses import dataclass
 
 from p2p_nav_core.estimation.imu import (DEFAULT_MAX_QUATERNION_NORM_ERROR,
                                          DEFAULT_STD_DEV_ANG_RAD, DEFAULT_STD_DEV_OMEGA_RADPS,
-                                         DEFAULT_TIMEOUT_S, ImuConfig)
+                                         DEFAULT_TIMEOUT_S, RAZOR_YAW_OFFSET_RAD,
+                                         ImuConfig)
 from p2p_nav_runtime.params import ParamError
 
 
@@ -24,7 +25,7 @@ def read_config(params):
     raises its ParamError naming the parameter."""
     axis = params.string('omega_axis', 'z', choices=('x', 'y', 'z'), lower=True)
     kwargs = dict(
-        yaw_offset_rad=params.number('yaw_offset_rad', 0.0),
+        yaw_offset_rad=params.number('yaw_offset_rad', RAZOR_YAW_OFFSET_RAD),
         omega_axis=axis,
         default_std_dev_ang_rad=params.number(
             'default_std_dev_ang_rad', DEFAULT_STD_DEV_ANG_RAD, positive=True),

@@ -29,6 +29,10 @@ DEFAULT_STD_DEV_OMEGA_RADPS = 0.0698     # 4 deg/s (paper's Kalman scenario)
 DEFAULT_MAX_QUATERNION_NORM_ERROR = 0.1
 #: imu_driver's ``~timeout_s``: Angle fails when no valid reading came this long (s)
 DEFAULT_TIMEOUT_S = 0.2
+#: imu_driver's ``~yaw_offset_rad`` for razor_imu_9dof (rad): its yaw is the compass's, 0
+#: facing magnetic north and counter-clockwise (yaw = -AHRS yaw + imu_yaw_calibration);
+#: ENU's 0 faces east, a quarter turn clockwise of north
+RAZOR_YAW_OFFSET_RAD = math.pi / 2
 
 
 class ImuInvalid(ValueError):
