@@ -269,6 +269,29 @@ def test_coverage_of_the_perfect_path_is_complete(rect_pivot):
     assert all(s.max_abs_error_m == 0.0 and s.n_samples == 1251 for s in c.swaths)
 
 
+def test_a_perfect_run_through_lat_lon_lists_no_skipped_area(rect_pivot):
+    # the plan's points written as a log's fixes (lat/lon to 1e-10 deg) and read back:
+    # the union of the touching strips leaves zero-width slivers along their seams
+    # (118 of them listed, 0.0015 m^2 in all, before), none of them a gap
+    lat, lon = FRAME.to_geodetic(rect_pivot.xy()[:, 0], rect_pivot.xy()[:, 1])
+    back = FRAME.points_to_local(np.c_[np.round(lat, 10), np.round(lon, 10)])
+    c = _coverage(rect_pivot, back)
+    assert c.skipped_area_m2 < 0.01 and c.skipped_polygons == []
+
+
+def test_a_swath_not_driven_has_null_errors_in_json(rect_pivot):
+    # the first half of the plan driven: the swaths after it have no samples, and their
+    # errors are null in JSON (NaN is no JSON: a strict parser refused the whole line)
+    xy = rect_pivot.xy()
+    c = _coverage(rect_pivot, xy[:len(xy) // 2])
+    undriven = [s for s in c.as_dict()['swaths'] if s['n_samples'] == 0]
+    assert undriven and all(s['max_abs_error_m'] is None and s['rms_error_m'] is None
+                            for s in undriven)
+    json.dumps(c.as_dict(), allow_nan=False)
+    # the half not driven is one real gap, listed
+    assert len([g for g in c.skipped_polygons if Polygon(g).area > 1.0]) >= 1
+
+
 def test_coverage_of_a_path_0p1_m_north_skips_a_strip(rect_pivot):
     c = _coverage(rect_pivot, rect_pivot.xy() + [0.0, 0.1])
     # every strip 0.1 m north: they still touch; the bottom 26 m x 0.1 m is unworked

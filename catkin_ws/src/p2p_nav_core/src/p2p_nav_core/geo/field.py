@@ -54,6 +54,7 @@ DEFAULT_MIN_TURN_RADIUS_M = 0.7   # the tightest arc the robot drives (arc turns
 # the ~0.65 m below which point_creator's corner finding (Douglas-Peucker at 5 cm, 45 deg)
 # cuts an arc into stop-and-turn corners
 DEFAULT_SETTLE_M = 1.0            # cross-track statistics start this far into a swath
+SLIVER_WIDTH_M = 0.01             # an unworked area narrower than this is no gap (m)
 TURN_TYPES = ('pivot', 'arc')
 _INSIDE_TOL_M = 1e-6              # a turn point this close outside the boundary is on it
 _LINE_END = re.compile(r'\r\n|\r|\n')
@@ -714,13 +715,16 @@ class Coverage:
     assigned: np.ndarray
 
     def as_dict(self):
-        """The figures as plain JSON types (no polygons, no per-point arrays)."""
+        """The figures as plain JSON types (no polygons, no per-point arrays); a swath
+        without samples (not driven) has null errors: JSON has no NaN."""
+        def number(x):
+            return x if math.isfinite(x) else None
         return {'covered_fraction': self.covered_fraction,
                 'inner_area_m2': self.inner_area_m2, 'covered_area_m2': self.covered_area_m2,
                 'overlap_area_m2': self.overlap_area_m2,
                 'skipped_area_m2': self.skipped_area_m2, 'n_turns': self.n_turns,
-                'swaths': [{'swath': s.number, 'max_abs_error_m': s.max_abs_error_m,
-                            'rms_error_m': s.rms_error_m, 'n_samples': s.n_samples}
+                'swaths': [{'swath': s.number, 'max_abs_error_m': number(s.max_abs_error_m),
+                            'rms_error_m': number(s.rms_error_m), 'n_samples': s.n_samples}
                            for s in self.swaths]}
 
 
@@ -862,7 +866,11 @@ def coverage(boundary_xy, headland_m, width_m, driven_xy, sections=None, track_x
     covered = float(union.area)
     overlap = max(0.0, float(sum(s.area for s in inside)) - covered)
     skipped = inner.difference(union)
+    # not the slivers the union's round-off leaves along the seams of touching strips
+    # (1-41 mm^2, zero width: 28 of them on a perfect run): a gap narrower than
+    # SLIVER_WIDTH_M is no gap an implement leaves
     polys = [np.asarray(g.exterior.coords) for g in getattr(skipped, 'geoms', [skipped])
-             if g.geom_type == 'Polygon' and g.area > 1e-6]     # not the zero-area slivers
+             if g.geom_type == 'Polygon' and g.area > 1e-6
+             and not g.buffer(-0.5 * SLIVER_WIDTH_M).is_empty]
     return Coverage(float(inner.area), covered, covered / float(inner.area), overlap,
                     float(skipped.area), polys, tuple(stats), n_turns, assigned)
