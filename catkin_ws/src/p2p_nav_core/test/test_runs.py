@@ -178,6 +178,13 @@ def test_stamped_log_gives_the_duration(tmp_path):
     assert np.all(ev.errors_m > 0)                   # left of travel is positive
     assert ev.stats.covered_fraction == pytest.approx(1.0)
     assert '| 20.0 |' in markdown_table([ev])
+    # a comment with a form feed or a line separator in it is one line, as the waypoint
+    # parser reads it: the stamps were read back from lines split elsewhere, and the log
+    # was refused ('some lines have a stamp and others not')
+    for odd in ('\x0c', '\u2028'):
+        q = tmp_path / 'odd.log'
+        q.write_text(f'# run notes{odd} page two\n' + p.read_text(), encoding='utf-8')
+        assert np.array_equal(load_log(q).stamps_s, run.stamps_s)
 
 
 def test_mixed_stamps_and_bad_logs_are_refused(tmp_path):

@@ -50,11 +50,15 @@ class WaypointError(ValueError):
 
 @dataclass(frozen=True)
 class Track:
-    """Waypoints read from a file: ``latlon`` is an (N, 2) array of degrees."""
+    """Waypoints read from a file: ``latlon`` is an (N, 2) array of degrees.
+
+    ``extra``: per point, the tuple of its further columns' values (``extra_columns`` of
+    :func:`parse_waypoints`; empty when the line had none, or none were allowed)."""
 
     latlon: np.ndarray
     line_numbers: tuple
     source: str = '<string>'
+    extra: tuple = ()
 
     def __len__(self):
         return len(self.latlon)
@@ -81,14 +85,13 @@ def parse_waypoints(text, source='<string>', max_gap_m=DEFAULT_MAX_GAP_M, extra_
     """Parse waypoint text (see the module doc). Returns a :class:`Track`.
 
     ``extra_columns`` allows that many further numeric columns after lat, lon (e.g. the
-    stamp of a log); they are checked to be numbers and otherwise ignored here.
+    stamp of a log); they are checked to be numbers and kept in :attr:`Track.extra`.
     """
     if '\x00' in text:
         raise WaypointError(source, None, 'binary file (contains NUL bytes), not a waypoint file')
     if text.startswith('\ufeff'):
         text = text[1:]
-    points = []
-    lines = []
+    points, lines, extras = [], [], []
     for lineno, raw in enumerate(_LINE_END.split(text), start=1):
         line = raw.split('#', 1)[0].strip()
         if not line:
@@ -106,8 +109,7 @@ def parse_waypoints(text, source='<string>', max_gap_m=DEFAULT_MAX_GAP_M, extra_
                                 f'{len(fields)}: {_q(line)}')
         lat = _parse_number(fields[0], source, lineno, 'latitude')
         lon = _parse_number(fields[1], source, lineno, 'longitude')
-        for extra in fields[2:]:
-            _parse_number(extra, source, lineno, 'column')
+        more = tuple(_parse_number(f, source, lineno, 'column') for f in fields[2:])
         if abs(lat) > 90.0:
             raise WaypointError(source, lineno, f'latitude {lat} out of range [-90, 90]')
         if abs(lon) > 180.0:
@@ -124,11 +126,13 @@ def parse_waypoints(text, source='<string>', max_gap_m=DEFAULT_MAX_GAP_M, extra_
                     f'allowed {max_gap_m:g} m')
         points.append((lat, lon))
         lines.append(lineno)
+        extras.append(more)
     if not points:
         raise WaypointError(source, None, 'empty file: no waypoints')
     if len(points) < 2:
         raise WaypointError(source, lines[0], 'only one waypoint: a track needs at least two')
-    return Track(np.array(points, dtype=float), tuple(lines), str(source))
+    return Track(np.array(points, dtype=float), tuple(lines), str(source),
+                 tuple(extras) if extra_columns else ())
 
 
 LINE_FORMATS = ('.geojson', '.json', '.kml', '.kmz')

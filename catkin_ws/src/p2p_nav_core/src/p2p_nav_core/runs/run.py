@@ -129,18 +129,8 @@ def load_log(path, name=None):
         track = load_waypoints(path, max_gap_m=None, extra_columns=1)
     except WaypointError as e:
         raise RunError(f'log {e}') from None
-    # load_waypoints checked every field; read the optional third column back by line.
-    with open(path, 'rb') as f:
-        text = f.read().decode('utf-8')
-    if text.startswith('\ufeff'):
-        text = text[1:]
-    lines = text.splitlines()
-    stamps = []
-    for lineno in track.line_numbers:
-        fields = [f for f in
-                  lines[lineno - 1].split('#', 1)[0].replace(',', ' ').replace('\t', ' ')
-                  .replace(';', ' ').split() if f]
-        stamps.append(float(fields[2]) if len(fields) == 3 else None)
+    # the optional third column, as load_waypoints read and checked it
+    stamps = [extra[0] if extra else None for extra in track.extra]
     have = [s is not None for s in stamps]
     if all(have):
         stamps_s = np.array(stamps, dtype=float)
