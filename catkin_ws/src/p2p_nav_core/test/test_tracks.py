@@ -171,8 +171,22 @@ def test_csv_with_and_without_header(tmp_path, field_data):
                           load_waypoints(field_data / 'tracks/track_18mm_line.csv').latlon)
     with pytest.raises(TrackError, match='names no lat'):
         parse_csv('x,y\n1,2\n3,4\n')
-    with pytest.raises(TrackError, match='row 3'):
+    with pytest.raises(TrackError, match=r'<csv>:3: no number'):
         parse_csv('lat,lon\n50,3\n50.1,oops\n')
+    # the file's own line numbers, past comments and blank lines (was 'row 7' for line 9)
+    with pytest.raises(TrackError, match=r'^h.csv:9: no number in the lat/lon columns'):
+        parse_csv('lat,lon\n# notes\n\n50,3\n50,3.1\n50,3.2\n50,3.3\n50,3.4\n50.1,abc\n',
+                  'h.csv')
+    # one column named, a sniffer could not tell its delimiter: a TrackError, not csv.Error
+    with pytest.raises(TrackError, match=r'^h.csv:1: the header \[.lat.\] names no'):
+        parse_csv('lat\n50.98,3.77\n', 'h.csv')
+    # a comment after a row, as the waypoint loader takes it; quotes; spaces; CR LF
+    for text in ('lat,lon\n50,3 # start\n50.0001,3.0001\n',
+                 '"lat","lon"\n"50","3"\n"50.0001","3.0001"\n',
+                 'lon lat\n3   50\n3.0001 50.0001\n', 'lat; lon\r\n50; 3\r\n50.0001; 3.0001\r\n'):
+        assert np.array_equal(parse_csv(text), [[50.0, 3.0], [50.0001, 3.0001]]), text
+    with pytest.raises(TrackError, match='a header and no points'):
+        parse_csv('lat,lon\n# nothing\n')
 
 
 # ----------------------------------------------------------------------------- parallel lines

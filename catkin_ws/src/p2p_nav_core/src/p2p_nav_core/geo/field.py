@@ -48,7 +48,7 @@ from p2p_nav_core.geo.polyline import Polyline, drop_repeats, resample
 from p2p_nav_core.geo.tracks import (DEFAULT_SPACING_M, MIN_LENGTH_M, TrackError, _lonlat_to_latlon,
                                      _read_text, check_points, geojson_coordinates,
                                      geojson_geometries)
-from p2p_nav_core.geo.waypoints import WaypointError, format_waypoints, parse_waypoints
+from p2p_nav_core.geo.waypoints import LINE_END, WaypointError, format_waypoints, parse_waypoints
 
 DEFAULT_MIN_TURN_RADIUS_M = 0.7   # the tightest arc the robot drives (arc turns): above
 # the ~0.65 m below which point_creator's corner finding (Douglas-Peucker at 5 cm, 45 deg)
@@ -57,7 +57,6 @@ DEFAULT_SETTLE_M = 1.0            # cross-track statistics start this far into a
 SLIVER_WIDTH_M = 0.01             # an unworked area narrower than this is no gap (m)
 TURN_TYPES = ('pivot', 'arc')
 _INSIDE_TOL_M = 1e-6              # a turn point this close outside the boundary is on it
-_LINE_END = re.compile(r'\r\n|\r|\n')
 _SECTION = re.compile(r'^#\s*(swath|turn|line)\s+(\d+)\s*$')
 
 
@@ -626,7 +625,7 @@ def parse_field_header(text):
     :class:`TrackError`.
     """
     boundary, headland, width = None, None, None
-    for raw in _LINE_END.split(text):
+    for raw in LINE_END.split(text):
         line = raw.strip()
         if line.startswith('# field '):
             try:
@@ -669,7 +668,7 @@ def track_sections(text):
     track. Points before the first section marker belong to no section.
     """
     out, n, cur = [], 0, None
-    for raw in _LINE_END.split(text.lstrip('\ufeff')):
+    for raw in LINE_END.split(text.lstrip('\ufeff')):
         m = _SECTION.match(raw.strip())
         if m:
             if cur is not None:

@@ -12,7 +12,6 @@ to the next one by ``# turn K`` (the loader skips
 comments, point_creator follows the whole file as one serpentine track).
 """
 import csv
-import io
 import json
 import math
 import os
@@ -25,8 +24,8 @@ from shapely.strtree import STRtree
 
 from p2p_nav_core.geo.geodesy import GeodesyError, LocalFrame, check_latlon
 from p2p_nav_core.geo.polyline import chord_directions, drop_repeats, resample
-from p2p_nav_core.geo.waypoints import (WaypointError, format_waypoints, load_waypoints,
-                                        parse_waypoints)
+from p2p_nav_core.geo.waypoints import (LINE_END, WaypointError, format_waypoints,
+                                        load_waypoints, parse_waypoints)
 
 DEFAULT_SPACING_M = 0.02          # the spacing of the authors' tracks (d_traject)
 DEFAULT_TEACH_STEP_M = 0.2        # thinning of a taught run before resampling
@@ -264,17 +263,27 @@ _LAT_NAMES = ('lat', 'latitude', 'y_lat')
 _LON_NAMES = ('lon', 'lng', 'long', 'longitude', 'x_lon')
 
 
+def _csv_fields(line, delimiter):
+    """The fields of one CSV line (quotes as csv reads them; runs of spaces are one)."""
+    fields = next(csv.reader([line], delimiter=delimiter, skipinitialspace=True), [])
+    return [f.strip() for f in fields if f.strip() or delimiter != ' ']
+
+
 def parse_csv(text, where='<csv>'):
     """The lat/lon line of CSV text: ``lat,lon`` rows, or columns named by a header.
 
     Rows without a header are read as the waypoint loader reads them (any of its formats);
     a header names the columns (lat/latitude/y_lat and lon/lng/long/longitude/x_lon, any
-    order). ``where`` names the input in errors.
+    order), separated by commas, semicolons, tabs or spaces (the header's first of these).
+    ``#`` starts a comment; blank lines are skipped. ``where`` names the input in errors,
+    with the file's own line numbers.
     """
-    rows = [r for r in text.splitlines() if r.split('#', 1)[0].strip()]
+    text = text.lstrip('\ufeff')
+    rows = [(n, line.split('#', 1)[0]) for n, line in
+            enumerate(LINE_END.split(text), start=1) if line.split('#', 1)[0].strip()]
     if not rows:
         raise TrackError(f'{where}: empty file: no points')
-    first = rows[0].lstrip('\ufeff')
+    first_line, first = rows[0]
     try:
         [float(x) for x in first.replace(';', ',').replace('\t', ',').replace(' ', ',')
          .split(',') if x]
@@ -286,22 +295,24 @@ def parse_csv(text, where='<csv>'):
             return check_points(parse_waypoints(text, where, max_gap_m=None).latlon, where)
         except WaypointError as e:
             raise TrackError(str(e)) from None
-    dialect = csv.Sniffer().sniff(first, delimiters=',;\t ') if first else csv.excel
-    reader = csv.reader(io.StringIO('\n'.join([first] + rows[1:])), dialect)
-    names = [h.strip().lower() for h in next(reader)]
+    delimiter = next((d for d in (',', ';', '\t') if d in first), ' ')
+    names = [h.lower() for h in _csv_fields(first, delimiter)]
     try:
         ilat = next(i for i, h in enumerate(names) if h in _LAT_NAMES)
         ilon = next(i for i, h in enumerate(names) if h in _LON_NAMES)
     except StopIteration:
-        raise TrackError(f'{where}: the header {names} names no lat/latitude and '
-                         'lon/longitude column') from None
+        raise TrackError(f'{where}:{first_line}: the header {names} names no lat/latitude '
+                         'and lon/longitude column') from None
     pts = []
-    for lineno, row in enumerate(reader, start=2):
+    for lineno, line in rows[1:]:
+        row = _csv_fields(line, delimiter)
         try:
             pts.append((float(row[ilat]), float(row[ilon])))
         except (ValueError, IndexError):
-            raise TrackError(f'{where}: row {lineno}: no number in the lat/lon columns: '
-                             f'{row}') from None
+            raise TrackError(f'{where}:{lineno}: no number in the lat/lon columns '
+                             f'({names[ilat]}, {names[ilon]}): {row}') from None
+    if not pts:
+        raise TrackError(f'{where}: a header and no points')
     return check_points(np.array(pts, dtype=float).reshape(-1, 2), where)
 
 

@@ -26,7 +26,7 @@ _SPLIT = re.compile(r'[,\t; ]+')
 _GLUED = re.compile(r'^[+-]?\d+(\.\d*)?-\d+(\.\d*)?$')
 # Line ends are CR LF, LF or CR only: str.splitlines() would also break at form feed,
 # U+2028 etc. inside a comment, making the rest a "data line" and shifting line numbers.
-_LINE_END = re.compile(r'\r\n|\r|\n')
+LINE_END = re.compile(r'\r\n|\r|\n')
 # An ASCII decimal number: float() alone also takes '5_0.98' and non-ASCII digits.
 _DECIMAL = re.compile(r'^[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?$', re.ASCII)
 _MAX_QUOTED = 60
@@ -92,7 +92,7 @@ def parse_waypoints(text, source='<string>', max_gap_m=DEFAULT_MAX_GAP_M, extra_
     if text.startswith('\ufeff'):
         text = text[1:]
     points, lines, extras = [], [], []
-    for lineno, raw in enumerate(_LINE_END.split(text), start=1):
+    for lineno, raw in enumerate(LINE_END.split(text), start=1):
         line = raw.split('#', 1)[0].strip()
         if not line:
             continue
