@@ -210,6 +210,12 @@ def test_usage_errors_exit_2(field_data):
     r = run_script('--track', field_data / 'tracks/slinger7.csv',
                    '--log', field_data / 'logs/slinger7.1.log', '--plot', 'x.pdf')
     assert r.returncode == 2
+    # a figure in a folder that does not exist: said before the work, not a traceback
+    # after the table
+    r = run_script('--track', field_data / 'tracks/slinger7.csv', '--log',
+                   field_data / 'logs/slinger7.1.log', '--plot', '/nonexistent_dir/p.png')
+    assert r.returncode == 2 and 'the folder /nonexistent_dir does not exist' in r.stderr
+    assert 'Traceback' not in r.stderr and not r.stdout
 
 
 # ----------------------------------------------------------------------------- recording

@@ -189,6 +189,21 @@ def test_csv_with_and_without_header(tmp_path, field_data):
         parse_csv('lat,lon\n# nothing\n')
 
 
+def test_an_output_that_cannot_be_written_is_named(tmp_path):
+    # a missing folder: one line naming it, exit 1, no traceback (an AB line and a field)
+    out = tmp_path / 'nodir' / 'ab.csv'
+    b = point_at(LocalFrame(*A), 0.0, 20.0)
+    r = make('-o', out, '--ab', *A, *b)
+    assert r.returncode == 1 and 'Traceback' not in r.stderr, r.stderr
+    assert f'{out}: cannot write: No such file or directory' in r.stderr
+    f = LocalFrame(*A)
+    corners = [point_at(f, x, y) for x, y in ((0, 0), (20, 0), (20, 10), (0, 10))]
+    r = make('-o', out, '--field', *[f'{lat!r},{lon!r}' for lat, lon in corners],
+             '--width', 1, '--headland', 2)
+    assert r.returncode == 1 and 'Traceback' not in r.stderr, r.stderr
+    assert f'{out}: cannot write' in r.stderr
+
+
 # ----------------------------------------------------------------------------- parallel lines
 
 def test_parallel_4_width_half_metre(tmp_path):

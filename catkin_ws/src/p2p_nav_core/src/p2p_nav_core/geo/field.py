@@ -47,7 +47,7 @@ from p2p_nav_core.geo.geodesy import LocalFrame
 from p2p_nav_core.geo.polyline import Polyline, drop_repeats, resample
 from p2p_nav_core.geo.tracks import (DEFAULT_SPACING_M, MIN_LENGTH_M, TrackError, _lonlat_to_latlon,
                                      _read_text, check_points, geojson_coordinates,
-                                     geojson_geometries)
+                                     geojson_geometries, write_track_text)
 from p2p_nav_core.geo.waypoints import LINE_END, WaypointError, format_waypoints, parse_waypoints
 
 DEFAULT_MIN_TURN_RADIUS_M = 0.7   # the tightest arc the robot drives (arc turns): above
@@ -612,8 +612,7 @@ def save_field_track(path, plan):
         parse_waypoints(text, path)
     except WaypointError as e:
         raise TrackError(f'the track would not load in point_creator: {e.reason}') from None
-    with open(path, 'w', encoding='ascii') as fh:
-        fh.write(text)
+    write_track_text(path, text)
     return text
 
 

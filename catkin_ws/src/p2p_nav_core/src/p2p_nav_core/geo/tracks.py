@@ -533,6 +533,15 @@ def save_track(path, lines, fmt='auto', turns=None):
                              '(use a smaller --spacing)') from None
     else:
         raise TrackError(f'unknown output format {fmt!r} (waypoints or geojson)')
-    with open(path, 'w', encoding='ascii') as f:
-        f.write(text)
+    write_track_text(path, text)
     return text
+
+
+def write_track_text(path, text):
+    """Write a track's ``text`` to ``path``; raises TrackError naming the path when it
+    cannot (a missing folder, no permission, a full disk), not OSError's traceback."""
+    try:
+        with open(path, 'w', encoding='ascii') as f:
+            f.write(text)
+    except OSError as e:
+        raise TrackError(f'{path}: cannot write: {e.strerror or e}') from None
