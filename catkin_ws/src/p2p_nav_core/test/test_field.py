@@ -435,6 +435,14 @@ def test_evaluate_run_field_on_a_synthetic_log(tmp_path):
     assert '| 4 | 0.100 | 0.100 |' in r.stdout and '3 turns; total time 85.0 s' in r.stdout
     field_png = tmp_path / 'run_field.png'
     assert field_png.stat().st_size > 10000 and field_png.read_bytes()[:4] == b'\x89PNG'
+    # the run after the corners, or after a boundary file: a run, not one more corner
+    # (nargs='+' took it: 'no run given')
+    corner_file = tmp_path / 'corners.txt'
+    corner_file.write_text(''.join(f'{float(a)!r},{float(b)!r}\n' for a, b in ll))
+    for where in ([f'{float(a)!r},{float(b)!r}' for a, b in ll], [corner_file]):
+        r = run('evaluate_run', '--track', track, '--field', *where, log, '--headland', 1)
+        assert r.returncode == 0, r.stderr
+        assert 'covered 37.50% of the inner field' in r.stdout
     # no field: the plain keys only
     plain = tmp_path / 'plain.waypoint'
     plain.write_text(''.join(line + '\n' for line in track.read_text().splitlines()
