@@ -171,6 +171,25 @@ def test_the_heading_bias_estimate_converges_to_a_5_degree_imu_bias():
     assert cross_track(r).max() < 0.1
 
 
+@pytest.mark.parametrize('error_rad', [math.pi / 2, -math.pi / 2, math.pi])
+def test_an_imu_heading_a_quarter_turn_off_stops_the_robot(error_rad):
+    """razor_imu_9dof's compass yaw taken for ENU (no yaw_offset_rad): the heading is a
+    quarter turn off, and the robot drove across its line and away, 320 m in 10 min, the
+    bias estimate learning nothing (every chord beyond its cap and gate). Now it stops once
+    3 s of chords (net turn rate up to 0.2 rad/s) disagreed, and stays stopped, saying why.
+    Measured (seed 1): +-90 deg 2.7-2.8 m driven by 7.2 s, 180 deg 2.5 m by 8.8 s."""
+    r = run_loop(straight(20.0), (0.0, 0.0, 0.0), LoopSettings(max_time_s=60.0),
+                 imu_params=ImuParams(heading_bias_rad=error_rad), seed=1)
+    assert not r.finished
+    moving = r.commands[np.abs(r.commands[:, 1]) + np.abs(r.commands[:, 2]) > 0]
+    assert moving[-1, 0] < 12.0                     # the last command that moved it
+    t = r.truth
+    driven = np.sum(np.hypot(np.diff(t[:, 1]), np.diff(t[:, 2])))
+    assert driven < 5.0 and np.all(np.abs(t[t[:, 0] > 15.0, 3]) < 1e-3)
+    assert 'the IMU heading disagrees with the GPS course by' in r.held
+    assert 'yaw_offset_rad' in r.held
+
+
 def test_drive_controller_converts_with_its_own_fit_not_the_motors():
     # drive_controller's DAC fit is the robot's belief (robot.yaml); a twin's true motors
     # may differ: 10 % more counts per m/s make every wheel ~10-15 % slower than asked

@@ -181,3 +181,26 @@ def test_a_fix_keeps_the_heading_at_its_time_while_the_history_is_the_same():
     est.add_heading(1.0, 0.0)           # time went back: a new history from t = 1 s
     f = est._fixes[-1]                  # at about 3.9 s: outside the new history
     assert est._at_fix(f) is None
+
+
+def test_a_heading_a_quarter_turn_off_is_a_disagreement_that_lasts():
+    # a compass yaw taken for ENU: the IMU reads the heading + pi/2. Every chord is 90 deg
+    # off, beyond the cap (0.35) and the gate (0.3): nothing is learned, and the run of
+    # disagreeing chords grows from the first chord (1 m = 3.33 s at 0.3 m/s) on
+    est = drive(HeadingBiasEstimator(), lambda t: 0.7, 10.0, bias_rad=math.pi / 2)
+    d = est.disagreement
+    assert est.updates == 0 and est.bias_rad == 0.0
+    assert d.measured_rad == pytest.approx(math.pi / 2, abs=1e-6)
+    assert d.first_s == pytest.approx(3.4, abs=0.051) and d.last_s == pytest.approx(10.0)
+    assert d.duration_s == pytest.approx(6.6, abs=0.051) and d.chords == 67
+    # kept over a history reset (a gate rejection; it is about the IMU), cleared on demand
+    est.reset_history()
+    assert est.disagreement == d
+    est.clear_disagreement()
+    assert est.disagreement is None
+    # a chord within the cap and the gate ends a run: 0.6 rad off is learnable
+    near = drive(HeadingBiasEstimator(), lambda t: 0.7, 10.0, bias_rad=0.6)
+    assert near.disagreement is None
+    # and a reversing robot reads pi: a disagreement too (odometry_source knows it reversed)
+    back = drive(HeadingBiasEstimator(), lambda t: 0.0, 10.0, speed_mps=-0.3)
+    assert abs(back.disagreement.measured_rad) == pytest.approx(math.pi, abs=1e-6)

@@ -47,6 +47,7 @@ from p2p_nav_core.control.speed import (DEFAULT_CURVATURE_PREVIEW_S, DEFAULT_END
 from p2p_nav_core.control.trajectory import paper_axes
 from p2p_nav_core.estimation.estimator import DEFAULT_FIX_TIMEOUT_S, Fix, Heading, Velocity
 from p2p_nav_core.estimation.fix_policy import NAVSAT_FIX_TYPES
+from p2p_nav_core.estimation.heading_bias import DISAGREEMENT_S
 from p2p_nav_core.estimation.measurements import (angle_variances, fix_covariance,
                                                   fix_problem, fix_type)
 from p2p_nav_core.geo.geodesy import Float32Utm, GeodesyError
@@ -172,6 +173,7 @@ class Autopilot:
         self._cap_logged = ''       # the kind of cap last logged ('' none; not 'bend')
         self._bias_logged_rad = 0.0
         self._last_corner = None    # (x, y) of the corner the target was at last cycle
+        self._reversed_s = None     # the last cycle that commanded a negative speed
         self._last_control_s = None     # time of the controller's previous cycle
         self._fix_cache = (None, None, None, None)  # (fix, frame, converted, type shown)
 
@@ -276,6 +278,9 @@ class Autopilot:
             return ZERO, 'track complete'
         if self.decision.action == 'stop':
             return ZERO, self.decision.reason
+        wrong = self._heading_wrong()
+        if wrong:
+            return ZERO, wrong
         if self.authors_pose:
             x, y = self._float32_grid(frame).round(pos[0], pos[1])
             theta = heading
@@ -341,7 +346,10 @@ class Autopilot:
             self._last_control_s = now_s
         if not (math.isfinite(out.v) and math.isfinite(out.omega)):
             return ZERO, f'controller gave a non-finite command {out}'
-        return self._cap((out.v, out.omega)), ''
+        cmd = self._cap((out.v, out.omega))
+        if cmd[0] < 0.0:
+            self._reversed_s = now_s        # its chords read the heading 180 deg off
+        return cmd, ''
 
     def reset(self, resume_pivot=True):
         """Start afresh after a cycle that commanded zero for a reason.
@@ -368,6 +376,10 @@ class Autopilot:
             # target may leave it during the stop (the robot coasts past its end line),
             # and the turn in place must still be armed then (PivotTurn.arm)
             self._last_corner = None
+            if self.heading_bias is not None:
+                # the operator drove (perhaps backwards): the run of chords that said the
+                # IMU is wrong starts again, and with it the stop it made
+                self.heading_bias.clear_disagreement()
         self.speed_cap = NO_CAP
 
     def controller_changed(self):
@@ -464,6 +476,28 @@ class Autopilot:
         fixes. What is lost is at most max_chord_s of chords."""
         if self.heading_bias is not None:
             self.heading_bias.reset_history()
+
+    def _heading_wrong(self):
+        """Why the IMU heading cannot be trusted, or '': the GPS course has disagreed with it
+        beyond what the bias estimate may learn (heading_bias_max_rad plus its gate) for
+        DISAGREEMENT_S of chords in a row, the robot not reversing.
+
+        A heading a quarter turn off (razor_imu_9dof's compass yaw taken for ENU, no
+        yaw_offset_rad) drove the robot across its line and away, 320 m in 10 minutes in
+        the closed loop: the bias estimate rejects every chord and learns nothing. The stop
+        holds (the robot no longer moves, no chord can end it) until teleop, or a restart
+        with the offset set."""
+        est = self.heading_bias
+        d = est.disagreement if est is not None else None
+        if d is None or d.duration_s < DISAGREEMENT_S:
+            return ''
+        if self._reversed_s is not None and self._reversed_s >= d.first_s - est.max_chord_s:
+            return ''                   # a chord driven in reverse reads 180 deg
+        return (f'the IMU heading disagrees with the GPS course by '
+                f'{math.degrees(d.measured_rad):+.0f} deg ({d.chords} chords over '
+                f'{d.duration_s:.1f} s of straight driving; the bias estimate may learn '
+                f'{math.degrees(est.max_bias_rad):.0f} deg): check imu_driver yaw_offset_rad '
+                f'(razor_imu_9dof: +pi/2); held until teleop or a restart')
 
     def _unbiased(self, now_s, yaw_rad):
         """The IMU heading less the bias estimated from the GPS course (heading_bias).

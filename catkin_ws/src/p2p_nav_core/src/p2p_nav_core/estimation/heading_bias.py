@@ -35,6 +35,7 @@ turn-rate limit keeps tighter curves out. odometry_source feeds only the fixes i
 accepted.
 """
 from collections import deque
+from dataclasses import dataclass
 import math
 
 from p2p_nav_core.geo.angles import wrap_angle
@@ -50,6 +51,32 @@ GATE_AFTER = 20                         # chords before the gate is around the e
 #: A fix less certain than this (its larger standard deviation, m) closes no chord and
 #: starts none: an RTK float fix (decimetres) would turn a 1 m chord by ten degrees.
 MAX_FIX_SIGMA_M = 0.1
+#: Chords farther than the cap plus the gate from the estimate, one after the other for
+#: this long (s), and the heading is wrong beyond what the estimate may learn: the robot
+#: stops (odometry_source; :attr:`HeadingBiasEstimator.disagreement`). 3 s of chords is
+#: 30 fixes at 10 Hz, a metre driven at 0.3 m/s past the first chord's metre.
+DISAGREEMENT_S = 3.0
+#: ... on chords of a net turn rate up to this (rad/s): a robot a quarter turn off circles,
+#: and few chords are as straight as the estimate's. At 0.2 rad/s the chord's latency
+#: error is 0.02 rad for 0.1 s, a 0.3 m lever arm's atan(0.2) = 0.2 rad at 0.3 m/s: with
+#: the largest bias the estimate holds (0.35) under the 0.65 rad that counts.
+DISAGREEMENT_MAX_TURN_RATE_RADPS = 0.2
+
+
+@dataclass(frozen=True)
+class Disagreement:
+    """A run of chords that disagree with the estimate beyond the cap and the gate: the
+    first and last chord's stamps (s), the last measurement (rad), the number of chords."""
+
+    first_s: float
+    last_s: float
+    measured_rad: float
+    chords: int
+
+    @property
+    def duration_s(self):
+        """From the first chord of the run to its last (s)."""
+        return self.last_s - self.first_s
 
 
 class HeadingBiasEstimator:
@@ -84,6 +111,11 @@ class HeadingBiasEstimator:
         self.bias_rad = 0.0
         self.updates = 0            # chords taken
         self.rejected = 0           # chords outside the gate
+        # the current run of chords beyond max_bias_rad + gate_rad of the estimate, or None
+        # (a Disagreement): an IMU a quarter turn off (a compass yaw taken for ENU), mounted
+        # backwards, or a robot driven in reverse; kept over reset_history (it is about the
+        # IMU, like the estimate), ended by a chord within that bound or clear_disagreement
+        self.disagreement = None
         # (t, x, y, (epoch, _heading_at(t)) when the history covered t at the fix, else None)
         self._fixes = deque()
         # (t, unwrapped yaw, integral of the yaw from the first kept sample to t): a chord's
@@ -101,6 +133,10 @@ class HeadingBiasEstimator:
         self._fixes.clear()
         self._headings.clear()
         self._epoch += 1
+
+    def clear_disagreement(self):
+        """Forget the run of disagreeing chords (the operator took over: teleop)."""
+        self.disagreement = None
 
     def corrected(self, yaw_rad):
         """The heading with the estimated bias removed, wrapped to (-pi, pi]."""
@@ -206,13 +242,24 @@ class HeadingBiasEstimator:
         if dist / dt < self.min_speed_mps:
             return None
         a, b = self._at_fix(chord[0]), now
-        if a is None or b is None or abs(b[0] - a[0]) / dt > self.max_turn_rate_radps:
+        if a is None or b is None:
+            return None
+        rate = abs(b[0] - a[0]) / dt
+        if rate > max(self.max_turn_rate_radps, DISAGREEMENT_MAX_TURN_RATE_RADPS):
             return None
         yaw = self._chord_heading(chord)
         if yaw is None:
             return None
         measured = wrap_angle(yaw - math.atan2(y_m - y0, x_m - x0))
         innovation = wrap_angle(measured - self.bias_rad)
+        if abs(innovation) > self.max_bias_rad + self.gate_rad:
+            d = self.disagreement
+            self.disagreement = Disagreement(t_s if d is None else d.first_s, t_s, measured,
+                                             1 if d is None else d.chords + 1)
+        else:
+            self.disagreement = None
+        if rate > self.max_turn_rate_radps:     # too curved for the estimate (latency)
+            return None
         # the gate around the estimate once it has GATE_AFTER chords; before, around 0 with
         # the cap's margin (a large bias must be learnable from an estimate of 0)
         if (abs(innovation) > self.gate_rad if self.updates >= GATE_AFTER else

@@ -151,6 +151,7 @@ class LoopResult:
     bias_history: np.ndarray = None         # (K, 2): t s, the estimate (rad) per cycle
     fixes: np.ndarray = None                # (F, 3): receipt t s, lat, lon deg of each fix
                                             # with a position (what a field log records)
+    held: str = ''                          # the last reason a cycle commanded zero for
 
 
 def _imu_answer(yaw_rad, gyro_radps, imu_params):
@@ -251,7 +252,7 @@ def run_loop(track_xy, start, settings=None, plant_params=None, gps_params=None,
             raise TrackDone(str(done)) from None
 
     t_motion = t_complete = math.nan
-    reason, finished = 'timeout', False
+    reason, finished, held = 'timeout', False, ''
     n_steps = int(round(cfg.max_time_s / step))
     k = 0
     while k < n_steps:
@@ -288,6 +289,7 @@ def run_loop(track_xy, start, settings=None, plant_params=None, gps_params=None,
             t_complete, finished, reason = t, True, 'complete'
         if why:
             pilot.reset()
+            held = why
         if math.isfinite(pilot.compute_s):      # the controller ran in this cycle
             compute.append(pilot.compute_s)
             pilot.compute_s = math.nan
@@ -304,7 +306,7 @@ def run_loop(track_xy, start, settings=None, plant_params=None, gps_params=None,
                       np.array(cmds), np.array(compute), pilot.controller,
                       bias.bias_rad if bias is not None else float('nan'),
                       np.array(bias_hist).reshape(-1, 2),
-                      np.array(gps_in.positions, dtype=float).reshape(-1, 3))
+                      np.array(gps_in.positions, dtype=float).reshape(-1, 3), held)
 
 
 def _stop_points(tracker):
