@@ -65,8 +65,9 @@ DISAGREEMENT_MAX_TURN_RATE_RADPS = 0.2
 
 @dataclass(frozen=True)
 class Disagreement:
-    """A run of chords that disagree with the estimate beyond the cap and the gate: the
-    first and last chord's stamps (s), the last measurement (rad), the number of chords."""
+    """A run of chords that disagree with the estimate beyond the cap and the gate.
+
+    The first and last chord's stamps (s), the last measurement (rad), the chords."""
 
     first_s: float
     last_s: float

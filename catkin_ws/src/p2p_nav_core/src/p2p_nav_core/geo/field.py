@@ -713,8 +713,9 @@ class Coverage:
     assigned: np.ndarray
 
     def as_dict(self):
-        """The figures as plain JSON types (no polygons, no per-point arrays); a swath
-        without samples (not driven) has null errors: JSON has no NaN."""
+        """The figures as plain JSON types (no polygons, no per-point arrays).
+
+        A swath without samples (not driven) has null errors: JSON has no NaN."""
         def number(x):
             return x if math.isfinite(x) else None
         return {'covered_fraction': self.covered_fraction,

@@ -538,8 +538,10 @@ def save_track(path, lines, fmt='auto', turns=None):
 
 
 def write_track_text(path, text):
-    """Write a track's ``text`` to ``path``; raises TrackError naming the path when it
-    cannot (a missing folder, no permission, a full disk), not OSError's traceback."""
+    """Write a track's ``text`` to ``path``.
+
+    Raises TrackError naming the path when it cannot (a missing folder, no permission, a
+    full disk), not OSError's traceback."""
     try:
         with open(path, 'w', encoding='ascii') as f:
             f.write(text)
