@@ -269,24 +269,44 @@ def _csv_fields(line, delimiter):
     return [f.strip() for f in fields if f.strip() or delimiter != ' ']
 
 
+def _delimiter(header):
+    """The first comma, semicolon or tab of the header outside quotes; else spaces."""
+    quoted = False
+    for c in header:
+        if c == '"':
+            quoted = not quoted
+        elif not quoted and c in ',;\t':
+            return c
+    return ' '
+
+
+def _coordinate(field):
+    """A lat/lon field as a float: the number, or the number before a ``#`` comment."""
+    try:
+        return float(field)
+    except ValueError:
+        return float(field.split('#', 1)[0])
+
+
 def parse_csv(text, where='<csv>'):
     """The lat/lon line of CSV text: ``lat,lon`` rows, or columns named by a header.
 
     Rows without a header are read as the waypoint loader reads them (any of its formats);
     a header names the columns (lat/latitude/y_lat and lon/lng/long/longitude/x_lon, any
-    order), separated by commas, semicolons, tabs or spaces (the header's first of these).
-    ``#`` starts a comment; blank lines are skipped. ``where`` names the input in errors,
-    with the file's own line numbers.
+    order), separated by commas, semicolons, tabs or spaces (the first of them in the header
+    outside quotes). A line that starts with ``#`` is a comment, and so is what follows a
+    ``#`` after a row's coordinates (a ``#`` in another field, a name, is kept); blank lines
+    are skipped. ``where`` names the input in errors, with the file's own line numbers.
     """
     text = text.lstrip('\ufeff')
-    rows = [(n, line.split('#', 1)[0]) for n, line in
-            enumerate(LINE_END.split(text), start=1) if line.split('#', 1)[0].strip()]
+    rows = [(n, line) for n, line in enumerate(LINE_END.split(text), start=1)
+            if line.split('#', 1)[0].strip()]
     if not rows:
         raise TrackError(f'{where}: empty file: no points')
     first_line, first = rows[0]
     try:
-        [float(x) for x in first.replace(';', ',').replace('\t', ',').replace(' ', ',')
-         .split(',') if x]
+        [float(x) for x in first.split('#', 1)[0].replace(';', ',').replace('\t', ',')
+         .replace(' ', ',').split(',') if x]
         header = False
     except ValueError:
         header = True
@@ -295,8 +315,8 @@ def parse_csv(text, where='<csv>'):
             return check_points(parse_waypoints(text, where, max_gap_m=None).latlon, where)
         except WaypointError as e:
             raise TrackError(str(e)) from None
-    delimiter = next((d for d in (',', ';', '\t') if d in first), ' ')
-    names = [h.lower() for h in _csv_fields(first, delimiter)]
+    delimiter = _delimiter(first)
+    names = [h.split('#', 1)[0].strip().lower() for h in _csv_fields(first, delimiter)]
     try:
         ilat = next(i for i, h in enumerate(names) if h in _LAT_NAMES)
         ilon = next(i for i, h in enumerate(names) if h in _LON_NAMES)
@@ -307,7 +327,7 @@ def parse_csv(text, where='<csv>'):
     for lineno, line in rows[1:]:
         row = _csv_fields(line, delimiter)
         try:
-            pts.append((float(row[ilat]), float(row[ilon])))
+            pts.append((_coordinate(row[ilat]), _coordinate(row[ilon])))
         except (ValueError, IndexError):
             raise TrackError(f'{where}:{lineno}: no number in the lat/lon columns '
                              f'({names[ilat]}, {names[ilon]}): {row}') from None
