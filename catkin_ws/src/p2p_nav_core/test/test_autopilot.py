@@ -348,3 +348,32 @@ def test_a_gps_jump_the_filter_restarts_on_does_not_become_heading_bias():
             worst_deg = max(worst_deg, abs(math.degrees(bias.bias_rad)))
     assert gate.rejected_total >= 1 and set(reasons[-700:]) == {''}      # it drove on
     assert bias.updates > 0 and worst_deg < 0.5
+
+
+@pytest.mark.parametrize('reverse_mps, stand_s', [(0.5, 0.0), (0.5, 1.0), (1.0, 2.0)])
+def test_teleop_driving_backwards_is_no_wrong_imu(reverse_mps, stand_s):
+    """Teleop backs the robot up, then hands back: no chord may span the reversing, or the
+    chords from those fixes to the ones after (standing, then driving on) read the heading
+    180 deg off for 3 s and more, and the robot was stopped for a wrong yaw_offset_rad (a
+    reviewer: runs of 3.1-5.1 s). The pilot's heading bias is fed as cycle() feeds it, and
+    each teleop cycle resets the pilot as odometry_source does (resume_pivot=False)."""
+    p = pilot()
+    p.heading_bias = est = HeadingBiasEstimator()
+    x, t, dt = 0.0, 0.0, 0.02
+    teleop_end = 20.0 + 4.0
+    worst = 0.0
+    for duration, v, teleop in ((20.0, 0.3, False), (4.0, -reverse_mps, True),
+                                (stand_s, 0.0, False), (15.0, 0.3, False)):
+        for _ in range(int(round(duration / dt))):
+            t += dt
+            x += v * dt
+            est.add_heading(t, 0.0)
+            if round(t / dt) % 5 == 0:                      # a fix per 0.1 s
+                est.add_fix(t, x, 0.0, 0.02)
+                if teleop:
+                    p.reset(resume_pivot=False)
+                elif t > teleop_end:
+                    assert p._heading_wrong() == '', t
+                    if est.disagreement is not None:
+                        worst = max(worst, est.disagreement.duration_s)
+    assert worst < 1.0

@@ -204,3 +204,19 @@ def test_a_heading_a_quarter_turn_off_is_a_disagreement_that_lasts():
     # and a reversing robot reads pi: a disagreement too (odometry_source knows it reversed)
     back = drive(HeadingBiasEstimator(), lambda t: 0.0, 10.0, speed_mps=-0.3)
     assert abs(back.disagreement.measured_rad) == pytest.approx(math.pi, abs=1e-6)
+
+
+def test_a_run_of_disagreeing_chords_is_chords_in_a_row():
+    # a quarter turn off: the run from 3.4 s to 5 s; then 2 s without a chord (more than
+    # DISAGREEMENT_MAX_GAP_S), and the next chord starts a new run
+    est = drive(HeadingBiasEstimator(), lambda t: 0.0, 5.0, bias_rad=math.pi / 2)
+    assert est.disagreement.first_s == pytest.approx(3.4, abs=0.051)
+    x = 0.3 * 5.0
+    for k in range(0, 21):
+        t = 7.0 + 0.05 * k
+        est.add_heading(t, math.pi / 2)
+        if k % 2 == 0:
+            est.add_fix(t, x + 0.3 * (t - 5.0), 0.0)
+    d = est.disagreement
+    assert d.first_s == pytest.approx(7.0) and d.last_s == pytest.approx(8.0)
+    assert d.chords == 11

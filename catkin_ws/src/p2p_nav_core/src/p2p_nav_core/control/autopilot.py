@@ -173,7 +173,6 @@ class Autopilot:
         self._cap_logged = ''       # the kind of cap last logged ('' none; not 'bend')
         self._bias_logged_rad = 0.0
         self._last_corner = None    # (x, y) of the corner the target was at last cycle
-        self._reversed_s = None     # the last cycle that commanded a negative speed
         self._last_control_s = None     # time of the controller's previous cycle
         self._fix_cache = (None, None, None, None)  # (fix, frame, converted, type shown)
 
@@ -347,8 +346,11 @@ class Autopilot:
         if not (math.isfinite(out.v) and math.isfinite(out.omega)):
             return ZERO, f'controller gave a non-finite command {out}'
         cmd = self._cap((out.v, out.omega))
-        if cmd[0] < 0.0:
-            self._reversed_s = now_s        # its chords read the heading 180 deg off
+        if cmd[0] < 0.0 and self.heading_bias is not None:
+            # driven in reverse, chords read the heading 180 deg off: none may span it, and
+            # a run of them is no sign of a wrong IMU
+            self.heading_bias.reset_history()
+            self.heading_bias.clear_disagreement()
         return cmd, ''
 
     def reset(self, resume_pivot=True):
@@ -377,8 +379,10 @@ class Autopilot:
             # and the turn in place must still be armed then (PivotTurn.arm)
             self._last_corner = None
             if self.heading_bias is not None:
-                # the operator drove (perhaps backwards): the run of chords that said the
-                # IMU is wrong starts again, and with it the stop it made
+                # the operator drove, perhaps backwards: no chord may span that (one from a
+                # fix driven in reverse to one after it reads 180 deg), and the run of
+                # chords that said the IMU is wrong starts again, and with it its stop
+                self.heading_bias.reset_history()
                 self.heading_bias.clear_disagreement()
         self.speed_cap = NO_CAP
 
@@ -480,7 +484,7 @@ class Autopilot:
     def _heading_wrong(self):
         """Why the IMU heading cannot be trusted, or '': the GPS course has disagreed with it
         beyond what the bias estimate may learn (heading_bias_max_rad plus its gate) for
-        DISAGREEMENT_S of chords in a row, the robot not reversing.
+        DISAGREEMENT_S of chords in a row (a reverse command or teleop starts the run again).
 
         A heading a quarter turn off (razor_imu_9dof's compass yaw taken for ENU, no
         yaw_offset_rad) drove the robot across its line and away, 320 m in 10 minutes in
@@ -491,8 +495,6 @@ class Autopilot:
         d = est.disagreement if est is not None else None
         if d is None or d.duration_s < DISAGREEMENT_S:
             return ''
-        if self._reversed_s is not None and self._reversed_s >= d.first_s - est.max_chord_s:
-            return ''                   # a chord driven in reverse reads 180 deg
         return (f'the IMU heading disagrees with the GPS course by '
                 f'{math.degrees(d.measured_rad):+.0f} deg ({d.chords} chords over '
                 f'{d.duration_s:.1f} s of straight driving; the bias estimate may learn '

@@ -26,6 +26,13 @@ low-pass: each chord's gain is its fix's period over ``time_constant_s`` (the ch
 overlap: one per fix, not one per baseline), so the first chord after a turn or a stop
 weighs as much as any other; capped at ``max_bias_rad``.
 
+A heading wrong beyond what the estimate may learn (a compass yaw taken for ENU: a quarter
+turn; an IMU mounted backwards; a robot driven in reverse) gives chords farther than
+``max_bias_rad`` + ``gate_rad`` from the estimate, which it rejects: their run (chords of
+a net turn rate up to :data:`DISAGREEMENT_MAX_TURN_RATE_RADPS`, at most
+:data:`DISAGREEMENT_MAX_GAP_S` apart) is :attr:`HeadingBiasEstimator.disagreement`, and
+odometry_source stops when it lasts :data:`DISAGREEMENT_S`.
+
 Fix stamps: a fix stamped at its receipt (reach_rs_driver's default) is late by the GPS
 latency, which shifts the chord in time and so costs turn rate x latency on a curve; hence
 the low net turn-rate limit (0.05 rad/s: 0.3 deg for 0.1 s), as ``scripts/heading_check``
@@ -61,6 +68,10 @@ DISAGREEMENT_S = 3.0
 #: error is 0.02 rad for 0.1 s, a 0.3 m lever arm's atan(0.2) = 0.2 rad at 0.3 m/s: with
 #: the largest bias the estimate holds (0.35) under the 0.65 rad that counts.
 DISAGREEMENT_MAX_TURN_RATE_RADPS = 0.2
+#: ... with no more than this between two of its chords (s): a run is chords in a row, not
+#: two far apart with the chords between them left out (slow, turning, an RTK float fix).
+#: 1.5 s: a 10 Hz receiver gives a chord per 0.1 s while it drives, a 1 Hz one per 1 s.
+DISAGREEMENT_MAX_GAP_S = 1.5
 
 
 @dataclass(frozen=True)
@@ -255,6 +266,8 @@ class HeadingBiasEstimator:
         innovation = wrap_angle(measured - self.bias_rad)
         if abs(innovation) > self.max_bias_rad + self.gate_rad:
             d = self.disagreement
+            if d is not None and t_s - d.last_s > DISAGREEMENT_MAX_GAP_S:
+                d = None                        # not in a row: a new run
             self.disagreement = Disagreement(t_s if d is None else d.first_s, t_s, measured,
                                              1 if d is None else d.chords + 1)
         else:
