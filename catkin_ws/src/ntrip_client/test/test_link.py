@@ -187,8 +187,9 @@ def test_an_event_callback_that_raises_ends_neither_thread():
         receiver.start()
         wait_for(lambda: output.connections == 2 and output.connected, 'a second connection')
         wait_for(lambda: len(caster.delays) >= 3, 'three caster attempts')
+        # connected, lost, connected (the count follows 'connected' a moment later)
+        wait_for(lambda: output.event_errors >= 3, 'three event errors counted')
         assert output.is_alive() and caster.is_alive()
-        assert output.event_errors >= 3     # connected, lost, connected
         assert caster.event_errors >= 2 and 'no open_failed' in caster.event_error
         assert output.event_error.startswith('RuntimeError: no ') and 'test_link.py:' in \
             output.event_error

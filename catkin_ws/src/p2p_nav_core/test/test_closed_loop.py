@@ -171,21 +171,27 @@ def test_the_heading_bias_estimate_converges_to_a_5_degree_imu_bias():
     assert cross_track(r).max() < 0.1
 
 
+@pytest.mark.parametrize('controller', ['smc', 'fuzzy_pid', 'pid', 'smc_i', 'pure_pursuit',
+                                        'stanley', 'mpc'])
 @pytest.mark.parametrize('error_rad', [math.pi / 2, -math.pi / 2, math.pi])
-def test_an_imu_heading_a_quarter_turn_off_stops_the_robot(error_rad):
+def test_an_imu_heading_a_quarter_turn_off_stops_the_robot(error_rad, controller):
     """razor_imu_9dof's compass yaw taken for ENU (no yaw_offset_rad): the heading is a
     quarter turn off, and the robot drove across its line and away, 320 m in 10 min, the
     bias estimate learning nothing (every chord beyond its cap and gate). Now it stops once
-    3 s of chords (net turn rate up to 0.2 rad/s) disagreed, and stays stopped, saying why.
-    Measured (seed 1): +-90 deg 2.7-2.8 m driven by 7.2 s, 180 deg 2.5 m by 8.8 s."""
-    r = run_loop(straight(20.0), (0.0, 0.0, 0.0), LoopSettings(max_time_s=60.0),
+    3 s of chords (net turn rate up to 0.2 rad/s), or of GPS velocities, disagreed, and
+    stays stopped, saying why. Measured (seed 1, every controller): 0.9-9.1 m driven,
+    never more than 6.5 m from the start, the last move by 5.9-19.6 s (fuzzy_pid 180 deg,
+    whose filter kept restarting and forgetting its chords, drove 96 m on the chords
+    alone, 1.6 m now)."""
+    r = run_loop(straight(20.0), (0.0, 0.0, 0.0),
+                 LoopSettings(controller=controller, max_time_s=30.0),
                  imu_params=ImuParams(heading_bias_rad=error_rad), seed=1)
     assert not r.finished
     moving = r.commands[np.abs(r.commands[:, 1]) + np.abs(r.commands[:, 2]) > 0]
-    assert moving[-1, 0] < 12.0                     # the last command that moved it
+    assert moving[-1, 0] < 24.0                     # the last command that moved it
     t = r.truth
     driven = np.sum(np.hypot(np.diff(t[:, 1]), np.diff(t[:, 2])))
-    assert driven < 5.0 and np.all(np.abs(t[t[:, 0] > 15.0, 3]) < 1e-3)
+    assert driven < 12.0 and np.all(np.abs(t[t[:, 0] > 27.0, 3]) < 1e-3)
     assert 'the IMU heading disagrees with the GPS course by' in r.held
     assert 'yaw_offset_rad' in r.held
 

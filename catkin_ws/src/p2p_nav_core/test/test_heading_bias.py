@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from p2p_nav_core.estimation.heading_bias import HeadingBiasEstimator
+from p2p_nav_core.estimation.heading_bias import CourseCheck, HeadingBiasEstimator
 
 
 def drive(est, heading_fn, t_end_s, speed_mps=0.3, bias_rad=0.0, dt_s=0.05, fix_every=2,
@@ -192,7 +192,7 @@ def test_a_heading_a_quarter_turn_off_is_a_disagreement_that_lasts():
     assert est.updates == 0 and est.bias_rad == 0.0
     assert d.measured_rad == pytest.approx(math.pi / 2, abs=1e-6)
     assert d.first_s == pytest.approx(3.4, abs=0.051) and d.last_s == pytest.approx(10.0)
-    assert d.duration_s == pytest.approx(6.6, abs=0.051) and d.chords == 67
+    assert d.duration_s == pytest.approx(6.6, abs=0.051) and d.samples == 67
     # kept over a history reset (a gate rejection; it is about the IMU), cleared on demand
     est.reset_history()
     assert est.disagreement == d
@@ -219,4 +219,31 @@ def test_a_run_of_disagreeing_chords_is_chords_in_a_row():
             est.add_fix(t, x + 0.3 * (t - 5.0), 0.0)
     d = est.disagreement
     assert d.first_s == pytest.approx(7.0) and d.last_s == pytest.approx(8.0)
-    assert d.chords == 11
+    assert d.samples == 11
+
+
+def test_the_course_check_counts_gps_velocities_in_a_row():
+    c = CourseCheck(0.65)
+    # driving east at 0.3 m/s, the IMU a quarter turn off: a run from the first sample
+    for k in range(31):
+        c.add(10.0 + 0.1 * k, 0.3, 0.0, math.pi / 2, 0.0)
+    d = c.disagreement
+    assert d.first_s == pytest.approx(10.0) and d.duration_s == pytest.approx(3.0)
+    assert d.samples == 31 and d.measured_rad == pytest.approx(math.pi / 2)
+    # too slow, or turning faster than 0.1 rad/s: not counted, the run goes on
+    c.add(13.1, 0.1, 0.0, 0.0, 0.0)
+    c.add(13.2, 0.3, 0.0, 0.0, 0.5)
+    c.add(13.3, 0.3, 0.0, math.nan, 0.0)
+    assert c.disagreement == d
+    # more than 1.5 s later: a new run; a sample within the limit (less the bias) ends it
+    c.add(15.0, 0.3, 0.0, math.pi / 2, 0.0)
+    assert c.disagreement.first_s == 15.0 and c.disagreement.samples == 1
+    c.add(15.1, 0.3, 0.0, 0.5, 0.0, bias_rad=0.2)
+    assert c.disagreement is None
+    # 0.6 rad off with a bias estimate of 0.35: 0.25 from it, no disagreement
+    c.add(15.2, 0.0, 0.3, math.pi / 2 + 0.6, 0.0, bias_rad=0.35)
+    assert c.disagreement is None
+    c.add(15.3, 0.0, -0.3, math.pi / 2, 0.0)            # driving south, the IMU says north
+    assert c.disagreement.measured_rad == pytest.approx(math.pi)
+    c.clear()
+    assert c.disagreement is None

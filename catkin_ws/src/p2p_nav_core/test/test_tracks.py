@@ -183,7 +183,9 @@ def test_csv_with_and_without_header(tmp_path, field_data):
     # a comment after a row, as the waypoint loader takes it; quotes; spaces; CR LF
     for text in ('lat,lon # WGS84\n50,3 # start\n50.0001,3.0001\n',
                  '"lat","lon"\n"50","3"\n"50.0001","3.0001"\n',
-                 'lon lat\n3   50\n3.0001 50.0001\n', 'lat; lon\r\n50; 3\r\n50.0001; 3.0001\r\n'):
+                 'lon lat\n3   50\n3.0001 50.0001\n',
+                 'lat lon # by a tool, v2\n50 3\n50.0001 3.0001\n',
+                 'lat; lon\r\n50; 3\r\n50.0001; 3.0001\r\n'):
         assert np.array_equal(parse_csv(text), [[50.0, 3.0], [50.0001, 3.0001]]), text
     # a '#' in a name is no comment; the delimiter is the header's first outside quotes
     for text in ('name,lat,lon\nPoint #1,50,3\n"Plot #2",50.0001,3.0001\n',

@@ -19,7 +19,8 @@ def above_fd_setsize(first_fd=1100, skip=None):
     Raises the soft RLIMIT_NOFILE as far as needed, fills the lower numbers with
     /dev/null, and holds the garbage collector (a socket of an earlier test freed under
     the block would give a low number back). ``skip(reason)`` is called (pytest.skip)
-    when the hard limit does not allow it; without it, RuntimeError. All restored after.
+    when the hard limit does not allow it; without it, RuntimeError. All restored after,
+    the collector as it was.
     """
     soft, hard = resource.getrlimit(resource.RLIMIT_NOFILE)
     want = first_fd + 100
@@ -31,6 +32,7 @@ def above_fd_setsize(first_fd=1100, skip=None):
     if soft != resource.RLIM_INFINITY and soft < want:
         resource.setrlimit(resource.RLIMIT_NOFILE, (want, hard))
     fillers = []
+    collecting = gc.isenabled()
     gc.collect()
     gc.disable()
     try:
@@ -40,5 +42,6 @@ def above_fd_setsize(first_fd=1100, skip=None):
     finally:
         for fd in fillers:
             os.close(fd)
-        gc.enable()
+        if collecting:
+            gc.enable()
         resource.setrlimit(resource.RLIMIT_NOFILE, (soft, hard))

@@ -47,7 +47,8 @@ from p2p_nav_core.control.speed import (DEFAULT_CURVATURE_PREVIEW_S, DEFAULT_END
 from p2p_nav_core.control.trajectory import paper_axes
 from p2p_nav_core.estimation.estimator import DEFAULT_FIX_TIMEOUT_S, Fix, Heading, Velocity
 from p2p_nav_core.estimation.fix_policy import NAVSAT_FIX_TYPES
-from p2p_nav_core.estimation.heading_bias import DISAGREEMENT_S
+from p2p_nav_core.estimation.heading_bias import (DEFAULT_GATE_RAD, DEFAULT_MAX_BIAS_RAD,
+                                                  DISAGREEMENT_S, CourseCheck)
 from p2p_nav_core.estimation.measurements import (angle_variances, fix_covariance,
                                                   fix_problem, fix_type)
 from p2p_nav_core.geo.geodesy import Float32Utm, GeodesyError
@@ -155,6 +156,10 @@ class Autopilot:
         self.authors_omega = bool(authors_omega)
         self._float32 = (None, None)    # (frame, its Float32Utm)
         self.pivot, self.fix_policy, self.heading_bias = pivot, fix_policy, heading_bias
+        # the IMU heading against the GPS course, sample by sample: wrong beyond learning
+        self.course_check = CourseCheck(
+            heading_bias.max_bias_rad + heading_bias.gate_rad if heading_bias is not None
+            else DEFAULT_MAX_BIAS_RAD + DEFAULT_GATE_RAD)
         self.period_s, self.fix_timeout_s = float(period_s), float(fix_timeout_s)
         self.end_decel_mps2, self.end_speed_mps = end_decel_mps2, end_speed_mps
         self.max_lateral_accel_mps2 = max_lateral_accel_mps2
@@ -240,6 +245,9 @@ class Autopilot:
                 'Angle returned a non-finite heading or turn rate'
         var_ang, var_om = angle_variances(ang.std_dev_ang, ang.std_dev_omega)
         heading = self._unbiased(now_s, ang.angle)
+        if velocity is not None:
+            self.course_check.add(velocity.stamp_s, velocity.vx_mps, velocity.vy_mps,
+                                  ang.angle, ang.omega, self._bias_rad())
 
         result, failed = self._estimate(
             self.estimator.step, now_s, fix_now, fix_new, velocity,
@@ -346,11 +354,10 @@ class Autopilot:
         if not (math.isfinite(out.v) and math.isfinite(out.omega)):
             return ZERO, f'controller gave a non-finite command {out}'
         cmd = self._cap((out.v, out.omega))
-        if cmd[0] < 0.0 and self.heading_bias is not None:
-            # driven in reverse, chords read the heading 180 deg off: none may span it, and
-            # a run of them is no sign of a wrong IMU
-            self.heading_bias.reset_history()
-            self.heading_bias.clear_disagreement()
+        if cmd[0] < 0.0:
+            # driven in reverse, the course reads the heading 180 deg off: no chord may span
+            # it, and a run of them is no sign of a wrong IMU
+            self._restart_heading_checks()
         return cmd, ''
 
     def reset(self, resume_pivot=True):
@@ -378,12 +385,10 @@ class Autopilot:
             # target may leave it during the stop (the robot coasts past its end line),
             # and the turn in place must still be armed then (PivotTurn.arm)
             self._last_corner = None
-            if self.heading_bias is not None:
-                # the operator drove, perhaps backwards: no chord may span that (one from a
-                # fix driven in reverse to one after it reads 180 deg), and the run of
-                # chords that said the IMU is wrong starts again, and with it its stop
-                self.heading_bias.reset_history()
-                self.heading_bias.clear_disagreement()
+            # the operator drove, perhaps backwards: no chord may span that (one from a fix
+            # driven in reverse to one after it reads 180 deg), and the runs that said the
+            # IMU is wrong start again, and with them their stop
+            self._restart_heading_checks()
         self.speed_cap = NO_CAP
 
     def controller_changed(self):
@@ -484,7 +489,8 @@ class Autopilot:
     def _heading_wrong(self):
         """Why the IMU heading cannot be trusted, or '': the GPS course has disagreed with it
         beyond what the bias estimate may learn (heading_bias_max_rad plus its gate) for
-        DISAGREEMENT_S of chords in a row (a reverse command or teleop starts the run again).
+        DISAGREEMENT_S of chords in a row, or of GPS velocities (CourseCheck); a reverse
+        command or teleop starts the runs again.
 
         A heading a quarter turn off (razor_imu_9dof's compass yaw taken for ENU, no
         yaw_offset_rad) drove the robot across its line and away, 320 m in 10 minutes in
@@ -492,14 +498,29 @@ class Autopilot:
         holds (the robot no longer moves, no chord can end it) until teleop, or a restart
         with the offset set."""
         est = self.heading_bias
-        d = est.disagreement if est is not None else None
-        if d is None or d.duration_s < DISAGREEMENT_S:
-            return ''
-        return (f'the IMU heading disagrees with the GPS course by '
-                f'{math.degrees(d.measured_rad):+.0f} deg ({d.chords} chords over '
-                f'{d.duration_s:.1f} s of straight driving; the bias estimate may learn '
-                f'{math.degrees(est.max_bias_rad):.0f} deg): check imu_driver yaw_offset_rad '
-                f'(razor_imu_9dof: +pi/2); held until teleop or a restart')
+        runs = [(est.disagreement if est is not None else None, 'chords'),
+                (self.course_check.disagreement, 'GPS velocities')]
+        for d, what in runs:
+            if d is not None and d.duration_s >= DISAGREEMENT_S:
+                learn = math.degrees(est.max_bias_rad) if est is not None else 0.0
+                return (f'the IMU heading disagrees with the GPS course by '
+                        f'{math.degrees(d.measured_rad):+.0f} deg ({d.samples} {what} over '
+                        f'{d.duration_s:.1f} s of driving; the bias estimate may learn '
+                        f'{learn:.0f} deg): check imu_driver yaw_offset_rad (razor_imu_9dof: '
+                        f'+pi/2); held until teleop or a restart')
+        return ''
+
+    def _restart_heading_checks(self):
+        """Teleop or a reverse command: the heading checks' runs start again, and no chord
+        spans the reversing."""
+        if self.heading_bias is not None:
+            self.heading_bias.reset_history()
+            self.heading_bias.clear_disagreement()
+        self.course_check.clear()
+
+    def _bias_rad(self):
+        """The heading-bias estimate (rad), 0 without the estimator."""
+        return self.heading_bias.bias_rad if self.heading_bias is not None else 0.0
 
     def _unbiased(self, now_s, yaw_rad):
         """The IMU heading less the bias estimated from the GPS course (heading_bias).

@@ -31,7 +31,8 @@ turn; an IMU mounted backwards; a robot driven in reverse) gives chords farther 
 ``max_bias_rad`` + ``gate_rad`` from the estimate, which it rejects: their run (chords of
 a net turn rate up to :data:`DISAGREEMENT_MAX_TURN_RATE_RADPS`, at most
 :data:`DISAGREEMENT_MAX_GAP_S` apart) is :attr:`HeadingBiasEstimator.disagreement`, and
-odometry_source stops when it lasts :data:`DISAGREEMENT_S`.
+odometry_source stops when it lasts :data:`DISAGREEMENT_S`, or when the same holds sample
+by sample for the GPS course over ground (:class:`CourseCheck`).
 
 Fix stamps: a fix stamped at its receipt (reach_rs_driver's default) is late by the GPS
 latency, which shifts the chord in time and so costs turn rate x latency on a curve; hence
@@ -76,19 +77,74 @@ DISAGREEMENT_MAX_GAP_S = 1.5
 
 @dataclass(frozen=True)
 class Disagreement:
-    """A run of chords that disagree with the estimate beyond the cap and the gate.
+    """A run of samples (chords, or GPS course samples) that disagree with the estimate.
 
-    The first and last chord's stamps (s), the last measurement (rad), the chords."""
+    Beyond the cap and the gate: the first and last sample's stamps (s), the last
+    measurement (rad), the number of samples."""
 
     first_s: float
     last_s: float
     measured_rad: float
-    chords: int
+    samples: int
 
     @property
     def duration_s(self):
-        """From the first chord of the run to its last (s)."""
+        """From the first sample of the run to its last (s)."""
         return self.last_s - self.first_s
+
+
+def extend_run(run, t_s, measured_rad):
+    """``run`` (a :class:`Disagreement` or None) with one more disagreeing sample at
+    ``t_s``: a new run when there was none or the last sample is more than
+    :data:`DISAGREEMENT_MAX_GAP_S` old."""
+    if run is not None and t_s - run.last_s > DISAGREEMENT_MAX_GAP_S:
+        run = None
+    return Disagreement(t_s if run is None else run.first_s, t_s, measured_rad,
+                        1 if run is None else run.samples + 1)
+
+
+class CourseCheck:
+    """The IMU heading against the GPS course over ground (the ``vel`` topic), sample by
+    sample, for a heading wrong beyond what the bias estimate may learn.
+
+    The chords of :class:`HeadingBiasEstimator` need a history of fixes the filter accepted,
+    and a heading wrong enough makes the filter reject fixes and restart, which forgets it:
+    with fuzzy_pid and an IMU 180 deg off the chords came in bursts, and the robot drove
+    96 m before 3 s of them lined up (a reviewer). A GPS velocity needs no history. A sample
+    counts at ``min_speed_mps`` or more and an IMU turn rate of at most
+    ``max_turn_rate_radps`` (the antenna's lever arm turns its course by atan(lever *
+    omega / v): 0.2 rad for 0.3 m at 0.1 rad/s and 0.15 m/s); it disagrees when the IMU
+    yaw less the bias estimate is more than ``limit_rad`` from the course.
+    :attr:`disagreement` is the run of such samples (:func:`extend_run`); a sample within
+    the limit ends it. A GPS speed noise of 0.03 m/s turns the course at 0.15 m/s by 0.2 rad
+    (1 sigma): one sample in a few hundred beyond 0.65 rad, never 3 s of them in a row.
+    """
+
+    def __init__(self, limit_rad, min_speed_mps=DEFAULT_MIN_SPEED_MPS,
+                 max_turn_rate_radps=0.1):
+        self.limit_rad = float(limit_rad)
+        self.min_speed_mps = float(min_speed_mps)
+        self.max_turn_rate_radps = float(max_turn_rate_radps)
+        self.disagreement = None
+
+    def clear(self):
+        """Forget the run (teleop, a reverse command)."""
+        self.disagreement = None
+
+    def add(self, t_s, vx_mps, vy_mps, yaw_rad, omega_radps, bias_rad=0.0):
+        """A GPS velocity (m/s east, north) at ``t_s`` with the raw IMU yaw and turn rate
+        (rad, rad/s) of that cycle and the bias estimate (rad)."""
+        values = (t_s, vx_mps, vy_mps, yaw_rad, omega_radps, bias_rad)
+        if not all(math.isfinite(v) for v in values):
+            return
+        if (math.hypot(vx_mps, vy_mps) < self.min_speed_mps
+                or abs(omega_radps) > self.max_turn_rate_radps):
+            return
+        measured = wrap_angle(yaw_rad - math.atan2(vy_mps, vx_mps))
+        if abs(wrap_angle(measured - bias_rad)) > self.limit_rad:
+            self.disagreement = extend_run(self.disagreement, t_s, measured)
+        else:
+            self.disagreement = None
 
 
 class HeadingBiasEstimator:
@@ -265,11 +321,7 @@ class HeadingBiasEstimator:
         measured = wrap_angle(yaw - math.atan2(y_m - y0, x_m - x0))
         innovation = wrap_angle(measured - self.bias_rad)
         if abs(innovation) > self.max_bias_rad + self.gate_rad:
-            d = self.disagreement
-            if d is not None and t_s - d.last_s > DISAGREEMENT_MAX_GAP_S:
-                d = None                        # not in a row: a new run
-            self.disagreement = Disagreement(t_s if d is None else d.first_s, t_s, measured,
-                                             1 if d is None else d.chords + 1)
+            self.disagreement = extend_run(self.disagreement, t_s, measured)
         else:
             self.disagreement = None
         if rate > self.max_turn_rate_radps:     # too curved for the estimate (latency)

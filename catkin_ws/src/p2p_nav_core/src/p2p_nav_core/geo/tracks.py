@@ -270,11 +270,14 @@ def _csv_fields(line, delimiter):
 
 
 def _delimiter(header):
-    """The first comma, semicolon or tab of the header outside quotes; else spaces."""
+    """The first comma, semicolon or tab of the header outside quotes and before a ``#``
+    comment; else spaces."""
     quoted = False
     for c in header:
         if c == '"':
             quoted = not quoted
+        elif not quoted and c == '#':
+            break
         elif not quoted and c in ',;\t':
             return c
     return ' '
