@@ -94,9 +94,10 @@ class Disagreement:
 
 
 def extend_run(run, t_s, measured_rad):
-    """``run`` (a :class:`Disagreement` or None) with one more disagreeing sample at
-    ``t_s``: a new run when there was none or the last sample is more than
-    :data:`DISAGREEMENT_MAX_GAP_S` old."""
+    """``run`` (a :class:`Disagreement` or None) with one more disagreeing sample.
+
+    The sample at ``t_s`` starts a new run when there was none or the last sample is more
+    than :data:`DISAGREEMENT_MAX_GAP_S` old."""
     if run is not None and t_s - run.last_s > DISAGREEMENT_MAX_GAP_S:
         run = None
     return Disagreement(t_s if run is None else run.first_s, t_s, measured_rad,
@@ -104,9 +105,9 @@ def extend_run(run, t_s, measured_rad):
 
 
 class CourseCheck:
-    """The IMU heading against the GPS course over ground (the ``vel`` topic), sample by
-    sample, for a heading wrong beyond what the bias estimate may learn.
+    """The IMU heading against the GPS course over ground (the ``vel`` topic), sample by sample.
 
+    For a heading wrong beyond what the bias estimate may learn.
     The chords of :class:`HeadingBiasEstimator` need a history of fixes the filter accepted,
     and a heading wrong enough makes the filter reject fixes and restart, which forgets it:
     with fuzzy_pid and an IMU 180 deg off the chords came in bursts, and the robot drove
@@ -132,8 +133,10 @@ class CourseCheck:
         self.disagreement = None
 
     def add(self, t_s, vx_mps, vy_mps, yaw_rad, omega_radps, bias_rad=0.0):
-        """A GPS velocity (m/s east, north) at ``t_s`` with the raw IMU yaw and turn rate
-        (rad, rad/s) of that cycle and the bias estimate (rad)."""
+        """A GPS velocity (m/s east, north) at ``t_s``.
+
+        With the raw IMU yaw and turn rate (rad, rad/s) of that cycle and the bias
+        estimate (rad)."""
         values = (t_s, vx_mps, vy_mps, yaw_rad, omega_radps, bias_rad)
         if not all(math.isfinite(v) for v in values):
             return
